@@ -1,0 +1,37 @@
+cmake_minimum_required(VERSION 3.25)
+project(damprig VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(DAMPRIG_WERROR "Treat warnings as errors" OFF)
+option(DAMPRIG_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(DAMPRIG_BUILD_TESTS "Build the Catch2 test suites" ON)
+option(DAMPRIG_BUILD_BENCH "Build the benchmarks" ON)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(DamprigWarnings)
+include(DamprigDependencies)
+include(DamprigVersion)
+
+# Libraries in dependency order: common <- {acquisition, analysis, model} <- apps.
+add_subdirectory(common)
+foreach(lib acquisition analysis model)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${lib}/CMakeLists.txt)
+    add_subdirectory(${lib})
+  endif()
+endforeach()
+add_subdirectory(apps)
+
+if(DAMPRIG_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(DAMPRIG_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,20 @@
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "commands.hpp"
+#include "damprig/common/version.hpp"
+
+namespace damprig::cli {
+
+void add_version_command(CLI::App& app, GlobalOptions& global) {
+  auto* cmd = app.add_subcommand("version", "Print the damprig version and git hash");
+  cmd->callback([&global] {
+    if (global.json) {
+      fmt::print("{}\n", nlohmann::json{{"version", kVersion}, {"git_hash", kGitHash}}.dump());
+    } else {
+      fmt::print("damprig {} ({})\n", kVersion, kGitHash);
+    }
+  });
+}
+
+}  // namespace damprig::cli

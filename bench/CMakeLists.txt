@@ -1,0 +1,1 @@
+# Benchmarks: each target prints its figures; bench/RESULTS.md records them.

@@ -1,0 +1,24 @@
+# One Catch2 executable per library, mirroring its headers. Tests share tests/support.
+add_library(damprig_test_support STATIC support/catch_main.cpp support/test_support.cpp)
+target_include_directories(damprig_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(damprig_test_support PUBLIC Catch2::Catch2 damprig::common
+  PRIVATE damprig::warnings)
+target_compile_definitions(damprig_test_support PUBLIC
+  DAMPRIG_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  DAMPRIG_BINARY_DIR="${PROJECT_BINARY_DIR}")
+
+# damprig_test(<name> SOURCES ... DEPS ...): executable <name> registered with CTest.
+function(damprig_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE damprig_test_support damprig::warnings ${ARG_DEPS})
+  catch_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_BINARY_DIR}
+    PROPERTIES ENVIRONMENT "DAMPRIG_CLI=$<TARGET_FILE:damprig>")
+endfunction()
+
+add_subdirectory(common)
+foreach(lib acquisition analysis model apps)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${lib}/CMakeLists.txt)
+    add_subdirectory(${lib})
+  endif()
+endforeach()

@@ -1,0 +1,11 @@
+#define CATCH_CONFIG_RUNNER
+#include <catch2/catch.hpp>
+
+#include "test_support.hpp"
+
+int main(int argc, char* argv[]) {
+  // Any library warning that a test did not expect fails the run.
+  damprig::test::install_strict_log_sink();
+  const int failed = Catch::Session().run(argc, argv);
+  return failed != 0 ? failed : (damprig::test::unexpected_warnings_from_other_threads() ? 1 : 0);
+}
