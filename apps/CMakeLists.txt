@@ -1,8 +1,9 @@
-# The damprig CLI: wiring only. Each subcommand lives in cmd_<name>.cpp and is registered
-# in main.cpp; logic belongs in the libraries.
-add_executable(damprig main.cpp cli_support.cpp cmd_version.cpp ${DAMPRIG_CLI_SOURCES})
+# The damprig CLI: wiring only. Each subcommand is one cmd_<name>.cpp that registers itself
+# with DAMPRIG_COMMAND; logic belongs in the libraries.
+file(GLOB DAMPRIG_CLI_COMMANDS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
+add_executable(damprig main.cpp cli_support.cpp ${DAMPRIG_CLI_COMMANDS})
 target_link_libraries(damprig PRIVATE damprig::common CLI11::CLI11 nlohmann_json::nlohmann_json
-  fmt::fmt damprig::warnings)
+  fmt::fmt Threads::Threads damprig::warnings)
 foreach(lib acquisition analysis model)
   if(TARGET damprig_${lib})
     target_link_libraries(damprig PRIVATE damprig::${lib})

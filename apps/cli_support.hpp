@@ -1,6 +1,8 @@
 #pragma once
-// Options shared by every subcommand, and the small helpers the commands use to print.
+// Options shared by every subcommand, and the registry through which each cmd_<name>.cpp
+// adds its subcommand: a new command is one new file, with no edit elsewhere.
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -13,10 +15,28 @@ struct GlobalOptions {
   int verbosity = 0;    ///< -v: info, -vv: debug
 };
 
-/// Every subcommand registers itself through one of these, declared in commands.hpp.
+/// A function that adds one subcommand (and its callback) to the app.
 using CommandAdder = void (*)(CLI::App& app, GlobalOptions& global);
+
+/// Every registered command, in the order listed by --help (sorted by the given key).
+struct CommandEntry {
+  std::string sort_key;
+  CommandAdder add;
+};
+std::vector<CommandEntry>& command_registry();
+
+/// Static registration helper used by DAMPRIG_COMMAND.
+struct CommandRegistration {
+  CommandRegistration(const char* sort_key, CommandAdder add) {
+    command_registry().push_back({sort_key, add});
+  }
+};
 
 /// True if stderr is a terminal (progress bars are drawn only then).
 bool stderr_is_terminal();
 
 }  // namespace damprig::cli
+
+/// Registers `adder` (a CommandAdder) as a subcommand; `key` orders --help.
+#define DAMPRIG_COMMAND(key, adder) \
+  static const ::damprig::cli::CommandRegistration damprig_command_##adder{key, adder}

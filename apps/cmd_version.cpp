@@ -1,10 +1,11 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include "commands.hpp"
+#include "cli_support.hpp"
 #include "damprig/common/version.hpp"
 
 namespace damprig::cli {
+namespace {
 
 void add_version_command(CLI::App& app, GlobalOptions& global) {
   auto* cmd = app.add_subcommand("version", "Print the damprig version and git hash");
@@ -17,4 +18,6 @@ void add_version_command(CLI::App& app, GlobalOptions& global) {
   });
 }
 
+}  // namespace
+DAMPRIG_COMMAND("zz-version", add_version_command);
 }  // namespace damprig::cli

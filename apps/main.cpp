@@ -1,11 +1,12 @@
 // damprig: gear test rigs with particle dampers — record, analyse, simulate, calibrate.
+#include <algorithm>
 #include <cstdio>
 #include <exception>
 
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
-#include "commands.hpp"
+#include "cli_support.hpp"
 #include "damprig/common/errors.hpp"
 #include "damprig/common/log.hpp"
 
@@ -20,7 +21,10 @@ int main(int argc, char** argv) {
   app.footer("Exit codes: 0 ok, 1 internal error, 2 usage, 3 config, 4 file I/O, 5 bad data,\n"
              "6 device, 7 simulation diverged, 130 interrupted. See docs/cli.md.");
 
-  for (cli::CommandAdder add : {cli::add_version_command}) add(app, global);
+  auto& commands = cli::command_registry();
+  std::sort(commands.begin(), commands.end(),
+            [](const auto& a, const auto& b) { return a.sort_key < b.sort_key; });
+  for (const auto& c : commands) c.add(app, global);
 
   // The sink is installed before parsing so that callbacks can log.
   set_log_sink([&global](LogLevel level, std::string_view msg) {
@@ -32,6 +36,9 @@ int main(int argc, char** argv) {
   });
   try {
     app.parse(argc, argv);
+    set_log_level(global.verbosity >= 2   ? LogLevel::kDebug
+                  : global.verbosity == 1 ? LogLevel::kInfo
+                                          : LogLevel::kWarning);
   } catch (const CLI::ParseError& e) {
     const int rc = app.exit(e);
     return rc == 0 ? 0 : static_cast<int>(ExitCode::kUsage);
