@@ -26,6 +26,10 @@ foreach(lib acquisition analysis model)
     add_subdirectory(${lib})
   endif()
 endforeach()
+# The particle-damper DEM is developed beside the gear model and linked into it.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/model/dem/CMakeLists.txt)
+  add_subdirectory(model/dem)
+endif()
 add_subdirectory(apps)
 
 if(DAMPRIG_BUILD_TESTS)
