@@ -1,0 +1,359 @@
+// CSV import/export. Export: comment lines, a header row, an optional time column t_s and
+// samples printed with %.9g (exact for float32). Import also takes the exports of common
+// DAQ software: `,` `;` tab or whitespace delimiters, decimal commas with `;`, comment
+// lines, and a time column named like Time / t_s / Time (s) that gives the sample rate.
+#include <algorithm>
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "damprig/common/errors.hpp"
+#include "damprig/common/log.hpp"
+#include "formats.hpp"
+#include "sidecar.hpp"
+
+namespace damprig::acquisition::formats {
+namespace {
+
+std::string_view trim(std::string_view s) {
+  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.front()))) s.remove_prefix(1);
+  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.back()))) s.remove_suffix(1);
+  if (s.size() >= 2 && s.front() == '"' && s.back() == '"') s = s.substr(1, s.size() - 2);
+  return s;
+}
+
+std::string lower(std::string_view s) {
+  std::string out(s);
+  for (auto& ch : out) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  return out;
+}
+
+bool is_comment(std::string_view line) {
+  const auto t = trim(line);
+  return t.starts_with('#') || t.starts_with('%') || t.starts_with("//");
+}
+
+// 0 means "runs of whitespace".
+char detect_delimiter(std::string_view line) {
+  if (line.find('\t') != std::string_view::npos) return '\t';
+  if (line.find(';') != std::string_view::npos) return ';';
+  if (line.find(',') != std::string_view::npos) return ',';
+  return 0;
+}
+
+void split(std::string_view line, char delim, std::vector<std::string_view>& cells) {
+  cells.clear();
+  if (delim == 0) {
+    std::size_t i = 0;
+    while (i < line.size()) {
+      while (i < line.size() && std::isspace(static_cast<unsigned char>(line[i]))) ++i;
+      const std::size_t b = i;
+      while (i < line.size() && !std::isspace(static_cast<unsigned char>(line[i]))) ++i;
+      if (i > b) cells.push_back(line.substr(b, i - b));
+    }
+    return;
+  }
+  std::size_t b = 0;
+  for (;;) {
+    const std::size_t e = line.find(delim, b);
+    cells.push_back(trim(line.substr(b, e == std::string_view::npos ? e : e - b)));
+    if (e == std::string_view::npos) break;
+    b = e + 1;
+  }
+}
+
+bool parse_number(std::string_view cell, bool decimal_comma, double& out) {
+  std::string tmp;
+  if (decimal_comma && cell.find(',') != std::string_view::npos) {
+    tmp.assign(cell);
+    std::replace(tmp.begin(), tmp.end(), ',', '.');
+    cell = tmp;
+  }
+  if (!cell.empty() && cell.front() == '+') cell.remove_prefix(1);
+  if (cell.empty()) return false;
+  const auto r = std::from_chars(cell.data(), cell.data() + cell.size(), out);
+  return r.ec == std::errc() && r.ptr == cell.data() + cell.size();
+}
+
+bool is_time_name(std::string_view name) {
+  std::string n;
+  for (char ch : lower(name)) {
+    if (!std::isspace(static_cast<unsigned char>(ch))) n.push_back(ch);
+  }
+  static const char* kNames[] = {"t",           "t_s",     "t[s]",    "t(s)",    "time",
+                                 "time_s",      "time(s)", "time[s]", "times",   "time/s",
+                                 "timestamp_s", "zeit",    "zeit(s)", "zeit[s]", "seconds"};
+  for (const char* k : kNames) {
+    if (n == k) return true;
+  }
+  return false;
+}
+
+// "acc_x (m/s^2)" -> name "acc_x", unit "m/s^2".
+void parse_column(std::string_view header, ChannelInfo& ci) {
+  std::string h(trim(header));
+  std::string unit;
+  for (auto [open, close] : {std::pair{'(', ')'}, std::pair{'[', ']'}}) {
+    const auto b = h.rfind(open);
+    if (b != std::string::npos && h.back() == close) {
+      unit = std::string(trim(std::string_view(h).substr(b + 1, h.size() - b - 2)));
+      h = std::string(trim(std::string_view(h).substr(0, b)));
+      break;
+    }
+  }
+  ci.name = h;
+  if (!unit.empty()) ci.unit = unit;
+  const std::string l = lower(h);
+  if (!l.empty()) {
+    const char last = l.back();
+    const bool alone = l.size() == 1 || !std::isalpha(static_cast<unsigned char>(l[l.size() - 2]));
+    if ((last == 'x' || last == 'y' || last == 'z') && alone) ci.axis = last;
+  }
+}
+
+// "# sample_rate_hz = 5120", "% Sample Rate: 5120 Hz", "# sampling rate 25600".
+bool rate_from_comment(std::string_view line, double& rate) {
+  const std::string l = lower(line);
+  for (const char* key : {"sample_rate_hz", "sample rate", "sampling rate", "samplerate",
+                          "sampling_rate", "sample_rate"}) {
+    const auto k = l.find(key);
+    if (k == std::string::npos) continue;
+    std::size_t i = k + std::string_view(key).size();
+    while (i < l.size() && (std::isspace(static_cast<unsigned char>(l[i])) || l[i] == '=' ||
+                            l[i] == ':' || l[i] == ',' || l[i] == ';' || l[i] == '\t')) {
+      ++i;
+    }
+    std::size_t j = i;
+    while (j < l.size() && (std::isdigit(static_cast<unsigned char>(l[j])) || l[j] == '.' ||
+                            l[j] == 'e' || l[j] == '+' || l[j] == '-')) {
+      ++j;
+    }
+    double v = 0;
+    if (j > i && parse_number(std::string_view(l).substr(i, j - i), false, v) && v > 0) {
+      rate = v;
+      return true;
+    }
+  }
+  return false;
+}
+
+}  // namespace
+
+std::string write_csv(const std::filesystem::path& tmp_csv, const Recording& rec,
+                      const WriteOptions& options) {
+  const SignalBlock& d = rec.data;
+  const std::size_t nc = d.n_channels();
+  std::ofstream out(tmp_csv, std::ios::binary | std::ios::trunc);
+  if (!out) throw IoError(fmt::format("{}: cannot create", tmp_csv.string()));
+  std::string buf;
+  buf += "# damprig recording; metadata in the .json sidecar\n";
+  buf += fmt::format("# sample_rate_hz = {}\n", d.sample_rate_hz());
+  if (options.csv_time_column) buf += "t_s";
+  for (std::size_t c = 0; c < nc; ++c) {
+    if (c > 0 || options.csv_time_column) buf += ',';
+    buf += d.info(c).name;
+  }
+  buf += '\n';
+  for (std::size_t i = 0; i < d.n_samples(); ++i) {
+    // Shortest round-trip time, exact float32 samples.
+    if (options.csv_time_column) fmt::format_to(std::back_inserter(buf), "{}", d.time_s(i));
+    for (std::size_t c = 0; c < nc; ++c) {
+      if (c > 0 || options.csv_time_column) buf += ',';
+      fmt::format_to(std::back_inserter(buf), "{:.9g}", d.channel(c)[i]);
+    }
+    buf += '\n';
+    if (buf.size() > (1u << 20)) {
+      out << buf;
+      buf.clear();
+    }
+  }
+  out << buf;
+  out.flush();
+  if (!out) throw IoError(fmt::format("{}: write failed", tmp_csv.string()));
+  sidecar::Contents sc;
+  sc.meta = rec.meta;
+  sc.channels = d.channels();
+  sc.gaps = rec.gaps;
+  sc.sample_rate_hz = d.sample_rate_hz();
+  sc.first_sample_index = d.first_sample_index();
+  sc.n_frames = static_cast<std::int64_t>(d.n_samples());
+  sc.storage = "text";
+  return sidecar::to_json(sc).dump(2);
+}
+
+Recording read_csv(const std::filesystem::path& path) {
+  const std::string where = path.string();
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw IoError(fmt::format("{}: cannot open", where));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string text = ss.str();
+  const auto sc = sidecar::read(path);
+
+  std::vector<std::string_view> cells;
+  std::vector<std::string> header;
+  std::vector<std::vector<double>> columns;
+  char delim = 0;
+  bool have_layout = false;
+  bool decimal_comma = false;
+  double comment_rate = 0.0;
+  std::size_t n_cols = 0;
+  std::size_t line_no = 0;
+  std::size_t pos = 0;
+  while (pos < text.size()) {
+    std::size_t e = text.find('\n', pos);
+    if (e == std::string::npos) e = text.size();
+    std::string_view line(text.data() + pos, e - pos);
+    pos = e + 1;
+    ++line_no;
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    if (line_no == 1 && line.starts_with("\xEF\xBB\xBF")) line.remove_prefix(3);
+    if (trim(line).empty()) continue;
+    if (is_comment(line)) {
+      rate_from_comment(line, comment_rate);
+      continue;
+    }
+    if (!have_layout) {
+      delim = detect_delimiter(line);
+      split(line, delim, cells);
+      double v;
+      bool numeric = true;
+      for (auto c : cells) numeric = numeric && parse_number(c, delim == ';', v);
+      n_cols = cells.size();
+      if (!numeric) {
+        for (auto c : cells) header.emplace_back(trim(c));
+        have_layout = true;
+        continue;
+      }
+      for (std::size_t c = 0; c < n_cols; ++c) header.push_back(fmt::format("ch{}", c));
+      have_layout = true;
+    }
+    split(line, delim, cells);
+    if (cells.size() == n_cols + 1 && cells.back().empty()) cells.pop_back();
+    if (cells.size() != n_cols) {
+      throw DataError(fmt::format("{}:{}: {} columns, expected {} as in the header", where, line_no,
+                                  cells.size(), n_cols));
+    }
+    if (columns.empty()) {
+      columns.resize(n_cols);
+      // A ';' file whose numbers carry ',' uses the decimal comma (European DAQ exports).
+      decimal_comma = delim == ';' && line.find(',') != std::string_view::npos;
+    }
+    for (std::size_t c = 0; c < n_cols; ++c) {
+      double v;
+      if (!parse_number(cells[c], decimal_comma, v)) {
+        throw DataError(fmt::format("{}:{}: column {} ('{}'): '{}' is not a number", where, line_no,
+                                    c + 1, header[c], std::string(cells[c])));
+      }
+      columns[c].push_back(v);
+    }
+  }
+  if (!have_layout || columns.empty()) {
+    throw DataError(fmt::format("{}: no data rows", where));
+  }
+  const std::size_t n = columns[0].size();
+
+  // Time column: the first column with a time-like name.
+  int time_col = -1;
+  for (std::size_t c = 0; c < n_cols && time_col < 0; ++c) {
+    if (is_time_name(header[c])) time_col = static_cast<int>(c);
+  }
+  double time_rate = 0.0;
+  double t0 = 0.0;
+  if (time_col >= 0 && n >= 2) {
+    const auto& t = columns[static_cast<std::size_t>(time_col)];
+    t0 = t[0];
+    const double span = t[n - 1] - t[0];
+    if (!(span > 0)) {
+      throw DataError(fmt::format("{}: time column '{}' does not increase", where,
+                                  header[static_cast<std::size_t>(time_col)]));
+    }
+    time_rate = static_cast<double>(n - 1) / span;
+    // A quarter period catches a single dropped or doubled sample but accepts the
+    // rounding of time columns printed with few digits.
+    const double tol = 0.25 / time_rate;
+    for (std::size_t i = 1; i < n; ++i) {
+      const double expect = t0 + static_cast<double>(i) / time_rate;
+      if (!(std::abs(t[i] - expect) <= tol)) {
+        throw DataError(fmt::format(
+            "{}: sample-rate mismatch: time column '{}' is not uniform at data row {} "
+            "(t = {} s, expected {} s for {} Hz from the first and last rows)",
+            where, header[static_cast<std::size_t>(time_col)], i + 1, t[i], expect, time_rate));
+      }
+    }
+    // Rates printed with limited digits come out within ~1 ppm of an integer: snap.
+    if (std::abs(time_rate - std::round(time_rate)) <= 1e-6 * time_rate) {
+      time_rate = std::round(time_rate);
+    }
+  }
+
+  std::vector<ChannelInfo> channels;
+  for (std::size_t c = 0; c < n_cols; ++c) {
+    if (static_cast<int>(c) == time_col) continue;
+    ChannelInfo ci;
+    parse_column(header[c], ci);
+    channels.push_back(ci);
+  }
+  if (channels.empty()) throw DataError(fmt::format("{}: no sample column", where));
+
+  Recording rec;
+  double rate = 0.0;
+  std::int64_t first = 0;
+  if (sc) {
+    const std::string sp = sidecar::path_for(path).string();
+    if (sc->channels.size() != channels.size()) {
+      throw DataError(fmt::format("{}: sidecar {} lists {} channels, the file has {}", where, sp,
+                                  sc->channels.size(), channels.size()));
+    }
+    if (sc->n_frames >= 0 && static_cast<std::size_t>(sc->n_frames) != n) {
+      throw DataError(fmt::format("{}: the file holds {} rows, its sidecar {} says {}", where, n,
+                                  sp, sc->n_frames));
+    }
+    if (time_rate > 0 && std::abs(time_rate - sc->sample_rate_hz) > 1e-6 * sc->sample_rate_hz) {
+      throw DataError(fmt::format(
+          "{}: sample-rate mismatch: the time column gives {} Hz, the sidecar {} says {} Hz", where,
+          time_rate, sp, sc->sample_rate_hz));
+    }
+    rate = sc->sample_rate_hz;
+    first = sc->first_sample_index;
+    channels = sc->channels;
+    rec.meta = sc->meta;
+    rec.gaps = sc->gaps;
+  } else {
+    if (time_rate > 0) {
+      rate = time_rate;
+      first = std::llround(t0 * rate);
+    } else if (comment_rate > 0) {
+      rate = comment_rate;
+    } else {
+      throw DataError(fmt::format(
+          "{}: sample rate unknown: no sidecar, no time column (Time, t_s, Time (s)) and no "
+          "'# sample_rate_hz = ...' comment",
+          where));
+    }
+    if (channels.size() == 3 && std::all_of(channels.begin(), channels.end(),
+                                            [](const auto& c) { return c.axis == '-'; })) {
+      channels[0].axis = 'x';
+      channels[1].axis = 'y';
+      channels[2].axis = 'z';
+    }
+    rec.meta.source = "file://" + where;
+    log_info(fmt::format(
+        "{}: no sidecar: {} channels at {} Hz ({}), unit {}", where, channels.size(), rate,
+        time_rate > 0 ? "from the time column" : "from a comment line", channels[0].unit));
+  }
+  rec.data = SignalBlock(channels, n, rate, first);
+  std::size_t k = 0;
+  for (std::size_t c = 0; c < n_cols; ++c) {
+    if (static_cast<int>(c) == time_col) continue;
+    std::copy(columns[c].begin(), columns[c].end(), rec.data.channel(k).begin());
+    ++k;
+  }
+  return rec;
+}
+
+}  // namespace damprig::acquisition::formats

@@ -1,0 +1,51 @@
+#pragma once
+// Names and metadata mapping of the HDF5 recording layout (docs/file-format.md), shared by
+// the streaming writer and the reader.
+#include <hdf5.h>
+
+#include <filesystem>
+#include <vector>
+
+#include "damprig/common/recording.hpp"
+
+namespace damprig::acquisition::hdf5 {
+
+inline constexpr const char* kFormatName = "damprig-recording";
+inline constexpr std::int64_t kSchemaVersion = 1;
+inline constexpr const char* kSamples = "/data/accel";
+inline constexpr const char* kGaps = "/acq/gaps";
+inline constexpr const char* kCounters = "/acq/counters";
+/// Fields of /acq/counters, in order.
+inline constexpr int kCounterCommitted = 0;
+inline constexpr int kCounterFramesLost = 1;
+inline constexpr int kCounterGaps = 2;
+inline constexpr int kCounterCount = 3;
+
+/// On-disk row of /acq/gaps.
+struct GapRow {
+  std::int64_t start_index;
+  std::int64_t length;
+  std::uint8_t cause;
+};
+/// Compound type of GapRow (caller closes).
+hid_t gap_row_type();
+
+/// Writes /recording (+ /recording/extra, /recording/config_toml) and the channel
+/// attributes of the samples dataset.
+void write_meta(hid_t file, hid_t samples, const RecordingMeta& meta,
+                const std::vector<ChannelInfo>& channels, double sample_rate_hz,
+                std::int64_t first_sample_index, const std::string& where);
+
+/// Everything read back from a recording except samples and gaps.
+struct MetaRead {
+  RecordingMeta meta;
+  std::vector<ChannelInfo> channels;
+  double sample_rate_hz = 0.0;
+  std::int64_t first_sample_index = 0;
+};
+MetaRead read_meta(hid_t file, hid_t samples, std::size_t n_channels, const std::string& where);
+
+/// Reads a recording file (plain, or a crashed/live SWMR file up to its committed rows).
+Recording read(const std::filesystem::path& path);
+
+}  // namespace damprig::acquisition::hdf5

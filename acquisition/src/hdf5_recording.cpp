@@ -1,0 +1,360 @@
+// Metadata mapping and reading of the HDF5 recording layout (docs/file-format.md).
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <fstream>
+
+#include <fmt/format.h>
+
+#include "damprig/common/errors.hpp"
+#include "damprig/common/log.hpp"
+#include "h5_support.hpp"
+#include "hdf5_layout.hpp"
+
+namespace damprig::acquisition::hdf5 {
+
+using h5::Hid;
+
+hid_t gap_row_type() {
+  hid_t t = H5Tcreate(H5T_COMPOUND, sizeof(GapRow));
+  H5Tinsert(t, "start_index", HOFFSET(GapRow, start_index), H5T_NATIVE_INT64);
+  H5Tinsert(t, "length", HOFFSET(GapRow, length), H5T_NATIVE_INT64);
+  H5Tinsert(t, "cause", HOFFSET(GapRow, cause), H5T_NATIVE_UINT8);
+  return t;
+}
+
+namespace {
+
+std::string axis_string(char c) { return std::string(1, c); }
+char axis_char(const std::string& s) { return s.empty() ? '-' : s[0]; }
+
+void write_text_dataset(hid_t loc, const char* name, const std::string& text,
+                        const std::string& where) {
+  Hid t(H5Tcopy(H5T_C_S1));
+  H5Tset_size(t.get(), H5T_VARIABLE);
+  H5Tset_cset(t.get(), H5T_CSET_UTF8);
+  Hid space(H5Screate(H5S_SCALAR));
+  Hid d(
+      h5::check(H5Dcreate2(loc, name, t.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                where, fmt::format("cannot create '{}'", name)));
+  const char* p = text.c_str();
+  h5::check(H5Dwrite(d.get(), t.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, &p), where,
+            fmt::format("cannot write '{}'", name));
+}
+
+std::string read_text_dataset(hid_t loc, const char* name, const std::string& where) {
+  if (H5Lexists(loc, name, H5P_DEFAULT) <= 0) return {};
+  Hid d(h5::check(H5Dopen2(loc, name, H5P_DEFAULT), where, fmt::format("cannot open '{}'", name)));
+  Hid t(H5Tcopy(H5T_C_S1));
+  H5Tset_size(t.get(), H5T_VARIABLE);
+  H5Tset_cset(t.get(), H5T_CSET_UTF8);
+  char* p = nullptr;
+  h5::check(H5Dread(d.get(), t.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, &p), where,
+            fmt::format("cannot read '{}'", name));
+  std::string out = p ? p : "";
+  Hid space(H5Screate(H5S_SCALAR));
+  H5Dvlen_reclaim(t.get(), space.get(), H5P_DEFAULT, &p);
+  return out;
+}
+
+}  // namespace
+
+void write_meta(hid_t file, hid_t samples, const RecordingMeta& m,
+                const std::vector<ChannelInfo>& channels, double sample_rate_hz,
+                std::int64_t first_sample_index, const std::string& where) {
+  // Time base and channel table live on the samples, where an analyst looks first.
+  h5::write_f64(samples, "sample_rate_hz", sample_rate_hz, where);
+  h5::write_i64(samples, "first_sample_index", first_sample_index, where);
+  h5::write_string(samples, "start_time_utc", m.start_time_utc, where);
+  h5::write_i64(samples, "start_time_unix_ns", m.start_time_unix_ns, where);
+  h5::write_string(samples, "layout", "rows = samples, columns = channels", where);
+  std::vector<std::string> names, axes, units, sensors;
+  std::vector<double> sens, scale, offset, full;
+  for (const auto& c : channels) {
+    names.push_back(c.name);
+    axes.push_back(axis_string(c.axis));
+    units.push_back(c.unit);
+    sensors.push_back(c.sensor_id);
+    sens.push_back(c.sensitivity_mv_per_g);
+    scale.push_back(c.scale);
+    offset.push_back(c.offset);
+    full.push_back(c.full_scale);
+  }
+  h5::write_strings(samples, "channel_names", names, where);
+  h5::write_strings(samples, "axis_names", axes, where);
+  h5::write_strings(samples, "units", units, where);
+  h5::write_strings(samples, "sensor_id", sensors, where);
+  h5::write_f64s(samples, "sensitivity_mv_per_g", sens, where);
+  h5::write_f64s(samples, "scale", scale, where);
+  h5::write_f64s(samples, "offset", offset, where);
+  h5::write_f64s(samples, "full_scale", full, where);
+
+  Hid g(h5::check(H5Gcreate2(file, "recording", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), where,
+                  "cannot create /recording"));
+  const hid_t r = g.get();
+  h5::write_string(r, "start_time_utc", m.start_time_utc, where);
+  h5::write_i64(r, "start_time_unix_ns", m.start_time_unix_ns, where);
+  h5::write_string(r, "rig_id", m.rig_id, where);
+  h5::write_string(r, "campaign", m.campaign, where);
+  h5::write_string(r, "condition_id", m.condition_id, where);
+  h5::write_i64(r, "trial", m.trial, where);
+  h5::write_string(r, "operator", m.operator_name, where);
+  h5::write_string(r, "notes", m.notes, where);
+  h5::write_string(r, "source", m.source, where);
+  h5::write_f64(r, "rpm", m.operating_point.rpm, where);
+  h5::write_f64(r, "load_nm", m.operating_point.load_nm, where);
+  h5::write_f64(r, "power_w", m.operating_point.power_w, where);
+  h5::write_string(r, "damper_kind", m.damper.kind, where);
+  h5::write_string(r, "damper_material", m.damper.material, where);
+  h5::write_f64(r, "damper_bead_diameter_m", m.damper.bead_diameter_m, where);
+  h5::write_f64(r, "damper_fill_ratio", m.damper.fill_ratio, where);
+  h5::write_i64(r, "damper_holes", m.damper.holes, where);
+  h5::write_i64(r, "pinion_teeth", m.gears.pinion_teeth, where);
+  h5::write_i64(r, "gear_teeth", m.gears.gear_teeth, where);
+  h5::write_string(r, "rpm_shaft", m.gears.rpm_shaft, where);
+  h5::write_string(r, "axis_horizontal", axis_string(m.axes.horizontal), where);
+  h5::write_string(r, "axis_vertical", axis_string(m.axes.vertical), where);
+  h5::write_string(r, "axis_axial", axis_string(m.axes.axial), where);
+  h5::write_string(r, "software_version", m.software_version, where);
+  h5::write_string(r, "git_hash", m.git_hash, where);
+  // The config text can exceed the 64 KiB compact-attribute limit: a dataset has none.
+  write_text_dataset(r, "config_toml", m.config_toml, where);
+  Hid extra(h5::check(H5Gcreate2(r, "extra", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), where,
+                      "cannot create /recording/extra"));
+  for (const auto& [k, v] : m.extra) h5::write_string(extra.get(), k.c_str(), v, where);
+}
+
+MetaRead read_meta(hid_t file, hid_t samples, std::size_t n_channels, const std::string& where) {
+  MetaRead out;
+  const std::string sw = where + ": /data/accel";
+  out.sample_rate_hz = h5::read_f64(samples, "sample_rate_hz", sw);
+  out.first_sample_index = h5::read_i64(samples, "first_sample_index", sw);
+  const auto names = h5::read_strings(samples, "channel_names", sw);
+  const auto axes = h5::read_strings(samples, "axis_names", sw);
+  const auto units = h5::read_strings(samples, "units", sw);
+  const auto sensors = h5::read_strings(samples, "sensor_id", sw);
+  const auto sens = h5::read_f64s(samples, "sensitivity_mv_per_g", sw);
+  const auto scale = h5::read_f64s(samples, "scale", sw);
+  const auto offset = h5::read_f64s(samples, "offset", sw);
+  const auto full = h5::read_f64s(samples, "full_scale", sw);
+  for (std::size_t n : {names.size(), axes.size(), units.size(), sensors.size(), sens.size(),
+                        scale.size(), offset.size(), full.size()}) {
+    if (n != n_channels) {
+      throw IoError(
+          fmt::format("{}: channel attributes list {} entries for {} columns", sw, n, n_channels));
+    }
+  }
+  for (std::size_t c = 0; c < n_channels; ++c) {
+    ChannelInfo ci;
+    ci.name = names[c];
+    ci.axis = axis_char(axes[c]);
+    ci.unit = units[c];
+    ci.sensor_id = sensors[c];
+    ci.sensitivity_mv_per_g = sens[c];
+    ci.scale = scale[c];
+    ci.offset = offset[c];
+    ci.full_scale = full[c];
+    out.channels.push_back(std::move(ci));
+  }
+
+  if (H5Lexists(file, "recording", H5P_DEFAULT) <= 0) {
+    throw IoError(fmt::format("{}: group /recording is missing", where));
+  }
+  Hid g(h5::check(H5Gopen2(file, "recording", H5P_DEFAULT), where, "cannot open /recording"));
+  const hid_t r = g.get();
+  const std::string rw = where + ": /recording";
+  auto& m = out.meta;
+  m.start_time_utc = h5::read_string(r, "start_time_utc", rw);
+  m.start_time_unix_ns = h5::read_i64(r, "start_time_unix_ns", rw);
+  m.rig_id = h5::read_string(r, "rig_id", rw);
+  m.campaign = h5::read_string(r, "campaign", rw);
+  m.condition_id = h5::read_string(r, "condition_id", rw);
+  m.trial = static_cast<int>(h5::read_i64(r, "trial", rw));
+  m.operator_name = h5::read_string(r, "operator", rw);
+  m.notes = h5::read_string(r, "notes", rw);
+  m.source = h5::read_string(r, "source", rw);
+  m.operating_point.rpm = h5::read_f64(r, "rpm", rw);
+  m.operating_point.load_nm = h5::read_f64(r, "load_nm", rw);
+  m.operating_point.power_w = h5::read_f64(r, "power_w", rw);
+  m.damper.kind = h5::read_string(r, "damper_kind", rw);
+  m.damper.material = h5::read_string(r, "damper_material", rw);
+  m.damper.bead_diameter_m = h5::read_f64(r, "damper_bead_diameter_m", rw);
+  m.damper.fill_ratio = h5::read_f64(r, "damper_fill_ratio", rw);
+  m.damper.holes = static_cast<int>(h5::read_i64(r, "damper_holes", rw));
+  m.gears.pinion_teeth = static_cast<int>(h5::read_i64(r, "pinion_teeth", rw));
+  m.gears.gear_teeth = static_cast<int>(h5::read_i64(r, "gear_teeth", rw));
+  m.gears.rpm_shaft = h5::read_string(r, "rpm_shaft", rw);
+  m.axes.horizontal = axis_char(h5::read_string(r, "axis_horizontal", rw));
+  m.axes.vertical = axis_char(h5::read_string(r, "axis_vertical", rw));
+  m.axes.axial = axis_char(h5::read_string(r, "axis_axial", rw));
+  m.software_version = h5::read_string(r, "software_version", rw);
+  m.git_hash = h5::read_string(r, "git_hash", rw);
+  m.config_toml = read_text_dataset(r, "config_toml", rw);
+  if (H5Lexists(r, "extra", H5P_DEFAULT) > 0) {
+    Hid extra(h5::check(H5Gopen2(r, "extra", H5P_DEFAULT), rw, "cannot open extra"));
+    for (const auto& k : h5::attr_names(extra.get())) {
+      m.extra[k] = h5::read_string(extra.get(), k.c_str(), rw + "/extra");
+    }
+  }
+  return out;
+}
+
+namespace {
+
+/// Opens a recording read-only. A file whose writer is still running or was killed carries
+/// superblock consistency flags; a plain open refuses it with "already open for write".
+/// Such a file is opened as a SWMR reader, which HDF5 guarantees consistent up to the last
+/// flush, instead of clearing the flags (`h5clear -s` truncates a SWMR file to a stale EOA).
+Hid open_file(const std::filesystem::path& path, bool& swmr_opened) {
+  const std::string where = path.string();
+  swmr_opened = false;
+  {
+    Hid fapl(H5Pcreate(H5P_FILE_ACCESS));
+    const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl.get());
+    if (f >= 0) return Hid(f);
+  }
+  const std::string first_error = h5::error_stack();
+  const bool flagged = first_error.find("already open for write") != std::string::npos ||
+                       first_error.find("SWMR") != std::string::npos;
+  if (!flagged) {
+    throw IoError(fmt::format("{}: not a readable HDF5 recording (truncated or corrupt: {})", where,
+                              first_error));
+  }
+  Hid fapl(H5Pcreate(H5P_FILE_ACCESS));
+  H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_LATEST, H5F_LIBVER_LATEST);
+  // A damaged SWMR file can make the reader retry a bad checksum many times.
+  H5Pset_metadata_read_attempts(fapl.get(), 10);
+  const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, fapl.get());
+  if (f < 0) {
+    h5::fail(where, "the file was left open by its writer and cannot be read as SWMR either");
+  }
+  swmr_opened = true;
+  return Hid(f);
+}
+
+}  // namespace
+
+Recording read(const std::filesystem::path& path) {
+  const std::string where = path.string();
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    throw IoError(fmt::format("{}: no such file", where));
+  }
+  h5::QuietErrors quiet;
+  if (H5Fis_hdf5(path.c_str()) <= 0) {
+    H5Eclear2(H5E_DEFAULT);
+    throw IoError(fmt::format("{}: not an HDF5 file (no HDF5 signature)", where));
+  }
+  bool swmr_opened = false;
+  Hid file = open_file(path, swmr_opened);
+  if (!h5::has_attr(file.get(), "format") ||
+      h5::read_string(file.get(), "format", where) != kFormatName) {
+    throw IoError(
+        fmt::format("{}: an HDF5 file but not a damprig recording (attribute "
+                    "format = \"{}\" is missing)",
+                    where, kFormatName));
+  }
+  const auto schema = h5::read_i64(file.get(), "schema_version", where);
+  if (schema > kSchemaVersion) {
+    throw IoError(fmt::format("{}: schema_version {} is newer than this damprig reads ({})", where,
+                              schema, kSchemaVersion));
+  }
+  if (H5Lexists(file.get(), "data", H5P_DEFAULT) <= 0 ||
+      H5Lexists(file.get(), kSamples, H5P_DEFAULT) <= 0) {
+    throw IoError(fmt::format("{}: dataset {} is missing", where, kSamples));
+  }
+  Hid samples(
+      h5::check(H5Dopen2(file.get(), kSamples, H5P_DEFAULT), where, "cannot open /data/accel"));
+  Hid space(H5Dget_space(samples.get()));
+  hsize_t dims[2] = {0, 0};
+  if (H5Sget_simple_extent_ndims(space.get()) != 2) {
+    throw IoError(fmt::format("{}: /data/accel must be 2-D (samples, channels)", where));
+  }
+  H5Sget_simple_extent_dims(space.get(), dims, nullptr);
+  const std::size_t nc = dims[1];
+  if (nc == 0) throw IoError(fmt::format("{}: /data/accel has no channel", where));
+
+  // Rows beyond the committed counter may be unflushed fill: never read past it.
+  std::array<std::int64_t, kCounterCount> counters{};
+  if (H5Lexists(file.get(), kCounters, H5P_DEFAULT) > 0) {
+    Hid cd(h5::check(H5Dopen2(file.get(), kCounters, H5P_DEFAULT), where,
+                     "cannot open /acq/counters"));
+    h5::check(H5Dread(cd.get(), H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, counters.data()),
+              where, "cannot read /acq/counters");
+  } else {
+    counters[kCounterCommitted] = static_cast<std::int64_t>(dims[0]);
+  }
+  const std::int64_t committed = counters[kCounterCommitted];
+  const std::int64_t n_rows =
+      std::clamp<std::int64_t>(committed, 0, static_cast<std::int64_t>(dims[0]));
+  bool clean = false;
+  if (H5Lexists(file.get(), "summary", H5P_DEFAULT) > 0) {
+    Hid s(h5::check(H5Gopen2(file.get(), "summary", H5P_DEFAULT), where, "cannot open /summary"));
+    clean = h5::has_attr(s.get(), "clean_close") &&
+            h5::read_i64(s.get(), "clean_close", where + ": /summary") == 1;
+  }
+  if (!clean) {
+    log_warning(
+        fmt::format("{}: the recording was not closed cleanly{}; reading the {} "
+                    "committed samples",
+                    where, swmr_opened ? " (writer killed or still running)" : "", n_rows));
+  }
+
+  MetaRead mr = read_meta(file.get(), samples.get(), nc, where);
+  Recording rec;
+  rec.meta = std::move(mr.meta);
+  rec.data = SignalBlock(mr.channels, static_cast<std::size_t>(n_rows), mr.sample_rate_hz,
+                         mr.first_sample_index);
+  if (n_rows > 0) {
+    // Read in slabs so that the frame-major float buffer stays small for long recordings.
+    const std::int64_t slab = 1 << 16;
+    std::vector<float> buf(static_cast<std::size_t>(std::min(slab, n_rows)) * nc);
+    for (std::int64_t r0 = 0; r0 < n_rows; r0 += slab) {
+      const std::int64_t k = std::min(slab, n_rows - r0);
+      Hid fspace(H5Dget_space(samples.get()));
+      const hsize_t start[2] = {static_cast<hsize_t>(r0), 0};
+      const hsize_t count[2] = {static_cast<hsize_t>(k), nc};
+      H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, start, nullptr, count, nullptr);
+      Hid mspace(H5Screate_simple(2, count, nullptr));
+      h5::check(H5Dread(samples.get(), H5T_NATIVE_FLOAT, mspace.get(), fspace.get(), H5P_DEFAULT,
+                        buf.data()),
+                where, fmt::format("cannot read samples {}..{} of /data/accel", r0, r0 + k));
+      for (std::size_t c = 0; c < nc; ++c) {
+        auto dst = rec.data.channel(c);
+        for (std::int64_t i = 0; i < k; ++i) {
+          dst[static_cast<std::size_t>(r0 + i)] = buf[static_cast<std::size_t>(i) * nc + c];
+        }
+      }
+    }
+  }
+
+  if (H5Lexists(file.get(), kGaps, H5P_DEFAULT) > 0) {
+    Hid gd(h5::check(H5Dopen2(file.get(), kGaps, H5P_DEFAULT), where, "cannot open /acq/gaps"));
+    Hid gs(H5Dget_space(gd.get()));
+    hsize_t gdims[1] = {0};
+    H5Sget_simple_extent_dims(gs.get(), gdims, nullptr);
+    std::int64_t n_gaps = static_cast<std::int64_t>(gdims[0]);
+    if (!clean) n_gaps = std::min(n_gaps, counters[kCounterGaps]);
+    if (n_gaps > 0) {
+      std::vector<GapRow> rows(static_cast<std::size_t>(n_gaps));
+      const hsize_t start[1] = {0};
+      const hsize_t count[1] = {static_cast<hsize_t>(n_gaps)};
+      H5Sselect_hyperslab(gs.get(), H5S_SELECT_SET, start, nullptr, count, nullptr);
+      Hid ms(H5Screate_simple(1, count, nullptr));
+      Hid type(gap_row_type());
+      h5::check(H5Dread(gd.get(), type.get(), ms.get(), gs.get(), H5P_DEFAULT, rows.data()), where,
+                "cannot read /acq/gaps");
+      const std::int64_t end_index = mr.first_sample_index + n_rows;
+      for (const auto& g : rows) {
+        // A crash can leave a gap listed whose NaN rows were not committed: clip it.
+        const std::int64_t len = std::min(g.length, end_index - g.start_index);
+        if (len <= 0) continue;
+        rec.gaps.push_back({g.start_index, len,
+                            g.cause <= 5 ? static_cast<GapCause>(g.cause) : GapCause::kUnknown});
+      }
+    }
+  }
+  return rec;
+}
+
+}  // namespace damprig::acquisition::hdf5

@@ -1,0 +1,193 @@
+#include "damprig/acquisition/signal_generator.hpp"
+
+#include <bit>
+#include <cmath>
+#include <numbers>
+
+#include <fmt/format.h>
+
+#include "damprig/common/errors.hpp"
+
+namespace damprig::acquisition {
+namespace {
+
+constexpr int kPinkRows = 16;
+
+std::uint64_t splitmix(std::uint64_t& x) noexcept {
+  std::uint64_t z = (x += 0x9E3779B97F4A7C15ull);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+// xoshiro256**: fixed, portable sequence (std:: distributions differ between libraries).
+std::uint64_t next_u64(std::uint64_t* s) noexcept {
+  const std::uint64_t result = std::rotl(s[1] * 5, 7) * 9;
+  const std::uint64_t t = s[1] << 17;
+  s[2] ^= s[0];
+  s[3] ^= s[1];
+  s[1] ^= s[2];
+  s[0] ^= s[3];
+  s[2] ^= t;
+  s[3] = std::rotl(s[3], 45);
+  return result;
+}
+
+void bad(const std::string& key, double value, const char* range) {
+  throw ConfigError(fmt::format("signal.{} = {}: {}", key, value, range));
+}
+
+}  // namespace
+
+SignalGenerator::SignalGenerator(SignalSpec spec, std::int64_t first_sample_index)
+    : spec_(std::move(spec)), next_(first_sample_index) {
+  const double fs = spec_.sample_rate_hz;
+  if (!(std::isfinite(fs) && fs > 0)) bad("sample_rate_hz", fs, "must be > 0");
+  if (spec_.axes.empty()) throw ConfigError("signal.axes: at least one axis is needed");
+  const auto& m = spec_.mesh;
+  if (!(m.rpm >= 0 && std::isfinite(m.rpm))) bad("mesh.rpm", m.rpm, "must be >= 0");
+  if (m.rpm > 0 && m.teeth < 1) bad("mesh.teeth", m.teeth, "must be >= 1");
+  if (m.sidebands < 0) bad("mesh.sidebands", m.sidebands, "must be >= 0");
+  if (!(m.sideband_ratio >= 0 && m.sideband_ratio <= 1)) {
+    bad("mesh.sideband_ratio", m.sideband_ratio, "must be in [0, 1]");
+  }
+  const double nyquist = fs / 2.0;
+  const double f_shaft = m.rpm / 60.0;
+  const double f_mesh = m.teeth * f_shaft;
+  for (std::size_t a = 0; a < spec_.axes.size(); ++a) {
+    const auto& ax = spec_.axes[a];
+    const std::string k = fmt::format("axes[{}].", a);
+    if (!(ax.white_noise_rms_m_s2 >= 0)) {
+      bad(k + "white_noise_rms_m_s2", ax.white_noise_rms_m_s2, "must be >= 0");
+    }
+    if (!(ax.pink_noise_rms_m_s2 >= 0)) {
+      bad(k + "pink_noise_rms_m_s2", ax.pink_noise_rms_m_s2, "must be >= 0");
+    }
+    if (!std::isfinite(ax.dc_m_s2)) bad(k + "dc_m_s2", ax.dc_m_s2, "must be finite");
+    std::vector<Tone> lines;
+    for (std::size_t t = 0; t < ax.tones.size(); ++t) {
+      const auto& tone = ax.tones[t];
+      if (!(tone.freq_hz >= 0 && tone.freq_hz < nyquist)) {
+        bad(fmt::format("{}tones[{}].freq_hz", k, t), tone.freq_hz,
+            fmt::format("must be in [0, {}) (below Nyquist)", nyquist).c_str());
+      }
+      if (!std::isfinite(tone.amplitude_m_s2)) {
+        bad(fmt::format("{}tones[{}].amplitude_m_s2", k, t), tone.amplitude_m_s2, "must be finite");
+      }
+      lines.push_back(tone);
+    }
+    if (m.rpm > 0) {
+      for (std::size_t h = 0; h < m.harmonic_amplitudes_m_s2.size(); ++h) {
+        const double fk = static_cast<double>(h + 1) * f_mesh;
+        const double ak = m.harmonic_amplitudes_m_s2[h] * ax.mesh_gain;
+        for (int j = -m.sidebands; j <= m.sidebands; ++j) {
+          const double f = fk + j * f_shaft;
+          const double amp = ak * std::pow(m.sideband_ratio, std::abs(j));
+          if (f <= 0 || f >= nyquist || amp == 0.0) continue;
+          lines.push_back({f, amp, 0.0});
+        }
+      }
+    }
+    std::vector<double> cps;
+    for (const auto& l : lines) cps.push_back(l.freq_hz / fs);
+    lines_.push_back(std::move(lines));
+    cycles_per_sample_.push_back(std::move(cps));
+    Noise n{};
+    std::uint64_t x = spec_.seed * 0x100000001B3ull + a;
+    for (auto& w : n.s) w = splitmix(x);
+    noise_.push_back(n);
+  }
+  // Pink rows start drawn, so the first samples already have the full variance.
+  for (auto& n : noise_) {
+    for (double& r : n.rows) {
+      r = gaussian(n) / std::sqrt(static_cast<double>(kPinkRows));
+      n.pink_sum += r;
+    }
+  }
+}
+
+std::vector<ChannelInfo> SignalGenerator::channels() const {
+  std::vector<ChannelInfo> out;
+  for (const auto& ax : spec_.axes) {
+    ChannelInfo c;
+    c.name = ax.axis == '-' ? fmt::format("ch{}", out.size()) : fmt::format("acc_{}", ax.axis);
+    c.axis = ax.axis;
+    c.sensor_id = spec_.sensor_id;
+    out.push_back(c);
+  }
+  return out;
+}
+
+double SignalGenerator::expected_rms(std::size_t c) const {
+  const auto& ax = spec_.axes.at(c);
+  double ms = ax.dc_m_s2 * ax.dc_m_s2 + ax.white_noise_rms_m_s2 * ax.white_noise_rms_m_s2 +
+              ax.pink_noise_rms_m_s2 * ax.pink_noise_rms_m_s2;
+  for (const auto& l : lines_.at(c)) {
+    // A 0 Hz "tone" is the constant a sin(phase).
+    ms += l.freq_hz == 0.0 ? std::pow(l.amplitude_m_s2 * std::sin(l.phase_rad), 2)
+                           : l.amplitude_m_s2 * l.amplitude_m_s2 / 2.0;
+  }
+  return std::sqrt(ms);
+}
+
+double SignalGenerator::gaussian(Noise& n) noexcept {
+  if (n.has_spare) {
+    n.has_spare = false;
+    return n.spare;
+  }
+  // Box-Muller on two 53-bit uniforms; u1 in (0, 1] keeps log finite.
+  const double u1 = (static_cast<double>(next_u64(n.s) >> 11) + 1.0) * 0x1.0p-53;
+  const double u2 = static_cast<double>(next_u64(n.s) >> 11) * 0x1.0p-53;
+  const double r = std::sqrt(-2.0 * std::log(u1));
+  const double th = 2.0 * std::numbers::pi * u2;
+  n.spare = r * std::sin(th);
+  n.has_spare = true;
+  return r * std::cos(th);
+}
+
+void SignalGenerator::fill(SignalBlock& block) noexcept {
+  DAMPRIG_CHECK(block.n_channels() == spec_.axes.size(), "block channel count != spec axes");
+  DAMPRIG_CHECK(block.sample_rate_hz() == spec_.sample_rate_hz, "block rate != spec rate");
+  const std::size_t n = block.n_samples();
+  const double two_pi = 2.0 * std::numbers::pi;
+  const double pink_scale = 1.0 / std::sqrt(static_cast<double>(kPinkRows));
+  block.set_first_sample_index(next_);
+  for (std::size_t c = 0; c < spec_.axes.size(); ++c) {
+    const auto& ax = spec_.axes[c];
+    const auto& lines = lines_[c];
+    const auto& cps = cycles_per_sample_[c];
+    auto x = block.channel(c);
+    Noise& nz = noise_[c];
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::int64_t idx = next_ + static_cast<std::int64_t>(i);
+      const double di = static_cast<double>(idx);
+      double v = ax.dc_m_s2;
+      for (std::size_t t = 0; t < lines.size(); ++t) {
+        const double cyc = cps[t] * di;
+        v += lines[t].amplitude_m_s2 *
+             std::sin(two_pi * (cyc - std::floor(cyc)) + lines[t].phase_rad);
+      }
+      if (ax.white_noise_rms_m_s2 > 0) v += ax.white_noise_rms_m_s2 * gaussian(nz);
+      if (ax.pink_noise_rms_m_s2 > 0) {
+        // Voss-McCartney: row k is redrawn when bit k of the index flips to 1.
+        const int row = std::countr_zero(static_cast<std::uint64_t>(idx + 1));
+        if (row < kPinkRows) {
+          const double fresh = gaussian(nz) * pink_scale;
+          nz.pink_sum += fresh - nz.rows[row];
+          nz.rows[row] = fresh;
+        }
+        v += ax.pink_noise_rms_m_s2 * nz.pink_sum;
+      }
+      x[i] = v;
+    }
+  }
+  next_ += static_cast<std::int64_t>(n);
+}
+
+SignalBlock SignalGenerator::next(std::size_t n) {
+  SignalBlock b(channels(), n, spec_.sample_rate_hz, next_);
+  fill(b);
+  return b;
+}
+
+}  // namespace damprig::acquisition
