@@ -1,0 +1,138 @@
+#pragma once
+// Running a profile on recordings: one Recording -> RecordingResult (filter the whole record,
+// then trim, then every metric), many results -> per-condition trial statistics and the
+// reduction against a baseline, and the report as JSON (docs/analysis-json.md), a terminal
+// table and CSV. No file I/O happens here; callers read recordings and write the strings.
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "damprig/analysis/data_quality.hpp"
+#include "damprig/analysis/profile.hpp"
+#include "damprig/analysis/spectral_metrics.hpp"
+#include "damprig/analysis/spectrum.hpp"
+#include "damprig/analysis/statistics.hpp"
+#include "damprig/analysis/trial_stats.hpp"
+#include "damprig/common/recording.hpp"
+
+namespace damprig::analysis {
+
+/// Results of one channel over the analysis segment (after filtering).
+struct ChannelResult {
+  std::string name;       ///< ChannelInfo::name
+  char axis = '-';        ///< sensor axis
+  std::string unit;       ///< ChannelInfo::unit
+  double raw_mean = 0.0;  ///< mean of the unfiltered segment (DC), unit
+  double raw_rms = 0.0;   ///< RMS of the unfiltered segment including DC, unit
+  Moments filtered;       ///< mean, RMS, std, peak, crest, kurtosis of the filtered segment
+  double welch_mean_square = 0.0;   ///< df * sum of the Welch PSD, unit^2
+  double velocity_rms_mm_s = 0.0;   ///< profile velocity band, mm/s
+  std::vector<HarmonicLine> gmf;    ///< from the whole-segment spectrum
+  std::vector<OctaveBand> bands;    ///< from the Welch PSD
+  PowerSpectrum psd;                ///< Welch PSD (unit^2/Hz)
+  std::vector<double> amplitude;    ///< whole-segment peak amplitude spectrum (if kept)
+  ChannelQuality quality;           ///< scan of the whole record
+  std::size_t n_used = 0;           ///< segment samples that entered the time metrics
+  std::size_t spectrum_length = 0;  ///< samples in the whole-segment FFT
+};
+
+/// One line of the radial gear-mesh table: h and v combined in quadrature.
+struct RadialLine {
+  int order = 0;
+  int sideband = 0;
+  double freq_hz = 0.0;
+  double amplitude = 0.0;  ///< sqrt(A_h^2 + A_v^2)
+  double band_rms = 0.0;   ///< sqrt(ms_h + ms_v)
+};
+
+/// Everything the profile computes for one recording.
+struct RecordingResult {
+  std::string label;  ///< file name or other identifier
+  RecordingMeta meta;
+  double sample_rate_hz = 0.0;
+  std::size_t n_samples = 0;      ///< record length
+  std::size_t segment_begin = 0;  ///< first analysed sample (offset in the record)
+  std::size_t segment_end = 0;    ///< one past the last
+  double segment_start_s = 0.0;   ///< segment_begin / fs
+  double segment_end_s = 0.0;     ///< segment_end / fs
+  double gmf_hz = 0.0;            ///< NaN when teeth or rpm are unknown
+  double shaft_hz = 0.0;          ///< rotation frequency of the sideband shaft, Hz
+  double spectrum_df_hz = 0.0;    ///< whole-segment FFT resolution
+  double welch_df_hz = 0.0;
+  std::vector<ChannelResult> channels;
+  int horizontal = -1, vertical = -1, axial = -1;  ///< channel indices from meta.axes; -1 if absent
+  double radial_rms = 0.0;            ///< sqrt(rms_h^2 + rms_v^2); NaN if h or v absent
+  double radial_velocity_mm_s = 0.0;  ///< sqrt(v_h^2 + v_v^2)
+  std::vector<RadialLine> radial_gmf;
+  std::vector<DesignedFilter> filters;
+  std::vector<std::string> notes;  ///< facts a reader must know (bad data handling, lengths)
+
+  /// Named scalar metrics used for trial statistics, e.g. "radial_rms", "rms.x",
+  /// "velocity_rms_mm_s.x", "gmf.h1.amplitude.radial". Stable order.
+  std::vector<std::pair<std::string, double>> scalar_metrics() const;
+};
+
+/// Options that do not change any number, only what is kept.
+struct AnalyzeOptions {
+  bool keep_amplitude_spectrum = false;  ///< store ChannelResult::amplitude (n/2 + 1 doubles)
+};
+
+/// Runs `profile` on one recording. The recording is taken by value and filtered in place,
+/// so passing it with std::move costs no copy. Steps: quality scan of the whole record;
+/// refusal (policy "refuse") if a bad sample's filter-contaminated zone reaches the segment;
+/// bad samples bridged by interpolation so they cannot spread NaN; the filter chain over the
+/// whole record; trim to the segment; detrend; time metrics, Welch PSD, whole-segment Hann
+/// spectrum, GMF table, velocity and bands per channel; radial combination.
+/// Throws DataError (bad data under "refuse", wrong rate, segment outside the record) and
+/// ConfigError (filter design impossible at this rate).
+RecordingResult analyze_recording(const AnalysisProfile& profile, Recording recording,
+                                  std::string label, const AnalyzeOptions& options = {});
+
+/// One metric summarised over the trials of a condition.
+struct MetricSummary {
+  std::string name;
+  TrialStats stats;
+  bool has_reduction = false;
+  Reduction reduction;  ///< against the condition's baseline (trimmed means)
+};
+
+/// Trials grouped into one condition.
+struct ConditionResult {
+  std::string id;  ///< condition_id, or a key built from rpm, load, damper
+  bool is_baseline = false;
+  std::string baseline_id;              ///< condition compared against; empty if none
+  std::vector<std::size_t> recordings;  ///< indices into AnalysisReport::recordings
+  double rpm = 0.0;
+  std::string damper_kind;
+  std::vector<MetricSummary> metrics;
+};
+
+/// Results of a whole analysis run.
+struct AnalysisReport {
+  std::string profile_name;
+  std::string profile_source;
+  std::vector<RecordingResult> recordings;
+  std::vector<ConditionResult> conditions;
+};
+
+/// Condition key of a recording: meta.condition_id if set, else
+/// "rpm<rpm>_load<load>_<damper kind>[_<material>][_fill<ratio>]".
+std::string condition_key(const RecordingMeta& meta);
+
+/// Groups results into conditions and computes trial statistics and reductions.
+/// `baseline_flags[i]` marks recordings given as the baseline (e.g. --baseline files); if no
+/// recording is flagged, conditions whose damper kind is profile.baseline_damper are baselines.
+/// Each other condition is compared with the baseline condition at the same rpm (or the only
+/// baseline condition, if there is one). A condition with a trial count other than
+/// profile.expected_trials is summarised anyway and logged as a warning.
+AnalysisReport summarize(const AnalysisProfile& profile, std::vector<RecordingResult> results,
+                         const std::vector<bool>& baseline_flags);
+
+/// The report as JSON (schema in docs/analysis-json.md). `indent` < 0 gives one line.
+std::string report_to_json(const AnalysisReport& report, int indent = 2);
+/// A fixed-width terminal table: per file, then per condition.
+std::string report_to_table(const AnalysisReport& report);
+/// CSV, one row per recording and one per condition metric (documented in the json doc).
+std::string report_to_csv(const AnalysisReport& report);
+
+}  // namespace damprig::analysis

@@ -1,0 +1,97 @@
+#pragma once
+// An analysis profile is the whole procedure of a report as data: which part of the record to
+// keep, which filters, windows, Welch parameters, gear-mesh orders, velocity band, octave
+// bands, trial statistics and data-quality policy. It is read from a TOML file with the strict
+// ConfigReader (configs/analysis/*.toml); the chung2023 profile is also built into the
+// library so that a missing file never changes results.
+#include <filesystem>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "damprig/analysis/butterworth.hpp"
+#include "damprig/analysis/data_quality.hpp"
+#include "damprig/analysis/spectrum.hpp"
+#include "damprig/analysis/window.hpp"
+#include "damprig/common/config.hpp"
+
+namespace damprig::analysis {
+
+/// One Butterworth stage of the profile's filter chain.
+struct FilterStage {
+  FilterBand band = FilterBand::kHighPass;
+  int order = 4;
+  std::vector<double> corners_hz;  ///< nominal corner(s) from the profile, Hz
+  bool zero_phase = true;          ///< forward-backward (sosfiltfilt) vs causal (sosfilt)
+  /// "per_pass": each pass is designed at the corner, so a zero-phase stage is -6 dB there;
+  /// "zero_phase_minus3db": per-pass corners moved so the zero-phase gain is -3 dB there.
+  std::string corner_definition = "per_pass";
+};
+
+/// Which samples of the record are analysed.
+struct SegmentSpec {
+  std::string mode = "middle";  ///< "middle": centred duration_s; "range": [start_s, end_s)
+  double duration_s = 10.0;     ///< middle: length kept, s
+  double start_s = 0.0;         ///< range: first second kept
+  double end_s = 0.0;           ///< range: end, s (exclusive)
+};
+
+/// The whole procedure. Field defaults are the chung2023 values.
+struct AnalysisProfile {
+  std::string name = "chung2023";
+  std::string description;
+  double sample_rate_hz = 0.0;     ///< required rate (DataError on mismatch); 0 = any
+  double record_duration_s = 0.0;  ///< nominal record length (informational), s
+  SegmentSpec segment;
+  std::vector<FilterStage> filters;
+  /// true: all stages form one SOS cascade filtered once (one padding, like scipy applied to
+  /// the stacked sos array); false: stages run one after the other. Needs equal zero_phase.
+  bool cascade = true;
+  Detrend segment_detrend = Detrend::kNone;  ///< applied to the filtered segment
+  WindowKind spectrum_window = WindowKind::kHann;
+  bool spectrum_periodic = true;
+  /// "segment": one FFT of the whole segment; "fast": the first n' <= n samples with n' a
+  /// 2-3-5-7-smooth length (stated in the result; makes hour-long segments fast).
+  std::string spectrum_length = "segment";
+  WelchSpec welch;
+  int gmf_harmonics = 4;
+  int gmf_band_bins = 2;
+  int gmf_sidebands = 1;
+  std::string sideband_shaft = "input";  ///< shaft whose rotation spaces the sidebands
+  double velocity_f_lo_hz = 10.0;
+  double velocity_f_hi_hz = 1000.0;
+  bool third_octave = true;
+  double bands_f_lo_hz = 10.0;
+  double bands_f_hi_hz = 2000.0;
+  double band_reference = 1e-6;  ///< dB reference, m/s^2 (ISO 1683)
+  int expected_trials = 5;
+  std::string baseline_damper = "equivalent_mass";  ///< DamperConfig::kind of the baseline
+  QualitySpec quality;
+  std::string quality_policy = "refuse";  ///< "refuse" | "valid_parts"
+  double settle_decay = 1e-6;  ///< a bad sample contaminates until the filter decays this far
+  std::string source_text;     ///< the TOML text the profile was read from
+  std::string source;          ///< file name or "builtin:chung2023"
+};
+
+/// Reads a profile from a parsed TOML document. Throws ConfigError with file:line, key path
+/// and allowed range for any unknown key, wrong type or value out of range.
+AnalysisProfile load_profile(const ConfigDocument& doc);
+/// Reads a profile file. Throws IoError / ConfigError.
+AnalysisProfile load_profile_file(const std::filesystem::path& path);
+/// The text of configs/analysis/chung2023.toml, built into the library at compile time.
+std::string_view builtin_chung2023_text() noexcept;
+/// load_profile of builtin_chung2023_text().
+AnalysisProfile chung2023_profile();
+
+/// The designed filter chain of a profile at a sample rate: one entry per SOS cascade that
+/// is actually run (one when cascade = true). Throws ConfigError on an impossible design.
+struct DesignedFilter {
+  std::string description;  ///< e.g. "highpass 4th order 2 Hz + lowpass ..."
+  SosCoefficients sos;
+  bool zero_phase = true;
+  std::vector<FilterStage> stages;
+  std::vector<std::vector<double>> design_corners_hz;  ///< per stage, per-pass corners used
+};
+std::vector<DesignedFilter> design_filters(const AnalysisProfile& profile, double sample_rate_hz);
+
+}  // namespace damprig::analysis

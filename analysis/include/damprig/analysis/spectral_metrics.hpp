@@ -1,0 +1,80 @@
+#pragma once
+// Scalar metrics read from one-sided spectra on bins f_k = k df:
+//  * band mean square  ms(f1, f2) = df * sum_{f1 <= f_k <= f2} S[k]   (both edges included)
+//  * ISO 10816/20816-style velocity RMS
+//      v_rms^2 = df * sum_{f1 <= f_k <= f2} S[k] / (2 pi f_k)^2, in (m/s)^2, reported in mm/s;
+//    frequency-domain integration, edges included, no window or bin weighting beyond S.
+//  * 1/3-octave band levels on IEC 61260-1 base-10 mid-band frequencies
+//      f_m = 1000 * 10^(3x/10 / 3) Hz,  edges f_m * 10^(+-3/60)  (G = 10^(3/10)),
+//    each band's mean square is df * sum S[k] over f1 <= f_k < f2 (half-open, so a bin is
+//    counted in exactly one band); bands narrower than 2 bins are flagged as unresolved.
+//  * GMF harmonics: at f_h = h * f_GMF, the peak amplitude of the nearest bin of a peak
+//    amplitude spectrum, and the tone mean square df * sum_{|k - k_h| <= B} S[k] (+-B bins,
+//    default 2, which collects > 99.9 % of a Hann-windowed tone's energy wherever it falls
+//    in its bin); sidebands at f_h +- m f_shaft likewise.
+#include <cstddef>
+#include <functional>
+#include <span>
+#include <vector>
+
+namespace damprig::analysis {
+
+/// df * sum of S[k] over f1 <= k df <= f2 (edges included, with a 1e-9 bin slack for rounding).
+double band_mean_square(std::span<const double> psd, double df_hz, double f1_hz,
+                        double f2_hz) noexcept;
+
+/// Velocity RMS in mm/s from an acceleration PSD in (m/s^2)^2/Hz over [f1, f2] (edges
+/// included). f1 must be > 0 (the DC bin is never integrated).
+double velocity_rms_mm_s(std::span<const double> psd, double df_hz, double f1_hz,
+                         double f2_hz) noexcept;
+
+/// One 1/3-octave band.
+struct OctaveBand {
+  int index = 0;           ///< x in f_m = 1000 * G^(x/3); 0 is the 1 kHz band
+  double center_hz = 0.0;  ///< exact base-10 mid-band frequency (not the nominal label)
+  double lower_hz = 0.0;
+  double upper_hz = 0.0;
+  double mean_square = 0.0;  ///< unit^2
+  double rms = 0.0;          ///< sqrt(mean_square), unit
+  double level_db = 0.0;     ///< 10 log10(ms / ref^2)
+  std::size_t n_bins = 0;    ///< spectrum bins inside the band
+  bool resolved = false;     ///< upper - lower >= 2 df
+};
+
+/// Every 1/3-octave band whose mid-band frequency lies in [f_lo, f_hi] and whose upper edge
+/// is below the last bin. `reference` is the dB reference in the signal unit
+/// (1e-6 m/s^2 for acceleration, ISO 1683).
+std::vector<OctaveBand> third_octave_bands(std::span<const double> psd, double df_hz,
+                                           double f_lo_hz, double f_hi_hz, double reference = 1e-6);
+
+/// One line of the gear-mesh table.
+struct HarmonicLine {
+  int order = 0;                  ///< GMF harmonic h (1 = fundamental)
+  int sideband = 0;               ///< m in f_h + m f_shaft (0 = the harmonic itself)
+  double freq_hz = 0.0;           ///< nominal frequency h f_GMF + m f_shaft
+  double bin_freq_hz = 0.0;       ///< frequency of the nearest bin
+  double amplitude = 0.0;         ///< peak amplitude of the nearest bin, unit
+  double band_mean_square = 0.0;  ///< df * sum S over +-band_bins around the nearest bin, unit^2
+  double band_rms = 0.0;          ///< sqrt(band_mean_square); equals a/sqrt(2) for a tone of peak a
+};
+
+/// Inputs of the gear-mesh table.
+struct HarmonicSpec {
+  double gmf_hz = 0.0;    ///< gear-mesh frequency, > 0
+  int harmonics = 4;      ///< orders 1..harmonics
+  int band_bins = 2;      ///< +- bins summed for the band energy
+  double shaft_hz = 0.0;  ///< shaft rotation frequency for sidebands; 0 = none
+  int sidebands = 0;      ///< m = -sidebands..sidebands, m != 0
+};
+
+/// The table read from an amplitude accessor and a density accessor on the same bins
+/// (n_bins bins of width df). Lines beyond the last bin are omitted.
+std::vector<HarmonicLine> harmonic_table(const HarmonicSpec& spec, std::size_t n_bins, double df_hz,
+                                         const std::function<double(std::size_t)>& amplitude,
+                                         const std::function<double(std::size_t)>& density);
+
+/// Radial combination sqrt(a^2 + b^2) of two orthogonal RMS values (exactly the RMS of the
+/// vector magnitude of the two signals).
+double radial(double a, double b) noexcept;
+
+}  // namespace damprig::analysis

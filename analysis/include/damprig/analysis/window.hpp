@@ -1,0 +1,44 @@
+#pragma once
+// Spectral windows with scipy 1.10's coefficients and its periodic/symmetric convention.
+// Every window except the rectangle is a generalised cosine sum
+//   w[n] = sum_k a_k cos(k phi_n),  phi_n = -pi + 2 pi n / (M - 1)  (n = 0..M-1),
+// computed on M + 1 points and truncated to M for the periodic ("DFT-even", scipy's
+// `get_window` default, `fftbins=True`) form. Coefficients (scipy.signal.windows):
+//   hann            [0.5, 0.5]
+//   hamming         [0.54, 0.46]
+//   blackman        [0.42, 0.50, 0.08]
+//   blackmanharris  [0.35875, 0.48829, 0.14128, 0.01168]          (4-term, -92 dB)
+//   flattop         [0.21557895, 0.41663158, 0.277263158, 0.083578947, 0.006947368]
+// "Flat top" names several windows; this one is scipy's (D'Antona & Ferrero), not ISO 18431-2's.
+#include <cstddef>
+#include <string>
+#include <vector>
+
+namespace damprig::analysis {
+
+enum class WindowKind { kRectangular, kHann, kHamming, kBlackman, kBlackmanHarris, kFlatTop };
+
+/// Parses "rectangular" (alias "boxcar"), "hann", "hamming", "blackman", "blackmanharris",
+/// "flattop". Throws ConfigError listing the names.
+WindowKind window_kind_from_string(const std::string& name);
+/// scipy's name of the window ("boxcar" for the rectangle).
+const char* to_string(WindowKind kind) noexcept;
+
+/// Window values, length n >= 1. `periodic` = true matches scipy `get_window(name, n)`;
+/// false matches `scipy.signal.windows.<name>(n)` (sym=True). n = 1 gives [1].
+std::vector<double> make_window(WindowKind kind, std::size_t n, bool periodic = true);
+
+/// Factors of a window w of length M, for spectra of a record sampled at f_s.
+struct WindowFactors {
+  double sum = 0.0;                   ///< S1 = sum w
+  double sum_squares = 0.0;           ///< S2 = sum w^2
+  double coherent_gain = 0.0;         ///< S1 / M (0.5 for Hann)
+  double amplitude_correction = 0.0;  ///< M / S1: a tone's peak = 2 |X| / S1 (2.0 for Hann)
+  double energy_correction = 0.0;     ///< sqrt(M / S2) (1.633 for Hann)
+  double enbw_bins = 0.0;             ///< M S2 / S1^2 (1.5 for periodic Hann)
+};
+
+/// Factors of the given window, summed pairwise.
+WindowFactors window_factors(const std::vector<double>& w);
+
+}  // namespace damprig::analysis

@@ -1,0 +1,412 @@
+#include "damprig/analysis/procedure.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+
+#include <fmt/format.h>
+
+#include "damprig/analysis/real_fft.hpp"
+#include "damprig/analysis/sos_filter.hpp"
+#include "damprig/common/errors.hpp"
+#include "damprig/common/log.hpp"
+
+namespace damprig::analysis {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+std::string channel_key(const ChannelResult& c) {
+  return c.axis != '-' ? std::string(1, c.axis) : c.name;
+}
+
+// Intervals of `bad` (already widened) that overlap [b, e), as offsets into that segment.
+std::vector<BadInterval> clip_to_segment(const std::vector<BadInterval>& bad, std::size_t b,
+                                         std::size_t e) {
+  std::vector<BadInterval> out;
+  for (const auto& x : bad) {
+    if (x.end <= b || x.begin >= e) continue;
+    out.push_back({std::max(x.begin, b) - b, std::min(x.end, e) - b, x.cause});
+  }
+  return out;
+}
+
+std::string describe_bad(const ChannelQuality& q, double fs) {
+  std::vector<std::string> parts;
+  if (q.n_nan) parts.push_back(fmt::format("{} NaN", q.n_nan));
+  if (q.n_inf) parts.push_back(fmt::format("{} Inf", q.n_inf));
+  if (q.n_clipped)
+    parts.push_back(fmt::format("{} clipped in {} run(s)", q.n_clipped, q.n_clipped_runs));
+  if (q.n_gap) parts.push_back(fmt::format("{} in recorded gaps", q.n_gap));
+  std::string first;
+  if (!q.bad.empty()) {
+    first = fmt::format(", first {} at sample {} (t = {:.6f} s)", to_string(q.bad.front().cause),
+                        q.bad.front().begin, static_cast<double>(q.bad.front().begin) / fs);
+  }
+  return fmt::format("{} bad samples{}", fmt::join(parts, ", "), first);
+}
+
+// Longest run of good samples in [0, n) given sorted, merged bad intervals.
+std::pair<std::size_t, std::size_t> longest_good_run(const std::vector<BadInterval>& bad,
+                                                     std::size_t n) {
+  std::size_t best_b = 0, best_len = 0, cur = 0;
+  for (const auto& x : bad) {
+    if (x.begin > cur && x.begin - cur > best_len) {
+      best_b = cur;
+      best_len = x.begin - cur;
+    }
+    cur = std::max(cur, x.end);
+  }
+  if (n > cur && n - cur > best_len) {
+    best_b = cur;
+    best_len = n - cur;
+  }
+  return {best_b, best_len};
+}
+
+}  // namespace
+
+std::vector<std::pair<std::string, double>> RecordingResult::scalar_metrics() const {
+  std::vector<std::pair<std::string, double>> m;
+  m.emplace_back("radial_rms", radial_rms);
+  m.emplace_back("radial_velocity_mm_s", radial_velocity_mm_s);
+  for (const auto& c : channels) m.emplace_back("rms." + channel_key(c), c.filtered.rms);
+  for (const auto& c : channels)
+    m.emplace_back("velocity_rms_mm_s." + channel_key(c), c.velocity_rms_mm_s);
+  for (const auto& c : channels) m.emplace_back("peak." + channel_key(c), c.filtered.peak);
+  for (const auto& c : channels) m.emplace_back("crest." + channel_key(c), c.filtered.crest);
+  for (const auto& c : channels) m.emplace_back("kurtosis." + channel_key(c), c.filtered.kurtosis);
+  for (const auto& l : radial_gmf) {
+    if (l.sideband != 0) continue;
+    m.emplace_back(fmt::format("gmf.h{}.amplitude.radial", l.order), l.amplitude);
+    m.emplace_back(fmt::format("gmf.h{}.band_rms.radial", l.order), l.band_rms);
+  }
+  return m;
+}
+
+RecordingResult analyze_recording(const AnalysisProfile& profile, Recording rec, std::string label,
+                                  const AnalyzeOptions& options) {
+  RecordingResult r;
+  r.label = std::move(label);
+  SignalBlock& data = rec.data;
+  const double fs = data.sample_rate_hz();
+  const std::size_t n = data.n_samples();
+  r.sample_rate_hz = fs;
+  r.n_samples = n;
+  if (profile.sample_rate_hz > 0 && std::fabs(fs - profile.sample_rate_hz) > 1e-9 * fs) {
+    throw DataError(fmt::format("{}: sample rate {:g} Hz, but profile '{}' requires {:g} Hz",
+                                r.label, fs, profile.name, profile.sample_rate_hz));
+  }
+  if (data.n_channels() == 0 || n == 0) {
+    throw DataError(fmt::format("{}: the recording holds no samples", r.label));
+  }
+
+  // Analysis segment, in samples of the record.
+  std::size_t seg_b = 0, seg_e = 0;
+  if (profile.segment.mode == "middle") {
+    const auto m = static_cast<std::size_t>(std::llround(profile.segment.duration_s * fs));
+    if (m > n || m == 0) {
+      throw DataError(fmt::format(
+          "{}: record of {:g} s ({} samples) is shorter than the {:g} s segment of profile '{}'",
+          r.label, static_cast<double>(n) / fs, n, profile.segment.duration_s, profile.name));
+    }
+    seg_b = (n - m) / 2;
+    seg_e = seg_b + m;
+  } else {
+    seg_b = static_cast<std::size_t>(std::llround(profile.segment.start_s * fs));
+    seg_e = static_cast<std::size_t>(std::llround(profile.segment.end_s * fs));
+    if (seg_e > n || seg_e <= seg_b) {
+      throw DataError(fmt::format("{}: segment [{:g}, {:g}) s lies outside the {:g} s record",
+                                  r.label, profile.segment.start_s, profile.segment.end_s,
+                                  static_cast<double>(n) / fs));
+    }
+  }
+  const std::size_t m = seg_e - seg_b;
+  r.segment_begin = seg_b;
+  r.segment_end = seg_e;
+  r.segment_start_s = static_cast<double>(seg_b) / fs;
+  r.segment_end_s = static_cast<double>(seg_e) / fs;
+
+  r.filters = design_filters(profile, fs);
+  std::size_t settle = 0;
+  for (const auto& f : r.filters) settle += settling_samples(f.sos, profile.settle_decay);
+
+  r.meta = rec.meta;
+  const double rpm = rec.meta.operating_point.rpm;
+  r.gmf_hz = rec.meta.gears.mesh_frequency_hz(rpm);
+  r.shaft_hz = rec.meta.gears.shaft_frequency_hz(rpm, profile.sideband_shaft);
+  if (!std::isfinite(r.gmf_hz)) {
+    r.notes.push_back("gear-mesh frequency unknown (teeth or rpm missing): no GMF table");
+  }
+
+  // Spectrum length: the whole segment, or its first 2-3-5-7-smooth length.
+  const std::size_t spec_len = profile.spectrum_length == "fast" ? prev_fast_fft_size(m) : m;
+  if (spec_len != m) {
+    r.notes.push_back(
+        fmt::format("amplitude spectrum over the first {} of {} segment samples (fast FFT length)",
+                    spec_len, m));
+  }
+  std::unique_ptr<SegmentSpectrum> whole;
+  WelchEstimator welch(profile.welch, fs);
+  r.welch_df_hz = fs / static_cast<double>(profile.welch.nperseg);
+
+  r.channels.resize(data.n_channels());
+  for (std::size_t c = 0; c < data.n_channels(); ++c) {
+    ChannelResult& cr = r.channels[c];
+    const ChannelInfo& info = data.info(c);
+    cr.name = info.name;
+    cr.axis = info.axis;
+    cr.unit = info.unit;
+    cr.quality = scan_channel(rec, c, profile.quality);
+    auto x = data.channel(c);
+
+    // Bad samples contaminate the filtered record for `settle` samples on each side.
+    const auto zone = widen_and_merge(cr.quality.bad, r.filters.empty() ? 0 : settle, n);
+    const auto in_seg = clip_to_segment(zone, seg_b, seg_e);
+    const auto raw_in_seg = clip_to_segment(widen_and_merge(cr.quality.bad, 0, n), seg_b, seg_e);
+    if (!in_seg.empty() && profile.quality_policy == "refuse") {
+      throw DataError(fmt::format(
+          "{}: channel {}: {}; with the filters' settling of {} samples they reach the analysis "
+          "segment [{:g}, {:g}) s (set quality.policy = \"valid_parts\" to analyse the rest)",
+          r.label, cr.name, describe_bad(cr.quality, fs), settle, r.segment_start_s,
+          r.segment_end_s));
+    }
+    if (!cr.quality.clean()) {
+      bridge_bad_samples(x, cr.quality.bad);
+      r.notes.push_back(fmt::format(
+          "channel {}: {}; bridged by linear interpolation before filtering{}", cr.name,
+          describe_bad(cr.quality, fs),
+          in_seg.empty() ? ", contaminated zone outside the segment"
+                         : fmt::format(", {} contaminated segment samples excluded", [&] {
+                             std::size_t k = 0;
+                             for (const auto& b : in_seg) k += b.end - b.begin;
+                             return k;
+                           }())));
+    }
+    std::vector<std::uint8_t> mask;
+    std::vector<std::uint8_t> raw_mask;
+    if (!in_seg.empty()) {
+      mask.assign(m, 0);
+      for (const auto& b : in_seg)
+        std::fill(mask.begin() + static_cast<std::ptrdiff_t>(b.begin),
+                  mask.begin() + static_cast<std::ptrdiff_t>(b.end), 1);
+      raw_mask.assign(m, 0);
+      for (const auto& b : raw_in_seg)
+        std::fill(raw_mask.begin() + static_cast<std::ptrdiff_t>(b.begin),
+                  raw_mask.begin() + static_cast<std::ptrdiff_t>(b.end), 1);
+    }
+    auto gather = [m](std::span<const double> s, const std::vector<std::uint8_t>& mk) {
+      std::vector<double> v;
+      v.reserve(m);
+      for (std::size_t i = 0; i < m; ++i) {
+        if (!mk[i]) v.push_back(s[i]);
+      }
+      return v;
+    };
+
+    // Raw segment statistics (DC included), before any filtering.
+    {
+      auto raw = x.subspan(seg_b, m);
+      if (raw_mask.empty()) {
+        cr.raw_mean = mean(raw);
+        cr.raw_rms = rms(raw);
+      } else {
+        const auto v = gather(raw, raw_mask);
+        cr.raw_mean = mean(v);
+        cr.raw_rms = rms(v);
+      }
+    }
+
+    // Whole record through the filter chain, then trim.
+    for (const auto& f : r.filters) {
+      if (f.zero_phase) {
+        sosfiltfilt_inplace(f.sos, x);
+      } else {
+        SosState st(f.sos);
+        st.set_steady_state(x[0]);
+        st.process(x, x);
+      }
+    }
+    auto seg = x.subspan(seg_b, m);
+    detrend_inplace(seg, profile.segment_detrend);
+
+    if (mask.empty()) {
+      cr.filtered = moments(seg);
+      cr.n_used = m;
+    } else {
+      const auto v = gather(seg, mask);
+      if (v.empty()) {
+        throw DataError(
+            fmt::format("{}: channel {}: no valid sample left in the segment", r.label, cr.name));
+      }
+      cr.filtered = moments(v);
+      cr.n_used = v.size();
+    }
+
+    cr.psd = welch.compute(seg, mask);
+    if (cr.psd.n_segments_skipped) {
+      r.notes.push_back(
+          fmt::format("channel {}: Welch used {} of {} segments (others hold bad data)", cr.name,
+                      cr.psd.n_segments, cr.psd.n_segments + cr.psd.n_segments_skipped));
+    }
+    cr.welch_mean_square = pairwise_sum(cr.psd.values) * cr.psd.df_hz;
+    cr.velocity_rms_mm_s = velocity_rms_mm_s(cr.psd.values, cr.psd.df_hz, profile.velocity_f_lo_hz,
+                                             profile.velocity_f_hi_hz);
+    if (profile.third_octave) {
+      cr.bands = third_octave_bands(cr.psd.values, cr.psd.df_hz, profile.bands_f_lo_hz,
+                                    profile.bands_f_hi_hz, profile.band_reference);
+    }
+
+    // Whole-segment spectrum: the segment, or its longest valid run under valid_parts.
+    std::size_t sb = 0, sl = spec_len;
+    if (!mask.empty()) {
+      std::tie(sb, sl) = longest_good_run(in_seg, m);
+      if (profile.spectrum_length == "fast") sl = prev_fast_fft_size(sl);
+      r.notes.push_back(
+          fmt::format("channel {}: amplitude spectrum over the longest valid run, "
+                      "{} samples from segment offset {}",
+                      cr.name, sl, sb));
+    }
+    if (sl >= 2) {
+      if (!whole || whole->size() != sl) {
+        whole = std::make_unique<SegmentSpectrum>(sl, profile.spectrum_window,
+                                                  profile.spectrum_periodic, fs);
+      }
+      whole->transform(seg.subspan(sb, sl));
+      cr.spectrum_length = sl;
+      r.spectrum_df_hz = whole->df_hz();
+      if (std::isfinite(r.gmf_hz)) {
+        HarmonicSpec hs;
+        hs.gmf_hz = r.gmf_hz;
+        hs.harmonics = profile.gmf_harmonics;
+        hs.band_bins = profile.gmf_band_bins;
+        hs.shaft_hz = std::isfinite(r.shaft_hz) ? r.shaft_hz : 0.0;
+        hs.sidebands = profile.gmf_sidebands;
+        SegmentSpectrum& w = *whole;
+        cr.gmf = harmonic_table(
+            hs, w.n_bins(), w.df_hz(), [&w](std::size_t k) { return w.amplitude(k); },
+            [&w](std::size_t k) { return w.density(k); });
+      }
+      if (options.keep_amplitude_spectrum) {
+        cr.amplitude.resize(whole->n_bins());
+        whole->amplitudes(cr.amplitude);
+      }
+    }
+  }
+
+  // Radial combination from the mounting's axis roles.
+  auto find = [&](char a) { return a == '-' ? -1 : data.find_axis(a); };
+  r.horizontal = find(rec.meta.axes.horizontal);
+  r.vertical = find(rec.meta.axes.vertical);
+  r.axial = find(rec.meta.axes.axial);
+  if (r.horizontal >= 0 && r.vertical >= 0) {
+    const auto& h = r.channels[static_cast<std::size_t>(r.horizontal)];
+    const auto& v = r.channels[static_cast<std::size_t>(r.vertical)];
+    r.radial_rms = radial(h.filtered.rms, v.filtered.rms);
+    r.radial_velocity_mm_s = radial(h.velocity_rms_mm_s, v.velocity_rms_mm_s);
+    for (std::size_t i = 0; i < std::min(h.gmf.size(), v.gmf.size()); ++i) {
+      RadialLine l;
+      l.order = h.gmf[i].order;
+      l.sideband = h.gmf[i].sideband;
+      l.freq_hz = h.gmf[i].freq_hz;
+      l.amplitude = radial(h.gmf[i].amplitude, v.gmf[i].amplitude);
+      l.band_rms = std::sqrt(h.gmf[i].band_mean_square + v.gmf[i].band_mean_square);
+      r.radial_gmf.push_back(l);
+    }
+  } else {
+    r.radial_rms = kNaN;
+    r.radial_velocity_mm_s = kNaN;
+    r.notes.push_back(fmt::format("no radial values: axes h = '{}', v = '{}' not both present",
+                                  rec.meta.axes.horizontal, rec.meta.axes.vertical));
+  }
+  return r;
+}
+
+std::string condition_key(const RecordingMeta& meta) {
+  if (!meta.condition_id.empty()) return meta.condition_id;
+  std::string k = fmt::format("rpm{:g}", meta.operating_point.rpm);
+  if (std::isfinite(meta.operating_point.load_nm))
+    k += fmt::format("_load{:g}", meta.operating_point.load_nm);
+  k += "_" + meta.damper.kind;
+  if (!meta.damper.material.empty()) k += "_" + meta.damper.material;
+  if (std::isfinite(meta.damper.fill_ratio)) k += fmt::format("_fill{:g}", meta.damper.fill_ratio);
+  return k;
+}
+
+AnalysisReport summarize(const AnalysisProfile& profile, std::vector<RecordingResult> results,
+                         const std::vector<bool>& baseline_flags) {
+  AnalysisReport rep;
+  rep.profile_name = profile.name;
+  rep.profile_source = profile.source;
+  rep.recordings = std::move(results);
+  const bool any_flag =
+      std::any_of(baseline_flags.begin(), baseline_flags.end(), [](bool b) { return b; });
+
+  std::map<std::pair<int, std::string>, std::size_t> index;  // (baseline?, key) -> condition
+  for (std::size_t i = 0; i < rep.recordings.size(); ++i) {
+    const auto& meta = rep.recordings[i].meta;
+    const bool flagged = i < baseline_flags.size() && baseline_flags[i];
+    const bool is_base = any_flag ? flagged : meta.damper.kind == profile.baseline_damper;
+    const auto key = std::make_pair(is_base ? 1 : 0, condition_key(meta));
+    auto it = index.find(key);
+    if (it == index.end()) {
+      it = index.emplace(key, rep.conditions.size()).first;
+      ConditionResult c;
+      c.id = key.second;
+      c.is_baseline = is_base;
+      c.rpm = meta.operating_point.rpm;
+      c.damper_kind = meta.damper.kind;
+      rep.conditions.push_back(std::move(c));
+    }
+    rep.conditions[it->second].recordings.push_back(i);
+  }
+
+  for (auto& c : rep.conditions) {
+    if (static_cast<int>(c.recordings.size()) != profile.expected_trials) {
+      log_warning(fmt::format("condition '{}': {} trial(s), profile '{}' expects {}", c.id,
+                              c.recordings.size(), profile.name, profile.expected_trials));
+    }
+    const auto names = rep.recordings[c.recordings.front()].scalar_metrics();
+    for (std::size_t k = 0; k < names.size(); ++k) {
+      std::vector<double> v;
+      for (std::size_t i : c.recordings) {
+        const auto all = rep.recordings[i].scalar_metrics();
+        const auto it = std::find_if(all.begin(), all.end(),
+                                     [&](const auto& p) { return p.first == names[k].first; });
+        v.push_back(it == all.end() ? kNaN : it->second);
+      }
+      c.metrics.push_back({names[k].first, trial_stats(v), false, {}});
+    }
+  }
+
+  // Baseline of each condition: same rpm, else the only baseline.
+  std::vector<std::size_t> bases;
+  for (std::size_t i = 0; i < rep.conditions.size(); ++i) {
+    if (rep.conditions[i].is_baseline) bases.push_back(i);
+  }
+  for (auto& c : rep.conditions) {
+    if (c.is_baseline) continue;
+    const ConditionResult* b = nullptr;
+    for (std::size_t i : bases) {
+      const auto& cand = rep.conditions[i];
+      if (std::fabs(cand.rpm - c.rpm) <= 1e-6 * std::max(1.0, std::fabs(c.rpm))) b = &cand;
+    }
+    if (!b && bases.size() == 1) b = &rep.conditions[bases.front()];
+    if (!b) continue;
+    c.baseline_id = b->id;
+    for (auto& m : c.metrics) {
+      const auto it = std::find_if(b->metrics.begin(), b->metrics.end(),
+                                   [&](const MetricSummary& x) { return x.name == m.name; });
+      if (it == b->metrics.end() || !std::isfinite(it->stats.trimmed_mean) ||
+          it->stats.trimmed_mean == 0.0) {
+        continue;
+      }
+      m.has_reduction = true;
+      m.reduction = reduction_vs_baseline(m.stats, it->stats);
+    }
+  }
+  return rep;
+}
+
+}  // namespace damprig::analysis

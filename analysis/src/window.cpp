@@ -1,0 +1,96 @@
+#include "damprig/analysis/window.hpp"
+
+#include <cmath>
+#include <numbers>
+
+#include <fmt/format.h>
+
+#include "damprig/analysis/statistics.hpp"
+#include "damprig/common/errors.hpp"
+
+namespace damprig::analysis {
+
+WindowKind window_kind_from_string(const std::string& name) {
+  if (name == "rectangular" || name == "boxcar") return WindowKind::kRectangular;
+  if (name == "hann") return WindowKind::kHann;
+  if (name == "hamming") return WindowKind::kHamming;
+  if (name == "blackman") return WindowKind::kBlackman;
+  if (name == "blackmanharris") return WindowKind::kBlackmanHarris;
+  if (name == "flattop") return WindowKind::kFlatTop;
+  throw ConfigError(
+      fmt::format("window '{}': must be one of rectangular, boxcar, hann, hamming, blackman, "
+                  "blackmanharris, flattop",
+                  name));
+}
+
+const char* to_string(WindowKind kind) noexcept {
+  switch (kind) {
+    case WindowKind::kRectangular:
+      return "boxcar";
+    case WindowKind::kHann:
+      return "hann";
+    case WindowKind::kHamming:
+      return "hamming";
+    case WindowKind::kBlackman:
+      return "blackman";
+    case WindowKind::kBlackmanHarris:
+      return "blackmanharris";
+    case WindowKind::kFlatTop:
+      return "flattop";
+  }
+  return "?";
+}
+
+std::vector<double> make_window(WindowKind kind, std::size_t n, bool periodic) {
+  DAMPRIG_CHECK(n >= 1, "make_window: length must be >= 1");
+  if (n == 1) return {1.0};
+  std::vector<double> a;
+  switch (kind) {
+    case WindowKind::kRectangular:
+      return std::vector<double>(n, 1.0);
+    case WindowKind::kHann:
+      a = {0.5, 0.5};
+      break;
+    case WindowKind::kHamming:
+      a = {0.54, 0.46};
+      break;
+    case WindowKind::kBlackman:
+      a = {0.42, 0.50, 0.08};
+      break;
+    case WindowKind::kBlackmanHarris:
+      a = {0.35875, 0.48829, 0.14128, 0.01168};
+      break;
+    case WindowKind::kFlatTop:
+      a = {0.21557895, 0.41663158, 0.277263158, 0.083578947, 0.006947368};
+      break;
+  }
+  // scipy extends the periodic window by one point and truncates it.
+  const std::size_t m = periodic ? n + 1 : n;
+  // numpy.linspace(-pi, pi, m): start + i * step, the last point set exactly to stop.
+  const double step = 2.0 * std::numbers::pi / static_cast<double>(m - 1);
+  std::vector<double> w(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double phi =
+        i == m - 1 ? std::numbers::pi : static_cast<double>(i) * step - std::numbers::pi;
+    double v = 0.0;
+    for (std::size_t k = 0; k < a.size(); ++k) {
+      v += a[k] * std::cos(static_cast<double>(k) * phi);
+    }
+    w[i] = v;
+  }
+  return w;
+}
+
+WindowFactors window_factors(const std::vector<double>& w) {
+  WindowFactors f;
+  const double m = static_cast<double>(w.size());
+  f.sum = pairwise_sum(w);
+  f.sum_squares = sum_of_squares(w);
+  f.coherent_gain = f.sum / m;
+  f.amplitude_correction = m / f.sum;
+  f.energy_correction = std::sqrt(m / f.sum_squares);
+  f.enbw_bins = m * f.sum_squares / (f.sum * f.sum);
+  return f;
+}
+
+}  // namespace damprig::analysis
