@@ -91,6 +91,8 @@ class ConfigReader {
   [[noreturn]] void fail(std::string_view key, std::string_view message) const;
 
   const std::string& source() const noexcept { return source_; }
+  /// The underlying table, for free-form sub-tables whose keys are not a fixed set.
+  const toml::table* raw() const noexcept { return table_; }
   std::string key_path(std::string_view key) const;
 
  private:
