@@ -30,6 +30,10 @@ endforeach()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/model/dem/CMakeLists.txt)
   add_subdirectory(model/dem)
 endif()
+# The HTML report is developed beside the analysis it presents.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/analysis/report/CMakeLists.txt)
+  add_subdirectory(analysis/report)
+endif()
 add_subdirectory(apps)
 
 if(DAMPRIG_BUILD_TESTS)
