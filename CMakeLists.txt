@@ -30,6 +30,10 @@ endforeach()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/model/dem/CMakeLists.txt)
   add_subdirectory(model/dem)
 endif()
+# Calibration sits on top of the model and the analysis (common <- model, analysis <- calibration).
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/model/calibration/CMakeLists.txt)
+  add_subdirectory(model/calibration)
+endif()
 # The HTML report is developed beside the analysis it presents.
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/analysis/report/CMakeLists.txt)
   add_subdirectory(analysis/report)

@@ -4,7 +4,7 @@ file(GLOB DAMPRIG_CLI_COMMANDS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd
 add_executable(damprig main.cpp cli_support.cpp ${DAMPRIG_CLI_COMMANDS})
 target_link_libraries(damprig PRIVATE damprig::common CLI11::CLI11 nlohmann_json::nlohmann_json
   fmt::fmt Threads::Threads damprig::warnings)
-foreach(lib acquisition analysis model model_dem report)
+foreach(lib acquisition analysis model model_dem calibration report)
   if(TARGET damprig_${lib})
     target_link_libraries(damprig PRIVATE damprig::${lib})
   endif()

@@ -17,7 +17,7 @@ function(damprig_test name)
 endfunction()
 
 add_subdirectory(common)
-foreach(lib acquisition analysis model model_dem report apps)
+foreach(lib acquisition analysis model model_dem calibration report apps)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${lib}/CMakeLists.txt)
     add_subdirectory(${lib})
   endif()
