@@ -1,0 +1,80 @@
+"""Reference outputs from scipy for the damprig analysis tests.
+
+Usage: scipy_reference.py JOB.json
+
+JOB.json is a list of tasks; each names its inputs (raw little-endian float64 .bin files in
+the job's folder) and one output file, written as raw float64. Run by the tests with
+Debian's /usr/bin/python3 (scipy 1.10); the scipy version is written to version.txt.
+"""
+import json
+import os
+import sys
+
+import numpy as np
+import scipy
+from scipy import signal
+
+
+def load(folder, name):
+    return np.fromfile(os.path.join(folder, name), dtype="<f8")
+
+
+def run(task, folder):
+    op = task["op"]
+    if op == "butter":
+        wn = task["corners_hz"]
+        wn = wn[0] if len(wn) == 1 else wn
+        return signal.butter(task["order"], wn, btype=task["btype"], fs=task["fs"], output="sos").ravel()
+    if op in ("sosfilt", "sosfiltfilt", "sosfilt_zi"):
+        sos = load(folder, task["sos"]).reshape(-1, 6)
+        if op == "sosfilt_zi":
+            return signal.sosfilt_zi(sos).ravel()
+        x = load(folder, task["x"])
+        if op == "sosfilt":
+            return signal.sosfilt(sos, x)
+        if "padlen" in task:
+            return signal.sosfiltfilt(sos, x, padlen=task["padlen"])
+        return signal.sosfiltfilt(sos, x)
+    if op == "window":
+        if task["periodic"]:
+            return signal.get_window(task["name"], task["n"])
+        return signal.get_window(task["name"], task["n"], fftbins=False)
+    if op == "welch":
+        x = load(folder, task["x"])
+        detrend = False if task["detrend"] == "none" else task["detrend"]
+        _, p = signal.welch(x, fs=task["fs"], window=task["window"], nperseg=task["nperseg"],
+                            noverlap=task["noverlap"], detrend=detrend, scaling=task["scaling"],
+                            average=task["average"])
+        return p
+    if op == "periodogram":
+        x = load(folder, task["x"])
+        detrend = False if task["detrend"] == "none" else task["detrend"]
+        _, p = signal.periodogram(x, fs=task["fs"], window=task["window"], detrend=detrend,
+                                  scaling=task["scaling"])
+        return p
+    if op == "spectrogram":
+        x = load(folder, task["x"])
+        detrend = False if task["detrend"] == "none" else task["detrend"]
+        _, t, s = signal.spectrogram(x, fs=task["fs"], window=task["window"],
+                                     nperseg=task["nperseg"], noverlap=task["noverlap"],
+                                     detrend=detrend, scaling=task["scaling"], mode="psd")
+        return np.concatenate([t, s.T.ravel()])
+    if op == "detrend":
+        x = load(folder, task["x"])
+        return signal.detrend(x, type=task["type"])
+    raise ValueError("unknown op " + op)
+
+
+def main():
+    job = sys.argv[1]
+    folder = os.path.dirname(os.path.abspath(job))
+    with open(job) as f:
+        tasks = json.load(f)
+    for task in tasks:
+        np.asarray(run(task, folder), dtype="<f8").tofile(os.path.join(folder, task["out"]))
+    with open(os.path.join(folder, "version.txt"), "w") as f:
+        f.write(scipy.__version__)
+
+
+if __name__ == "__main__":
+    main()
