@@ -110,7 +110,9 @@ void parse_column(std::string_view header, ChannelInfo& ci) {
   const std::string l = lower(h);
   if (!l.empty()) {
     const char last = l.back();
-    const bool alone = l.size() == 1 || !std::isalpha(static_cast<unsigned char>(l[l.size() - 2]));
+    const std::string stem = l.substr(0, l.size() - 1);
+    const bool alone = stem.empty() || !std::isalpha(static_cast<unsigned char>(stem.back())) ||
+                       stem == "a" || stem == "acc" || stem == "accel";
     if ((last == 'x' || last == 'y' || last == 'z') && alone) ci.axis = last;
   }
 }
@@ -321,6 +323,12 @@ Recording read_csv(const std::filesystem::path& path) {
     rate = sc->sample_rate_hz;
     first = sc->first_sample_index;
     channels = sc->channels;
+    // damprig writes text with %.9g: exact for float32, so the samples are float32 values.
+    if (sc->storage == "text") {
+      for (auto& col : columns) {
+        for (double& v : col) v = static_cast<float>(v);
+      }
+    }
     rec.meta = sc->meta;
     rec.gaps = sc->gaps;
   } else {

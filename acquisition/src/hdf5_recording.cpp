@@ -208,11 +208,12 @@ namespace {
 Hid open_file(const std::filesystem::path& path, bool& swmr_opened) {
   const std::string where = path.string();
   swmr_opened = false;
-  {
-    Hid fapl(H5Pcreate(H5P_FILE_ACCESS));
-    const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl.get());
-    if (f >= 0) return Hid(f);
-  }
+  // Strong close degree: a file whose metadata turns out damaged still closes fully.
+  Hid strong(H5Pcreate(H5P_FILE_ACCESS));
+  H5Pset_fclose_degree(strong.get(), H5F_CLOSE_STRONG);
+  const hid_t plain = H5Fopen(path.c_str(), H5F_ACC_RDONLY, strong.get());
+  if (plain >= 0) return Hid(plain);
+  // Read the stack now: the next API call clears it.
   const std::string first_error = h5::error_stack();
   const bool flagged = first_error.find("already open for write") != std::string::npos ||
                        first_error.find("SWMR") != std::string::npos;
@@ -222,6 +223,7 @@ Hid open_file(const std::filesystem::path& path, bool& swmr_opened) {
   }
   Hid fapl(H5Pcreate(H5P_FILE_ACCESS));
   H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_LATEST, H5F_LIBVER_LATEST);
+  H5Pset_fclose_degree(fapl.get(), H5F_CLOSE_STRONG);
   // A damaged SWMR file can make the reader retry a bad checksum many times.
   H5Pset_metadata_read_attempts(fapl.get(), 10);
   const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, fapl.get());
@@ -247,8 +249,10 @@ Recording read(const std::filesystem::path& path) {
   }
   bool swmr_opened = false;
   Hid file = open_file(path, swmr_opened);
-  if (!h5::has_attr(file.get(), "format") ||
-      h5::read_string(file.get(), "format", where) != kFormatName) {
+  // The root object header is read here first: a negative answer means it is damaged.
+  const htri_t has_format = H5Aexists(file.get(), "format");
+  if (has_format < 0) h5::fail(where, "corrupt HDF5 metadata (root group header)");
+  if (has_format == 0 || h5::read_string(file.get(), "format", where) != kFormatName) {
     throw IoError(
         fmt::format("{}: an HDF5 file but not a damprig recording (attribute "
                     "format = \"{}\" is missing)",

@@ -1,0 +1,76 @@
+// damprig convert: between HDF5, WAV, FLAC and CSV, metadata preserved.
+#include <string>
+
+#include <fmt/format.h>
+
+#include "cli_support.hpp"
+#include "damprig/acquisition/recording_io.hpp"
+#include "damprig/common/errors.hpp"
+#include "damprig/common/log.hpp"
+
+namespace damprig::cli {
+namespace {
+
+struct ConvertOptions {
+  std::string input;
+  std::string output;
+  std::string pcm;
+  double full_scale = 0.0;
+  bool no_time_column = false;
+  bool force = false;
+};
+
+void run(const ConvertOptions& o, const GlobalOptions& global) {
+  const auto out_format = acquisition::format_from_path(o.output);
+  std::error_code ec;
+  if (!o.force && std::filesystem::exists(o.output, ec)) {
+    throw IoError(fmt::format("{}: exists; pass --force to replace it", o.output));
+  }
+  if (std::filesystem::exists(o.output, ec) && std::filesystem::equivalent(o.input, o.output, ec)) {
+    throw IoError(fmt::format("{}: input and output are the same file", o.output));
+  }
+  const Recording rec = acquisition::read_recording(o.input);
+  acquisition::WriteOptions wo;
+  const bool audio =
+      out_format == acquisition::FileFormat::kWav || out_format == acquisition::FileFormat::kFlac;
+  if (!audio && (!o.pcm.empty() || o.full_scale != 0.0)) {
+    throw ConfigError(
+        fmt::format("{}: --pcm/--full-scale apply to .wav/.flac outputs only", o.output));
+  }
+  if (audio) {
+    wo.pcm =
+        o.pcm.empty() ? (out_format == acquisition::FileFormat::kFlac ? "pcm24" : "float") : o.pcm;
+  }
+  wo.pcm_full_scale = o.full_scale;
+  wo.csv_time_column = !o.no_time_column;
+  acquisition::write_recording(o.output, rec, wo);
+  if (!global.quiet && !global.json) {
+    fmt::print("{} -> {}: {} frames x {} channels\n", o.input, o.output, rec.data.n_samples(),
+               rec.data.n_channels());
+  } else if (global.json) {
+    fmt::print("{{\"input\": \"{}\", \"output\": \"{}\", \"n_frames\": {}}}\n", o.input, o.output,
+               rec.data.n_samples());
+  }
+}
+
+void add_convert_command(CLI::App& app, GlobalOptions& global) {
+  auto o = std::make_shared<ConvertOptions>();
+  auto* cmd = app.add_subcommand(
+      "convert", "Convert a recording between .h5, .wav, .flac and .csv (metadata kept)");
+  cmd->add_option("input", o->input, "Input recording")->required();
+  cmd->add_option("output", o->output, "Output recording; format from the extension")->required();
+  cmd->add_option("--pcm", o->pcm,
+                  "WAV/FLAC storage: float (WAV only), pcm16, pcm24 (default float for WAV, "
+                  "pcm24 for FLAC)")
+      ->check(CLI::IsMember({"float", "pcm16", "pcm24"}));
+  cmd->add_option("--full-scale", o->full_scale,
+                  "PCM full scale in the channel unit (0 = from the peak, rounded up)");
+  cmd->add_flag("--no-time-column", o->no_time_column, "CSV: no leading t_s column");
+  cmd->add_flag("-f,--force", o->force, "Replace an existing output");
+  cmd->footer("WAV/FLAC/CSV outputs get a <file>.json sidecar with the full metadata.");
+  cmd->callback([o, &global] { run(*o, global); });
+}
+
+}  // namespace
+DAMPRIG_COMMAND("11-convert", add_convert_command);
+}  // namespace damprig::cli

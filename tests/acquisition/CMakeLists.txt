@@ -1,0 +1,8 @@
+damprig_test(damprig_acquisition_tests
+  SOURCES
+    acquisition_test_support.cpp
+    channel_summary_test.cpp
+    recording_io_test.cpp
+    recording_writer_test.cpp
+    signal_generator_test.cpp
+  DEPS damprig::acquisition nlohmann_json::nlohmann_json fmt::fmt)
