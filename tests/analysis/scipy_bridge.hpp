@@ -2,6 +2,7 @@
 // Runs tests/analysis/scipy_reference.py once for a batch of tasks and reads the results.
 // Data travels as raw little-endian float64 files in a TempDir.
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -63,7 +64,10 @@ inline double max_rel_diff(const std::vector<double>& a, const std::vector<doubl
     d = std::max(d, std::abs(a[i] - b[i]));
     s = std::max(s, std::abs(b[i]));
   }
-  return s > 0 ? d / s : d;
+  const double r = s > 0 ? d / s : d;
+  // DAMPRIG_REPORT_DIFF=1 prints each comparison, to quote observed errors in docs.
+  if (std::getenv("DAMPRIG_REPORT_DIFF")) std::fprintf(stderr, "max_rel_diff %.3g\n", r);
+  return r;
 }
 
 }  // namespace damprig::test
