@@ -1,0 +1,58 @@
+#pragma once
+// Speed-versus-error sweep of the gear model (model.md section 7): the same scene run with
+// each integrator and step against a fine reference run, reporting wall time per simulated
+// second and the errors that matter downstream: housing RMS, each mesh-harmonic amplitude
+// and the energy-balance residual.
+#include <string>
+#include <vector>
+
+#include "damprig/model/scene_spec.hpp"
+
+namespace damprig::model {
+
+/// One numerical configuration of the sweep.
+struct ConvergenceCase {
+  std::string label;       ///< e.g. "rk4 T_mesh/50"
+  std::string integrator;  ///< rk4 | verlet | dp45
+  double steps_per_mesh_period = 1;
+  double steps_per_shortest_period = 1;
+  double relative_tolerance = 1e-8;  ///< dp45
+};
+
+/// The sweep of the protocol: RK4 at T_mesh/25, /50, /100 and at T_min/10, /20, /40;
+/// Verlet at T_min/20, /40, /80; DP45 at rtol 1e-5, 1e-7, 1e-9.
+std::vector<ConvergenceCase> default_convergence_cases();
+
+/// Result of one case.
+struct ConvergenceRow {
+  ConvergenceCase config;
+  bool ok = false;
+  std::string failure;                  ///< the SimulationError message when !ok
+  double dt_s = 0;                      ///< fixed step, or mean accepted step (dp45)
+  double steps_per_mesh_period = 0;     ///< actual T_mesh / dt
+  double stability_product = 0;         ///< omega_max dt
+  double wall_per_simulated_s = 0;      ///< wall-clock s per simulated s (settle included)
+  double rms_error = 0;                 ///< relative error of the radial housing RMS
+  std::vector<double> harmonic_errors;  ///< relative error of each mesh-harmonic amplitude
+  double energy_residual = 0;           ///< |residual| / dissipated
+};
+
+/// The whole sweep.
+struct ConvergenceReport {
+  std::string scene;
+  double mesh_frequency_hz = 0;
+  double duration_s = 0;
+  ConvergenceCase reference;
+  double reference_rms = 0;                 ///< m/s^2, radial sqrt(rms_h^2 + rms_v^2)
+  std::vector<double> reference_harmonics;  ///< m/s^2, radial amplitude per harmonic
+  double reference_wall_per_simulated_s = 0;
+  std::vector<ConvergenceRow> rows;
+};
+
+/// Runs the reference (DP45, rtol 1e-11) and every case on `spec` with sensor noise off and
+/// a constant speed (the profile's first value). Harmonics are the mesh orders below the
+/// anti-alias cutoff. Throws ConfigError for an invalid scene and SimulationError if the
+/// reference itself diverges; a diverging case is reported in its row.
+ConvergenceReport run_convergence(SceneSpec spec, const std::vector<ConvergenceCase>& cases);
+
+}  // namespace damprig::model

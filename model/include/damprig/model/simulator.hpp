@@ -1,0 +1,78 @@
+#pragma once
+// Running a compiled Model: one integrator step at a time (step) or a whole recording
+// (simulate). Fixed-step RK4 and velocity Verlet follow the state's mode at every
+// evaluation; Dormand-Prince 5(4) freezes the mode across a step and locates contact loss,
+// re-contact and the stiffness jumps as events, restarting the step at each one.
+// Output: housing acceleration on the internal grid (rate = output rate x grid_decimation)
+// -> Butterworth anti-alias model -> every grid_decimation-th sample, indexed by an integer.
+#include <cstdint>
+#include <vector>
+
+#include "damprig/common/signal_block.hpp"
+#include "damprig/model/external_load.hpp"
+#include "damprig/model/model.hpp"
+#include "damprig/model/state.hpp"
+
+namespace damprig::model {
+
+/// Energy audit of a run from t = 0, J. residual = W_in - W_out + W_exc + W_ext - D - dE,
+/// zero for an exact solution; W_exc collects the parametric work of k(p) (smooth part
+/// 0.5 k' p' f^2 and 0.5 dk f^2 at each jump) and the work of the transmission error.
+struct EnergyBalance {
+  double input_work = 0;       ///< by the motor (speed drive) or input torque
+  double output_work = 0;      ///< taken by the load
+  double excitation_work = 0;  ///< parametric + transmission-error work on the bodies
+  double external_work = 0;    ///< by external loads (damper) on the bodies
+  double dissipated = 0;       ///< viscous: mesh, bearings, mounts, coupling
+  double stored_change = 0;    ///< kinetic + elastic, end minus start
+  double residual = 0;
+  /// |in| + |out| + |exc| + |ext| + D: the scale the divergence policy compares against.
+  double throughput() const noexcept;
+  /// |residual| / dissipated (the speed-vs-error protocol's figure), or / throughput when
+  /// nothing is dissipated.
+  double relative_residual() const noexcept;
+};
+
+/// The energy audit of a state.
+EnergyBalance energy_balance(const Model& model, const State& state);
+
+/// Advances the state by one fixed step (RK4, Verlet) or to the next output-grid point
+/// (DP45). Allocation-free and never throws: anomalies (non-finite state, deflection beyond
+/// the limit, step underflow) are recorded in state.anomaly and further steps are no-ops.
+void step(const Model& model, State& state) noexcept;
+
+/// Options of a whole run.
+struct SimulationOptions {
+  ExternalLoad* load = nullptr;  ///< not owned; must outlive the call
+  Body load_body = Body::kGear;
+  double duration_s = -1;  ///< < 0: the scene's run.duration_s
+};
+
+/// Counters and timings of a run.
+struct SimulationDiagnostics {
+  std::int64_t accepted_steps = 0, rejected_steps = 0, rhs_evaluations = 0;
+  std::int64_t contact_events = 0, separations = 0, back_contacts = 0, stiffness_switches = 0;
+  double separated_fraction = 0;  ///< of recorded grid samples with the drive flank open
+  double dt_s = 0;                ///< fixed step, or mean accepted step for DP45
+  double wall_time_s = 0;
+  double simulated_s = 0;  ///< settle + recorded
+  double wall_per_simulated_s() const noexcept {
+    return simulated_s > 0 ? wall_time_s / simulated_s : 0.0;
+  }
+};
+
+/// What a run produces. All series share the output index base: sample i of every series
+/// is at (first_sample_index + i) / output_rate, first_sample_index = settle samples.
+struct SimulationResult {
+  SignalBlock acceleration;          ///< tri-axial housing acceleration, m/s^2
+  std::vector<double> mesh_force_n;  ///< W through the same anti-alias model
+  std::vector<double> dte_m;         ///< dynamic transmission error delta, same filter
+  EnergyBalance energy;
+  SimulationDiagnostics diagnostics;
+};
+
+/// Runs settle + duration and returns the recording. Throws SimulationError naming the
+/// cause and the simulated time when the divergence policy stops the run.
+SimulationResult simulate(const Model& model, const SimulationOptions& options = {});
+
+}  // namespace damprig::model

@@ -1,0 +1,107 @@
+#include "damprig/model/convergence.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "damprig/common/errors.hpp"
+#include "damprig/model/harmonics.hpp"
+#include "damprig/model/model.hpp"
+#include "damprig/model/simulator.hpp"
+
+namespace damprig::model {
+namespace {
+
+struct Measures {
+  double rms = 0;
+  std::vector<double> harmonics;
+};
+
+// Radial (horizontal + vertical) RMS and mesh-harmonic amplitudes of the housing signal.
+Measures measure(const Model& m, const SimulationResult& r) {
+  const auto& a = r.acceleration;
+  int ih = -1, iv = -1;
+  for (int c = 0; c < 3; ++c) {
+    if (m.channel_source[static_cast<std::size_t>(c)] == 0) ih = c;
+    if (m.channel_source[static_cast<std::size_t>(c)] == 1) iv = c;
+  }
+  const auto h = a.channel(static_cast<std::size_t>(ih)),
+             v = a.channel(static_cast<std::size_t>(iv));
+  Measures out;
+  out.rms = std::hypot(rms(h), rms(v));
+  const double f1 = m.mesh_frequency_hz(0.0);
+  const auto ah = harmonic_amplitudes(h, a.sample_rate_hz(), f1, m.anti_alias.cutoff_hz);
+  const auto av = harmonic_amplitudes(v, a.sample_rate_hz(), f1, m.anti_alias.cutoff_hz);
+  for (std::size_t k = 0; k < ah.size(); ++k) out.harmonics.push_back(std::hypot(ah[k], av[k]));
+  return out;
+}
+
+SceneSpec configure(SceneSpec s, const ConvergenceCase& c) {
+  s.numerics.integrator = c.integrator;
+  s.numerics.steps_per_mesh_period = c.steps_per_mesh_period;
+  s.numerics.steps_per_shortest_period = c.steps_per_shortest_period;
+  s.numerics.relative_tolerance = c.relative_tolerance;
+  s.numerics.absolute_tolerance = 1e-6 * c.relative_tolerance * 1e-6;
+  s.numerics.allow_unstable_step = true;
+  return s;
+}
+
+}  // namespace
+
+std::vector<ConvergenceCase> default_convergence_cases() {
+  return {
+      {"rk4 T_mesh/25", "rk4", 25, 1, 0},      {"rk4 T_mesh/50", "rk4", 50, 1, 0},
+      {"rk4 T_mesh/100", "rk4", 100, 1, 0},    {"rk4 T_min/10", "rk4", 1, 10, 0},
+      {"rk4 T_min/20", "rk4", 1, 20, 0},       {"rk4 T_min/40", "rk4", 1, 40, 0},
+      {"verlet T_min/20", "verlet", 1, 20, 0}, {"verlet T_min/40", "verlet", 1, 40, 0},
+      {"verlet T_min/80", "verlet", 1, 80, 0}, {"dp45 rtol 1e-5", "dp45", 1, 1, 1e-5},
+      {"dp45 rtol 1e-7", "dp45", 1, 1, 1e-7},  {"dp45 rtol 1e-9", "dp45", 1, 1, 1e-9},
+  };
+}
+
+ConvergenceReport run_convergence(SceneSpec spec, const std::vector<ConvergenceCase>& cases) {
+  spec.sensor.noise_rms_m_per_s2 = 0.0;
+  const double rpm = spec.operating.profile_rpm.front();
+  spec.operating.profile_rpm = {rpm};
+  spec.operating.profile_time_s = {0.0};
+
+  ConvergenceReport rep;
+  rep.scene = spec.name;
+  rep.duration_s = spec.run.duration_s;
+  rep.reference = {"reference dp45 rtol 1e-11", "dp45", 1, 1, 1e-11};
+  const Model ref_model = compile(configure(spec, rep.reference));
+  rep.mesh_frequency_hz = ref_model.mesh_frequency_hz(0.0);
+  const SimulationResult ref = simulate(ref_model);
+  const Measures mref = measure(ref_model, ref);
+  rep.reference_rms = mref.rms;
+  rep.reference_harmonics = mref.harmonics;
+  rep.reference_wall_per_simulated_s = ref.diagnostics.wall_per_simulated_s();
+
+  for (const ConvergenceCase& c : cases) {
+    ConvergenceRow row;
+    row.config = c;
+    const Model m = compile(configure(spec, c));
+    row.stability_product = m.stability_product;
+    try {
+      const SimulationResult r = simulate(m);
+      const Measures mm = measure(m, r);
+      row.ok = true;
+      row.dt_s = r.diagnostics.dt_s;
+      row.wall_per_simulated_s = r.diagnostics.wall_per_simulated_s();
+      row.rms_error = std::abs(mm.rms - mref.rms) / mref.rms;
+      for (std::size_t k = 0; k < mref.harmonics.size() && k < mm.harmonics.size(); ++k) {
+        row.harmonic_errors.push_back(std::abs(mm.harmonics[k] - mref.harmonics[k]) /
+                                      mref.harmonics[k]);
+      }
+      row.energy_residual = r.energy.relative_residual();
+    } catch (const SimulationError& e) {
+      row.ok = false;
+      row.failure = e.what();
+      row.dt_s = m.dt;
+    }
+    row.steps_per_mesh_period = 1.0 / (rep.mesh_frequency_hz * row.dt_s);
+    rep.rows.push_back(std::move(row));
+  }
+  return rep;
+}
+
+}  // namespace damprig::model

@@ -1,0 +1,492 @@
+#include "damprig/model/simulator.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numbers>
+
+#include <fmt/format.h>
+
+#include "damprig/common/errors.hpp"
+
+namespace damprig::model {
+namespace {
+
+using Vec = std::array<double, kStateSize>;
+constexpr double kTwoPi = 2.0 * std::numbers::pi;
+
+// Dormand-Prince 5(4) tableau (Dormand & Prince 1980; Hairer, Norsett & Wanner, DOPRI5).
+constexpr double c2 = 1.0 / 5, c3 = 3.0 / 10, c4 = 4.0 / 5, c5 = 8.0 / 9;
+constexpr double a21 = 1.0 / 5;
+constexpr double a31 = 3.0 / 40, a32 = 9.0 / 40;
+constexpr double a41 = 44.0 / 45, a42 = -56.0 / 15, a43 = 32.0 / 9;
+constexpr double a51 = 19372.0 / 6561, a52 = -25360.0 / 2187, a53 = 64448.0 / 6561,
+                 a54 = -212.0 / 729;
+constexpr double a61 = 9017.0 / 3168, a62 = -355.0 / 33, a63 = 46732.0 / 5247, a64 = 49.0 / 176,
+                 a65 = -5103.0 / 18656;
+constexpr double b1 = 35.0 / 384, b3 = 500.0 / 1113, b4 = 125.0 / 192, b5 = -2187.0 / 6784,
+                 b6 = 11.0 / 84;
+constexpr double e1 = 71.0 / 57600, e3 = -71.0 / 16695, e4 = 71.0 / 1920, e5 = -17253.0 / 339200,
+                 e6 = 22.0 / 525, e7 = -1.0 / 40;
+
+bool finite(const Vec& y) noexcept {
+  for (double v : y)
+    if (!std::isfinite(v)) return false;
+  return true;
+}
+
+double fixed_time(const Model& m, std::int64_t n) noexcept {
+  return static_cast<double>(n) * m.grid_per_step / (m.grid_rate_hz * m.substeps);
+}
+
+void flag(State& s, Anomaly a, double value) noexcept {
+  if (s.anomaly != Anomaly::kNone) return;
+  s.anomaly = a;
+  s.anomaly_time = s.t;
+  s.anomaly_value = value;
+}
+
+// Bookkeeping after the state has moved to a new mode: the parametric energy of a
+// stiffness jump 0.5 (k+ - k-) f^2, and the contact counters.
+void switch_mode(const Model& m, State& s, const Mode& next) noexcept {
+  const Mode prev = s.mode;
+  if (next.segment != prev.segment || next.cycle != prev.cycle) {
+    MeshSample before, after;
+    Vec scratch;
+    derivatives(m, s, s.t, s.y.data(), &prev, scratch.data(), &before);
+    derivatives(m, s, s.t, s.y.data(), &next, scratch.data(), &after);
+    s.rhs_evaluations += 2;
+    const double b = m.half_backlash;
+    const int c = b == 0.0 ? 1 : next.contact;
+    const double f = c == 1 ? after.deflection - b : (c == -1 ? after.deflection + b : 0.0);
+    s.y[2 * kNumDof + kWorkExcitation] += 0.5 * (after.stiffness - before.stiffness) * f * f;
+    ++s.stiffness_switches;
+  }
+  if (next.contact != prev.contact) {
+    ++s.contact_events;
+    s.last_contact_event_t = s.t;
+    if (prev.contact == 1) ++s.separations;
+    if (next.contact == -1) ++s.back_contacts;
+  }
+  s.mode = next;
+}
+
+void post_step_checks(const Model& m, State& s) noexcept {
+  if (!finite(s.y)) {
+    flag(s, Anomaly::kNonFinite, 0.0);
+    return;
+  }
+  if (std::abs(s.mesh.deflection) > m.max_deflection) {
+    flag(s, Anomaly::kDeflection, s.mesh.deflection);
+  }
+}
+
+void commit_load(State& s) noexcept {
+  if (s.load == nullptr) return;
+  const bool gear = s.load_body == Body::kGear;
+  const int th = gear ? kTheta2 : kTheta1, ix = gear ? kX2 : kX1, iy = gear ? kY2 : kY1;
+  const double* v = s.y.data() + kNumDof;
+  s.load->commit(s.t, {s.y[th], v[th], s.y[ix], s.y[iy], v[ix], v[iy]});
+}
+
+void step_rk4(const Model& m, State& s) noexcept {
+  const double h = m.dt, t0 = s.t;
+  Vec& k1 = s.dy;
+  Vec& k2 = s.k[1];
+  Vec& k3 = s.k[2];
+  Vec& k4 = s.k[3];
+  Vec& yt = s.y_trial;
+  for (int i = 0; i < kStateSize; ++i) yt[i] = s.y[i] + 0.5 * h * k1[i];
+  derivatives(m, s, t0 + 0.5 * h, yt.data(), nullptr, k2.data());
+  for (int i = 0; i < kStateSize; ++i) yt[i] = s.y[i] + 0.5 * h * k2[i];
+  derivatives(m, s, t0 + 0.5 * h, yt.data(), nullptr, k3.data());
+  for (int i = 0; i < kStateSize; ++i) yt[i] = s.y[i] + h * k3[i];
+  derivatives(m, s, t0 + h, yt.data(), nullptr, k4.data());
+  for (int i = 0; i < kStateSize; ++i) {
+    s.y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+  }
+  ++s.step_index;
+  s.t = fixed_time(m, s.step_index);
+  switch_mode(m, s, live_mode(m, s.t, s.y.data()));
+  derivatives(m, s, s.t, s.y.data(), nullptr, s.dy.data(), &s.mesh);
+  s.rhs_evaluations += 4;
+}
+
+// Velocity Verlet (Newmark beta = 0, gamma = 1/2) kick-drift-kick; velocity-dependent forces
+// use the half-step velocity, as in LIGGGHTS' nve/sphere. One evaluation per step; the
+// energy integrals use the trapezoidal rule on the evaluated powers.
+void step_verlet(const Model& m, State& s) noexcept {
+  const double h = m.dt;
+  double* q = s.y.data();
+  double* v = q + kNumDof;
+  const double* a = s.dy.data() + kNumDof;
+  const double* p0 = s.dy.data() + 2 * kNumDof;
+  std::array<double, kNumEnergy> power0;
+  for (int i = 0; i < kNumEnergy; ++i) power0[static_cast<std::size_t>(i)] = p0[i];
+  for (int i = 0; i < kNumDof; ++i) {
+    v[i] += 0.5 * h * a[i];
+    q[i] += h * v[i];
+  }
+  ++s.step_index;
+  s.t = fixed_time(m, s.step_index);
+  switch_mode(m, s, live_mode(m, s.t, s.y.data()));
+  derivatives(m, s, s.t, s.y.data(), nullptr, s.dy.data(), &s.mesh);
+  for (int i = 0; i < kNumDof; ++i) {
+    v[i] += 0.5 * h * s.dy[static_cast<std::size_t>(kNumDof + i)];
+    s.dy[static_cast<std::size_t>(i)] = m.active[static_cast<std::size_t>(i)] ? v[i] : 0.0;
+  }
+  for (int i = 0; i < kNumEnergy; ++i) {
+    q[2 * kNumDof + i] +=
+        0.5 * h *
+        (power0[static_cast<std::size_t>(i)] + s.dy[static_cast<std::size_t>(2 * kNumDof + i)]);
+  }
+  s.rhs_evaluations += 1;
+}
+
+// One Dormand-Prince trial from (t, y) with step h in the frozen mode; returns the error
+// norm and leaves the 5th-order solution in y_trial and f(t + h, y_trial) in k[6].
+double dp_trial(const Model& m, State& s, double h) noexcept {
+  const double t = s.t;
+  const Vec& y = s.y;
+  const Vec& k1 = s.dy;
+  auto& k = s.k;
+  Vec& yt = s.y_trial;
+  const Mode* md = &s.mode;
+  for (int i = 0; i < kStateSize; ++i) yt[i] = y[i] + h * a21 * k1[i];
+  derivatives(m, s, t + c2 * h, yt.data(), md, k[1].data());
+  for (int i = 0; i < kStateSize; ++i) yt[i] = y[i] + h * (a31 * k1[i] + a32 * k[1][i]);
+  derivatives(m, s, t + c3 * h, yt.data(), md, k[2].data());
+  for (int i = 0; i < kStateSize; ++i)
+    yt[i] = y[i] + h * (a41 * k1[i] + a42 * k[1][i] + a43 * k[2][i]);
+  derivatives(m, s, t + c4 * h, yt.data(), md, k[3].data());
+  for (int i = 0; i < kStateSize; ++i)
+    yt[i] = y[i] + h * (a51 * k1[i] + a52 * k[1][i] + a53 * k[2][i] + a54 * k[3][i]);
+  derivatives(m, s, t + c5 * h, yt.data(), md, k[4].data());
+  for (int i = 0; i < kStateSize; ++i)
+    yt[i] =
+        y[i] + h * (a61 * k1[i] + a62 * k[1][i] + a63 * k[2][i] + a64 * k[3][i] + a65 * k[4][i]);
+  derivatives(m, s, t + h, yt.data(), md, k[5].data());
+  for (int i = 0; i < kStateSize; ++i)
+    yt[i] = y[i] + h * (b1 * k1[i] + b3 * k[2][i] + b4 * k[3][i] + b5 * k[4][i] + b6 * k[5][i]);
+  derivatives(m, s, t + h, yt.data(), md, k[6].data());
+  s.rhs_evaluations += 6;
+
+  // Error norm over positions and velocities. Angles get only an absolute tolerance
+  // expressed along the line of action (a relative one would scale with the run length).
+  const double w_ref = kTwoPi * std::max(m.modes.max_frequency_hz, 1.0);
+  double err2 = 0;
+  int n = 0;
+  for (int i = 0; i < 2 * kNumDof; ++i) {
+    const int dof = i % kNumDof;
+    if (!m.active[static_cast<std::size_t>(dof)]) continue;
+    const bool vel = i >= kNumDof;
+    const bool angle = dof == kTheta1 || dof == kTheta2;
+    const double r = dof == kTheta1 ? m.rb1 : (dof == kTheta2 ? m.rb2 : 1.0);
+    const double sc =
+        angle ? m.atol / r * (vel ? w_ref : 1.0)
+              : m.atol * (vel ? w_ref : 1.0) + m.rtol * std::max(std::abs(y[i]), std::abs(yt[i]));
+    const double ei =
+        h * (e1 * k1[i] + e3 * k[2][i] + e4 * k[3][i] + e5 * k[4][i] + e6 * k[5][i] + e7 * k[6][i]);
+    err2 += (ei / sc) * (ei / sc);
+    ++n;
+  }
+  return std::sqrt(err2 / std::max(n, 1));
+}
+
+// Value of the event function that separates mode `from` and mode `to` at state y.
+double event_value(const Model& m, const State& s, double t, const double* y, const Mode& from,
+                   const Mode& to, bool contact_event) noexcept {
+  MeshSample ms;
+  Vec scratch;
+  derivatives(m, s, t, y, &from, scratch.data(), &ms);
+  if (contact_event) {
+    const bool upper = from.contact == 1 || (from.contact == 0 && to.contact == 1);
+    return ms.deflection - (upper ? m.half_backlash : -m.half_backlash);
+  }
+  const bool forward =
+      to.cycle > from.cycle || (to.cycle == from.cycle && to.segment > from.segment);
+  const double lo = static_cast<double>(from.cycle) +
+                    m.stiffness.breakpoints()[static_cast<std::size_t>(from.segment)];
+  const double hi = static_cast<double>(from.cycle) + m.stiffness.segment_end(from.segment);
+  return ms.phase - (forward ? hi : lo);
+}
+
+// Earliest step size in (0, h] at which the frozen-mode trajectory crosses the event that
+// leads from s.mode to `to`; Illinois false position on the step size, each trial a full
+// Dormand-Prince step so the located state carries the integrator's accuracy.
+double locate_event(const Model& m, State& s, double h, const Mode& to,
+                    bool contact_event) noexcept {
+  double lo = 0.0, hi = h;
+  double g_lo = event_value(m, s, s.t, s.y.data(), s.mode, to, contact_event);
+  dp_trial(m, s, h);
+  double g_hi = event_value(m, s, s.t + h, s.y_trial.data(), s.mode, to, contact_event);
+  s.rhs_evaluations += 2;
+  if (g_lo * g_hi > 0.0) return h;  // not bracketed (grazing): take the whole step
+  int side = 0;
+  for (int it = 0; it < 60 && (hi - lo) > 1e-13 * h + 1e-300; ++it) {
+    double x = (lo * g_hi - hi * g_lo) / (g_hi - g_lo);
+    if (!(x > lo && x < hi)) x = 0.5 * (lo + hi);
+    dp_trial(m, s, x);
+    const double gx = event_value(m, s, s.t + x, s.y_trial.data(), s.mode, to, contact_event);
+    s.rhs_evaluations += 1;
+    if (gx == 0.0) {
+      hi = x;
+      break;
+    }
+    if (gx * g_hi < 0.0) {
+      lo = x;
+      g_lo = gx;
+      if (side == -1) g_hi *= 0.5;
+      side = -1;
+    } else {
+      hi = x;
+      g_hi = gx;
+      if (side == +1) g_lo *= 0.5;
+      side = +1;
+    }
+  }
+  return hi;
+}
+
+void step_dp45(const Model& m, State& s) noexcept {
+  const double target = static_cast<double>(s.grid_index + 1) / m.grid_rate_hz;
+  const double h_floor = 1e-14 * std::max(target, 1e-3);
+  while (s.t < target && s.anomaly == Anomaly::kNone) {
+    double h = std::min(s.dt_adaptive, target - s.t);
+    const bool last = h >= target - s.t;
+    const double err = dp_trial(m, s, h);
+    if (!(err <= 1.0)) {
+      ++s.rejected_steps;
+      const double fac = std::isfinite(err) ? std::max(0.2, 0.9 * std::pow(err, -0.2)) : 0.2;
+      s.dt_adaptive = h * fac;
+      if (s.dt_adaptive < h_floor) flag(s, Anomaly::kStepUnderflow, s.dt_adaptive);
+      continue;
+    }
+    const double fac = err > 0 ? std::min(5.0, std::max(0.2, 0.9 * std::pow(err, -0.2))) : 5.0;
+    const double t_new = last ? target : s.t + h;
+    Mode next = live_mode(m, t_new, s.y_trial.data());
+    if (next == s.mode) {
+      s.y = s.y_trial;
+      s.dy = s.k[6];
+      s.t = t_new;
+      // A step cut short to land on the grid says little about the step that would pass.
+      const double proposal = last ? std::max(s.dt_adaptive, h * fac) : h * fac;
+      s.dt_adaptive = std::min(proposal, 1.0 / m.grid_rate_hz);
+      ++s.accepted_steps;
+      continue;
+    }
+    // The mode changed inside the step: find the earliest event and stop just past it.
+    double h_ev = h;
+    Mode first = next;
+    if (next.contact != s.mode.contact) {
+      Mode to = s.mode;
+      to.contact = next.contact;
+      h_ev = locate_event(m, s, h, to, true);
+      first = to;
+    }
+    if (next.segment != s.mode.segment || next.cycle != s.mode.cycle) {
+      Mode to = s.mode;
+      to.segment = next.segment;
+      to.cycle = next.cycle;
+      const double h_seg = locate_event(m, s, h, to, false);
+      if (h_seg < h_ev) {
+        h_ev = h_seg;
+        first = to;
+      }
+    }
+    dp_trial(m, s, h_ev);
+    s.y = s.y_trial;
+    s.t = (h_ev >= target - s.t) ? target : s.t + h_ev;
+    // Rounding can leave the landed state a hair short of the boundary: the located event
+    // decides the new mode then, so the loop always makes progress.
+    Mode landed = live_mode(m, s.t, s.y.data());
+    if (landed == s.mode) landed = first;
+    switch_mode(m, s, landed);
+    derivatives(m, s, s.t, s.y.data(), &s.mode, s.dy.data());
+    s.rhs_evaluations += 1;
+    ++s.accepted_steps;
+    s.dt_adaptive = std::max(h - h_ev, 1e-3 * h);
+  }
+  derivatives(m, s, s.t, s.y.data(), &s.mode, s.dy.data(), &s.mesh);
+  s.rhs_evaluations += 1;
+}
+
+double gaussian(std::mt19937_64& rng) noexcept {
+  // Box-Muller on the engine's raw output, so the sequence is the same on every platform.
+  constexpr double kScale = 1.0 / 18446744073709551616.0;
+  const double u1 = (static_cast<double>(rng()) + 0.5) * kScale;
+  const double u2 = (static_cast<double>(rng()) + 0.5) * kScale;
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(kTwoPi * u2);
+}
+
+}  // namespace
+
+double EnergyBalance::throughput() const noexcept {
+  return std::abs(input_work) + std::abs(output_work) + std::abs(excitation_work) +
+         std::abs(external_work) + dissipated;
+}
+
+double EnergyBalance::relative_residual() const noexcept {
+  const double d = dissipated > 0 ? dissipated : throughput();
+  return d > 0 ? std::abs(residual) / d : std::abs(residual);
+}
+
+EnergyBalance energy_balance(const Model& m, const State& s) {
+  EnergyBalance e;
+  const double* w = s.y.data() + 2 * kNumDof;
+  e.input_work = w[kWorkIn];
+  e.output_work = w[kWorkOut];
+  e.excitation_work = w[kWorkExcitation];
+  e.dissipated = w[kDissipated];
+  e.external_work = w[kWorkExternal];
+  e.stored_change = stored_energy(m, s) - s.stored_energy0;
+  e.residual = e.input_work - e.output_work + e.excitation_work + e.external_work - e.dissipated -
+               e.stored_change;
+  return e;
+}
+
+void step(const Model& m, State& s) noexcept {
+  if (s.anomaly != Anomaly::kNone) return;
+  switch (m.integrator) {
+    case Integrator::kRk4:
+      step_rk4(m, s);
+      ++s.accepted_steps;
+      break;
+    case Integrator::kVerlet:
+      step_verlet(m, s);
+      ++s.accepted_steps;
+      break;
+    case Integrator::kDp45:
+      step_dp45(m, s);
+      ++s.grid_index;
+      break;
+  }
+  commit_load(s);
+  post_step_checks(m, s);
+}
+
+SimulationResult simulate(const Model& m, const SimulationOptions& opt) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  State s = make_state(m);
+  if (opt.load != nullptr) {
+    s.load = opt.load;
+    s.load_body = opt.load_body;
+    derivatives(m, s, 0.0, s.y.data(), nullptr, s.dy.data());
+    s.stored_energy0 = stored_energy(m, s);
+  }
+  derivatives(m, s, 0.0, s.y.data(), nullptr, s.dy.data(), &s.mesh);
+
+  const std::int64_t n_record =
+      opt.duration_s >= 0
+          ? std::max<std::int64_t>(1, std::llround(opt.duration_s * m.output_rate_hz))
+          : m.record_samples;
+  const std::int64_t n_out = m.settle_samples + n_record;
+  const std::int64_t R = m.grid_decimation;
+  const std::int64_t n_grid = n_out * R;
+
+  SimulationResult res;
+  res.acceleration = SignalBlock(m.channels, static_cast<std::size_t>(n_record), m.output_rate_hz,
+                                 m.settle_samples);
+  res.mesh_force_n.assign(static_cast<std::size_t>(n_record), 0.0);
+  res.dte_m.assign(static_cast<std::size_t>(n_record), 0.0);
+  std::array<std::span<double>, 3> out{res.acceleration.channel(0), res.acceleration.channel(1),
+                                       res.acceleration.channel(2)};
+
+  const int hx = m.output_housing_is_gear ? kXh2 : kXh1;
+  const int hy = m.output_housing_is_gear ? kYh2 : kYh1;
+  auto sample_now = [&](std::array<double, 4>& v) {
+    v[0] = s.dy[static_cast<std::size_t>(kNumDof + hx)];
+    v[1] = s.dy[static_cast<std::size_t>(kNumDof + hy)];
+    v[2] = s.mesh.force;
+    v[3] = s.mesh.deflection;
+  };
+  std::array<double, 4> prev{}, now{};
+  sample_now(now);
+  for (std::size_t c = 0; c < 4; ++c) s.filters[c].settle_to(m.anti_alias, now[c]);
+
+  std::int64_t separated = 0;
+  auto check_policy = [&](std::int64_t g) {
+    if (s.anomaly == Anomaly::kNone && g % R == 0) {
+      const EnergyBalance e = energy_balance(m, s);
+      const double scale = e.throughput() + std::abs(s.stored_energy0);
+      if (std::isfinite(e.residual) && std::abs(e.residual) > m.max_energy_residual * scale) {
+        flag(s, Anomaly::kEnergyResidual, e.residual / scale);
+      } else if (!std::isfinite(e.residual)) {
+        flag(s, Anomaly::kNonFinite, 0.0);
+      }
+    }
+    if (s.anomaly != Anomaly::kNone) {
+      std::string detail;
+      if (s.anomaly == Anomaly::kEnergyResidual) {
+        detail = fmt::format(" ({:.3g} of the energy throughput, limit {:.3g})", s.anomaly_value,
+                             m.max_energy_residual);
+      } else if (s.anomaly == Anomaly::kDeflection) {
+        detail = fmt::format(" ({:.3g} m, limit {:.3g} m)", s.anomaly_value, m.max_deflection);
+      }
+      throw SimulationError(fmt::format(
+          "simulation of scene '{}' stopped at t = {:.6f} s: {}{}; integrator {} with step "
+          "{:.4g} s (omega_max dt = {:.3f})",
+          m.spec.name, s.anomaly_time, to_string(s.anomaly), detail, m.spec.numerics.integrator,
+          m.integrator == Integrator::kDp45 ? s.dt_adaptive : m.dt, m.stability_product));
+    }
+  };
+  auto emit = [&](std::int64_t g, const std::array<double, 4>& v) {
+    std::array<double, 4> f;
+    for (std::size_t c = 0; c < 4; ++c) f[c] = s.filters[c].process(m.anti_alias, v[c]);
+    const std::int64_t j = g / R - 1 - m.settle_samples;
+    if (g % R == 0 && j >= 0) {
+      const auto u = static_cast<std::size_t>(j);
+      for (std::size_t c = 0; c < 3; ++c) {
+        const int src = m.channel_source[c];
+        const double x = src == 2 ? 0.0 : f[static_cast<std::size_t>(src)];
+        out[c][u] = x + (m.noise_rms > 0 ? m.noise_rms * gaussian(s.rng) : 0.0);
+      }
+      res.mesh_force_n[u] = f[2];
+      res.dte_m[u] = f[3];
+    }
+    if (g > m.settle_samples * R && s.mode.contact != 1) ++separated;
+  };
+
+  std::int64_t g = 0;
+  while (g < n_grid) {
+    if (m.integrator == Integrator::kDp45 || m.grid_per_step == 1) {
+      for (int k = 0; k < (m.integrator == Integrator::kDp45 ? 1 : m.substeps); ++k) step(m, s);
+      ++g;
+      sample_now(now);
+      emit(g, now);
+      check_policy(g);
+    } else {
+      // A step spans several grid intervals: interpolate the outputs linearly between its ends.
+      prev = now;
+      step(m, s);
+      sample_now(now);
+      for (int j = 1; j <= m.grid_per_step && g < n_grid; ++j) {
+        ++g;
+        const double w = static_cast<double>(j) / m.grid_per_step;
+        std::array<double, 4> v;
+        for (std::size_t c = 0; c < 4; ++c) v[c] = prev[c] + w * (now[c] - prev[c]);
+        emit(g, v);
+        check_policy(g);
+      }
+    }
+  }
+
+  res.energy = energy_balance(m, s);
+  auto& d = res.diagnostics;
+  d.accepted_steps = s.accepted_steps;
+  d.rejected_steps = s.rejected_steps;
+  d.rhs_evaluations = s.rhs_evaluations;
+  d.contact_events = s.contact_events;
+  d.separations = s.separations;
+  d.back_contacts = s.back_contacts;
+  d.stiffness_switches = s.stiffness_switches;
+  d.separated_fraction = static_cast<double>(separated) / static_cast<double>(n_record * R);
+  d.simulated_s = static_cast<double>(n_out) / m.output_rate_hz;
+  d.dt_s = m.integrator == Integrator::kDp45
+               ? d.simulated_s / std::max<std::int64_t>(1, s.accepted_steps)
+               : m.dt;
+  d.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  return res;
+}
+
+}  // namespace damprig::model
