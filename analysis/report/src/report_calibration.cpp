@@ -1,0 +1,178 @@
+#include "damprig/analysis/report_calibration.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "damprig/common/errors.hpp"
+
+namespace damprig::analysis {
+namespace {
+
+using nlohmann::json;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// Typed access to a JSON value with the source and JSON path in every message.
+struct Reader {
+  const std::string& source;
+
+  [[noreturn]] void fail(const std::string& path, const std::string& what) const {
+    throw DataError(fmt::format("{}: {}: {}", source, path, what));
+  }
+  const json& need(const json& obj, const std::string& path, const char* key) const {
+    if (!obj.is_object()) fail(path, "must be an object");
+    const auto it = obj.find(key);
+    if (it == obj.end()) fail(path + "." + key, "required key missing");
+    return *it;
+  }
+  double number(const json& v, const std::string& path) const {
+    // null stands for an unknown value, as in the analysis JSON.
+    if (v.is_null()) return kNaN;
+    if (!v.is_number()) fail(path, "must be a number");
+    return v.get<double>();
+  }
+  double number_or(const json& obj, const std::string& path, const char* key, double dflt) const {
+    const auto it = obj.find(key);
+    return it == obj.end() ? dflt : number(*it, path + "." + key);
+  }
+  std::string string(const json& v, const std::string& path) const {
+    if (!v.is_string()) fail(path, "must be a string");
+    return v.get<std::string>();
+  }
+  std::string string_or(const json& obj, const std::string& path, const char* key) const {
+    const auto it = obj.find(key);
+    return it == obj.end() ? std::string() : string(*it, path + "." + key);
+  }
+  const json& array(const json& v, const std::string& path) const {
+    if (!v.is_array()) fail(path, "must be an array");
+    return v;
+  }
+  std::vector<double> numbers(const json& v, const std::string& path) const {
+    std::vector<double> out;
+    for (std::size_t i = 0; i < array(v, path).size(); ++i) {
+      out.push_back(number(v[i], fmt::format("{}[{}]", path, i)));
+    }
+    return out;
+  }
+  void increasing(const std::vector<double>& g, const std::string& path) const {
+    if (g.size() < 2) fail(path, "needs at least 2 grid values");
+    for (std::size_t i = 0; i + 1 < g.size(); ++i) {
+      if (!(g[i] < g[i + 1]) || !std::isfinite(g[i + 1]) || !std::isfinite(g[i])) {
+        fail(fmt::format("{}[{}]", path, i + 1), "grid must be finite and strictly increasing");
+      }
+    }
+  }
+};
+
+}  // namespace
+
+CalibrationResult parse_calibration_result(std::string_view text, const std::string& source) {
+  json doc;
+  try {
+    doc = json::parse(text);
+  } catch (const json::parse_error& e) {
+    throw DataError(fmt::format("{}: not valid JSON: {}", source, e.what()));
+  }
+  const Reader r{source};
+  if (!doc.is_object()) r.fail("$", "the calibration result must be a JSON object");
+  CalibrationResult c;
+  c.source = source;
+  c.model_level = r.string_or(doc, "$", "model_level");
+  c.ci_level = r.number_or(doc, "$", "ci_level", 0.95);
+  if (!(c.ci_level > 0 && c.ci_level < 1)) r.fail("$.ci_level", "must be in (0, 1)");
+
+  const json& params = r.array(r.need(doc, "$", "parameters"), "$.parameters");
+  if (params.empty()) r.fail("$.parameters", "needs at least one parameter");
+  for (std::size_t i = 0; i < params.size(); ++i) {
+    const std::string p = fmt::format("$.parameters[{}]", i);
+    CalibratedParameter q;
+    q.name = r.string(r.need(params[i], p, "name"), p + ".name");
+    q.unit = r.string_or(params[i], p, "unit");
+    q.estimate = r.number(r.need(params[i], p, "estimate"), p + ".estimate");
+    q.ci_low = r.number(r.need(params[i], p, "ci_low"), p + ".ci_low");
+    q.ci_high = r.number(r.need(params[i], p, "ci_high"), p + ".ci_high");
+    if (const auto it = params[i].find("identifiable"); it != params[i].end()) {
+      if (!it->is_boolean()) r.fail(p + ".identifiable", "must be true or false");
+      q.identifiable = it->get<bool>();
+    }
+    if (!std::isfinite(q.estimate)) r.fail(p + ".estimate", "must be a finite number");
+    if (std::isfinite(q.ci_low) && std::isfinite(q.ci_high) &&
+        !(q.ci_low <= q.estimate && q.estimate <= q.ci_high)) {
+      r.fail(p, fmt::format("needs ci_low <= estimate <= ci_high (got {:g} <= {:g} <= {:g})",
+                            q.ci_low, q.estimate, q.ci_high));
+    }
+    c.parameters.push_back(std::move(q));
+  }
+
+  if (const auto it = doc.find("correlation"); it != doc.end() && !it->is_null()) {
+    const json& names = r.array(r.need(*it, "$.correlation", "names"), "$.correlation.names");
+    for (std::size_t i = 0; i < names.size(); ++i) {
+      c.correlation_names.push_back(r.string(names[i], fmt::format("$.correlation.names[{}]", i)));
+    }
+    const json& m = r.array(r.need(*it, "$.correlation", "matrix"), "$.correlation.matrix");
+    const std::size_t k = names.size();
+    if (m.size() != k) r.fail("$.correlation.matrix", fmt::format("must have {} rows", k));
+    for (std::size_t i = 0; i < k; ++i) {
+      const auto row = r.numbers(m[i], fmt::format("$.correlation.matrix[{}]", i));
+      if (row.size() != k) {
+        r.fail(fmt::format("$.correlation.matrix[{}]", i), fmt::format("must have {} values", k));
+      }
+      c.correlation.insert(c.correlation.end(), row.begin(), row.end());
+    }
+  }
+
+  if (const auto it = doc.find("landscape"); it != doc.end() && !it->is_null()) {
+    const std::string p = "$.landscape";
+    auto& l = c.landscape;
+    l.x_name = r.string(r.need(*it, p, "x_name"), p + ".x_name");
+    l.y_name = r.string(r.need(*it, p, "y_name"), p + ".y_name");
+    l.value_name = r.string_or(*it, p, "value_name");
+    if (l.value_name.empty()) l.value_name = "value";
+    l.x = r.numbers(r.need(*it, p, "x"), p + ".x");
+    l.y = r.numbers(r.need(*it, p, "y"), p + ".y");
+    r.increasing(l.x, p + ".x");
+    r.increasing(l.y, p + ".y");
+    const json& v = r.array(r.need(*it, p, "value"), p + ".value");
+    if (v.size() != l.y.size()) {
+      r.fail(p + ".value", fmt::format("must have one row per y value ({})", l.y.size()));
+    }
+    for (std::size_t j = 0; j < v.size(); ++j) {
+      const auto row = r.numbers(v[j], fmt::format("{}.value[{}]", p, j));
+      if (row.size() != l.x.size()) {
+        r.fail(fmt::format("{}.value[{}]", p, j),
+               fmt::format("must have one value per x value ({})", l.x.size()));
+      }
+      l.value.insert(l.value.end(), row.begin(), row.end());
+    }
+  }
+
+  if (const auto it = doc.find("features"); it != doc.end() && !it->is_null()) {
+    const json& f = r.array(*it, "$.features");
+    for (std::size_t i = 0; i < f.size(); ++i) {
+      const std::string p = fmt::format("$.features[{}]", i);
+      CalibrationFeature x;
+      x.condition = r.string(r.need(f[i], p, "condition"), p + ".condition");
+      x.name = r.string(r.need(f[i], p, "name"), p + ".name");
+      x.unit = r.string_or(f[i], p, "unit");
+      x.measured = r.number(r.need(f[i], p, "measured"), p + ".measured");
+      x.measured_sd = r.number_or(f[i], p, "measured_sd", kNaN);
+      x.simulated = r.number(r.need(f[i], p, "simulated"), p + ".simulated");
+      c.features.push_back(std::move(x));
+    }
+  }
+  return c;
+}
+
+CalibrationResult load_calibration_result(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw IoError(fmt::format("{}: cannot open the calibration result", path.string()));
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return parse_calibration_result(ss.str(), path.string());
+}
+
+}  // namespace damprig::analysis

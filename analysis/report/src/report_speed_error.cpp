@@ -1,0 +1,201 @@
+#include "damprig/analysis/report_speed_error.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "damprig/common/errors.hpp"
+
+namespace damprig::analysis {
+namespace {
+
+// Insertion order matters here: columns derived from a row keep the order they were written.
+using ojson = nlohmann::ordered_json;
+
+[[noreturn]] void fail(const std::string& source, const std::string& path, const std::string& m) {
+  throw DataError(fmt::format("{}: {}: {}", source, path, m));
+}
+
+std::string trim(std::string_view s) {
+  std::size_t b = 0, e = s.size();
+  while (b < e && std::isspace(static_cast<unsigned char>(s[b]))) ++b;
+  while (e > b && std::isspace(static_cast<unsigned char>(s[e - 1]))) --e;
+  return std::string(s.substr(b, e - b));
+}
+
+// A cell that reads entirely as a number is a number; anything else stays text.
+SpeedErrorCell text_cell(const std::string& t) {
+  SpeedErrorCell c;
+  c.text = t;
+  double v = 0;
+  const auto* end = t.data() + t.size();
+  const auto res = std::from_chars(t.data(), end, v);
+  if (!t.empty() && res.ec == std::errc() && res.ptr == end) {
+    c.is_number = true;
+    c.number = v;
+  }
+  return c;
+}
+
+std::vector<std::string> split_row(std::string_view line) {
+  std::string s = trim(line);
+  if (!s.empty() && s.front() == '|') s.erase(0, 1);
+  if (!s.empty() && s.back() == '|') s.pop_back();
+  std::vector<std::string> cells;
+  std::size_t start = 0;
+  for (std::size_t i = 0; i <= s.size(); ++i) {
+    if (i == s.size() || (s[i] == '|' && (i == 0 || s[i - 1] != '\\'))) {
+      cells.push_back(trim(std::string_view(s).substr(start, i - start)));
+      start = i + 1;
+    }
+  }
+  return cells;
+}
+
+bool is_separator(const std::vector<std::string>& cells) {
+  return std::all_of(cells.begin(), cells.end(), [](const std::string& c) {
+    return !c.empty() && c.find_first_not_of(":- ") == std::string::npos &&
+           c.find('-') != std::string::npos;
+  });
+}
+
+}  // namespace
+
+SpeedErrorTable parse_speed_error_json(std::string_view text, const std::string& source) {
+  ojson doc;
+  try {
+    doc = ojson::parse(text);
+  } catch (const ojson::parse_error& e) {
+    throw DataError(fmt::format("{}: not valid JSON: {}", source, e.what()));
+  }
+  if (!doc.is_object()) fail(source, "$", "must be a JSON object");
+  SpeedErrorTable t;
+  t.source = source;
+  if (doc.contains("title")) {
+    if (!doc["title"].is_string()) fail(source, "$.title", "must be a string");
+    t.title = doc["title"].get<std::string>();
+  }
+  if (!doc.contains("rows") || !doc["rows"].is_array()) {
+    fail(source, "$.rows", "required array of row objects missing");
+  }
+  const auto& rows = doc["rows"];
+  if (doc.contains("columns")) {
+    const auto& cols = doc["columns"];
+    if (!cols.is_array()) fail(source, "$.columns", "must be an array");
+    for (std::size_t i = 0; i < cols.size(); ++i) {
+      const std::string p = fmt::format("$.columns[{}]", i);
+      if (!cols[i].is_object() || !cols[i].contains("key") || !cols[i]["key"].is_string()) {
+        fail(source, p, "must be an object with a string key");
+      }
+      SpeedErrorColumn c;
+      c.key = cols[i]["key"].get<std::string>();
+      c.label = cols[i].value("label", c.key);
+      c.unit = cols[i].value("unit", std::string());
+      t.columns.push_back(std::move(c));
+    }
+  } else if (!rows.empty() && rows[0].is_object()) {
+    for (const auto& [k, v] : rows[0].items()) t.columns.push_back({k, k, ""});
+  }
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const std::string p = fmt::format("$.rows[{}]", i);
+    if (!rows[i].is_object()) fail(source, p, "must be an object");
+    std::vector<SpeedErrorCell> row;
+    for (const auto& c : t.columns) {
+      SpeedErrorCell cell;
+      if (const auto it = rows[i].find(c.key); it != rows[i].end()) {
+        if (it->is_number()) {
+          cell.is_number = true;
+          cell.number = it->get<double>();
+          cell.text = fmt::format("{:g}", cell.number);
+        } else if (it->is_string()) {
+          cell.text = it->get<std::string>();
+        } else if (it->is_boolean()) {
+          cell.text = it->get<bool>() ? "true" : "false";
+        } else if (!it->is_null()) {
+          fail(source, p + "." + c.key, "must be a number, string, boolean or null");
+        }
+      }
+      row.push_back(std::move(cell));
+    }
+    t.rows.push_back(std::move(row));
+  }
+  if (doc.contains("plot")) {
+    const auto& pl = doc["plot"];
+    if (!pl.is_object()) fail(source, "$.plot", "must be an object");
+    t.plot_x = pl.value("x", std::string());
+    t.plot_y = pl.value("y", std::string());
+    t.plot_series = pl.value("series", std::string());
+    t.log_x = pl.value("log_x", false);
+    t.log_y = pl.value("log_y", false);
+    auto known = [&](const std::string& key, const char* what) {
+      if (key.empty()) return;
+      const bool ok = std::any_of(t.columns.begin(), t.columns.end(),
+                                  [&](const SpeedErrorColumn& c) { return c.key == key; });
+      if (!ok) fail(source, fmt::format("$.plot.{}", what), "'" + key + "' is not a column key");
+    };
+    if (t.plot_x.empty() || t.plot_y.empty()) fail(source, "$.plot", "needs both x and y keys");
+    known(t.plot_x, "x");
+    known(t.plot_y, "y");
+    known(t.plot_series, "series");
+  }
+  return t;
+}
+
+SpeedErrorTable parse_speed_error_markdown(std::string_view text, const std::string& source) {
+  std::vector<std::vector<std::string>> lines;
+  std::istringstream in{std::string(text)};
+  std::string line;
+  std::size_t line_no = 0, header_line = 0;
+  SpeedErrorTable t;
+  t.source = source;
+  bool in_table = false;
+  while (std::getline(in, line)) {
+    ++line_no;
+    const std::string s = trim(line);
+    if (s.empty() || s.front() != '|') {
+      if (in_table) break;
+      if (!s.empty() && s.front() == '#' && t.title.empty()) {
+        t.title = trim(std::string_view(s).substr(s.find_first_not_of('#')));
+      }
+      continue;
+    }
+    if (!in_table) header_line = line_no;
+    in_table = true;
+    lines.push_back(split_row(s));
+  }
+  if (lines.size() < 2 || !is_separator(lines[1])) {
+    fail(source, "markdown", "no pipe table (header row, then a |---| separator row) found");
+  }
+  for (const auto& h : lines[0]) t.columns.push_back({h, h, ""});
+  for (std::size_t i = 2; i < lines.size(); ++i) {
+    if (lines[i].size() != t.columns.size()) {
+      fail(source, fmt::format("line {}", header_line + i),
+           fmt::format("{} cells, the header has {}", lines[i].size(), t.columns.size()));
+    }
+    std::vector<SpeedErrorCell> row;
+    for (const auto& c : lines[i]) row.push_back(text_cell(c));
+    t.rows.push_back(std::move(row));
+  }
+  return t;
+}
+
+SpeedErrorTable load_speed_error_table(const std::filesystem::path& path) {
+  const auto ext = path.extension().string();
+  if (ext != ".json" && ext != ".md") {
+    throw IoError(fmt::format("{}: speed-vs-error table must be .json or .md", path.string()));
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw IoError(fmt::format("{}: cannot open the speed-vs-error table", path.string()));
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ext == ".json" ? parse_speed_error_json(ss.str(), path.string())
+                        : parse_speed_error_markdown(ss.str(), path.string());
+}
+
+}  // namespace damprig::analysis
