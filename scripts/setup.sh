@@ -11,6 +11,9 @@ packages=(
   libcli11-dev catch2 libtomlplusplus-dev nlohmann-json3-dev libfmt-dev
   # peers and tools the tests run live
   hdf5-tools python3 python3-numpy python3-scipy python3-h5py alsa-utils
+  # the HTML report: node for the npm-pinned charting library and browser tests, Chromium
+  # (Debian's npm is installed below only when the nodejs build does not bring its own)
+  nodejs chromium
 )
 
 missing=()
@@ -20,13 +23,25 @@ for p in "${packages[@]}"; do
   fi
 done
 
-if [ ${#missing[@]} -eq 0 ]; then
-  exit 0
+if [ ${#missing[@]} -ne 0 ]; then
+  echo "damprig setup: installing ${missing[*]}" >&2
+  SUDO=""
+  if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 fi
 
-echo "damprig setup: installing ${missing[*]}" >&2
-SUDO=""
-if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
-export DEBIAN_FRONTEND=noninteractive
-$SUDO apt-get update -qq
-$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+# The report's npm packages (uPlot, inlined into every report; playwright-core for the browser
+# tests), exactly as pinned by web/package-lock.json. Skipped while node_modules is newer.
+web="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)/web"
+if [ -f "$web/package-lock.json" ] && { [ ! -d "$web/node_modules" ] ||
+     [ "$web/package-lock.json" -nt "$web/node_modules/.package-lock.json" ]; }; then
+  if ! command -v npm >/dev/null; then
+    echo "damprig setup: installing npm" >&2
+    if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; else SUDO=""; fi
+    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends npm >/dev/null
+  fi
+  echo "damprig setup: npm ci in web/" >&2
+  (cd "$web" && npm ci --no-audit --no-fund --loglevel=error >/dev/null)
+fi
