@@ -5,3 +5,9 @@ if(TARGET damprig_acquisition)
   add_executable(recording_bench recording_bench.cpp)
   target_link_libraries(recording_bench PRIVATE damprig::acquisition fmt::fmt damprig::warnings)
 endif()
+
+# Analysis: the whole chung2023 procedure on a 20 s trial and on one hour (bench/analysis_bench.sh).
+if(TARGET damprig_analysis)
+  add_executable(analysis_bench analysis_bench.cpp)
+  target_link_libraries(analysis_bench PRIVATE damprig::analysis damprig::warnings)
+endif()
