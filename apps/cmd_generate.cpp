@@ -87,7 +87,10 @@ void run(const GenerateOptions& o, const GlobalOptions& global) {
     const std::filesystem::path out(o.output);
     const auto tmp = out.parent_path() / ("." + out.filename().string() + ".partial");
     try {
-      acquisition::RecordingWriter w(tmp, meta, gen.channels(), o.rate_hz);
+      acquisition::RecordingWriterOptions wopt;
+      // Synthetic data can be regenerated: no power-loss durability needed.
+      wopt.fdatasync_every = 0;
+      acquisition::RecordingWriter w(tmp, meta, gen.channels(), o.rate_hz, 0, wopt);
       SignalBlock block(gen.channels(), 4096, o.rate_hz);
       std::int64_t done = 0;
       while (done < n_total) {

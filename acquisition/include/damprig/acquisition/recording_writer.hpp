@@ -19,8 +19,9 @@ struct RecordingWriterOptions {
   std::int64_t chunk_frames = 0;
   /// Call fdatasync on the file descriptor after every n-th commit, so committed samples
   /// survive a power cut and not only a killed process; 0 = never (the page cache is
-  /// written back by the kernel, typically within 30 s). Must be >= 0.
-  int fdatasync_every = 0;
+  /// written back by the kernel, typically within 30 s). Must be >= 0. The default, every
+  /// commit (once per second of signal), cost ~7.5 ms per call here (docs/file-format.md).
+  int fdatasync_every = 1;
   /// Single-writer/multiple-reader mode (HDF5 SWMR): readers may open the file while it
   /// grows and a crashed file keeps every committed sample. Off only for whole-file writes.
   bool swmr = true;
