@@ -45,10 +45,10 @@ const DemInteractionSpec& find_interaction(const DamperSpec& spec, const std::st
                    a, b));
 }
 
-// Lattice sites inside one hole (relative to its centre), sorted from the outermost along
-// `outward`: FCC in 3D, hexagonal in 2D, nearest-neighbour spacing 2 R_b (1 + kGap).
-std::vector<std::array<double, 3>> lattice_sites(int dim, double r_h, double len, double r_b,
-                                                 double ox, double oy) {
+// Lattice sites inside one hole (relative to its centre, in the hole's frame whose +x points
+// away from the gear axis), outermost first: FCC in 3D, hexagonal in 2D, nearest-neighbour spacing
+// 2 R_b (1 + kGap).
+std::vector<std::array<double, 3>> lattice_sites(int dim, double r_h, double len, double r_b) {
   const double a = 2.0 * r_b * (1.0 + kGap);
   const double rho_max = r_h - r_b * (1.0 + kGap);
   const double z_max = 0.5 * len - r_b * (1.0 + kGap);
@@ -80,10 +80,9 @@ std::vector<std::array<double, 3>> lattice_sites(int dim, double r_h, double len
       }
     }
   }
-  // Outermost first (the bed settles there under centrifugal load); ties broken by position.
-  std::sort(sites.begin(), sites.end(), [ox, oy](const auto& p, const auto& q) {
-    const double dp = p[0] * ox + p[1] * oy, dq = q[0] * ox + q[1] * oy;
-    if (std::abs(dp - dq) > 1e-12) return dp > dq;
+  // Outermost (+x in the hole's own frame) first: the bed settles there under centrifugal load.
+  std::sort(sites.begin(), sites.end(), [](const auto& p, const auto& q) {
+    if (std::abs(p[0] - q[0]) > 1e-12) return p[0] > q[0];
     return p < q;
   });
   return sites;
@@ -182,10 +181,9 @@ DamperModel compile(const DamperSpec& spec) {
     if (cs.bead_count) {
       n = *cs.bead_count;
     } else {
-      const double ratio = spec.dimension == 3
-                               ? cs.hole_radius_m * cs.hole_radius_m * cs.length_m /
-                                     (4.0 / 3.0 * r_b * r_b * r_b)
-                               : cs.hole_radius_m * cs.hole_radius_m / (r_b * r_b);
+      const double ratio = spec.dimension == 3 ? cs.hole_radius_m * cs.hole_radius_m * cs.length_m /
+                                                     (4.0 / 3.0 * r_b * r_b * r_b)
+                                               : cs.hole_radius_m * cs.hole_radius_m / (r_b * r_b);
       n = static_cast<int>(std::lround(*cs.fill_ratio * ratio));
       if (n < 1) {
         fail(spec, key + ".fill_ratio",
@@ -193,10 +191,10 @@ DamperModel compile(const DamperSpec& spec) {
                          cs.bead_diameter_m));
       }
     }
-    const double fill_per_bead = spec.dimension == 3
-                                     ? (4.0 / 3.0 * r_b * r_b * r_b) /
-                                           (cs.hole_radius_m * cs.hole_radius_m * cs.length_m)
-                                     : r_b * r_b / (cs.hole_radius_m * cs.hole_radius_m);
+    const double fill_per_bead =
+        spec.dimension == 3
+            ? (4.0 / 3.0 * r_b * r_b * r_b) / (cs.hole_radius_m * cs.hole_radius_m * cs.length_m)
+            : r_b * r_b / (cs.hole_radius_m * cs.hole_radius_m);
 
     for (int h = 0; h < cs.count; ++h) {
       DemCavity c;
@@ -215,25 +213,37 @@ DamperModel compile(const DamperSpec& spec) {
       c.pair_bead_wall = pair0 + 1;
       c.pair_bead_end = pair0 + 2;
       c.fill_ratio = n * fill_per_bead;
-      c.slug_clearance = cs.slug_clearance_m.value_or(cs.hole_radius_m *
-                                                      (1.0 - std::sqrt(std::min(1.0, c.fill_ratio))));
+      c.slug_clearance = cs.slug_clearance_m.value_or(
+          cs.hole_radius_m * (1.0 - std::sqrt(std::min(1.0, c.fill_ratio))));
       c.slug_restitution = cs.slug_restitution;
       c.material = cs.material;
       const double ox = cs.radius_position_m > 0.0 ? std::cos(ang) : 1.0;
       const double oy = cs.radius_position_m > 0.0 ? std::sin(ang) : 0.0;
-      auto sites = lattice_sites(spec.dimension, cs.hole_radius_m, cs.length_m, r_b, ox, oy);
+      auto sites = lattice_sites(spec.dimension, cs.hole_radius_m, cs.length_m, r_b);
       if (static_cast<int>(sites.size()) < n) {
         fail(spec, key + (cs.bead_count ? ".bead_count" : ".fill_ratio"),
              fmt::format("asks for {} beads of diameter {} m, but the hole holds at most {} in "
                          "the initial lattice (fill <= {:.3f})",
                          n, cs.bead_diameter_m, sites.size(), sites.size() * fill_per_bead));
       }
+      // Slide the chosen beads outward until the first one meets the wall (a single bead
+      // then sits exactly on the outermost point), then turn the hole's frame into the gear's,
+      // so that holes on one circle are exact rotated copies.
+      const double rho_max = cs.hole_radius_m - r_b * (1.0 + kGap);
+      double shift = 1e300;
+      for (int b = 0; b < n; ++b) {
+        const auto& p = sites[static_cast<std::size_t>(b)];
+        shift = std::min(shift, std::sqrt(std::max(0.0, rho_max * rho_max - p[1] * p[1])) - p[0]);
+      }
+      shift = std::max(shift, 0.0);
       std::uniform_real_distribution<double> jitter(-0.5 * kGap * r_b, 0.5 * kGap * r_b);
       for (int b = 0; b < n; ++b) {
-        for (int d = 0; d < spec.dimension; ++d) {
-          m.initial_positions_.push_back(sites[static_cast<std::size_t>(b)][static_cast<std::size_t>(d)] +
-                                         jitter(rng));
-        }
+        const auto& p = sites[static_cast<std::size_t>(b)];
+        const double lx = p[0] + shift, ly = p[1];
+        const double j0 = n > 1 ? jitter(rng) : 0.0, j1 = n > 1 ? jitter(rng) : 0.0;
+        m.initial_positions_.push_back(ox * lx - oy * ly + j0);
+        m.initial_positions_.push_back(oy * lx + ox * ly + j1);
+        if (spec.dimension == 3) m.initial_positions_.push_back(p[2] + (n > 1 ? jitter(rng) : 0.0));
       }
       bead_index += n;
       m.total_mass_ += n * mass;
@@ -241,6 +251,10 @@ DamperModel compile(const DamperSpec& spec) {
     }
   }
   m.bead_count_ = bead_index;
+  if (m.cavities_.size() > 64) {
+    fail(spec, "cavities",
+         fmt::format("describe {} holes: at most 64 per damper", m.cavities_.size()));
+  }
 
   // Time step from the shortest contact; a longer given step is refused.
   m.shortest_contact_ = 1e300;

@@ -20,7 +20,8 @@ DemMaterialSpec read_material(ConfigReader r) {
 DemInteractionSpec read_interaction(ConfigReader r) {
   DemInteractionSpec s;
   const auto pair = r.strings_or("pair", {});
-  if (pair.size() != 2) r.fail("pair", "must list exactly two material names, e.g. [\"steel\", \"scm440\"]");
+  if (pair.size() != 2)
+    r.fail("pair", "must list exactly two material names, e.g. [\"steel\", \"scm440\"]");
   s.material_a = pair[0];
   s.material_b = pair[1];
   s.restitution = r.number("restitution", Range::closed(0.01, 1.0));
@@ -86,12 +87,12 @@ DamperSpec read_damper_spec(ConfigReader r) {
   s.pin_beads = r.boolean_or("pin_beads", false);
   s.seed = static_cast<std::uint64_t>(r.integer_or("seed", 1, Range::non_negative()));
   if (auto t = r.optional_table("time_step")) {
-    s.time_step.steps_per_contact =
-        t->number_or("steps_per_contact", 30.0, Range::at_least(10.0));
+    s.time_step.steps_per_contact = t->number_or("steps_per_contact", 30.0, Range::at_least(10.0));
     s.time_step.design_impact_speed_m_s =
         t->number_or("design_impact_speed_m_s", 1.0, Range::positive());
     if (t->has("dt_s")) s.time_step.dt_s = t->number("dt_s", Range::positive());
-    s.time_step.stiffness_scale = t->number_or("stiffness_scale", 1.0, Range::open_closed(0.0, 1.0));
+    s.time_step.stiffness_scale =
+        t->number_or("stiffness_scale", 1.0, Range::open_closed(0.0, 1.0));
     t->finish();
   }
   if (auto a = r.optional_table("anomalies")) {
@@ -103,7 +104,8 @@ DamperSpec read_damper_spec(ConfigReader r) {
     a->finish();
   }
   if (auto q = r.optional_table("reduced")) {
-    s.reduced.pendulum_rolling = q->choice_or("pendulum", {"sliding", "rolling"}, "sliding") == "rolling";
+    s.reduced.pendulum_rolling =
+        q->choice_or("pendulum", {"sliding", "rolling"}, "sliding") == "rolling";
     s.reduced.effective_mass_ratio =
         q->number_or("effective_mass_ratio", 1.0, Range::closed(0.0, 1.0));
     s.reduced.loss_factor = q->number_or("loss_factor", 0.0, Range::closed(0.0, 10.0));
@@ -127,8 +129,7 @@ DemDriveSpec read_drive_spec(ConfigReader r) {
   d.spin_up_s = r.number_or("spin_up_s", 0.0, Range::non_negative());
   d.vibration_hz = r.number_or("vibration_hz", 0.0, Range::non_negative());
   d.vibration_accel_rad_s2 = r.number_or("vibration_accel_rad_s2", 0.0, Range::non_negative());
-  d.translational_accel_m_s2 =
-      r.number_or("translational_accel_m_s2", 0.0, Range::non_negative());
+  d.translational_accel_m_s2 = r.number_or("translational_accel_m_s2", 0.0, Range::non_negative());
   if (r.has("gravity_m_s2")) {
     const auto g = r.numbers("gravity_m_s2");
     if (g.size() != 3) r.fail("gravity_m_s2", "must have 3 components [x, y, z] (inertial, m/s^2)");

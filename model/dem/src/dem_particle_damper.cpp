@@ -102,7 +102,8 @@ class LockedBed final : public ParticleDamper {
     const DamperLoad now =
         locked_bed_load(layout_.positions, layout_.dim, layout_.masses, layout_.inertias, end);
     // The gear does work on the bed through the torque; nothing is dissipated.
-    energy_.work_walls += -0.5 * h * (now.torque_n_m * end.rate_rad_s + last_.torque_n_m * last_rate_);
+    energy_.work_walls +=
+        -0.5 * h * (now.torque_n_m * end.rate_rad_s + last_.torque_n_m * last_rate_);
     const DamperLoad avg = average(last_, now);
     last_ = now;
     last_rate_ = end.rate_rad_s;
@@ -300,23 +301,21 @@ class FrictionPendulum final : public ParticleDamper {
         // Friction that enforces rolling: F = M (rho psi'' - a_t).
         fric = s.mass * (s.rho * acc - a_t);
       } else {
+        // Implicit Coulomb: friction opposes the velocity the step would reach without it and
+        // stops the bed when it can remove all of it.
         const double cap = s.friction * n;
-        if (s.rate == 0.0 && std::abs(s.mass * a_t) <= cap) {
-          fric = -s.mass * a_t;
+        const double v_free = s.rate + h * a_t / s.rho;
+        const double dv_fric = h * cap / (s.mass * s.rho);
+        const double old_rate = s.rate;
+        if (std::abs(v_free) <= dv_fric) {
+          s.rate = 0.0;
+          fric = -s.mass * (s.rho * old_rate / h + a_t);
         } else {
-          const double dir = s.rate != 0.0 ? std::copysign(1.0, s.rate) : std::copysign(1.0, a_t);
-          const double new_rate = s.rate + h * (a_t - dir * cap / s.mass) / s.rho;
-          if (s.rate != 0.0 && std::signbit(new_rate) != std::signbit(s.rate)) {
-            // Stops within the step: friction took exactly the momentum it had.
-            fric = -s.mass * (s.rho * s.rate / h + a_t);
-            energy_.dissipated_tangential += 0.5 * s.mass * s.rho * s.rho * s.rate * s.rate;
-            s.rate = 0.0;
-          } else {
-            fric = -dir * cap;
-            energy_.dissipated_tangential += cap * s.rho * std::abs(new_rate) * h;
-            s.rate = new_rate;
-          }
+          fric = -std::copysign(cap, v_free);
+          s.rate = v_free + fric * h / (s.mass * s.rho);
         }
+        // Friction power at the mean velocity of the step.
+        energy_.dissipated_tangential -= fric * s.rho * 0.5 * (old_rate + s.rate) * h;
       }
       s.psi += h * s.rate;
       s.normal = n;
@@ -414,8 +413,8 @@ class EffectiveMass final : public ParticleDamper {
 
  private:
   DamperLoad load(const GearBodyMotion& m) const {
-    DamperLoad l = locked_bed_load(locked_.positions, locked_.dim, locked_.masses,
-                                   locked_.inertias, m);
+    DamperLoad l =
+        locked_bed_load(locked_.positions, locked_.dim, locked_.masses, locked_.inertias, m);
     l.torque_n_m -= c_ * (m.rate_rad_s - mean_rate_);
     return l;
   }
@@ -426,10 +425,23 @@ class EffectiveMass final : public ParticleDamper {
   DemEnergy energy_;
 };
 
+// The same damper in another dimension: bead counts become fill ratios (volume in 3D, area in
+// 2D), so a 3D bed of fill phi is represented by a 2D bed of area fraction phi.
 DamperModel recompile(const DamperModel& model, int dim) {
   if (model.dimension() == dim) return model;
   DamperSpec s = model.spec();
   s.dimension = dim;
+  for (std::size_t i = 0; i < s.cavities.size(); ++i) {
+    auto& c = s.cavities[i];
+    if (!c.bead_count) continue;
+    for (const auto& hole : model.cavities()) {
+      if (hole.spec_index == static_cast<int>(i)) {
+        c.fill_ratio = std::max(hole.fill_ratio, 1e-6);
+        break;
+      }
+    }
+    c.bead_count.reset();
+  }
   return compile(s);
 }
 
@@ -437,13 +449,20 @@ DamperModel recompile(const DamperModel& model, int dim) {
 
 const char* damper_level_name(DamperLevel level) noexcept {
   switch (level) {
-    case DamperLevel::kNone: return "none";
-    case DamperLevel::kLockedBed: return "locked_bed";
-    case DamperLevel::kPlasticSlug: return "slug";
-    case DamperLevel::kFrictionPendulum: return "pendulum";
-    case DamperLevel::kEffectiveMass: return "effective_mass";
-    case DamperLevel::kDem2d: return "dem2d";
-    case DamperLevel::kDem3d: return "dem3d";
+    case DamperLevel::kNone:
+      return "none";
+    case DamperLevel::kLockedBed:
+      return "locked_bed";
+    case DamperLevel::kPlasticSlug:
+      return "slug";
+    case DamperLevel::kFrictionPendulum:
+      return "pendulum";
+    case DamperLevel::kEffectiveMass:
+      return "effective_mass";
+    case DamperLevel::kDem2d:
+      return "dem2d";
+    case DamperLevel::kDem3d:
+      return "dem3d";
   }
   return "unknown";
 }
@@ -474,7 +493,8 @@ DamperLoad ParticleDamper::advance(const GearBodyMotion& motion, double dt_gear)
     const double tau = static_cast<double>(k) * h;
     GearBodyMotion m = motion;
     m.rate_rad_s = motion.rate_rad_s + motion.accel_rad_s2 * tau;
-    m.angle_rad = motion.angle_rad + motion.rate_rad_s * tau + 0.5 * motion.accel_rad_s2 * tau * tau;
+    m.angle_rad =
+        motion.angle_rad + motion.rate_rad_s * tau + 0.5 * motion.accel_rad_s2 * tau * tau;
     const DamperLoad l = substep(m, h);
     for (std::size_t c = 0; c < 3; ++c) {
       sum.force_n[c] += l.force_n[c];
@@ -492,9 +512,9 @@ DamperLoad ParticleDamper::advance(const GearBodyMotion& motion, double dt_gear)
   sum.torque_n_m *= inv;
   time_s_ += dt_gear;
   if (!finite) {
-    throw SimulationError(fmt::format(
-        "particle damper ({}) produced a non-finite load at t = {:.6g} s", damper_level_name(level()),
-        time_s_));
+    throw SimulationError(
+        fmt::format("particle damper ({}) produced a non-finite load at t = {:.6g} s",
+                    damper_level_name(level()), time_s_));
   }
   return sum;
 }
@@ -541,13 +561,20 @@ template class DemDamper<3>;
 
 std::unique_ptr<ParticleDamper> make_particle_damper(const DamperModel& model, DamperLevel level) {
   switch (level) {
-    case DamperLevel::kNone: return std::make_unique<NoDamper>();
-    case DamperLevel::kLockedBed: return std::make_unique<LockedBed>(model);
-    case DamperLevel::kPlasticSlug: return std::make_unique<PlasticSlug>(model);
-    case DamperLevel::kFrictionPendulum: return std::make_unique<FrictionPendulum>(model);
-    case DamperLevel::kEffectiveMass: return std::make_unique<EffectiveMass>(model);
-    case DamperLevel::kDem2d: return std::make_unique<DemDamper<2>>(recompile(model, 2));
-    case DamperLevel::kDem3d: return std::make_unique<DemDamper<3>>(recompile(model, 3));
+    case DamperLevel::kNone:
+      return std::make_unique<NoDamper>();
+    case DamperLevel::kLockedBed:
+      return std::make_unique<LockedBed>(model);
+    case DamperLevel::kPlasticSlug:
+      return std::make_unique<PlasticSlug>(model);
+    case DamperLevel::kFrictionPendulum:
+      return std::make_unique<FrictionPendulum>(model);
+    case DamperLevel::kEffectiveMass:
+      return std::make_unique<EffectiveMass>(model);
+    case DamperLevel::kDem2d:
+      return std::make_unique<DemDamper<2>>(recompile(model, 2));
+    case DamperLevel::kDem3d:
+      return std::make_unique<DemDamper<3>>(recompile(model, 3));
   }
   return nullptr;
 }

@@ -11,13 +11,20 @@ namespace {
 
 int rank(DamperLevel l) {
   switch (l) {
-    case DamperLevel::kNone: return 0;
-    case DamperLevel::kLockedBed: return 1;
-    case DamperLevel::kEffectiveMass: return 2;
-    case DamperLevel::kFrictionPendulum: return 3;
-    case DamperLevel::kPlasticSlug: return 3;
-    case DamperLevel::kDem2d: return 5;
-    case DamperLevel::kDem3d: return 6;
+    case DamperLevel::kNone:
+      return 0;
+    case DamperLevel::kLockedBed:
+      return 1;
+    case DamperLevel::kEffectiveMass:
+      return 2;
+    case DamperLevel::kFrictionPendulum:
+      return 3;
+    case DamperLevel::kPlasticSlug:
+      return 3;
+    case DamperLevel::kDem2d:
+      return 5;
+    case DamperLevel::kDem3d:
+      return 6;
   }
   return 0;
 }
@@ -57,14 +64,14 @@ DamperSelection select_damper_level(const DamperModel& model, const DamperSelect
   for (std::size_t h = 0; h < model.cavities().size(); ++h) {
     const auto& c = model.cavities()[h];
     const double rc = std::hypot(c.centre_x, c.centre_y);
-    const double mu = std::max(model.pairs()[static_cast<std::size_t>(c.pair_bead_wall)].friction, 1e-6);
+    const double mu =
+        std::max(model.pairs()[static_cast<std::size_t>(c.pair_bead_wall)].friction, 1e-6);
     const double w2 = omega * omega;
     const double s = w2 > 0.0 ? in.peak_angular_accel_rad_s2 / (mu * w2) +
                                     (rc > 0.0 ? in.peak_centre_accel_m_s2 / (mu * w2 * rc) : 0.0)
                               : 1e300;
-    const double l = (w2 > 0.0 && rc > 0.0)
-                         ? (in.peak_centre_accel_m_s2 + in.gravity_m_s2) / (w2 * rc)
-                         : 1e300;
+    const double l =
+        (w2 > 0.0 && rc > 0.0) ? (in.peak_centre_accel_m_s2 + in.gravity_m_s2) / (w2 * rc) : 1e300;
     const double omega_g = rc > 0.0 ? std::sqrt(in.gravity_m_s2 / (mu * rc)) : 1e300;
     out.slip_number = std::max(out.slip_number, s);
     out.lift_number = std::max(out.lift_number, l);
@@ -77,28 +84,30 @@ DamperSelection select_damper_level(const DamperModel& model, const DamperSelect
     }
     if (s < 0.5 && l < 0.5 && omega > omega_g) {
       raise(DamperLevel::kLockedBed);
-      out.reasons.push_back(fmt::format(
-          "{}: S = {:.3g} < 0.5, L = {:.3g} < 0.5, Omega = {:.4g} > sqrt(g/(mu r_c)) = {:.4g} rad/s: "
-          "bed locked, locked_bed (no damping expected; e and mu unidentifiable)",
-          tag, s, l, omega, omega_g));
+      out.reasons.push_back(
+          fmt::format("{}: S = {:.3g} < 0.5, L = {:.3g} < 0.5, Omega = {:.4g} > sqrt(g/(mu r_c)) = "
+                      "{:.4g} rad/s: "
+                      "bed locked, locked_bed (no damping expected; e and mu unidentifiable)",
+                      tag, s, l, omega, omega_g));
     } else if (l > 1.0 || omega <= omega_g) {
       const bool slug = c.fill_ratio >= 0.8 || c.bead_count >= 50;
       const DamperLevel lv = slug ? DamperLevel::kPlasticSlug : dem;
       raise(lv);
-      out.reasons.push_back(fmt::format(
-          "{}: L = {:.3g}{} , Omega = {:.4g} vs sqrt(g/(mu r_c)) = {:.4g} rad/s: lift-off or gravity "
-          "tumbling; {} -> {}",
-          tag, l, l > 1.0 ? " > 1" : "", omega, omega_g,
-          slug ? "bed moves as one mass (fill >= 0.8 or >= 50 beads)" : "few beads",
-          damper_level_name(lv)));
+      out.reasons.push_back(
+          fmt::format("{}: L = {:.3g}{} , Omega = {:.4g} vs sqrt(g/(mu r_c)) = {:.4g} rad/s: "
+                      "lift-off or gravity "
+                      "tumbling; {} -> {}",
+                      tag, l, l > 1.0 ? " > 1" : "", omega, omega_g,
+                      slug ? "bed moves as one mass (fill >= 0.8 or >= 50 beads)" : "few beads",
+                      damper_level_name(lv)));
     } else if (s <= 2.0) {
       raise(DamperLevel::kFrictionPendulum);
       out.reasons.push_back(fmt::format(
           "{}: S = {:.3g} in [0.5, 2], L = {:.3g} < 1: intermittent slip, pendulum", tag, s, l));
     } else {
       raise(dem);
-      out.reasons.push_back(fmt::format("{}: S = {:.3g} > 2: mixed regime, {}", tag, s,
-                                        damper_level_name(dem)));
+      out.reasons.push_back(
+          fmt::format("{}: S = {:.3g} > 2: mixed regime, {}", tag, s, damper_level_name(dem)));
     }
   }
   if (in.override_level) {

@@ -81,9 +81,6 @@ struct HoleSums {
   double elastic_normal = 0.0;
   double elastic_tangential = 0.0;
   double elastic_rolling = 0.0;
-  double work_tangential = 0.0;  // -F_t . v_t h
-  double work_rolling = 0.0;     // -M . w h
-  double damping_normal = 0.0;   // (F - F_el) delta_dot h
 };
 
 template <int D>
@@ -162,7 +159,8 @@ class ForceKernel {
       }
       if constexpr (D == 3) {
         const double d_lo = -half_len - (p[2] - rb);
-        if (d_lo > 0.0) wall(hi, c, i, -2, DemVec<D>{{0.0, 0.0, -1.0}}, d_lo, pbe, max_overlap, sum);
+        if (d_lo > 0.0)
+          wall(hi, c, i, -2, DemVec<D>{{0.0, 0.0, -1.0}}, d_lo, pbe, max_overlap, sum);
         const double d_hi = p[2] + rb - half_len;
         if (d_hi > 0.0) wall(hi, c, i, -3, DemVec<D>{{0.0, 0.0, 1.0}}, d_hi, pbe, max_overlap, sum);
       }
@@ -213,7 +211,8 @@ class ForceKernel {
           t_pin[2] += c.bead_inertia * f_.alpha;
         }
         for (int k = 0; k < D; ++k) hf[k] -= f_pin[k];
-        s_.hole_torque[static_cast<std::size_t>(hi)] -= spin_z<D>(moment(r, f_pin)) + spin_z<D>(t_pin);
+        s_.hole_torque[static_cast<std::size_t>(hi)] -=
+            spin_z<D>(moment(r, f_pin)) + spin_z<D>(t_pin);
         a = DemVec<D>{};
         w = DemSpin<D>{};
       } else {
@@ -230,10 +229,18 @@ class ForceKernel {
 
   static const std::array<std::array<int, 3>, (D == 3 ? 13 : 4)>& stencil() noexcept {
     if constexpr (D == 3) {
-      static constexpr std::array<std::array<int, 3>, 13> k = {{{1, 0, 0},  {-1, 1, 0}, {0, 1, 0},
-                                                                {1, 1, 0},  {-1, -1, 1}, {0, -1, 1},
-                                                                {1, -1, 1}, {-1, 0, 1},  {0, 0, 1},
-                                                                {1, 0, 1},  {-1, 1, 1},  {0, 1, 1},
+      static constexpr std::array<std::array<int, 3>, 13> k = {{{1, 0, 0},
+                                                                {-1, 1, 0},
+                                                                {0, 1, 0},
+                                                                {1, 1, 0},
+                                                                {-1, -1, 1},
+                                                                {0, -1, 1},
+                                                                {1, -1, 1},
+                                                                {-1, 0, 1},
+                                                                {0, 0, 1},
+                                                                {1, 0, 1},
+                                                                {-1, 1, 1},
+                                                                {0, 1, 1},
                                                                 {1, 1, 1}}};
       return k;
     } else {
@@ -260,8 +267,8 @@ class ForceKernel {
       note(s_, DemAnomaly::kContactOverflow);
       return nullptr;
     }
-    DemContact<D>* slot =
-        &s_.contacts_next[static_cast<std::size_t>(owner) * kMaxContactsPerBead + static_cast<std::size_t>(cnt)];
+    DemContact<D>* slot = &s_.contacts_next[static_cast<std::size_t>(owner) * kMaxContactsPerBead +
+                                            static_cast<std::size_t>(cnt)];
     ++cnt;
     const DemContact<D>* old = find_history(owner, partner);
     if (old) {
@@ -290,7 +297,6 @@ class ForceKernel {
     const DemVec<D> v_t = v_rel - delta_dot * n;
     const NormalForce nf = normal_force(pc, delta, delta_dot);
     sum.elastic_normal += nf.energy;
-    sum.damping_normal += (nf.force - nf.elastic) * delta_dot * h_;
     DemVec<D> f = -nf.force * n;
     moment_on_i = DemSpin<D>{};
     const double fn_abs = std::abs(nf.force);
@@ -299,15 +305,19 @@ class ForceKernel {
     bool sliding = false;
     const DemVec<D> ft = tangential_force<D>(pc, n, v_t, nf.k_t, nf.c_t, fn_abs, h_, xi, sliding);
     f += ft;
-    sum.work_tangential -= dot(ft, v_t) * h_;
     sum.elastic_tangential += 0.5 * nf.k_t * dot(xi, xi);
     if (rolling_) {
       DemSpin<D> mr_tmp{};
       DemSpin<D>& mr = slot ? slot->m_roll : mr_tmp;
       moment_on_i = rolling_moment<D>(pc, n, w_rel, nf.k_t, fn_abs, h_, mr);
-      sum.work_rolling -= dot(moment_on_i, w_rel) * h_;
       const double k_r = nf.k_t * pc.r_eff * pc.r_eff;
       if (k_r > 0.0) sum.elastic_rolling += 0.5 * dot(mr, mr) / k_r;
+    }
+    if (slot) {
+      slot->normal = n;
+      slot->damping = nf.force - nf.elastic;
+      slot->tangential = ft;
+      slot->rolling = moment_on_i;
     }
     return f;
   }
@@ -348,7 +358,8 @@ class ForceKernel {
     const DemVec<D> n = d * (1.0 / dist);
     const auto au = static_cast<std::size_t>(a), bu = static_cast<std::size_t>(b);
     const DemVec<D> lever = c.bead_radius * n;
-    const DemVec<D> v_rel = s_.velocity[au] - s_.velocity[bu] + cross(s_.spin[au] + s_.spin[bu], lever);
+    const DemVec<D> v_rel =
+        s_.velocity[au] - s_.velocity[bu] + cross(s_.spin[au] + s_.spin[bu], lever);
     const DemSpin<D> w_rel = s_.spin[au] - s_.spin[bu];
     DemSpin<D> m_roll;
     DemContact<D>* slot = new_slot(a, b);
@@ -427,14 +438,68 @@ void evaluate(const DamperModel& model, DemState<D>& s, const Frame& f, double h
       s.power_field_prev[hi] = pf[hi];
     } else {
       e.work_walls += 0.5 * h * (p_walls + s.power_walls_prev[hi]);
-      e.dissipated_normal += sm.damping_normal;
-      e.dissipated_tangential +=
-          sm.work_tangential - (sm.elastic_tangential - s.tangential_energy_prev[hi]);
-      e.dissipated_rolling += sm.work_rolling - (sm.elastic_rolling - s.rolling_energy_prev[hi]);
     }
     s.power_walls_prev[hi] = p_walls;
-    s.tangential_energy_prev[hi] = sm.elastic_tangential;
-    s.rolling_energy_prev[hi] = sm.elastic_rolling;
+    s.elastic_tangential_now[hi] = sm.elastic_tangential;
+    s.elastic_rolling_now[hi] = sm.elastic_rolling;
+  }
+}
+
+// Powers of the contact forces at the full-step velocities. Velocity Verlet applies each
+// force evaluation as one impulse h F at t_k, whose work is exactly h F . v(t_k); summing
+// these with trapezoid end weights books the dissipation the integrator actually produced.
+template <int D>
+void contact_powers(const DamperModel& model, const DemState<D>& s, double* p_d, double* p_t,
+                    double* p_r) noexcept {
+  const auto holes = model.cavities().size();
+  for (std::size_t hi = 0; hi < holes; ++hi) p_d[hi] = p_t[hi] = p_r[hi] = 0.0;
+  const auto n = s.position.size();
+  for (std::size_t a = 0; a < n; ++a) {
+    const int cnt = s.contact_count[a];
+    if (cnt == 0) continue;
+    const auto hi = static_cast<std::size_t>(s.cavity_of[a]);
+    const double rb = model.cavities()[hi].bead_radius;
+    const DemContact<D>* base = &s.contacts[a * kMaxContactsPerBead];
+    for (int k = 0; k < cnt; ++k) {
+      const DemContact<D>& c = base[k];
+      const DemVec<D> lever = rb * c.normal;
+      DemVec<D> v_rel;
+      DemSpin<D> w_rel;
+      if (c.partner >= 0) {
+        const auto b = static_cast<std::size_t>(c.partner);
+        v_rel = s.velocity[a] - s.velocity[b] + cross(s.spin[a] + s.spin[b], lever);
+        w_rel = s.spin[a] - s.spin[b];
+      } else {
+        v_rel = s.velocity[a] + cross(s.spin[a], lever);
+        w_rel = s.spin[a];
+      }
+      const double delta_dot = dot(v_rel, c.normal);
+      const DemVec<D> v_t = v_rel - delta_dot * c.normal;
+      p_d[hi] += c.damping * delta_dot;
+      p_t[hi] -= dot(c.tangential, v_t);
+      p_r[hi] -= dot(c.rolling, w_rel);
+    }
+  }
+}
+
+template <int D>
+void book_contact_powers(const DamperModel& model, DemState<D>& s, double h, bool first) noexcept {
+  double p_d[kStackHoles], p_t[kStackHoles], p_r[kStackHoles];
+  contact_powers<D>(model, s, p_d, p_t, p_r);
+  for (std::size_t hi = 0; hi < model.cavities().size(); ++hi) {
+    auto& e = s.energy[hi];
+    if (!first) {
+      e.dissipated_normal += 0.5 * h * (p_d[hi] + s.power_damping_prev[hi]);
+      e.dissipated_tangential += 0.5 * h * (p_t[hi] + s.power_tangential_prev[hi]) -
+                                 (s.elastic_tangential_now[hi] - s.tangential_energy_prev[hi]);
+      e.dissipated_rolling += 0.5 * h * (p_r[hi] + s.power_rolling_prev[hi]) -
+                              (s.elastic_rolling_now[hi] - s.rolling_energy_prev[hi]);
+    }
+    s.power_damping_prev[hi] = p_d[hi];
+    s.power_tangential_prev[hi] = p_t[hi];
+    s.power_rolling_prev[hi] = p_r[hi];
+    s.tangential_energy_prev[hi] = s.elastic_tangential_now[hi];
+    s.rolling_energy_prev[hi] = s.elastic_rolling_now[hi];
   }
 }
 
@@ -445,6 +510,7 @@ void dem_initialize(const DamperModel& model, DemState<D>& state,
                     const GearBodyMotion& motion) noexcept {
   const Frame f = make_frame(motion);
   evaluate<D>(model, state, f, 0.0, true);
+  book_contact_powers<D>(model, state, 0.0, true);
   state.initialised = true;
 }
 
@@ -480,6 +546,7 @@ void dem_step(const DamperModel& model, DemState<D>& s, const GearBodyMotion& en
       s.spin[i] += (0.5 * h) * s.ang_accel[i];
     }
   }
+  book_contact_powers<D>(model, s, h, false);
   // Kinetic energy and field power at the step end (trapezoid rule for the field work).
   const auto holes = model.cavities().size();
   double kin[kStackHoles], pf[kStackHoles];
@@ -526,10 +593,11 @@ void enforce_dem_policy(const DamperModel& model, const DemState<D>& s) {
   const auto& a = s.anomalies;
   std::string extra;
   if (a.first == DemAnomaly::kOverlap) {
-    extra = fmt::format(" (worst overlap {:.3g} of the bead radius, bound {:.3g}; the step {:.3g} s "
-                        "is too coarse for the contacts met, or impacts are faster than "
-                        "design_impact_speed_m_s)",
-                        a.worst_overlap_ratio, model.anomalies().max_overlap_ratio, model.dt());
+    extra = fmt::format(
+        " (worst overlap {:.3g} of the bead radius, bound {:.3g}; the step {:.3g} s "
+        "is too coarse for the contacts met, or impacts are faster than "
+        "design_impact_speed_m_s)",
+        a.worst_overlap_ratio, model.anomalies().max_overlap_ratio, model.dt());
   }
   throw SimulationError(fmt::format(
       "{}: particle-damper DEM stopped at t = {:.6g} s: {}{}; counts: non-finite {}, overlap {}, "

@@ -21,12 +21,18 @@ DemEnergy& DemEnergy::operator+=(const DemEnergy& o) noexcept {
 
 const char* dem_anomaly_name(DemAnomaly a) noexcept {
   switch (a) {
-    case DemAnomaly::kNone: return "none";
-    case DemAnomaly::kNonFinite: return "non-finite bead state (NaN/Inf)";
-    case DemAnomaly::kOverlap: return "overlap beyond the bound";
-    case DemAnomaly::kEnergyGrowth: return "energy-audit residual beyond the bound (energy growth)";
-    case DemAnomaly::kEscaped: return "bead left its cavity";
-    case DemAnomaly::kContactOverflow: return "more contacts per bead than the history holds";
+    case DemAnomaly::kNone:
+      return "none";
+    case DemAnomaly::kNonFinite:
+      return "non-finite bead state (NaN/Inf)";
+    case DemAnomaly::kOverlap:
+      return "overlap beyond the bound";
+    case DemAnomaly::kEnergyGrowth:
+      return "energy-audit residual beyond the bound (energy growth)";
+    case DemAnomaly::kEscaped:
+      return "bead left its cavity";
+    case DemAnomaly::kContactOverflow:
+      return "more contacts per bead than the history holds";
   }
   return "unknown";
 }
@@ -53,7 +59,8 @@ DemState<D>::DemState(const DamperModel& model) {
   int cells = 0;
   for (std::size_t h = 0; h < holes; ++h) {
     const auto& c = model.cavities()[h];
-    for (int b = 0; b < c.bead_count; ++b) cavity_of[static_cast<std::size_t>(c.first_bead + b)] = static_cast<int>(h);
+    for (int b = 0; b < c.bead_count; ++b)
+      cavity_of[static_cast<std::size_t>(c.first_bead + b)] = static_cast<int>(h);
     // Cells at least one bead diameter wide, so contacts are only with adjacent cells.
     const double want = 2.0 * c.bead_radius;
     const int nxy = std::max(1, static_cast<int>(std::floor(2.0 * c.hole_radius / want)));
@@ -72,7 +79,12 @@ DemState<D>::DemState(const DamperModel& model) {
   energy.assign(holes, DemEnergy{});
   power_walls_prev.assign(holes, 0.0);
   power_field_prev.assign(holes, 0.0);
+  power_damping_prev.assign(holes, 0.0);
+  power_tangential_prev.assign(holes, 0.0);
+  power_rolling_prev.assign(holes, 0.0);
   tangential_energy_prev.assign(holes, 0.0);
+  elastic_tangential_now.assign(holes, 0.0);
+  elastic_rolling_now.assign(holes, 0.0);
   rolling_energy_prev.assign(holes, 0.0);
 }
 

@@ -34,7 +34,7 @@ struct HertzMindlinParams {};
 /// with tension allowed the rebound is exactly e after exactly t_c. Tangential spring
 /// k_t = tangential_stiffness_ratio * k_n, damping c_t = tangential_stiffness_ratio * c_n.
 struct LinearSpringDashpotParams {
-  double contact_time_s = 1e-5;             ///< t_c, s, > 0; the same for every pair
+  double contact_time_s = 1e-5;                   ///< t_c, s, > 0; the same for every pair
   double tangential_stiffness_ratio = 2.0 / 7.0;  ///< k_t/k_n, in (0, 1]
 };
 
@@ -62,22 +62,22 @@ enum class RollingModel {
 
 /// Coefficients of one material pair, derived once by compile(). Immutable.
 struct ContactPairCoefficients {
-  bool hertz = true;           ///< Hertz–Mindlin (true) or linear (false)
+  bool hertz = true;  ///< Hertz–Mindlin (true) or linear (false)
   ContactEnd end = ContactEnd::kTensionAllowed;
-  double restitution = 1.0;    ///< e, in [0.01, 1]
-  double friction = 0.0;       ///< Coulomb mu, >= 0
+  double restitution = 1.0;       ///< e, in [0.01, 1]
+  double friction = 0.0;          ///< Coulomb mu, >= 0
   double rolling_friction = 0.0;  ///< mu_r (dimensionless, times R* gives a lever arm), >= 0
-  double r_eff = 0.0;          ///< R*, m
-  double m_eff = 0.0;          ///< m*, kg
-  double e_star = 0.0;         ///< E*, Pa (Hertz)
-  double g_star = 0.0;         ///< G*, Pa (Hertz)
-  double beta = 0.0;           ///< ln e / sqrt(ln^2 e + pi^2), <= 0
-  double thornton_gamma = 0.0; ///< Thornton's gamma(e) (used with kClampedThornton)
-  double k_n = 0.0;            ///< linear normal stiffness, N/m
-  double c_n = 0.0;            ///< linear normal damping, N s/m
-  double k_t = 0.0;            ///< linear tangential stiffness, N/m
-  double c_t = 0.0;            ///< linear tangential damping, N s/m
-  double contact_time_s = 0.0; ///< elastic contact duration at the design impact speed, s
+  double r_eff = 0.0;             ///< R*, m
+  double m_eff = 0.0;             ///< m*, kg
+  double e_star = 0.0;            ///< E*, Pa (Hertz)
+  double g_star = 0.0;            ///< G*, Pa (Hertz)
+  double beta = 0.0;              ///< ln e / sqrt(ln^2 e + pi^2), <= 0
+  double thornton_gamma = 0.0;    ///< Thornton's gamma(e) (used with kClampedThornton)
+  double k_n = 0.0;               ///< linear normal stiffness, N/m
+  double c_n = 0.0;               ///< linear normal damping, N s/m
+  double k_t = 0.0;               ///< linear tangential stiffness, N/m
+  double c_t = 0.0;               ///< linear tangential damping, N s/m
+  double contact_time_s = 0.0;    ///< elastic contact duration at the design impact speed, s
 };
 
 /// beta(e) = ln e / sqrt(ln^2 e + pi^2); 0 for e = 1. Precondition: 0 < e <= 1.
@@ -111,9 +111,9 @@ double clamped_restitution(double zeta) noexcept;
 struct NormalForce {
   double force = 0.0;    ///< total normal force, N (> 0 repulsive)
   double elastic = 0.0;  ///< elastic part, N
-  double energy = 0.0;   ///< elastic energy stored, J: (8/15) E* sqrt(R*) delta^(5/2) or k delta^2/2
-  double k_t = 0.0;      ///< tangential stiffness at this overlap, N/m
-  double c_t = 0.0;      ///< tangential damping at this overlap, N s/m
+  double energy = 0.0;  ///< elastic energy stored, J: (8/15) E* sqrt(R*) delta^(5/2) or k delta^2/2
+  double k_t = 0.0;     ///< tangential stiffness at this overlap, N/m
+  double c_t = 0.0;     ///< tangential damping at this overlap, N s/m
 };
 
 /// Normal force at overlap delta >= 0 (m) and approach rate delta_dot (m/s), per the law and

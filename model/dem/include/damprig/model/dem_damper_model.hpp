@@ -31,7 +31,7 @@ struct DemCavity {
   double fill_ratio = 0.0;      ///< achieved bead volume (area in 2D) / hole volume
   double slug_clearance = 0.0;  ///< P1a free radius of the slug's centre, m
   double slug_restitution = 0.0;
-  std::string material;         ///< bead material name
+  std::string material;  ///< bead material name
 };
 
 /// The compiled damper. Immutable; cheap to share by const reference.

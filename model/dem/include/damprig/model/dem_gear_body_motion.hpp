@@ -15,8 +15,9 @@ struct GearBodyMotion {
   double angle_rad = 0.0;     ///< rotation of the gear frame about +z, rad
   double rate_rad_s = 0.0;    ///< Omega, rad/s
   double accel_rad_s2 = 0.0;  ///< dOmega/dt (including angular vibration), rad/s^2
-  std::array<double, 3> centre_accel_m_s2 = {0.0, 0.0, 0.0};  ///< gear-centre acceleration, inertial
-  std::array<double, 3> gravity_m_s2 = {0.0, -9.81, 0.0};     ///< inertial
+  std::array<double, 3> centre_accel_m_s2 = {0.0, 0.0,
+                                             0.0};         ///< gear-centre acceleration, inertial
+  std::array<double, 3> gravity_m_s2 = {0.0, -9.81, 0.0};  ///< inertial
 };
 
 /// Load the damper exerts on the gear body, averaged over the gear step (impulse / dt_gear,
@@ -24,7 +25,7 @@ struct GearBodyMotion {
 struct DamperLoad {
   std::array<double, 3> force_n = {0.0, 0.0, 0.0};             ///< inertial components, N
   std::array<double, 3> force_gear_frame_n = {0.0, 0.0, 0.0};  ///< gear-frame components, N
-  double torque_n_m = 0.0;  ///< about the gear axis (+z), N m
+  double torque_n_m = 0.0;                                     ///< about the gear axis (+z), N m
 };
 
 /// Motion of the gear body under a stand-alone drive at time t >= 0:

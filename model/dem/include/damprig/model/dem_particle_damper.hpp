@@ -70,8 +70,8 @@ class ParticleDamper {
 std::unique_ptr<ParticleDamper> make_particle_damper(const DamperModel& model, DamperLevel level);
 
 /// Instantaneous load of a locked bed (point masses m_i at gear-frame positions r_i from the
-/// axis, spin inertias I_i) under `motion`: F = sum m_i (Omega^2 r_i - alpha z x r_i + Rz(-theta)(g - a_O)),
-/// T = -alpha sum (m_i |r_i,perp|^2 + I_i) + sum m_i (r_i x Rz(-theta)(g - a_O))_z.
+/// axis, spin inertias I_i) under `motion`: F = sum m_i (Omega^2 r_i - alpha z x r_i + Rz(-theta)(g
+/// - a_O)), T = -alpha sum (m_i |r_i,perp|^2 + I_i) + sum m_i (r_i x Rz(-theta)(g - a_O))_z.
 /// Positions bead-major with `dim` components. Never throws.
 DamperLoad locked_bed_load(const std::vector<double>& positions, int dim,
                            const std::vector<double>& masses, const std::vector<double>& inertias,

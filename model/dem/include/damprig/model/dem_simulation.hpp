@@ -2,8 +2,9 @@
 // Time integration of the particle-damper DEM in the rotating gear frame.
 //
 // Each bead obeys, in gear-frame components relative to the gear,
-//   m dv/dt = F_contact + m [Omega^2 r_perp - dOmega/dt z x r - 2 Omega z x v + Rz(-theta)(g - a_O)]
-//   I dw/dt = M_contact - I dOmega/dt z - I Omega z x w            (w = spin relative to the gear)
+//   m dv/dt = F_contact + m [Omega^2 r_perp - dOmega/dt z x r - 2 Omega z x v + Rz(-theta)(g -
+//   a_O)] I dw/dt = M_contact - I dOmega/dt z - I Omega z x w            (w = spin relative to the
+//   gear)
 // with r the position from the gear axis. The walls are at rest in this frame, and contact
 // kinematics use relative spins, which makes every contact law (and rolling resistance)
 // objective. Integration is velocity Verlet (LIGGGHTS nve/sphere: kick, drift, forces with the
@@ -41,7 +42,6 @@ void enforce_dem_policy(const DamperModel& model, const DemState<D>& state);
 /// initialising first if needed and enforcing the policy after every step. Throws
 /// SimulationError per the policy.
 template <int D>
-void dem_run(const DamperModel& model, DemState<D>& state, const DemDriveSpec& drive,
-             double t_end);
+void dem_run(const DamperModel& model, DemState<D>& state, const DemDriveSpec& drive, double t_end);
 
 }  // namespace damprig::model

@@ -47,14 +47,14 @@ const char* dem_anomaly_name(DemAnomaly a) noexcept;
 
 /// Anomaly counters; a step counts, the damper's policy decides (enforce_dem_policy()).
 struct DemAnomalyCounters {
-  std::int64_t non_finite = 0;       ///< steps with a NaN/Inf in the bead state
-  std::int64_t overlap = 0;          ///< contact-steps with delta/R_b above the bound
-  std::int64_t energy_growth = 0;    ///< audits whose residual exceeded the bound
-  std::int64_t escaped = 0;          ///< bead-steps with a centre outside its hole
-  std::int64_t contact_overflow = 0; ///< contacts beyond the per-bead history capacity
+  std::int64_t non_finite = 0;           ///< steps with a NaN/Inf in the bead state
+  std::int64_t overlap = 0;              ///< contact-steps with delta/R_b above the bound
+  std::int64_t energy_growth = 0;        ///< audits whose residual exceeded the bound
+  std::int64_t escaped = 0;              ///< bead-steps with a centre outside its hole
+  std::int64_t contact_overflow = 0;     ///< contacts beyond the per-bead history capacity
   DemAnomaly first = DemAnomaly::kNone;  ///< first anomaly met
-  double first_time_s = -1.0;        ///< simulated time of the first anomaly
-  double worst_overlap_ratio = 0.0;  ///< max delta/R_b seen
+  double first_time_s = -1.0;            ///< simulated time of the first anomaly
+  double worst_overlap_ratio = 0.0;      ///< max delta/R_b seen
   std::int64_t total() const noexcept {
     return non_finite + overlap + energy_growth + escaped + contact_overflow;
   }
@@ -63,9 +63,14 @@ struct DemAnomalyCounters {
 /// One active contact's history, stored with the lower-indexed bead.
 template <int D>
 struct DemContact {
-  int partner = 0;       ///< other bead (>= 0), or wall: -1 hole wall, -2 end z-, -3 end z+
-  DemVec<D> xi{};        ///< tangential spring of the owner relative to the partner, m
-  DemSpin<D> m_roll{};   ///< rolling-spring moment, N m
+  int partner = 0;      ///< other bead (>= 0), or wall: -1 hole wall, -2 end z-, -3 end z+
+  DemVec<D> xi{};       ///< tangential spring of the owner relative to the partner, m
+  DemSpin<D> m_roll{};  ///< rolling-spring moment, N m
+  // Forces of the last evaluation, kept for the energy audit's full-step powers.
+  DemVec<D> normal{};      ///< unit normal from the owner towards the partner
+  double damping = 0.0;    ///< non-elastic part of the normal force, N (> 0 repulsive)
+  DemVec<D> tangential{};  ///< tangential force on the owner, N
+  DemSpin<D> rolling{};    ///< rolling moment on the owner, N m
 };
 
 /// Maximum contacts with history per bead (12 kissing neighbours + 3 walls, plus slack).
@@ -79,17 +84,17 @@ struct DemState {
   /// at rest relative to the gear. Precondition: model.dimension() == D.
   explicit DemState(const DamperModel& model);
 
-  double time_s = 0.0;            ///< simulated time, s
-  std::int64_t steps = 0;         ///< DEM steps taken
-  bool initialised = false;       ///< dem_initialize() has run
+  double time_s = 0.0;       ///< simulated time, s
+  std::int64_t steps = 0;    ///< DEM steps taken
+  bool initialised = false;  ///< dem_initialize() has run
 
   // Bead state, gear frame, relative to the hole centre and to the gear's rotation.
-  std::vector<DemVec<D>> position;  ///< N, m
-  std::vector<DemVec<D>> velocity;  ///< N, m/s (relative to the gear)
-  std::vector<DemSpin<D>> spin;     ///< N, rad/s (relative to the gear)
-  std::vector<DemVec<D>> accel;     ///< N, m/s^2 (contacts + non-Coriolis frame terms)
+  std::vector<DemVec<D>> position;    ///< N, m
+  std::vector<DemVec<D>> velocity;    ///< N, m/s (relative to the gear)
+  std::vector<DemSpin<D>> spin;       ///< N, rad/s (relative to the gear)
+  std::vector<DemVec<D>> accel;       ///< N, m/s^2 (contacts + non-Coriolis frame terms)
   std::vector<DemSpin<D>> ang_accel;  ///< N, rad/s^2
-  std::vector<int> cavity_of;       ///< N, hole index of each bead
+  std::vector<int> cavity_of;         ///< N, hole index of each bead
 
   // Contact history, double-buffered (N x kMaxContactsPerBead).
   std::vector<DemContact<D>> contacts;
@@ -98,9 +103,9 @@ struct DemState {
   std::vector<int> contact_count_next;
 
   // Neighbour cells (linked lists), one grid per hole.
-  std::vector<int> cell_offset;  ///< per hole, first cell index
-  std::vector<int> cell_dims;    ///< per hole, 3 ints (nx, ny, nz)
-  std::vector<double> cell_size; ///< per hole, m
+  std::vector<int> cell_offset;   ///< per hole, first cell index
+  std::vector<int> cell_dims;     ///< per hole, 3 ints (nx, ny, nz)
+  std::vector<double> cell_size;  ///< per hole, m
   std::vector<int> cell_head;
   std::vector<int> bead_next;
   std::vector<int> bead_cell;
@@ -117,7 +122,12 @@ struct DemState {
   std::vector<DemEnergy> energy;
   std::vector<double> power_walls_prev;
   std::vector<double> power_field_prev;
+  std::vector<double> power_damping_prev;      ///< per hole, W (normal damping)
+  std::vector<double> power_tangential_prev;   ///< per hole, W (tangential forces)
+  std::vector<double> power_rolling_prev;      ///< per hole, W (rolling moments)
   std::vector<double> tangential_energy_prev;  ///< per hole, J (for the D_t closure)
+  std::vector<double> elastic_tangential_now;  ///< per hole, J, at the last evaluation
+  std::vector<double> elastic_rolling_now;     ///< per hole, J, at the last evaluation
   std::vector<double> rolling_energy_prev;     ///< per hole, J (for the D_r closure)
 
   DemAnomalyCounters anomalies;
