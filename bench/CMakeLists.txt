@@ -11,3 +11,10 @@ if(TARGET damprig_analysis)
   add_executable(analysis_bench analysis_bench.cpp)
   target_link_libraries(analysis_bench PRIVATE damprig::analysis damprig::warnings)
 endif()
+
+# Particle-damper DEM: particle-steps/s and observables on a damper scene (bench/liggghts/ runs
+# the LIGGGHTS peer on the same file).
+if(TARGET damprig_model_dem)
+  add_executable(dem_bench dem_bench.cpp)
+  target_link_libraries(dem_bench PRIVATE damprig::model_dem fmt::fmt damprig::warnings)
+endif()
