@@ -237,6 +237,8 @@ async function main() {
     }
   } finally {
     await close();
+    // The one-hour recording is 440 MB; the report and screenshot stay as test artifacts.
+    if (hour) fs.rmSync(path.join(work, 'rec'), { recursive: true, force: true });
   }
 }
 

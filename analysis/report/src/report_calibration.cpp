@@ -82,7 +82,12 @@ CalibrationResult parse_calibration_result(std::string_view text, const std::str
   CalibrationResult c;
   c.source = source;
   c.model_level = r.string_or(doc, "$", "model_level");
-  c.ci_level = r.number_or(doc, "$", "ci_level", 0.95);
+  // "credible_mass" is the calibration engine's name for the same probability.
+  c.ci_level = r.number_or(doc, "$", "ci_level", r.number_or(doc, "$", "credible_mass", 0.95));
+  if (const auto it = doc.find("complete"); it != doc.end()) {
+    if (!it->is_boolean()) r.fail("$.complete", "must be true or false");
+    c.complete = it->get<bool>();
+  }
   if (!(c.ci_level > 0 && c.ci_level < 1)) r.fail("$.ci_level", "must be in (0, 1)");
 
   const json& params = r.array(r.need(doc, "$", "parameters"), "$.parameters");
@@ -99,8 +104,7 @@ CalibrationResult parse_calibration_result(std::string_view text, const std::str
       if (!it->is_boolean()) r.fail(p + ".identifiable", "must be true or false");
       q.identifiable = it->get<bool>();
     }
-    if (!std::isfinite(q.estimate)) r.fail(p + ".estimate", "must be a finite number");
-    if (std::isfinite(q.ci_low) && std::isfinite(q.ci_high) &&
+    if (std::isfinite(q.estimate) && std::isfinite(q.ci_low) && std::isfinite(q.ci_high) &&
         !(q.ci_low <= q.estimate && q.estimate <= q.ci_high)) {
       r.fail(p, fmt::format("needs ci_low <= estimate <= ci_high (got {:g} <= {:g} <= {:g})",
                             q.ci_low, q.estimate, q.ci_high));
@@ -108,29 +112,43 @@ CalibrationResult parse_calibration_result(std::string_view text, const std::str
     c.parameters.push_back(std::move(q));
   }
 
-  if (const auto it = doc.find("correlation"); it != doc.end() && !it->is_null()) {
-    const json& names = r.array(r.need(*it, "$.correlation", "names"), "$.correlation.names");
-    for (std::size_t i = 0; i < names.size(); ++i) {
-      c.correlation_names.push_back(r.string(names[i], fmt::format("$.correlation.names[{}]", i)));
-    }
-    const json& m = r.array(r.need(*it, "$.correlation", "matrix"), "$.correlation.matrix");
-    const std::size_t k = names.size();
-    if (m.size() != k) r.fail("$.correlation.matrix", fmt::format("must have {} rows", k));
-    for (std::size_t i = 0; i < k; ++i) {
-      const auto row = r.numbers(m[i], fmt::format("$.correlation.matrix[{}]", i));
-      if (row.size() != k) {
-        r.fail(fmt::format("$.correlation.matrix[{}]", i), fmt::format("must have {} values", k));
+  if (const auto it = doc.find("correlation"); it != doc.end() && !it->is_null() &&
+                                                 !(it->is_array() && it->empty())) {
+    // Either {names, matrix} or a bare matrix over the parameters in their order.
+    const bool bare = it->is_array();
+    const std::string mp = bare ? "$.correlation" : "$.correlation.matrix";
+    if (bare) {
+      for (const auto& q : c.parameters) c.correlation_names.push_back(q.name);
+    } else {
+      const json& names = r.array(r.need(*it, "$.correlation", "names"), "$.correlation.names");
+      for (std::size_t i = 0; i < names.size(); ++i) {
+        c.correlation_names.push_back(
+            r.string(names[i], fmt::format("$.correlation.names[{}]", i)));
       }
+    }
+    const json& m = bare ? r.array(*it, mp) : r.array(r.need(*it, "$.correlation", "matrix"), mp);
+    const std::size_t k = c.correlation_names.size();
+    if (m.size() != k) r.fail(mp, fmt::format("must have {} rows", k));
+    for (std::size_t i = 0; i < k; ++i) {
+      const auto row = r.numbers(m[i], fmt::format("{}[{}]", mp, i));
+      if (row.size() != k) r.fail(fmt::format("{}[{}]", mp, i), fmt::format("must have {} values", k));
       c.correlation.insert(c.correlation.end(), row.begin(), row.end());
     }
   }
 
-  if (const auto it = doc.find("landscape"); it != doc.end() && !it->is_null()) {
+  const auto land = doc.find("landscape");
+  // A landscape with an empty grid (not computed) is the same as none.
+  const bool has_land = land != doc.end() && !land->is_null() &&
+                        !(land->is_object() && land->contains("x") && (*land)["x"].is_array() &&
+                          (*land)["x"].empty());
+  if (has_land) {
+    const auto it = land;
     const std::string p = "$.landscape";
     auto& l = c.landscape;
     l.x_name = r.string(r.need(*it, p, "x_name"), p + ".x_name");
     l.y_name = r.string(r.need(*it, p, "y_name"), p + ".y_name");
     l.value_name = r.string_or(*it, p, "value_name");
+    if (l.value_name.empty()) l.value_name = r.string_or(*it, p, "quantity");
     if (l.value_name.empty()) l.value_name = "value";
     l.x = r.numbers(r.need(*it, p, "x"), p + ".x");
     l.y = r.numbers(r.need(*it, p, "y"), p + ".y");

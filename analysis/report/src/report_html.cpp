@@ -384,6 +384,10 @@ class Page {
                                 esc(cal.source),
                                 cal.model_level.empty() ? "" : ", model level " + esc(cal.model_level),
                                 100 * cal.ci_level);
+    if (!cal.complete) {
+      o += "<ul class=\"warnings\" role=\"alert\"><li>the calibration did not complete: "
+           "estimates and intervals are provisional</li></ul>";
+    }
     o += "<table class=\"data\" id=\"calibration-parameters\"><thead><tr><th>parameter</th>"
          "<th>unit</th><th>estimate</th><th>interval low</th><th>interval high</th>"
          "<th>identifiable</th></tr></thead><tbody>";

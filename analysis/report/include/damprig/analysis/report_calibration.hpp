@@ -43,7 +43,8 @@ struct CalibrationFeature {
 struct CalibrationResult {
   std::string source;       ///< file it was read from
   std::string model_level;  ///< e.g. "equivalent_mass", "dem"
-  double ci_level = 0.95;   ///< probability content of [ci_low, ci_high]
+  double ci_level = 0.95;   ///< probability content of [ci_low, ci_high] ("credible_mass")
+  bool complete = true;     ///< false: the calibration stopped before its budget was spent
   std::vector<CalibratedParameter> parameters;
   std::vector<std::string> correlation_names;
   std::vector<double> correlation;  ///< row-major k x k over correlation_names; empty if absent
@@ -54,6 +55,9 @@ struct CalibrationResult {
 /// Parses RESULT.json text; `source` names it in messages. Throws DataError naming the source
 /// and the JSON path for a syntax error, a missing required key, a wrong type, a grid that is
 /// not strictly increasing, a matrix of the wrong shape or ci_low > estimate > ci_high.
+/// Accepts the calibration engine's spellings too: "credible_mass" for ci_level, a bare
+/// correlation matrix over the parameters in order, "quantity" for the landscape value name,
+/// an empty landscape grid for none.
 CalibrationResult parse_calibration_result(std::string_view json_text, const std::string& source);
 /// Reads and parses a file. Throws IoError if it cannot be read, else as above.
 CalibrationResult load_calibration_result(const std::filesystem::path& path);

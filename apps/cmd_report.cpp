@@ -1,0 +1,195 @@
+// damprig report: one self-contained HTML page (tables, interactive charts, data quality,
+// calibration) from recordings, analysed exactly as `damprig analyze` analyses them.
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "cli_support.hpp"
+#include "damprig/acquisition/recording_io.hpp"
+#include "damprig/analysis/report_builder.hpp"
+#include "damprig/analysis/report_png.hpp"
+#include "damprig/common/config.hpp"
+#include "damprig/common/errors.hpp"
+
+namespace damprig::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct ReportCliOptions {
+  std::vector<std::string> inputs;
+  std::vector<std::string> baseline;
+  std::string profile;
+  std::vector<std::string> overrides;
+  std::string calibration;
+  std::string speed_vs_error;
+  std::string png_dir;
+  int png_width = 900;
+  int png_height = 320;
+  double png_scale = 2.0;
+  std::string output;
+  std::string title = "damprig vibration report";
+  std::size_t trace_buckets = 2000;
+  std::size_t spectrum_points = 6000;
+  double spectrum_max_hz = 0.0;
+  bool no_spectrogram = false;
+};
+
+// A folder stands for the campaign it holds: its recordings, in name order.
+std::vector<fs::path> expand(const std::vector<std::string>& inputs) {
+  std::vector<fs::path> out;
+  for (const auto& in : inputs) {
+    const fs::path p(in);
+    if (fs::is_directory(p)) {
+      std::vector<fs::path> found;
+      for (const auto& e : fs::directory_iterator(p)) {
+        const auto ext = e.path().extension().string();
+        if (e.is_regular_file() && (ext == ".h5" || ext == ".hdf5")) found.push_back(e.path());
+      }
+      std::sort(found.begin(), found.end());
+      if (found.empty()) throw IoError(fmt::format("{}: folder holds no .h5 recording", in));
+      out.insert(out.end(), found.begin(), found.end());
+    } else {
+      out.push_back(p);
+    }
+  }
+  return out;
+}
+
+void write_atomically(const fs::path& path, const std::string& text) {
+  const auto tmp = path.parent_path() / ("." + path.filename().string() + ".partial");
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw IoError(fmt::format("{}: cannot write", path.string()));
+    out.write(text.data(), static_cast<std::streamsize>(text.size()));
+    if (!out) throw IoError(fmt::format("{}: write failed", path.string()));
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) throw IoError(fmt::format("{}: cannot rename into place: {}", path.string(), ec.message()));
+}
+
+void run(const ReportCliOptions& o, const GlobalOptions& global) {
+  const auto files = expand(o.inputs);
+  const auto base = expand(o.baseline);
+  if (files.empty() && base.empty() && o.calibration.empty() && o.speed_vs_error.empty()) {
+    throw ConfigError("report: give recordings, a campaign folder, --calibration or "
+                      "--speed-vs-error");
+  }
+  // The profile is read exactly as `damprig analyze` reads it, so the tables equal its JSON.
+  ConfigDocument doc = o.profile.empty()
+                           ? parse_config(analysis::builtin_chung2023_text(), "builtin:chung2023")
+                           : load_config_file(o.profile);
+  for (const auto& s : o.overrides) apply_override(doc, s);
+  analysis::AnalysisProfile profile = analysis::load_profile(doc);
+  analysis::ReportOptions ro;
+  ro.title = o.title;
+  ro.trace_buckets = o.trace_buckets;
+  ro.spectrum_points = o.spectrum_points;
+  ro.spectrum_max_hz = o.spectrum_max_hz;
+  ro.spectrograms = !o.no_spectrogram;
+  analysis::ReportBuilder builder(std::move(profile), ro);
+
+  const bool progress = !global.quiet && !global.json && stderr_is_terminal();
+  const std::size_t total = files.size() + base.size();
+  std::size_t done = 0;
+  auto add = [&](const fs::path& f, bool is_base) {
+    if (progress) {
+      std::fprintf(stderr, "\rdamprig report: %zu/%zu %s\033[K", done + 1, total,
+                   f.filename().string().c_str());
+      std::fflush(stderr);
+    }
+    builder.add(acquisition::read_recording(f), f.string(), is_base);
+    ++done;
+  };
+  // Same order as `damprig analyze` (files, then baseline), so sums run in the same order.
+  for (const auto& f : files) add(f, false);
+  for (const auto& f : base) add(f, true);
+  if (progress && total > 0) std::fprintf(stderr, "\rdamprig report: %zu recordings analysed\033[K\n", total);
+
+  if (!o.calibration.empty()) builder.set_calibration(analysis::load_calibration_result(o.calibration));
+  if (!o.speed_vs_error.empty())
+    builder.set_speed_vs_error(analysis::load_speed_error_table(o.speed_vs_error));
+  const auto report = std::move(builder).finish();
+  const std::string html = analysis::render_report_html(report);
+  const fs::path out(o.output);
+  write_atomically(out, html);
+  const auto plots = analysis::report_plots(report);
+
+  std::vector<fs::path> pngs;
+  if (!o.png_dir.empty()) {
+    if (progress) std::fprintf(stderr, "damprig report: rendering %zu charts to PNG\n", plots.size());
+    analysis::PngOptions po;
+    po.width_px = o.png_width;
+    po.height_px = o.png_height;
+    po.device_scale = o.png_scale;
+    pngs = analysis::render_report_pngs(out, o.png_dir, po);
+  }
+  if (global.json) {
+    nlohmann::json j = {{"report", out.string()},
+                        {"bytes", html.size()},
+                        {"recordings", report.analysis.recordings.size()},
+                        {"conditions", report.analysis.conditions.size()},
+                        {"plots", plots.size()},
+                        {"png", nlohmann::json::array()}};
+    for (const auto& p : pngs) j["png"].push_back(p.string());
+    if (!o.png_dir.empty()) {
+      j["png_size"] = {{"width_px", o.png_width}, {"height_px", o.png_height},
+                       {"device_scale", o.png_scale}};
+    }
+    fmt::print("{}\n", j.dump());
+  } else if (!global.quiet) {
+    fmt::print("wrote {} ({:.1f} kB, {} recordings, {} conditions, {} charts)\n", out.string(),
+               static_cast<double>(html.size()) / 1e3, report.analysis.recordings.size(),
+               report.analysis.conditions.size(), plots.size());
+    if (!pngs.empty()) fmt::print("wrote {} PNGs to {}\n", pngs.size(), o.png_dir);
+  }
+}
+
+void add_report_command(CLI::App& app, GlobalOptions& global) {
+  auto o = std::make_shared<ReportCliOptions>();
+  auto* cmd = app.add_subcommand(
+      "report", "Write a self-contained HTML report with interactive charts (docs/report.md)");
+  cmd->add_option("inputs", o->inputs, "Recordings, or folders whose .h5 recordings form a campaign");
+  cmd->add_option("--baseline", o->baseline, "Recordings (or folders) of the baseline condition");
+  cmd->add_option("--profile", o->profile,
+                  "Analysis profile (configs/analysis/*.toml); default: built-in chung2023");
+  cmd->add_option("--set", o->overrides, "Override a profile key: key.path=value (repeatable)");
+  cmd->add_option("--calibration", o->calibration, "Calibration RESULT.json to present");
+  cmd->add_option("--speed-vs-error", o->speed_vs_error,
+                  "Speed-vs-error table of model runs (.json or markdown .md)");
+  cmd->add_option("--png", o->png_dir, "Also render every chart to PNG in this folder");
+  cmd->add_option("--png-width", o->png_width, "PNG chart width in CSS px")
+      ->check(CLI::Range(200, 4000))
+      ->capture_default_str();
+  cmd->add_option("--png-height", o->png_height, "PNG chart plot height in CSS px")
+      ->check(CLI::Range(100, 3000))
+      ->capture_default_str();
+  cmd->add_option("--png-scale", o->png_scale, "Device pixels per CSS px (2 = 192 DPI)")
+      ->check(CLI::Range(0.5, 4.0))
+      ->capture_default_str();
+  cmd->add_option("-o,--output", o->output, "HTML file to write")->required();
+  cmd->add_option("--title", o->title, "Page title")->capture_default_str();
+  cmd->add_option("--trace-buckets", o->trace_buckets, "Min/max buckets per time trace")
+      ->check(CLI::Range(1, 1000000))
+      ->capture_default_str();
+  cmd->add_option("--spectrum-points", o->spectrum_points, "Points per spectrum chart")
+      ->check(CLI::Range(1, 10000000))
+      ->capture_default_str();
+  cmd->add_option("--spectrum-max-hz", o->spectrum_max_hz, "Highest plotted frequency (0 = Nyquist)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_flag("--no-spectrogram", o->no_spectrogram, "Leave out the spectrograms");
+  cmd->footer("Exit codes: 0 ok, 2 usage, 3 bad profile, 4 unreadable or unwritable file "
+              "(also a failed --png rendering), 5 data the profile refuses.");
+  cmd->callback([o, &global] { run(*o, global); });
+}
+
+}  // namespace
+DAMPRIG_COMMAND("45-report", add_report_command);
+}  // namespace damprig::cli

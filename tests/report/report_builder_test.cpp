@@ -1,0 +1,243 @@
+#include "damprig/analysis/report_builder.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <numbers>
+#include <random>
+#include <regex>
+#include <set>
+
+#include <catch2/catch.hpp>
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "damprig/analysis/procedure.hpp"
+#include "damprig/common/errors.hpp"
+#include "test_support.hpp"
+
+using namespace damprig;
+using namespace damprig::analysis;
+using nlohmann::json;
+
+namespace {
+constexpr double kPi = std::numbers::pi;
+constexpr double kFs = 5120.0;
+
+// 20 s, 5120 Hz, a GMF tone (31 teeth) whose amplitude depends on the damper and the trial.
+Recording make_trial(double rpm, const std::string& damper, int trial, std::uint64_t seed) {
+  Recording r;
+  const std::size_t n = static_cast<std::size_t>(20 * kFs);
+  r.data = SignalBlock(triaxial_channels("S1", 10.2), n, kFs);
+  r.meta.rig_id = "test-rig";
+  r.meta.operating_point.rpm = rpm;
+  r.meta.gears.pinion_teeth = 31;
+  r.meta.gears.gear_teeth = 31;
+  r.meta.damper.kind = damper;
+  if (damper == "particles") {
+    r.meta.damper.material = "steel";
+    r.meta.damper.fill_ratio = 0.48;
+  }
+  r.meta.trial = trial;
+  const double gmf = 31 * rpm / 60;
+  const double a = (damper == "particles" ? 1.0 : 1.6) * (1.0 + 0.05 * trial) * rpm / 600;
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> g(0.0, 0.05);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double t = static_cast<double>(i) / kFs;
+    const double s = std::sin(2 * kPi * gmf * t);
+    r.data.channel(0)[i] = a * s + g(rng);
+    r.data.channel(1)[i] = 0.6 * a * s + g(rng);
+    r.data.channel(2)[i] = 0.2 * a * std::cos(2 * kPi * gmf * t) + g(rng);
+  }
+  return r;
+}
+
+AnalysisProfile test_profile() {
+  auto p = chung2023_profile();
+  p.expected_trials = 3;  // fewer trials keep the suite fast; 3 still trims one max and one min
+  return p;
+}
+
+std::vector<std::pair<Recording, std::string>> campaign(const std::vector<double>& rpms) {
+  std::vector<std::pair<Recording, std::string>> out;
+  std::uint64_t seed = 1;
+  for (double rpm : rpms) {
+    for (const char* d : {"equivalent_mass", "particles"}) {
+      for (int t = 1; t <= 3; ++t) {
+        out.emplace_back(make_trial(rpm, d, t, seed++),
+                         fmt::format("{}_{}_{}.h5", d, static_cast<int>(rpm), t));
+      }
+    }
+  }
+  return out;
+}
+
+// Every numeric table cell of the page: (condition, metric, field, file) -> value.
+std::map<std::tuple<std::string, std::string, std::string, std::string>, json> cells(
+    const std::string& html) {
+  std::map<std::tuple<std::string, std::string, std::string, std::string>, json> out;
+  const std::regex re(
+      R"re(data-cond="([^"]*)" data-metric="([^"]*)" data-field="([^"]*)"(?: data-file="([^"]*)")?[^>]*data-value="([^"]*)")re");
+  for (auto it = std::sregex_iterator(html.begin(), html.end(), re); it != std::sregex_iterator();
+       ++it) {
+    out[{(*it)[1], (*it)[2], (*it)[3], (*it)[4]}] = json::parse((*it)[5].str());
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("report builder: tables equal the analysis of the same recordings") {
+  const auto profile = test_profile();
+  ReportBuilder b(profile);
+  std::vector<RecordingResult> expected;
+  for (auto& [rec, label] : campaign({600})) {
+    expected.push_back(analyze_recording(profile, rec, label));
+    b.add(std::move(rec), label, false);
+  }
+  const auto report = std::move(b).finish();
+  const auto ref = summarize(profile, std::move(expected), std::vector<bool>(6, false));
+  // Same code path, so the analysis JSON is identical byte for byte.
+  CHECK(report_to_json(report.analysis) == report_to_json(ref));
+
+  const auto html = render_report_html(report);
+  const auto c = cells(html);
+  const auto j = json::parse(report_to_json(ref));
+  std::size_t checked = 0;
+  for (const auto& cond : j["conditions"]) {
+    const std::string id = cond["id"];
+    for (const auto& [name, m] : cond["metrics"].items()) {
+      for (const char* field : {"trimmed_mean", "trimmed_sem", "std", "reduction_percent",
+                                "reduction_uncertainty_percent"}) {
+        if (!m.contains(field)) continue;
+        const auto it = c.find({id, name, field, ""});
+        REQUIRE(it != c.end());
+        // Exact: the page prints the double with the same shortest round-trip digits.
+        CHECK(it->second == m[field]);
+        ++checked;
+      }
+    }
+  }
+  CHECK(checked > 40);
+  // The reduction of the particle condition against the equivalent mass is 1 - 1/1.6.
+  const auto red =
+      c.find({"rpm600_particles_steel_fill0.48", "radial_rms", "reduction_percent", ""});
+  REQUIRE(red != c.end());
+  // 37.5 % from the tone amplitudes; the 0.05 m/s^2 noise moves it by well under 1 %.
+  CHECK(red->second.get<double>() == Approx(37.5).margin(1.0));
+  // Trial cells carry each recording's own value.
+  const auto t1 = c.find({"rpm600_equivalent_mass", "radial_rms", "trial", "equivalent_mass_600_1.h5"});
+  REQUIRE(t1 != c.end());
+  CHECK(t1->second == j["recordings"][0]["radial_rms"]);
+}
+
+TEST_CASE("report builder: charts, markers and the self-contained page") {
+  ReportBuilder b(test_profile());
+  for (auto& [rec, label] : campaign({600, 1200})) b.add(std::move(rec), label, false);
+  const auto report = std::move(b).finish();
+  const auto doc = json::parse(report_data_json(report));
+  const auto plots = report_plots(report);
+  // 4 conditions x (trials, trace, amplitude, PSD, spectrogram) + RMS and reduction vs speed.
+  REQUIRE(plots.size() == 4 * 5 + 2);
+  CHECK(plots[0].id == "trend-rms-rpm");
+  std::set<std::string> ids;
+  for (const auto& p : doc["plots"]) {
+    ids.insert(p["id"].get<std::string>());
+    if (p["kind"] == "heatmap") {
+      CHECK(p["z"].size() == p["x"].size() * p["y"].size());
+      continue;
+    }
+    for (const auto& s : p["series"]) CHECK(s["values"].size() == p["x"].size());
+  }
+  CHECK(ids.size() == plots.size());
+  const auto& amp = *std::find_if(doc["plots"].begin(), doc["plots"].end(),
+                                  [](const json& p) { return p["id"] == "c0-amplitude"; });
+  // GMF of 31 teeth at 600 rpm is 310 Hz; the peak-decimated spectrum keeps its height.
+  CHECK(amp["markers"][0]["x"] == 310.0);
+  double top = 0;
+  for (const auto& v : amp["series"][0]["values"])
+    if (!v.is_null()) top = std::max(top, v.get<double>());
+  // Bin-centred tone of amplitude 1.6 x 1.05 (trial 1 of the baseline), 2 kHz LP gain ~1.
+  CHECK(top == Approx(1.68).epsilon(2e-3));
+  const auto& trace = *std::find_if(doc["plots"].begin(), doc["plots"].end(),
+                                    [](const json& p) { return p["id"] == "c0-trace"; });
+  CHECK(trace["shades"][0]["x0"] == 5.0);
+  CHECK(trace["shades"][0]["x1"] == 15.0);
+  CHECK(trace["warnings"].empty());
+  const auto& rms_rpm = doc["plots"][0];
+  CHECK(rms_rpm["x"] == json::array({600, 1200}));
+  CHECK(rms_rpm["series"].size() == 2);  // with and without the damper
+
+  const auto html = render_report_html(report);
+  CHECK(html.find("Content-Security-Policy") != std::string::npos);
+  CHECK(html.find("<script src") == std::string::npos);
+  CHECK(html.find("<link") == std::string::npos);
+  CHECK(html.find("uPlot") != std::string::npos);
+  std::size_t placeholders = 0;
+  for (auto p = html.find("class=\"plot\" data-plot="); p != std::string::npos;
+       p = html.find("class=\"plot\" data-plot=", p + 1))
+    ++placeholders;
+  CHECK(placeholders == plots.size());
+  CHECK(html.find("−6 dB") != std::string::npos);  // the filter convention is stated
+}
+
+TEST_CASE("report builder: data quality findings stand at the affected trace") {
+  auto profile = test_profile();
+  profile.quality_policy = "valid_parts";
+  ReportBuilder b(profile);
+  auto trials = campaign({600});
+  // 50 NaN samples 1 s into trial 2 of the baseline (a dropout the recorder marked as NaN).
+  for (std::size_t i = 5120; i < 5170; ++i) trials[1].first.data.channel(0)[i] = std::nan("");
+  const std::string bad_label = trials[1].second;
+  for (auto& [rec, label] : trials) b.add(std::move(rec), label, false);
+  const auto report = std::move(b).finish();
+  const auto doc = json::parse(report_data_json(report));
+  const auto& trace = *std::find_if(doc["plots"].begin(), doc["plots"].end(),
+                                    [](const json& p) { return p["id"] == "c0-trace"; });
+  CHECK(trace["title"].get<std::string>().find(bad_label) != std::string::npos);
+  REQUIRE_FALSE(trace["warnings"].empty());
+  CHECK(trace["warnings"][0].get<std::string>().find("50 NaN") != std::string::npos);
+  bool shaded = false;
+  for (const auto& s : trace["shades"]) {
+    if (s["kind"] == "bad") {
+      shaded = true;
+      CHECK(s["x0"] == 1.0);
+      CHECK(s["x1"].get<double>() == Approx(5170.0 / kFs));
+    }
+  }
+  CHECK(shaded);
+  // The other condition's trace is clean.
+  const auto& other = *std::find_if(doc["plots"].begin(), doc["plots"].end(),
+                                    [](const json& p) { return p["id"] == "c1-trace"; });
+  CHECK(other["warnings"].empty());
+  const auto html = render_report_html(report);
+  CHECK(html.find("class=\"warnings\" role=\"alert\"") != std::string::npos);
+}
+
+TEST_CASE("report builder: calibration and speed-vs-error sections", "[io]") {
+  ReportBuilder b(test_profile());
+  b.set_calibration(
+      load_calibration_result(test::source_dir() / "tests/report/data/calibration_result.json"));
+  b.set_speed_vs_error(
+      load_speed_error_table(test::source_dir() / "tests/report/data/speed_vs_error.json"));
+  const auto report = std::move(b).finish();
+  const auto plots = report_plots(report);
+  REQUIRE(plots.size() == 3);
+  CHECK(plots[0].id == "cal-landscape");
+  CHECK(plots[1].id == "cal-features");
+  CHECK(plots[2].id == "speed-error");
+  const auto doc = json::parse(report_data_json(report));
+  const auto& land = doc["plots"][0];
+  // Column-major over x: z[i * ny + j] is value[j][i]; value[1][2] = -0.2 at (0.6, 0.3).
+  CHECK(land["z"][2 * 3 + 1] == -0.2);
+  CHECK(land["points"][0]["x"] == 0.62);
+  const auto& se = doc["plots"][2];
+  CHECK(se["series"].size() == 2);  // dem and equivalent_mass
+  CHECK(se["x_log"] == true);
+  const auto html = render_report_html(report);
+  CHECK(html.find("data-param=\"restitution\" data-field=\"estimate\" data-value=\"0.62\"") !=
+        std::string::npos);
+  CHECK(html.find("no (flat posterior)") != std::string::npos);
+  CHECK_THROWS_AS(ReportBuilder(test_profile()).finish(), DataError);
+}
