@@ -72,15 +72,17 @@ void write_atomically(const fs::path& path, const std::string& text) {
   }
   std::error_code ec;
   fs::rename(tmp, path, ec);
-  if (ec) throw IoError(fmt::format("{}: cannot rename into place: {}", path.string(), ec.message()));
+  if (ec)
+    throw IoError(fmt::format("{}: cannot rename into place: {}", path.string(), ec.message()));
 }
 
 void run(const ReportCliOptions& o, const GlobalOptions& global) {
   const auto files = expand(o.inputs);
   const auto base = expand(o.baseline);
   if (files.empty() && base.empty() && o.calibration.empty() && o.speed_vs_error.empty()) {
-    throw ConfigError("report: give recordings, a campaign folder, --calibration or "
-                      "--speed-vs-error");
+    throw ConfigError(
+        "report: give recordings, a campaign folder, --calibration or "
+        "--speed-vs-error");
   }
   // The profile is read exactly as `damprig analyze` reads it, so the tables equal its JSON.
   ConfigDocument doc = o.profile.empty()
@@ -111,9 +113,11 @@ void run(const ReportCliOptions& o, const GlobalOptions& global) {
   // Same order as `damprig analyze` (files, then baseline), so sums run in the same order.
   for (const auto& f : files) add(f, false);
   for (const auto& f : base) add(f, true);
-  if (progress && total > 0) std::fprintf(stderr, "\rdamprig report: %zu recordings analysed\033[K\n", total);
+  if (progress && total > 0)
+    std::fprintf(stderr, "\rdamprig report: %zu recordings analysed\033[K\n", total);
 
-  if (!o.calibration.empty()) builder.set_calibration(analysis::load_calibration_result(o.calibration));
+  if (!o.calibration.empty())
+    builder.set_calibration(analysis::load_calibration_result(o.calibration));
   if (!o.speed_vs_error.empty())
     builder.set_speed_vs_error(analysis::load_speed_error_table(o.speed_vs_error));
   const auto report = std::move(builder).finish();
@@ -124,7 +128,8 @@ void run(const ReportCliOptions& o, const GlobalOptions& global) {
 
   std::vector<fs::path> pngs;
   if (!o.png_dir.empty()) {
-    if (progress) std::fprintf(stderr, "damprig report: rendering %zu charts to PNG\n", plots.size());
+    if (progress)
+      std::fprintf(stderr, "damprig report: rendering %zu charts to PNG\n", plots.size());
     analysis::PngOptions po;
     po.width_px = o.png_width;
     po.height_px = o.png_height;
@@ -140,8 +145,8 @@ void run(const ReportCliOptions& o, const GlobalOptions& global) {
                         {"png", nlohmann::json::array()}};
     for (const auto& p : pngs) j["png"].push_back(p.string());
     if (!o.png_dir.empty()) {
-      j["png_size"] = {{"width_px", o.png_width}, {"height_px", o.png_height},
-                       {"device_scale", o.png_scale}};
+      j["png_size"] = {
+          {"width_px", o.png_width}, {"height_px", o.png_height}, {"device_scale", o.png_scale}};
     }
     fmt::print("{}\n", j.dump());
   } else if (!global.quiet) {
@@ -156,7 +161,8 @@ void add_report_command(CLI::App& app, GlobalOptions& global) {
   auto o = std::make_shared<ReportCliOptions>();
   auto* cmd = app.add_subcommand(
       "report", "Write a self-contained HTML report with interactive charts (docs/report.md)");
-  cmd->add_option("inputs", o->inputs, "Recordings, or folders whose .h5 recordings form a campaign");
+  cmd->add_option("inputs", o->inputs,
+                  "Recordings, or folders whose .h5 recordings form a campaign");
   cmd->add_option("--baseline", o->baseline, "Recordings (or folders) of the baseline condition");
   cmd->add_option("--profile", o->profile,
                   "Analysis profile (configs/analysis/*.toml); default: built-in chung2023");
@@ -182,11 +188,13 @@ void add_report_command(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--spectrum-points", o->spectrum_points, "Points per spectrum chart")
       ->check(CLI::Range(1, 10000000))
       ->capture_default_str();
-  cmd->add_option("--spectrum-max-hz", o->spectrum_max_hz, "Highest plotted frequency (0 = Nyquist)")
+  cmd->add_option("--spectrum-max-hz", o->spectrum_max_hz,
+                  "Highest plotted frequency (0 = Nyquist)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--no-spectrogram", o->no_spectrogram, "Leave out the spectrograms");
-  cmd->footer("Exit codes: 0 ok, 2 usage, 3 bad profile, 4 unreadable or unwritable file "
-              "(also a failed --png rendering), 5 data the profile refuses.");
+  cmd->footer(
+      "Exit codes: 0 ok, 2 usage, 3 bad profile, 4 unreadable or unwritable file "
+      "(also a failed --png rendering), 5 data the profile refuses.");
   cmd->callback([o, &global] { run(*o, global); });
 }
 

@@ -8,8 +8,8 @@
 #include <regex>
 #include <set>
 
-#include <catch2/catch.hpp>
 #include <fmt/format.h>
+#include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
 #include "damprig/analysis/procedure.hpp"
@@ -127,7 +127,8 @@ TEST_CASE("report builder: tables equal the analysis of the same recordings") {
   // 37.5 % from the tone amplitudes; the 0.05 m/s^2 noise moves it by well under 1 %.
   CHECK(red->second.get<double>() == Approx(37.5).margin(1.0));
   // Trial cells carry each recording's own value.
-  const auto t1 = c.find({"rpm600_equivalent_mass", "radial_rms", "trial", "equivalent_mass_600_1.h5"});
+  const auto t1 =
+      c.find({"rpm600_equivalent_mass", "radial_rms", "trial", "equivalent_mass_600_1.h5"});
   REQUIRE(t1 != c.end());
   CHECK(t1->second == j["recordings"][0]["radial_rms"]);
 }

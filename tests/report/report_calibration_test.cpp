@@ -12,7 +12,8 @@ using namespace damprig;
 using namespace damprig::analysis;
 
 TEST_CASE("report calibration: the hand-made result is read field by field", "[io]") {
-  const auto c = load_calibration_result(test::source_dir() / "tests/report/data/calibration_result.json");
+  const auto c =
+      load_calibration_result(test::source_dir() / "tests/report/data/calibration_result.json");
   CHECK(c.model_level == "dem");
   CHECK(c.ci_level == 0.9);
   REQUIRE(c.parameters.size() == 2);
@@ -48,7 +49,8 @@ TEST_CASE("report calibration: malformed results name the JSON path") {
              "ci_low <= estimate <= ci_high");
   fails_with(R"({"parameters": [{"name": "e", "estimate": "x", "ci_low": 0, "ci_high": 1}]})",
              "$.parameters[0].estimate: must be a number");
-  const std::string p = R"("parameters": [{"name": "e", "estimate": 0.5, "ci_low": 0, "ci_high": 1}])";
+  const std::string p =
+      R"("parameters": [{"name": "e", "estimate": 0.5, "ci_low": 0, "ci_high": 1}])";
   fails_with("{" + p + R"(, "landscape": {"x_name": "e", "y_name": "mu", "x": [0, 1],
              "y": [0, 1], "value": [[1, 2], [3]]}})",
              "$.landscape.value[1]: must have one value per x value (2)");

@@ -34,8 +34,8 @@ TEST_CASE("report envelope: every bucket holds exactly its extremes") {
   REQUIRE(e.n_buckets() == (n + e.bucket_samples - 1) / e.bucket_samples);
   for (std::size_t b = 0; b < e.n_buckets(); ++b) {
     const auto begin = x.begin() + static_cast<std::ptrdiff_t>(e.bucket_begin(b));
-    const auto end = x.begin() + static_cast<std::ptrdiff_t>(
-                                     std::min(n, e.bucket_begin(b) + e.bucket_samples));
+    const auto end =
+        x.begin() + static_cast<std::ptrdiff_t>(std::min(n, e.bucket_begin(b) + e.bucket_samples));
     const auto [lo, hi] = std::minmax_element(begin, end);
     REQUIRE(e.min[b] == *lo);
     REQUIRE(e.max[b] == *hi);

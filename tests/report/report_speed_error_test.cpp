@@ -9,7 +9,8 @@ using namespace damprig;
 using namespace damprig::analysis;
 
 TEST_CASE("report speed-vs-error: JSON with columns and a chart", "[io]") {
-  const auto t = load_speed_error_table(test::source_dir() / "tests/report/data/speed_vs_error.json");
+  const auto t =
+      load_speed_error_table(test::source_dir() / "tests/report/data/speed_vs_error.json");
   CHECK(t.title == "Particle-damper DEM: wall time against error");
   REQUIRE(t.columns.size() == 4);
   CHECK(t.columns[1].unit == "s");
@@ -37,9 +38,9 @@ TEST_CASE("report speed-vs-error: a markdown pipe table", "[io]") {
 
 TEST_CASE("report speed-vs-error: malformed tables are refused") {
   CHECK_THROWS_AS(parse_speed_error_json(R"({"rows": 3})", "t.json"), DataError);
-  CHECK_THROWS_AS(parse_speed_error_json(R"({"rows": [{"a": 1}], "plot": {"x": "a", "y": "b"}})",
-                                         "t.json"),
-                  DataError);
+  CHECK_THROWS_AS(
+      parse_speed_error_json(R"({"rows": [{"a": 1}], "plot": {"x": "a", "y": "b"}})", "t.json"),
+      DataError);
   CHECK_THROWS_AS(parse_speed_error_markdown("no table here\n", "t.md"), DataError);
   CHECK_THROWS_AS(parse_speed_error_markdown("| a | b |\n|---|---|\n| 1 |\n", "t.md"), DataError);
   CHECK_THROWS_AS(load_speed_error_table("table.csv"), IoError);

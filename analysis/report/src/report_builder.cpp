@@ -36,16 +36,23 @@ std::string key_of(const ChannelResult& c) {
   return c.axis != '-' ? std::string(1, c.axis) : c.name;
 }
 
-
 json series(const std::string& label, const std::vector<double>& v, const char* style) {
   return {{"label", label}, {"values", arr6(v)}, {"style", style}};
 }
 
 json new_plot(const std::string& id, const char* kind, const std::string& title) {
-  return {{"id", id},          {"kind", kind},          {"title", title},
-          {"subtitle", ""},    {"x_label", ""},         {"y_label", ""},
-          {"x_log", false},    {"y_log", false},        {"log_toggle", false},
-          {"series", json::array()}, {"markers", json::array()}, {"shades", json::array()},
+  return {{"id", id},
+          {"kind", kind},
+          {"title", title},
+          {"subtitle", ""},
+          {"x_label", ""},
+          {"y_label", ""},
+          {"x_log", false},
+          {"y_log", false},
+          {"log_toggle", false},
+          {"series", json::array()},
+          {"markers", json::array()},
+          {"shades", json::array()},
           {"warnings", json::array()}};
 }
 
@@ -138,8 +145,8 @@ class DocumentBuilder {
     for (std::size_t i : c.recordings) {
       const auto& ri_res = rep_.analysis.recordings[i];
       for (const auto& f : detail::quality_findings(ri_res)) {
-        warnings.push_back(fmt::format("{}{}: {}", ri_res.label,
-                                       i == ri ? " (shown below)" : "", f));
+        warnings.push_back(
+            fmt::format("{}{}: {}", ri_res.label, i == ri ? " (shown below)" : "", f));
       }
       for (const auto& n : ri_res.notes) {
         if (n.rfind("channel ", 0) == 0) warnings.push_back(fmt::format("{}: {}", ri_res.label, n));
@@ -166,8 +173,8 @@ class DocumentBuilder {
     p["x_ticks"] = ticks;
     p["x_label"] = "trial";
     p["y_label"] = fmt::format("RMS ({})", rec[c.recordings.front()].channels.empty()
-                                                 ? ""
-                                                 : rec[c.recordings.front()].channels[0].unit);
+                                               ? ""
+                                               : rec[c.recordings.front()].channels[0].unit);
     std::vector<std::string> names = {"radial_rms"};
     for (const auto& ch : rec[c.recordings.front()].channels) names.push_back("rms." + key_of(ch));
     for (const auto& name : names) {
@@ -210,9 +217,10 @@ class DocumentBuilder {
       p["series"].push_back(series(pl.channels[c].name, v, "line"));
     }
     p["x"] = arr6(t);
-    const double t0 = pl.envelopes.empty() ? 0.0
-                                           : static_cast<double>(pl.envelopes[0].first_sample_index) /
-                                                 pl.envelopes[0].sample_rate_hz;
+    const double t0 = pl.envelopes.empty()
+                          ? 0.0
+                          : static_cast<double>(pl.envelopes[0].first_sample_index) /
+                                pl.envelopes[0].sample_rate_hz;
     p["shades"].push_back({{"x0", t0 + r.segment_start_s},
                            {"x1", t0 + r.segment_end_s},
                            {"label", "analysed segment"},
@@ -229,9 +237,10 @@ class DocumentBuilder {
     p["subtitle"] =
         b == 1 ? fmt::format("raw record, every sample ({} samples); shaded: analysed segment",
                              r.n_samples)
-               : fmt::format("raw record as a min/max envelope: {} samples in buckets of {} "
-                             "(every extreme kept); shaded: analysed segment",
-                             r.n_samples, b);
+               : fmt::format(
+                     "raw record as a min/max envelope: {} samples in buckets of {} "
+                     "(every extreme kept); shaded: analysed segment",
+                     r.n_samples, b);
     p["warnings"] = warnings;
     add(p);
     return pre + "-trace";
@@ -273,9 +282,10 @@ class DocumentBuilder {
         d.bucket_bins > 1 ? fmt::format("; each point is the largest of {} bins", d.bucket_bins)
                           : std::string());
     if (!omitted.empty()) {
-      p["warnings"].push_back(fmt::format("{}: spectrum of another length (valid-parts run), not "
-                                          "drawn here",
-                                          fmt::join(omitted, ", ")));
+      p["warnings"].push_back(
+          fmt::format("{}: spectrum of another length (valid-parts run), not "
+                      "drawn here",
+                      fmt::join(omitted, ", ")));
     }
     add(p);
     return pre + "-amplitude";
@@ -322,7 +332,8 @@ class DocumentBuilder {
     p["x"] = arr6(sg.times_s);
     p["y"] = arr6(sg.freq_hz);
     json z = json::array();
-    for (double v : sg.level_db) z.push_back(std::isfinite(v) ? json(std::round(v * 10) / 10) : json());
+    for (double v : sg.level_db)
+      z.push_back(std::isfinite(v) ? json(std::round(v * 10) / 10) : json());
     p["z"] = z;
     p["x_label"] = "time (s)";
     p["y_label"] = "frequency (Hz)";
@@ -338,13 +349,15 @@ class DocumentBuilder {
     const double df = sg.freq_hz.size() > 1 ? sg.freq_hz[1] : 0.0;
     p["subtitle"] =
         sg.welch_columns
-            ? fmt::format("{} of the raw record; {} columns of {:.4g} s, each a Welch average of {} "
-                          "Hann segments (df = {:g} Hz)",
-                          pl.spectrogram_of, sg.times_s.size(), sg.column_s.front(),
-                          sg.segments_per_column, df)
-            : fmt::format("{} of the raw record; Hann segments, 50 % overlap, {} columns "
-                          "(df = {:g} Hz)",
-                          pl.spectrogram_of, sg.times_s.size(), df);
+            ? fmt::format(
+                  "{} of the raw record; {} columns of {:.4g} s, each a Welch average of {} "
+                  "Hann segments (df = {:g} Hz)",
+                  pl.spectrogram_of, sg.times_s.size(), sg.column_s.front(), sg.segments_per_column,
+                  df)
+            : fmt::format(
+                  "{} of the raw record; Hann segments, 50 % overlap, {} columns "
+                  "(df = {:g} Hz)",
+                  pl.spectrogram_of, sg.times_s.size(), df);
     add(p);
     return pre + "-spectrogram";
   }
@@ -365,8 +378,7 @@ class DocumentBuilder {
       std::map<std::string, std::vector<std::pair<double, double>>> rms, red;
       for (const auto& c : conds) {
         const auto& meta = rec[c.recordings.front()].meta;
-        const std::string g =
-            detail::damper_label(meta) + (c.is_baseline ? " (baseline)" : "");
+        const std::string g = detail::damper_label(meta) + (c.is_baseline ? " (baseline)" : "");
         if (const auto* m = find_metric(c, "radial_rms")) {
           rms[g].emplace_back(c.rpm, m->stats.trimmed_mean);
           if (m->has_reduction) red[g].emplace_back(c.rpm, m->reduction.percent);
@@ -449,8 +461,9 @@ class DocumentBuilder {
                        {"label", "estimate with credible intervals"}});
       }
       p["points"] = pts;
-      p["subtitle"] = "grid values as given in the calibration result; cross: the estimate, box: "
-                      "its credible intervals";
+      p["subtitle"] =
+          "grid values as given in the calibration result; cross: the estimate, box: "
+          "its credible intervals";
       add(p);
       out["plots"].push_back("cal-landscape");
     }
@@ -501,11 +514,12 @@ class DocumentBuilder {
       g[name].emplace_back(row[cx].number, row[cy].number);
     }
     auto label = [&](std::size_t i) {
-      return t.columns[i].unit.empty() ? t.columns[i].label
-                                       : fmt::format("{} ({})", t.columns[i].label, t.columns[i].unit);
+      return t.columns[i].unit.empty()
+                 ? t.columns[i].label
+                 : fmt::format("{} ({})", t.columns[i].label, t.columns[i].unit);
     };
-    const std::string id = group_plot("speed-error", t.title.empty() ? "Speed against error" : t.title,
-                                      label(cx), label(cy), g);
+    const std::string id = group_plot(
+        "speed-error", t.title.empty() ? "Speed against error" : t.title, label(cx), label(cy), g);
     plots_.back()["x_log"] = t.log_x;
     plots_.back()["y_log"] = t.log_y;
     plots_.back()["log_toggle"] = true;
@@ -586,12 +600,12 @@ std::vector<std::string> quality_findings(const RecordingResult& r) {
     if (q.n_nan) parts.push_back(fmt::format("{} NaN", q.n_nan));
     if (q.n_inf) parts.push_back(fmt::format("{} Inf", q.n_inf));
     if (q.n_clipped)
-      parts.push_back(fmt::format("{} clipped samples in {} run(s)", q.n_clipped, q.n_clipped_runs));
+      parts.push_back(
+          fmt::format("{} clipped samples in {} run(s)", q.n_clipped, q.n_clipped_runs));
     if (q.n_gap) parts.push_back(fmt::format("{} samples in recorded gaps", q.n_gap));
     const auto& b = q.bad.front();
     out.push_back(fmt::format("{}: {}; first {} at t = {:.6g} s", ch.name, fmt::join(parts, ", "),
-                              to_string(b.cause),
-                              static_cast<double>(b.begin) / r.sample_rate_hz));
+                              to_string(b.cause), static_cast<double>(b.begin) / r.sample_rate_hz));
   }
   return out;
 }
@@ -607,8 +621,8 @@ ReportBuilder::ReportBuilder(AnalysisProfile profile, ReportOptions options)
   if (options_.spectrogram.max_columns == 0)
     throw ConfigError("report spectrogram columns = 0: must be >= 1");
   if (options_.spectrogram.nperseg < 8)
-    throw ConfigError(fmt::format("report spectrogram nperseg = {}: must be >= 8",
-                                  options_.spectrogram.nperseg));
+    throw ConfigError(
+        fmt::format("report spectrogram nperseg = {}: must be >= 8", options_.spectrogram.nperseg));
 }
 
 void ReportBuilder::add(Recording rec, std::string label, bool baseline) {
@@ -623,14 +637,16 @@ void ReportBuilder::add(Recording rec, std::string label, bool baseline) {
                                              d.first_sample_index(), options_.trace_buckets));
     }
   }
-  if (options_.spectrograms && d.n_channels() > 0 && d.n_samples() >= options_.spectrogram.nperseg) {
+  if (options_.spectrograms && d.n_channels() > 0 &&
+      d.n_samples() >= options_.spectrogram.nperseg) {
     const int h = d.find_axis(rec.meta.axes.horizontal), v = d.find_axis(rec.meta.axes.vertical);
     if (h >= 0 && v >= 0) {
-      p.spectrogram = compute_spectrogram(d.channel(static_cast<std::size_t>(h)),
-                                          d.channel(static_cast<std::size_t>(v)), d.sample_rate_hz(),
-                                          d.first_sample_index(), options_.spectrogram);
-      p.spectrogram_of = fmt::format("radial power ({} + {})", d.info(static_cast<std::size_t>(h)).name,
-                                     d.info(static_cast<std::size_t>(v)).name);
+      p.spectrogram = compute_spectrogram(
+          d.channel(static_cast<std::size_t>(h)), d.channel(static_cast<std::size_t>(v)),
+          d.sample_rate_hz(), d.first_sample_index(), options_.spectrogram);
+      p.spectrogram_of =
+          fmt::format("radial power ({} + {})", d.info(static_cast<std::size_t>(h)).name,
+                      d.info(static_cast<std::size_t>(v)).name);
     } else {
       p.spectrogram = compute_spectrogram(d.channel(0), {}, d.sample_rate_hz(),
                                           d.first_sample_index(), options_.spectrogram);
@@ -666,8 +682,8 @@ std::vector<ReportPlotInfo> report_plots(const Report& report) {
   const auto doc = detail::build_document(report);
   std::vector<ReportPlotInfo> out;
   for (const auto& p : doc["plots"]) {
-    out.push_back({p["id"].get<std::string>(), p["kind"].get<std::string>(),
-                   p["title"].get<std::string>()});
+    out.push_back(
+        {p["id"].get<std::string>(), p["kind"].get<std::string>(), p["title"].get<std::string>()});
   }
   return out;
 }

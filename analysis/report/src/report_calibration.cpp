@@ -112,8 +112,8 @@ CalibrationResult parse_calibration_result(std::string_view text, const std::str
     c.parameters.push_back(std::move(q));
   }
 
-  if (const auto it = doc.find("correlation"); it != doc.end() && !it->is_null() &&
-                                                 !(it->is_array() && it->empty())) {
+  if (const auto it = doc.find("correlation");
+      it != doc.end() && !it->is_null() && !(it->is_array() && it->empty())) {
     // Either {names, matrix} or a bare matrix over the parameters in their order.
     const bool bare = it->is_array();
     const std::string mp = bare ? "$.correlation" : "$.correlation.matrix";
@@ -131,7 +131,8 @@ CalibrationResult parse_calibration_result(std::string_view text, const std::str
     if (m.size() != k) r.fail(mp, fmt::format("must have {} rows", k));
     for (std::size_t i = 0; i < k; ++i) {
       const auto row = r.numbers(m[i], fmt::format("{}[{}]", mp, i));
-      if (row.size() != k) r.fail(fmt::format("{}[{}]", mp, i), fmt::format("must have {} values", k));
+      if (row.size() != k)
+        r.fail(fmt::format("{}[{}]", mp, i), fmt::format("must have {} values", k));
       c.correlation.insert(c.correlation.end(), row.begin(), row.end());
     }
   }

@@ -21,12 +21,23 @@ std::string esc(std::string_view s) {
   o.reserve(s.size());
   for (char c : s) {
     switch (c) {
-      case '&': o += "&amp;"; break;
-      case '<': o += "&lt;"; break;
-      case '>': o += "&gt;"; break;
-      case '"': o += "&quot;"; break;
-      case '\'': o += "&#39;"; break;
-      default: o += c;
+      case '&':
+        o += "&amp;";
+        break;
+      case '<':
+        o += "&lt;";
+        break;
+      case '>':
+        o += "&gt;";
+        break;
+      case '"':
+        o += "&quot;";
+        break;
+      case '\'':
+        o += "&#39;";
+        break;
+      default:
+        o += c;
     }
   }
   return o;
@@ -47,7 +58,8 @@ std::string text_or_dash(const std::string& s) { return s.empty() ? "–" : esc(
 std::string profile_parameters(const AnalysisProfile& p) {
   std::vector<std::pair<std::string, std::string>> kv;
   auto add = [&](std::string k, std::string v) { kv.emplace_back(std::move(k), std::move(v)); };
-  add("record.sample_rate_hz", p.sample_rate_hz > 0 ? fmt::format("{:g}", p.sample_rate_hz) : "any");
+  add("record.sample_rate_hz",
+      p.sample_rate_hz > 0 ? fmt::format("{:g}", p.sample_rate_hz) : "any");
   add("record.duration_s", fmt::format("{:g} (nominal)", p.record_duration_s));
   add("segment.mode", p.segment.mode);
   if (p.segment.mode == "middle") {
@@ -75,8 +87,8 @@ std::string profile_parameters(const AnalysisProfile& p) {
                   to_string(p.welch.average)));
   add("gmf.harmonics / band_bins", fmt::format("{} / ±{}", p.gmf_harmonics, p.gmf_band_bins));
   add("gmf.sidebands / sideband_shaft", fmt::format("±{} / {}", p.gmf_sidebands, p.sideband_shaft));
-  add("velocity band", fmt::format("{:g} – {:g} Hz (edges included)", p.velocity_f_lo_hz,
-                                   p.velocity_f_hi_hz));
+  add("velocity band",
+      fmt::format("{:g} – {:g} Hz (edges included)", p.velocity_f_lo_hz, p.velocity_f_hi_hz));
   add("bands", p.third_octave ? fmt::format("1/3 octave, {:g} – {:g} Hz, reference {:g} m/s²",
                                             p.bands_f_lo_hz, p.bands_f_hi_hz, p.band_reference)
                               : "off");
@@ -186,10 +198,11 @@ class Page {
       for (const auto& x : s) v.push_back(esc(x));
       return v.empty() ? std::string("–") : fmt::format("{}", fmt::join(v, "; "));
     };
-    std::string o = fmt::format("<header><h1>{}</h1><p class=\"meta\">generated {} by damprig {} "
-                                "({}), charts by uPlot {}</p></header>\n",
-                                esc(rep_.options.title), esc(rep_.generated_utc), kVersion,
-                                kGitHash, detail::uplot_version());
+    std::string o = fmt::format(
+        "<header><h1>{}</h1><p class=\"meta\">generated {} by damprig {} "
+        "({}), charts by uPlot {}</p></header>\n",
+        esc(rep_.options.title), esc(rep_.generated_utc), kVersion, kGitHash,
+        detail::uplot_version());
     o += "<section id=\"overview\"><h2>Overview</h2><table class=\"kv\"><tbody>";
     o += fmt::format("<tr><th>rig</th><td>{}</td></tr>", joined(rigs));
     o += fmt::format("<tr><th>sensor</th><td>{}</td></tr>", joined(sensors));
@@ -221,19 +234,22 @@ class Page {
     }
 
     const auto& p = rep_.profile;
-    o += fmt::format("<h3>Analysis profile <code>{}</code></h3><p>{} <span class=\"muted\">({})"
-                     "</span></p>",
-                     esc(p.name), esc(p.description), esc(p.source));
+    o += fmt::format(
+        "<h3>Analysis profile <code>{}</code></h3><p>{} <span class=\"muted\">({})"
+        "</span></p>",
+        esc(p.name), esc(p.description), esc(p.source));
     o += profile_parameters(p);
     if (!rec.empty() && !rec[0].filters.empty()) {
       o += fmt::format("<h4>Designed filters at {:g} Hz</h4><ul>", rec[0].sample_rate_hz);
       for (const auto& f : rec[0].filters) {
         std::vector<std::string> corners;
-        for (const auto& c : f.design_corners_hz) corners.push_back(fmt::format("{:.6g}", fmt::join(c, "/")));
-        o += fmt::format("<li>{} — {} second-order sections, {}; per-pass design corners {} Hz</li>",
-                         esc(f.description), f.sos.n_sections(),
-                         f.zero_phase ? "zero phase (forward-backward)" : "causal",
-                         esc(fmt::format("{}", fmt::join(corners, ", "))));
+        for (const auto& c : f.design_corners_hz)
+          corners.push_back(fmt::format("{:.6g}", fmt::join(c, "/")));
+        o +=
+            fmt::format("<li>{} — {} second-order sections, {}; per-pass design corners {} Hz</li>",
+                        esc(f.description), f.sos.n_sections(),
+                        f.zero_phase ? "zero phase (forward-backward)" : "causal",
+                        esc(fmt::format("{}", fmt::join(corners, ", "))));
       }
       o += "</ul>";
     }
@@ -241,7 +257,8 @@ class Page {
          "<li><b>Zero-phase filters</b> run forward and backward, which squares |H|: with "
          "<code>corner_definition = \"per_pass\"</code> the gain at each nominal corner is −6 dB "
          "(−3 dB per pass); <code>zero_phase_minus3db</code> moves the per-pass corners so the "
-         "zero-phase gain is −3 dB there. The whole record is filtered before the segment is cut.</li>"
+         "zero-phase gain is −3 dB there. The whole record is filtered before the segment is "
+         "cut.</li>"
          "<li><b>Amplitude spectrum</b>: one-sided peak format A = 2|X|/Σw (1× at DC and "
          "Nyquist); a bin-centred sine of amplitude a reads a; RMS format is A/√2.</li>"
          "<li><b>PSD</b>: Welch, one-sided density 2|X|²/(f<sub>s</sub> Σw²) in (unit)²/Hz; "
@@ -252,7 +269,8 @@ class Page {
          "<li><b>Trimmed mean</b>: per metric, the largest and the smallest trial are dropped "
          "(n ≥ 3) and the rest averaged; SEM = s/√k of the k kept values.</li>"
          "<li><b>Reduction</b> vs baseline R = 100 (1 − T/T<sub>B</sub>) %, with "
-         "u<sub>R</sub> = 100 (T/T<sub>B</sub>) √((u<sub>T</sub>/T)² + (u<sub>B</sub>/T<sub>B</sub>)²)."
+         "u<sub>R</sub> = 100 (T/T<sub>B</sub>) √((u<sub>T</sub>/T)² + "
+         "(u<sub>B</sub>/T<sub>B</sub>)²)."
          "</li></ul>";
     if (!p.source_text.empty()) {
       o += "<details><summary>Profile file as read</summary><pre class=\"toml\">" +
@@ -265,7 +283,8 @@ class Page {
     const auto& rec = rep_.analysis.recordings;
     if (rec.empty()) return {};
     std::string o =
-        "<section id=\"recordings\"><h2>Recordings</h2><table class=\"data\" id=\"recording-table\">"
+        "<section id=\"recordings\"><h2>Recordings</h2><table class=\"data\" "
+        "id=\"recording-table\">"
         "<thead><tr><th>file</th><th>condition</th><th>trial</th><th>rpm</th><th>length (s)</th>"
         "<th>rate (Hz)</th><th>segment (s)</th><th>GMF (Hz)</th><th>radial RMS</th>"
         "<th>radial velocity (mm/s)</th><th>data quality</th></tr></thead><tbody>";
@@ -280,7 +299,8 @@ class Page {
           show(rep_.plots[i].duration_s), r.sample_rate_hz, r.segment_start_s, r.segment_end_s,
           show(r.gmf_hz), num_cell(r.radial_rms, attrs + " data-field=\"radial_rms\""),
           num_cell(r.radial_velocity_mm_s, attrs + " data-field=\"radial_velocity_mm_s\""),
-          f.empty() ? "ok" : "bad", f.empty() ? "clean" : esc(fmt::format("{}", fmt::join(f, "; "))));
+          f.empty() ? "ok" : "bad",
+          f.empty() ? "clean" : esc(fmt::format("{}", fmt::join(f, "; "))));
     }
     return o + "</tbody></table></section>\n";
   }
@@ -290,7 +310,8 @@ class Page {
     const auto& conds = rep_.analysis.conditions;
     const auto& rec = rep_.analysis.recordings;
     bool materials = false;
-    for (const auto& c : conds) materials |= !rec[c.recordings.front()].meta.damper.material.empty();
+    for (const auto& c : conds)
+      materials |= !rec[c.recordings.front()].meta.damper.material.empty();
     if (t["plots"].empty() && !materials) return {};
     std::string o = "<section id=\"trends\"><h2>Trends across conditions</h2>";
     for (const auto& id : t["plots"]) o += figure(id.get<std::string>());
@@ -305,11 +326,12 @@ class Page {
         for (const auto& x : c.metrics)
           if (x.name == "radial_rms") m = &x;
         if (!m) continue;
-        o += fmt::format("<tr><td>{}</td><td>{}</td><td>{}</td><td class=\"num\">{}</td>"
-                         "<td class=\"num\">{}</td><td class=\"num\">{}</td></tr>",
-                         esc(d.material), esc(c.id), show(c.rpm), show(m->stats.trimmed_mean),
-                         m->has_reduction ? show(m->reduction.percent) : "–",
-                         m->has_reduction ? show(m->reduction.uncertainty_percent) : "–");
+        o += fmt::format(
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td class=\"num\">{}</td>"
+            "<td class=\"num\">{}</td><td class=\"num\">{}</td></tr>",
+            esc(d.material), esc(c.id), show(c.rpm), show(m->stats.trimmed_mean),
+            m->has_reduction ? show(m->reduction.percent) : "–",
+            m->has_reduction ? show(m->reduction.uncertainty_percent) : "–");
       }
       o += "</tbody></table>";
     }
@@ -319,9 +341,10 @@ class Page {
   std::string metric_table(const ConditionResult& c, bool main) const {
     const auto& rec = rep_.analysis.recordings;
     const auto& first = rec[c.recordings.front()];
-    std::string o = fmt::format("<table class=\"data metrics\" data-cond=\"{}\"><thead><tr>"
-                                "<th>metric</th><th>unit</th>",
-                                esc(c.id));
+    std::string o = fmt::format(
+        "<table class=\"data metrics\" data-cond=\"{}\"><thead><tr>"
+        "<th>metric</th><th>unit</th>",
+        esc(c.id));
     for (std::size_t i : c.recordings) {
       o += fmt::format("<th title=\"{}\">trial {}</th>", esc(rec[i].label), rec[i].meta.trial);
     }
@@ -349,7 +372,8 @@ class Page {
       o += num_cell(m.stats.trimmed_sem, base + " data-field=\"trimmed_sem\"");
       o += num_cell(m.stats.std, base + " data-field=\"std\"");
       if (m.has_reduction) {
-        o += num_cell(m.reduction.percent, base + " data-field=\"reduction_percent\"", "num strong");
+        o +=
+            num_cell(m.reduction.percent, base + " data-field=\"reduction_percent\"", "num strong");
         o += num_cell(m.reduction.uncertainty_percent,
                       base + " data-field=\"reduction_uncertainty_percent\"");
       } else {
@@ -363,12 +387,13 @@ class Page {
   std::string condition(std::size_t ci) const {
     const auto& c = rep_.analysis.conditions[ci];
     const auto& jc = doc_["conditions"][ci];
-    std::string o = fmt::format("<section id=\"cond-{}\" class=\"condition\"><h2>Condition {}{}</h2>",
-                                ci, esc(c.id), c.is_baseline ? " <span class=\"tag\">baseline</span>" : "");
-    o += fmt::format("<p>{} trial(s) at {} rpm, damper {}{}.</p>", c.recordings.size(), show(c.rpm),
-                     esc(detail::damper_label(rep_.analysis.recordings[c.recordings.front()].meta)),
-                     c.baseline_id.empty() ? std::string()
-                                           : ", reduction against " + esc(c.baseline_id));
+    std::string o =
+        fmt::format("<section id=\"cond-{}\" class=\"condition\"><h2>Condition {}{}</h2>", ci,
+                    esc(c.id), c.is_baseline ? " <span class=\"tag\">baseline</span>" : "");
+    o += fmt::format(
+        "<p>{} trial(s) at {} rpm, damper {}{}.</p>", c.recordings.size(), show(c.rpm),
+        esc(detail::damper_label(rep_.analysis.recordings[c.recordings.front()].meta)),
+        c.baseline_id.empty() ? std::string() : ", reduction against " + esc(c.baseline_id));
     o += metric_table(c, true);
     o += "<details><summary>Peak, crest factor, kurtosis, GMF band RMS</summary>" +
          metric_table(c, false) + "</details>";
@@ -379,11 +404,11 @@ class Page {
   std::string calibration() const {
     if (!rep_.calibration) return {};
     const auto& cal = *rep_.calibration;
-    std::string o = fmt::format("<section id=\"calibration\"><h2>Calibration</h2><p>from {}"
-                                "{}; intervals hold {:g} % probability.</p>",
-                                esc(cal.source),
-                                cal.model_level.empty() ? "" : ", model level " + esc(cal.model_level),
-                                100 * cal.ci_level);
+    std::string o = fmt::format(
+        "<section id=\"calibration\"><h2>Calibration</h2><p>from {}"
+        "{}; intervals hold {:g} % probability.</p>",
+        esc(cal.source), cal.model_level.empty() ? "" : ", model level " + esc(cal.model_level),
+        100 * cal.ci_level);
     if (!cal.complete) {
       o += "<ul class=\"warnings\" role=\"alert\"><li>the calibration did not complete: "
            "estimates and intervals are provisional</li></ul>";
@@ -397,7 +422,8 @@ class Page {
                        text_or_dash(p.unit), num_cell(p.estimate, a + " data-field=\"estimate\""),
                        num_cell(p.ci_low, a + " data-field=\"ci_low\""),
                        num_cell(p.ci_high, a + " data-field=\"ci_high\""),
-                       p.identifiable ? "ok" : "bad", p.identifiable ? "yes" : "no (flat posterior)");
+                       p.identifiable ? "ok" : "bad",
+                       p.identifiable ? "yes" : "no (flat posterior)");
     }
     o += "</tbody></table>";
     if (!cal.correlation.empty()) {
@@ -419,11 +445,12 @@ class Page {
            "<th>unit</th><th>measured</th><th>sd</th><th>simulated</th><th>sim/meas</th>"
            "</tr></thead><tbody>";
       for (const auto& f : cal.features) {
-        o += fmt::format("<tr><td>{}</td><td>{}</td><td>{}</td><td class=\"num\">{}</td>"
-                         "<td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>"
-                         "</tr>",
-                         esc(f.condition), esc(f.name), text_or_dash(f.unit), show(f.measured),
-                         show(f.measured_sd), show(f.simulated), show(f.simulated / f.measured));
+        o += fmt::format(
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td class=\"num\">{}</td>"
+            "<td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td>"
+            "</tr>",
+            esc(f.condition), esc(f.name), text_or_dash(f.unit), show(f.measured),
+            show(f.measured_sd), show(f.simulated), show(f.simulated / f.measured));
       }
       o += "</tbody></table>";
     }
@@ -433,10 +460,10 @@ class Page {
   std::string speed_vs_error() const {
     if (!rep_.speed_vs_error) return {};
     const auto& t = *rep_.speed_vs_error;
-    std::string o = fmt::format("<section id=\"speed-vs-error\"><h2>{}</h2><p class=\"muted\">"
-                                "from {}</p><table class=\"data\"><thead><tr>",
-                                esc(t.title.empty() ? "Speed against error" : t.title),
-                                esc(t.source));
+    std::string o = fmt::format(
+        "<section id=\"speed-vs-error\"><h2>{}</h2><p class=\"muted\">"
+        "from {}</p><table class=\"data\"><thead><tr>",
+        esc(t.title.empty() ? "Speed against error" : t.title), esc(t.source));
     for (const auto& c : t.columns) {
       o += "<th>" + esc(c.label) + (c.unit.empty() ? "" : " (" + esc(c.unit) + ")") + "</th>";
     }

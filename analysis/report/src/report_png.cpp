@@ -45,17 +45,18 @@ std::vector<std::filesystem::path> render_report_pngs(const std::filesystem::pat
   const fs::path web = web_dir(o);
   const fs::path script = web / "render_png.mjs";
   if (!fs::exists(script)) {
-    throw IoError(fmt::format("--png: renderer {} not found (set DAMPRIG_WEB_DIR to the web/ "
-                              "folder of the damprig sources)",
-                              script.string()));
+    throw IoError(
+        fmt::format("--png: renderer {} not found (set DAMPRIG_WEB_DIR to the web/ "
+                    "folder of the damprig sources)",
+                    script.string()));
   }
   if (!fs::exists(web / "node_modules" / "playwright-core")) {
     throw IoError(fmt::format("--png: {} is missing; run scripts/setup.sh (npm ci in web/)",
                               (web / "node_modules" / "playwright-core").string()));
   }
   if (!fs::exists(o.chromium)) {
-    throw IoError(fmt::format("--png: Chromium not found at {} (apt-get install chromium)",
-                              o.chromium));
+    throw IoError(
+        fmt::format("--png: Chromium not found at {} (apt-get install chromium)", o.chromium));
   }
   std::error_code ec;
   fs::create_directories(out_dir, ec);
@@ -63,22 +64,14 @@ std::vector<std::filesystem::path> render_report_pngs(const std::filesystem::pat
 
   const fs::path log_out = out_dir / ".render_png.stdout";
   const fs::path log_err = out_dir / ".render_png.stderr";
-  std::vector<std::string> args = {o.node,
-                                   script.string(),
-                                   "--html",
-                                   fs::absolute(html).string(),
-                                   "--out",
-                                   fs::absolute(out_dir).string(),
-                                   "--width",
-                                   std::to_string(o.width_px),
-                                   "--height",
-                                   std::to_string(o.height_px),
-                                   "--scale",
-                                   fmt::format("{:g}", o.device_scale),
-                                   "--chromium",
-                                   o.chromium,
-                                   "--timeout",
-                                   fmt::format("{:g}", o.timeout_s)};
+  std::vector<std::string> args = {o.node,       script.string(),
+                                   "--html",     fs::absolute(html).string(),
+                                   "--out",      fs::absolute(out_dir).string(),
+                                   "--width",    std::to_string(o.width_px),
+                                   "--height",   std::to_string(o.height_px),
+                                   "--scale",    fmt::format("{:g}", o.device_scale),
+                                   "--chromium", o.chromium,
+                                   "--timeout",  fmt::format("{:g}", o.timeout_s)};
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);

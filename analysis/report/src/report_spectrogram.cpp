@@ -28,9 +28,10 @@ Spectrogram compute_spectrogram(std::span<const double> a, std::span<const doubl
   DAMPRIG_CHECK(b.empty() || b.size() == a.size(), "spectrogram: channels of unequal length");
   const std::size_t n = a.size();
   if (n < spec.nperseg) {
-    throw DataError(fmt::format("spectrogram: record of {} samples is shorter than one {}-sample "
-                                "segment",
-                                n, spec.nperseg));
+    throw DataError(
+        fmt::format("spectrogram: record of {} samples is shorter than one {}-sample "
+                    "segment",
+                    n, spec.nperseg));
   }
   WelchSpec ws;
   ws.nperseg = spec.nperseg;

@@ -34,10 +34,10 @@ struct RecordingPlots {
   std::vector<ChannelInfo> channels;      ///< as recorded
   std::vector<MinMaxEnvelope> envelopes;  ///< per channel, the raw record (DC included)
   bool has_spectrogram = false;
-  Spectrogram spectrogram;                ///< radial (h + v power) or the first channel
-  std::string spectrogram_of;             ///< what the spectrogram shows, e.g. "radial (x + y)"
-  double duration_s = 0.0;                ///< record length
-  std::size_t frames_lost = 0;            ///< samples lost in recorded gaps
+  Spectrogram spectrogram;      ///< radial (h + v power) or the first channel
+  std::string spectrogram_of;   ///< what the spectrogram shows, e.g. "radial (x + y)"
+  double duration_s = 0.0;      ///< record length
+  std::size_t frames_lost = 0;  ///< samples lost in recorded gaps
 };
 
 /// A finished report: the analysis, the chart data, and the optional extra sections.
@@ -48,7 +48,7 @@ struct Report {
   std::vector<RecordingPlots> plots;  ///< parallel to analysis.recordings
   std::optional<CalibrationResult> calibration;
   std::optional<SpeedErrorTable> speed_vs_error;
-  std::string generated_utc;          ///< ISO-8601 time the report was assembled
+  std::string generated_utc;  ///< ISO-8601 time the report was assembled
 };
 
 /// Collects recordings one at a time, then summarises them into a Report.
@@ -87,8 +87,8 @@ class ReportBuilder {
 
 /// One chart of the report, as listed in its data document.
 struct ReportPlotInfo {
-  std::string id;     ///< element id suffix, e.g. "c0-spectrum"
-  std::string kind;   ///< "xy" | "heatmap"
+  std::string id;    ///< element id suffix, e.g. "c0-spectrum"
+  std::string kind;  ///< "xy" | "heatmap"
   std::string title;
 };
 

@@ -9,15 +9,15 @@ namespace damprig::analysis {
 
 /// Size and density of the PNGs.
 struct PngOptions {
-  int width_px = 900;          ///< CSS width of each chart, px
-  int height_px = 320;         ///< CSS height of each chart's plotting area, px
-  double device_scale = 2.0;   ///< device pixels per CSS px: 2 gives 192 DPI at 96 CSS px/in
+  int width_px = 900;         ///< CSS width of each chart, px
+  int height_px = 320;        ///< CSS height of each chart's plotting area, px
+  double device_scale = 2.0;  ///< device pixels per CSS px: 2 gives 192 DPI at 96 CSS px/in
   std::string chromium = "/usr/bin/chromium";
   std::string node = "node";
   /// Folder holding render_png.mjs and node_modules; empty: $DAMPRIG_WEB_DIR, else the
   /// web/ folder of the source tree the library was built from.
   std::filesystem::path web_dir;
-  double timeout_s = 120.0;    ///< whole rendering, s
+  double timeout_s = 120.0;  ///< whole rendering, s
 };
 
 /// Renders every chart of `html` into `out_dir` (created if missing) as <plot id>.png and

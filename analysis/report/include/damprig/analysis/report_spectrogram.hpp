@@ -15,7 +15,7 @@ namespace damprig::analysis {
 
 /// How the spectrogram is cut.
 struct SpectrogramSpec {
-  std::size_t nperseg = 512;      ///< Hann segment length, samples (frequency resolution fs/nperseg)
+  std::size_t nperseg = 512;  ///< Hann segment length, samples (frequency resolution fs/nperseg)
   std::size_t max_columns = 150;  ///< time columns at most (>= 1)
   double f_max_hz = 0.0;          ///< highest bin kept; <= 0 keeps up to Nyquist
 };

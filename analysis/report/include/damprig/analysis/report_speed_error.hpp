@@ -28,8 +28,8 @@ struct SpeedErrorTable {
   std::string title;
   std::vector<SpeedErrorColumn> columns;
   std::vector<std::vector<SpeedErrorCell>> rows;  ///< rows x columns
-  std::string plot_x, plot_y;    ///< column keys; empty: no chart
-  std::string plot_series;       ///< column key grouping rows into series; may be empty
+  std::string plot_x, plot_y;                     ///< column keys; empty: no chart
+  std::string plot_series;  ///< column key grouping rows into series; may be empty
   bool log_x = false, log_y = false;
 };
 

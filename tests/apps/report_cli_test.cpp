@@ -1,0 +1,76 @@
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+#include "test_support.hpp"
+
+using namespace damprig::test;
+
+namespace {
+std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+}  // namespace
+
+TEST_CASE("cli report: a campaign folder to one self-contained page", "[cli][io]") {
+  TempDir dir("report-cli");
+  const auto rec = dir / "campaign";
+  std::filesystem::create_directories(rec);
+  for (int t = 1; t <= 3; ++t) {
+    const auto g =
+        run_process({cli_path().string(), "--quiet", "generate", "-o",
+                     (rec / ("em_" + std::to_string(t) + ".h5")).string(), "--duration", "12",
+                     "--rpm", "600", "--teeth", "31", "--damper", "equivalent_mass", "--trial",
+                     std::to_string(t), "--seed", std::to_string(t), "--condition", "em600"});
+    REQUIRE(g.exit_code == 0);
+  }
+  const auto out = dir / "r.html";
+  const auto r =
+      run_process({cli_path().string(), "--json", "report", rec.string(), "-o", out.string(),
+                   "--set", "trials.expected=3", "--calibration",
+                   (source_dir() / "tests/report/data/calibration_result.json").string()});
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  const auto j = nlohmann::json::parse(r.out);
+  CHECK(j["report"] == out.string());
+  CHECK(j["recordings"] == 3);
+  CHECK(j["conditions"] == 1);
+  CHECK(j["plots"] == 5 + 2);  // one condition's five charts, landscape and features
+  CHECK(j["png"].empty());
+  const auto html = slurp(out);
+  CHECK(j["bytes"] == html.size());
+  CHECK(html.find("<!DOCTYPE html>") == 0);
+  CHECK(html.find("damprig-data") != std::string::npos);
+  // No leftovers of the atomic write.
+  CHECK_FALSE(std::filesystem::exists(dir / ".r.html.partial"));
+
+  // Exit codes: usage, missing file, malformed calibration, bad profile key.
+  CHECK(run_process({cli_path().string(), "report", rec.string()}).exit_code == 2);
+  CHECK(run_process({cli_path().string(), "report", (dir / "none.h5").string(), "-o", out.string()})
+            .exit_code == 4);
+  {
+    std::ofstream bad(dir / "bad.json");
+    bad << R"({"parameters": []})";
+  }
+  const auto c = run_process({cli_path().string(), "report", "--calibration",
+                              (dir / "bad.json").string(), "-o", out.string()});
+  CHECK(c.exit_code == 5);
+  CHECK(c.err.find("needs at least one parameter") != std::string::npos);
+  CHECK(run_process({cli_path().string(), "report", rec.string(), "--set", "segment.nope=1", "-o",
+                     out.string()})
+            .exit_code == 3);
+  // A record shorter than the profile's 10 s segment is refused as data, like analyze does.
+  REQUIRE(run_process({cli_path().string(), "--quiet", "generate", "-o",
+                       (dir / "short.h5").string(), "--duration", "2"})
+              .exit_code == 0);
+  CHECK(
+      run_process({cli_path().string(), "report", (dir / "short.h5").string(), "-o", out.string()})
+          .exit_code == 5);
+}
