@@ -40,7 +40,8 @@ SceneSpec configure(SceneSpec s, const ConvergenceCase& c) {
   s.numerics.steps_per_mesh_period = c.steps_per_mesh_period;
   s.numerics.steps_per_shortest_period = c.steps_per_shortest_period;
   s.numerics.relative_tolerance = c.relative_tolerance;
-  s.numerics.absolute_tolerance = 1e-6 * c.relative_tolerance * 1e-6;
+  // Deflections are of order 1 um: the absolute tolerance is rtol of that.
+  s.numerics.absolute_tolerance = c.relative_tolerance * 1e-6;
   s.numerics.allow_unstable_step = true;
   return s;
 }
@@ -75,6 +76,7 @@ ConvergenceReport run_convergence(SceneSpec spec, const std::vector<ConvergenceC
   rep.reference_rms = mref.rms;
   rep.reference_harmonics = mref.harmonics;
   rep.reference_wall_per_simulated_s = ref.diagnostics.wall_per_simulated_s();
+  rep.reference_cpu_per_simulated_s = ref.diagnostics.cpu_per_simulated_s();
 
   for (const ConvergenceCase& c : cases) {
     ConvergenceRow row;
@@ -87,6 +89,7 @@ ConvergenceReport run_convergence(SceneSpec spec, const std::vector<ConvergenceC
       row.ok = true;
       row.dt_s = r.diagnostics.dt_s;
       row.wall_per_simulated_s = r.diagnostics.wall_per_simulated_s();
+      row.cpu_per_simulated_s = r.diagnostics.cpu_per_simulated_s();
       row.rms_error = std::abs(mm.rms - mref.rms) / mref.rms;
       for (std::size_t k = 0; k < mref.harmonics.size() && k < mm.harmonics.size(); ++k) {
         row.harmonic_errors.push_back(std::abs(mm.harmonics[k] - mref.harmonics[k]) /

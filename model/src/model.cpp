@@ -284,6 +284,8 @@ Model compile(const SceneSpec& s) {
     const auto u = static_cast<std::size_t>(h);
     m.te_amp[u] = er.te_amplitudes_m[u];
     m.te_phase[u] = er.te_phases_rad.empty() ? 0.0 : er.te_phases_rad[u];
+    m.te_cos[u] = std::cos(m.te_phase[u]);
+    m.te_sin[u] = std::sin(m.te_phase[u]);
   }
   m.ecc1 = er.pinion_eccentricity_m;
   m.ecc2 = er.gear_eccentricity_m;

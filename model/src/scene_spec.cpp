@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <sstream>
 
 #include <fmt/format.h>
 
@@ -211,6 +212,35 @@ SceneSpec load_scene(const ConfigDocument& doc) {
 
 SceneSpec load_scene_file(const std::filesystem::path& path) {
   return load_scene(load_config_file(path));
+}
+
+void apply_scene_overrides(ConfigDocument& doc, const SceneOverrides& o) {
+  for (const auto& a : o.set) apply_override(doc, a);
+  if (o.rpm) {
+    if (!(*o.rpm >= 0.0)) {
+      throw ConfigError(fmt::format("--rpm {}: must be >= 0", *o.rpm));
+    }
+    // A constant speed replaces the whole profile, so no stale breakpoints survive.
+    if (!doc.root.contains("operating")) doc.root.insert("operating", toml::table{});
+    toml::table* op = doc.root["operating"].as_table();
+    if (op == nullptr) throw ConfigError(doc.source + ": [operating] must be a table");
+    op->erase("profile_rpm");
+    op->erase("profile_time_s");
+    op->insert_or_assign("rpm", *o.rpm);
+  }
+  if (o.duration_s) {
+    if (!(*o.duration_s > 0.0)) {
+      throw ConfigError(fmt::format("--duration {}: must be > 0", *o.duration_s));
+    }
+    apply_override(doc, fmt::format("run.duration_s={:.17g}", *o.duration_s));
+  }
+  if (o.seed) apply_override(doc, fmt::format("sensor.noise_seed={}", *o.seed));
+}
+
+std::string to_toml_text(const ConfigDocument& doc) {
+  std::ostringstream os;
+  os << doc.root;
+  return os.str();
 }
 
 }  // namespace damprig::model

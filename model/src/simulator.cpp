@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <numbers>
 
 #include <fmt/format.h>
@@ -47,19 +48,34 @@ void flag(State& s, Anomaly a, double value) noexcept {
 }
 
 // Bookkeeping after the state has moved to a new mode: the parametric energy of a
-// stiffness jump 0.5 (k+ - k-) f^2, and the contact counters.
-void switch_mode(const Model& m, State& s, const Mode& next) noexcept {
+// stiffness jump 0.5 (k+ - k-) f^2 at the breakpoint, and the contact counters. `start` is
+// the mesh at the beginning of a fixed step that straddled the jump: the deflection at the
+// crossing is then interpolated along the step from the phase, which keeps the bookkeeping
+// error at second order instead of first.
+void switch_mode(const Model& m, State& s, const Mode& next, const MeshSample* start) noexcept {
   const Mode prev = s.mode;
   if (next.segment != prev.segment || next.cycle != prev.cycle) {
-    MeshSample before, after;
+    MeshSample now;
     Vec scratch;
-    derivatives(m, s, s.t, s.y.data(), &prev, scratch.data(), &before);
-    derivatives(m, s, s.t, s.y.data(), &next, scratch.data(), &after);
-    s.rhs_evaluations += 2;
+    derivatives(m, s, s.t, s.y.data(), &next, scratch.data(), &now);
+    s.rhs_evaluations += 1;
+    const auto& br = m.stiffness.breakpoints();
+    const bool forward =
+        next.cycle > prev.cycle || (next.cycle == prev.cycle && next.segment > prev.segment);
+    const double pb =
+        forward ? static_cast<double>(next.cycle) + br[static_cast<std::size_t>(next.segment)]
+                : static_cast<double>(prev.cycle) + br[static_cast<std::size_t>(prev.segment)];
+    double delta = now.deflection;
+    if (start != nullptr && now.phase != start->phase) {
+      const double w = std::clamp((pb - start->phase) / (now.phase - start->phase), 0.0, 1.0);
+      delta = start->deflection + w * (now.deflection - start->deflection);
+    }
     const double b = m.half_backlash;
-    const int c = b == 0.0 ? 1 : next.contact;
-    const double f = c == 1 ? after.deflection - b : (c == -1 ? after.deflection + b : 0.0);
-    s.y[2 * kNumDof + kWorkExcitation] += 0.5 * (after.stiffness - before.stiffness) * f * f;
+    const int c = b == 0.0 ? 1 : (delta > b ? 1 : (delta < -b ? -1 : 0));
+    const double f = c == 1 ? delta - b : (c == -1 ? delta + b : 0.0);
+    const double k_before = m.stiffness.eval(prev.segment, pb - static_cast<double>(prev.cycle)).k;
+    const double k_after = m.stiffness.eval(next.segment, pb - static_cast<double>(next.cycle)).k;
+    s.y[2 * kNumDof + kWorkExcitation] += 0.5 * (k_after - k_before) * f * f;
     ++s.stiffness_switches;
   }
   if (next.contact != prev.contact) {
@@ -86,7 +102,8 @@ void commit_load(State& s) noexcept {
   const bool gear = s.load_body == Body::kGear;
   const int th = gear ? kTheta2 : kTheta1, ix = gear ? kX2 : kX1, iy = gear ? kY2 : kY1;
   const double* v = s.y.data() + kNumDof;
-  s.load->commit(s.t, {s.y[th], v[th], s.y[ix], s.y[iy], v[ix], v[iy]});
+  const double* a = s.dy.data() + kNumDof;
+  s.load->commit(s.t, {s.y[th], v[th], s.y[ix], s.y[iy], v[ix], v[iy], a[th], a[ix], a[iy]});
 }
 
 void step_rk4(const Model& m, State& s) noexcept {
@@ -107,7 +124,8 @@ void step_rk4(const Model& m, State& s) noexcept {
   }
   ++s.step_index;
   s.t = fixed_time(m, s.step_index);
-  switch_mode(m, s, live_mode(m, s.t, s.y.data()));
+  const MeshSample start = s.mesh;
+  switch_mode(m, s, live_mode(m, s.t, s.y.data()), &start);
   derivatives(m, s, s.t, s.y.data(), nullptr, s.dy.data(), &s.mesh);
   s.rhs_evaluations += 4;
 }
@@ -129,7 +147,8 @@ void step_verlet(const Model& m, State& s) noexcept {
   }
   ++s.step_index;
   s.t = fixed_time(m, s.step_index);
-  switch_mode(m, s, live_mode(m, s.t, s.y.data()));
+  const MeshSample start = s.mesh;
+  switch_mode(m, s, live_mode(m, s.t, s.y.data()), &start);
   derivatives(m, s, s.t, s.y.data(), nullptr, s.dy.data(), &s.mesh);
   for (int i = 0; i < kNumDof; ++i) {
     v[i] += 0.5 * h * s.dy[static_cast<std::size_t>(kNumDof + i)];
@@ -301,7 +320,7 @@ void step_dp45(const Model& m, State& s) noexcept {
     // decides the new mode then, so the loop always makes progress.
     Mode landed = live_mode(m, s.t, s.y.data());
     if (landed == s.mode) landed = first;
-    switch_mode(m, s, landed);
+    switch_mode(m, s, landed, nullptr);
     derivatives(m, s, s.t, s.y.data(), &s.mode, s.dy.data());
     s.rhs_evaluations += 1;
     ++s.accepted_steps;
@@ -309,6 +328,12 @@ void step_dp45(const Model& m, State& s) noexcept {
   }
   derivatives(m, s, s.t, s.y.data(), &s.mode, s.dy.data(), &s.mesh);
   s.rhs_evaluations += 1;
+}
+
+double thread_cpu_seconds() noexcept {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
 double gaussian(std::mt19937_64& rng) noexcept {
@@ -367,6 +392,7 @@ void step(const Model& m, State& s) noexcept {
 
 SimulationResult simulate(const Model& m, const SimulationOptions& opt) {
   const auto wall0 = std::chrono::steady_clock::now();
+  const double cpu0 = thread_cpu_seconds();
   State s = make_state(m);
   if (opt.load != nullptr) {
     s.load = opt.load;
@@ -486,6 +512,7 @@ SimulationResult simulate(const Model& m, const SimulationOptions& opt) {
                ? d.simulated_s / std::max<std::int64_t>(1, s.accepted_steps)
                : m.dt;
   d.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  d.cpu_time_s = thread_cpu_seconds() - cpu0;
   return res;
 }
 

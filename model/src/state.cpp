@@ -38,11 +38,21 @@ PhaseKin phase_kinematics(const Model& m, double t, const double* y) noexcept {
 void transmission_error(const Model& m, const PhaseKin& k, double& e, double& e_dot) noexcept {
   e = 0;
   e_dot = 0;
-  for (int h = 0; h < m.te_count; ++h) {
-    const auto u = static_cast<std::size_t>(h);
-    const double arg = kTwoPi * (h + 1) * k.p + m.te_phase[u];
-    e += m.te_amp[u] * std::sin(arg);
-    e_dot += m.te_amp[u] * kTwoPi * (h + 1) * k.p_dot * std::cos(arg);
+  if (m.te_count > 0) {
+    // sin/cos of h x by the angle-addition recurrence: one sincos for all harmonics.
+    const double x = kTwoPi * k.p;
+    const double s1 = std::sin(x), c1 = std::cos(x);
+    double sh = s1, ch = c1;
+    for (int h = 0; h < m.te_count; ++h) {
+      const auto u = static_cast<std::size_t>(h);
+      const double sa = sh * m.te_cos[u] + ch * m.te_sin[u];  // sin(h x + phi_h)
+      const double ca = ch * m.te_cos[u] - sh * m.te_sin[u];  // cos(h x + phi_h)
+      e += m.te_amp[u] * sa;
+      e_dot += m.te_amp[u] * kTwoPi * (h + 1) * k.p_dot * ca;
+      const double sn = sh * c1 + ch * s1;
+      ch = ch * c1 - sh * s1;
+      sh = sn;
+    }
   }
   if (m.ecc1 != 0.0) {
     e += m.ecc1 * std::sin(k.a1 + m.ecc_phase);
@@ -144,7 +154,7 @@ void derivatives(const Model& m, const State& s, double t, const double* y, cons
   if (s.load != nullptr) {
     const bool gear = s.load_body == Body::kGear;
     const int th = gear ? kTheta2 : kTheta1, ix = gear ? kX2 : kX1, iy = gear ? kY2 : kY1;
-    const BodyKinematics kin{y[th], v[th], y[ix], y[iy], v[ix], v[iy]};
+    const BodyKinematics kin{y[th], v[th], y[ix], y[iy], v[ix], v[iy], 0.0, 0.0, 0.0};
     ext = s.load->wrench(t, kin);
     P_ext = ext.fx * v[ix] + ext.fy * v[iy] + ext.torque * v[th];
   }
@@ -232,7 +242,7 @@ State make_state(const Model& m) {
   s.mode = live_mode(m, 0.0, s.y.data());
   s.dt_adaptive = 0.25 / m.grid_rate_hz;
   s.rng.seed(m.noise_seed);
-  derivatives(m, s, 0.0, s.y.data(), nullptr, s.dy.data());
+  derivatives(m, s, 0.0, s.y.data(), nullptr, s.dy.data(), &s.mesh);
   s.rhs_evaluations = 1;
   s.stored_energy0 = stored_energy(m, s);
   return s;

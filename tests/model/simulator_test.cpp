@@ -255,9 +255,9 @@ TEST_CASE("simulator: energy conservation of the undamped lateral model", "[mode
     // RK4 damps each mode by (omega dt)^6 / 72 in energy per step: 1.3e-5 per step for the
     // highest mode at 20 steps per period, less for the lower modes that hold most of the
     // energy; 3000 steps stay below 1e-3. DP45 at rtol 1e-10 drifts far less. Verlet
-    // conserves a shadow energy, so its energy oscillates by O((omega dt)^2 / 8) ~ 1 %.
-    const double tol =
-        std::string(integ) == "verlet" ? 3e-2 : (std::string(integ) == "rk4" ? 1e-3 : 1e-6);
+    // conserves a shadow energy: its energy error stays bounded at O((omega dt)^2) of the
+    // highest modes' share (1e-4 measured) instead of growing.
+    const double tol = std::string(integ) == "dp45" ? 1e-6 : 1e-3;
     CHECK(std::abs(e.stored_change) < tol * e_vib0);
   }
 }

@@ -32,6 +32,7 @@ struct ConvergenceRow {
   double steps_per_mesh_period = 0;     ///< actual T_mesh / dt
   double stability_product = 0;         ///< omega_max dt
   double wall_per_simulated_s = 0;      ///< wall-clock s per simulated s (settle included)
+  double cpu_per_simulated_s = 0;       ///< thread CPU s per simulated s
   double rms_error = 0;                 ///< relative error of the radial housing RMS
   std::vector<double> harmonic_errors;  ///< relative error of each mesh-harmonic amplitude
   double energy_residual = 0;           ///< |residual| / dissipated
@@ -46,6 +47,7 @@ struct ConvergenceReport {
   double reference_rms = 0;                 ///< m/s^2, radial sqrt(rms_h^2 + rms_v^2)
   std::vector<double> reference_harmonics;  ///< m/s^2, radial amplitude per harmonic
   double reference_wall_per_simulated_s = 0;
+  double reference_cpu_per_simulated_s = 0;
   std::vector<ConvergenceRow> rows;
 };
 

@@ -14,6 +14,9 @@ struct BodyKinematics {
   double rate = 0;        ///< rad/s
   double x = 0, y = 0;    ///< centre displacement from its nominal position, m
   double vx = 0, vy = 0;  ///< m/s
+  /// Accelerations (rad/s^2, m/s^2): filled for commit() from the accepted step's end;
+  /// zero in wrench(), where they are not known before the forces are.
+  double accel = 0, ax = 0, ay = 0;
 };
 
 /// Force through the body centre and torque about its axis, lab frame.

@@ -110,6 +110,7 @@ struct Model {
   // phi).
   static constexpr int kMaxHarmonics = 16;
   std::array<double, kMaxHarmonics> te_amp{}, te_phase{};
+  std::array<double, kMaxHarmonics> te_cos{}, te_sin{};  ///< cos, sin of te_phase
   int te_count = 0;
   double ecc1 = 0, ecc2 = 0, ecc_phase = 0;
 

@@ -6,6 +6,7 @@
 // except where the name says otherwise.
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -160,5 +161,18 @@ struct SceneSpec {
 SceneSpec load_scene(const ConfigDocument& doc);
 /// Parses and loads a scene file. Throws IoError or ConfigError.
 SceneSpec load_scene_file(const std::filesystem::path& path);
+
+/// Command-line changes to a scene document, applied before it is read.
+struct SceneOverrides {
+  std::vector<std::string> set;       ///< `key.path=value` (damprig::apply_override)
+  std::optional<double> rpm;          ///< constant input speed: replaces any profile
+  std::optional<double> duration_s;   ///< run.duration_s
+  std::optional<std::uint64_t> seed;  ///< sensor.noise_seed
+};
+/// Applies the overrides to the document (so the document's text records them). Throws
+/// ConfigError for a malformed assignment or a negative rpm / duration.
+void apply_scene_overrides(ConfigDocument& doc, const SceneOverrides& overrides);
+/// The document as TOML text (for RecordingMeta::config_toml).
+std::string to_toml_text(const ConfigDocument& doc);
 
 }  // namespace damprig::model

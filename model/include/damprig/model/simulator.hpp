@@ -55,9 +55,13 @@ struct SimulationDiagnostics {
   double separated_fraction = 0;  ///< of recorded grid samples with the drive flank open
   double dt_s = 0;                ///< fixed step, or mean accepted step for DP45
   double wall_time_s = 0;
+  double cpu_time_s = 0;   ///< CPU time of the calling thread (robust on a shared host)
   double simulated_s = 0;  ///< settle + recorded
   double wall_per_simulated_s() const noexcept {
     return simulated_s > 0 ? wall_time_s / simulated_s : 0.0;
+  }
+  double cpu_per_simulated_s() const noexcept {
+    return simulated_s > 0 ? cpu_time_s / simulated_s : 0.0;
   }
 };
 
