@@ -11,6 +11,7 @@ packages=(
   libcli11-dev catch2 libtomlplusplus-dev nlohmann-json3-dev libfmt-dev
   # peers and tools the tests run live
   hdf5-tools python3 python3-numpy python3-scipy python3-h5py alsa-utils
+  libopenmpi-dev openmpi-bin
   # the HTML report: node for the npm-pinned charting library and browser tests, Chromium
   # (Debian's npm is installed below only when the nodejs build does not bring its own)
   nodejs chromium

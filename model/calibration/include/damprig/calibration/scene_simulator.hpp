@@ -1,0 +1,43 @@
+#pragma once
+// From a scene file to the Simulator a calibration runs, and from a result back to a scene
+// file with the fitted values written in. A scene with a [synthetic] table runs the analytic
+// rig (synthetic_simulator.hpp); any other scene runs the gear model with the particle damper
+// at the level the fidelity selector picks (rig_simulator.hpp), when damprig was built with
+// the model, the damper DEM and the analysis.
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "damprig/calibration/calibrator.hpp"
+#include "damprig/calibration/features.hpp"
+#include "damprig/common/config.hpp"
+
+namespace damprig::calibration {
+
+/// What the scene simulator needs beyond the scene.
+struct SceneSimulatorOptions {
+  std::vector<std::string> fitted;   ///< names of the fitted parameters
+  std::optional<std::string> level;  ///< --level: overrides the selector
+  std::filesystem::path scene_path;  ///< for relative paths inside the scene
+};
+
+/// A simulator and the level it runs at, with the reasons for that level.
+struct SceneSimulator {
+  std::unique_ptr<Simulator> simulator;
+  std::string level;
+  std::vector<std::string> reasons;
+};
+
+/// Builds the simulator for `scene`. Throws ConfigError for an invalid scene, a level the
+/// scene cannot run at, or a real-rig scene in a build without the model pieces.
+SceneSimulator make_scene_simulator(const ConfigDocument& scene, const SceneSimulatorOptions& o);
+
+/// Writes `scene` with every identified parameter of `result` set to its estimate (the others
+/// keep the scene's value), preceded by a comment block naming the source and the verdicts.
+/// The file runs with `damprig simulate` (rig scenes) like the original. Throws IoError.
+void write_calibrated_scene(const ConfigDocument& scene, const CalibrationResult& result,
+                            const std::filesystem::path& out, const std::string& provenance);
+
+}  // namespace damprig::calibration

@@ -1,0 +1,73 @@
+#include "damprig/calibration/scene_simulator.hpp"
+
+#include <fstream>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "damprig/calibration/synthetic_simulator.hpp"
+#include "damprig/common/errors.hpp"
+
+#if defined(DAMPRIG_HAVE_RIG)
+#include "rig_scene.hpp"
+#endif
+
+namespace damprig::calibration {
+
+SceneSimulator make_scene_simulator(const ConfigDocument& scene, const SceneSimulatorOptions& o) {
+  if (scene.root.contains("synthetic")) {
+    auto root = ConfigReader::root(scene, "scene");
+    auto spec = read_synthetic_spec(root.table("synthetic"));
+    (void)root.string_or("name", "synthetic");
+    (void)root.string_or("description", "");
+    root.finish();
+    if (o.level && *o.level != "synthetic") {
+      throw ConfigError(
+          fmt::format("{}: --level {}: a synthetic scene runs only at level "
+                      "'synthetic'",
+                      scene.source, *o.level));
+    }
+    SceneSimulator s;
+    s.simulator = std::make_unique<SyntheticSimulator>(std::move(spec));
+    s.level = "synthetic";
+    s.reasons = {"the scene has a [synthetic] table: analytic rig with known structure"};
+    return s;
+  }
+#if defined(DAMPRIG_HAVE_RIG)
+  return detail::make_rig_simulator(scene, o);
+#else
+  throw ConfigError(fmt::format(
+      "{}: this build of damprig has no gear model / particle damper / analysis to simulate a "
+      "rig scene; only [synthetic] scenes can be calibrated",
+      scene.source));
+#endif
+}
+
+void write_calibrated_scene(const ConfigDocument& scene, const CalibrationResult& result,
+                            const std::filesystem::path& out, const std::string& provenance) {
+  toml::table root = scene.root;
+  std::ostringstream head;
+  head << "# Calibrated scene written by `damprig calibrate`.\n# " << provenance << "\n";
+  const bool synthetic = root.contains("synthetic");
+  for (const auto& p : result.parameters) {
+    head << fmt::format("# {} = {:.4g} [{:.4g}, {:.4g}]: {}\n", p.name, p.estimate, p.ci_low,
+                        p.ci_high, p.verdict);
+    if (!p.identifiable) continue;
+    if (synthetic) {
+      root["synthetic"].as_table()->insert_or_assign(p.name, p.estimate);
+    } else {
+#if defined(DAMPRIG_HAVE_RIG)
+      detail::set_rig_parameter(root, p.name, p.estimate);
+#endif
+    }
+  }
+  for (const auto& p : result.parameters) {
+    if (!p.identifiable)
+      head << "# " << p.name << " is not identified: the scene's value is kept.\n";
+  }
+  std::ofstream f(out);
+  f << head.str() << "\n" << toml::toml_formatter(root) << "\n";
+  if (!f) throw IoError(fmt::format("{}: cannot write the calibrated scene", out.string()));
+}
+
+}  // namespace damprig::calibration

@@ -1,0 +1,14 @@
+damprig_test(damprig_calibration_tests
+  SOURCES parameter_test.cpp design_test.cpp gaussian_process_test.cpp sha256_test.cpp
+          evaluation_log_test.cpp calibrator_test.cpp synthetic_simulator_test.cpp
+  DEPS damprig::calibration nlohmann_json::nlohmann_json)
+# The MPI transport: the same calibration under `mpirun -np 2` equals the threaded run.
+if(MPI_CXX_FOUND)
+  find_program(DAMPRIG_MPIRUN NAMES mpirun mpiexec)
+  if(DAMPRIG_MPIRUN)
+    add_test(NAME calibration_mpi_equals_threads
+      COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi_check.sh $<TARGET_FILE:damprig> ${PROJECT_SOURCE_DIR}
+              ${CMAKE_CURRENT_BINARY_DIR}/mpi_check /usr/bin/python3)
+    set_tests_properties(calibration_mpi_equals_threads PROPERTIES LABELS mpi TIMEOUT 300)
+  endif()
+endif()
