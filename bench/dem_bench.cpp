@@ -82,8 +82,9 @@ Result run(const DamperModel& m, const DemDriveSpec& drive, double duration) {
 int main(int argc, char** argv) {
   try {
     if (argc < 2) {
-      std::fprintf(stderr, "usage: dem_bench <scene.toml> [--duration S] [--spin-up S] [--hold S] "
-                           "[--repeats N] [--dim 2|3]\n");
+      std::fprintf(stderr,
+                   "usage: dem_bench <scene.toml> [--duration S] [--spin-up S] [--hold S] "
+                   "[--repeats N] [--dim 2|3]\n");
       return 2;
     }
     DamperScene scene = load_damper_scene(argv[1]);
@@ -134,11 +135,13 @@ int main(int argc, char** argv) {
     std::vector<double> rates;
     Result last;
     for (int k = 0; k < repeats; ++k) {
-      last = m.dimension() == 3 ? run<3>(m, scene.drive, duration) : run<2>(m, scene.drive, duration);
+      last =
+          m.dimension() == 3 ? run<3>(m, scene.drive, duration) : run<2>(m, scene.drive, duration);
       rates.push_back(static_cast<double>(last.steps) * m.bead_count() / last.cpu_s);
-      fmt::print("{{\"run\": {}, \"particle_steps_per_cpu_s\": {:.4g}, \"cpu_s\": {:.4g}, "
-                 "\"wall_s\": {:.4g}}}\n",
-                 k, rates.back(), last.cpu_s, last.wall_s);
+      fmt::print(
+          "{{\"run\": {}, \"particle_steps_per_cpu_s\": {:.4g}, \"cpu_s\": {:.4g}, "
+          "\"wall_s\": {:.4g}}}\n",
+          k, rates.back(), last.cpu_s, last.wall_s);
     }
     std::sort(rates.begin(), rates.end());
     const double median = rates[rates.size() / 2];

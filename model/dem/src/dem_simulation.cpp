@@ -177,7 +177,7 @@ class ForceKernel {
             const auto& pi = s_.position[static_cast<std::size_t>(i)];
             for (int j = s_.bead_next[static_cast<std::size_t>(i)]; j >= 0;
                  j = s_.bead_next[static_cast<std::size_t>(j)]) {
-              try_pair(i, j, pi, reach2, c, pbb, max_overlap, sum);
+              if (close(pi, j, reach2)) pair(i, j, c, pbb, max_overlap, sum);
             }
             for (const auto& o : stencil()) {
               const int ax = cx + o[0], ay = cy + o[1], az = cz + o[2];
@@ -185,7 +185,7 @@ class ForceKernel {
               const int other = off + (az * ny + ay) * nx + ax;
               for (int j = s_.cell_head[static_cast<std::size_t>(other)]; j >= 0;
                    j = s_.bead_next[static_cast<std::size_t>(j)]) {
-                try_pair(i, j, pi, reach2, c, pbb, max_overlap, sum);
+                if (close(pi, j, reach2)) pair(i, j, c, pbb, max_overlap, sum);
               }
             }
           }
@@ -340,12 +340,19 @@ class ForceKernel {
     s_.hole_torque[static_cast<std::size_t>(hi)] -= spin_z<D>(moment(cp, f)) + spin_z<D>(m_roll);
   }
 
-  void try_pair(int i, int j, const DemVec<D>& pi, double reach2, const DemCavity& c,
-                const ContactPairCoefficients& pc, double max_overlap, HoleSums& sum) noexcept {
-    const auto& pj = s_.position[static_cast<std::size_t>(j)];
-    DemVec<D> d = pj - pi;
+  // Cheap rejection of candidate pairs, inlined in the cell loops; only touching pairs pay for
+  // the contact call.
+  bool close(const DemVec<D>& pi, int j, double reach2) const noexcept {
+    const DemVec<D> d = s_.position[static_cast<std::size_t>(j)] - pi;
     const double dist2 = dot(d, d);
-    if (dist2 >= reach2 || dist2 <= 0.0) return;
+    return dist2 < reach2 && dist2 > 0.0;
+  }
+
+  void pair(int i, int j, const DemCavity& c, const ContactPairCoefficients& pc, double max_overlap,
+            HoleSums& sum) noexcept {
+    DemVec<D> d =
+        s_.position[static_cast<std::size_t>(j)] - s_.position[static_cast<std::size_t>(i)];
+    const double dist2 = dot(d, d);
     // Orient the pair so that the owner (history holder) is the lower index.
     int a = i, b = j;
     if (a > b) {
