@@ -27,6 +27,13 @@
 
   function colour(i) { return PALETTE[i % PALETTE.length]; }
 
+  // A scale range that follows zooming (uPlot passes the requested or data extent) but never
+  // leaves `full`; with no extent (no data on the scale) it is `full`.
+  function clampRange(full) {
+    return (u, mn, mx) => (mn == null || mx == null || !(mx > mn) ? full.slice()
+      : [Math.max(mn, full[0]), Math.min(mx, full[1])]);
+  }
+
   function viridis(t) {
     if (!(t >= 0)) t = 0;
     if (t > 1) t = 1;
@@ -182,6 +189,18 @@
       series.push(o);
     });
     const finiteX = x.filter((v) => v !== null && isFinite(v));
+    // uPlot's log axes know decades 1e-16..1e16 only, and a PSD may reach 1e-24 above the
+    // low-pass: show at most 12 decades below the largest value, in whole decades.
+    const logRange = (vals) => {
+      let lo = Infinity, hi = -Infinity;
+      vals.forEach((v) => { if (v > 0 && isFinite(v)) { if (v < lo) lo = v; if (v > hi) hi = v; } });
+      if (!(hi > 0)) return [0.1, 10];
+      hi = Math.pow(10, Math.ceil(Math.log10(Math.min(hi, 1e15))));
+      lo = Math.pow(10, Math.floor(Math.log10(Math.max(lo, hi * 1e-12, 1e-15))));
+      return lo < hi ? [lo, hi] : [lo / 10, hi * 10];
+    };
+    const yRange = yLog ? logRange([].concat.apply([], cols)) : null;
+    const xRange = xLog ? logRange(x) : null;
     let xr = [Math.min.apply(null, finiteX), Math.max.apply(null, finiteX)];
     if (p.x_ticks) xr = [0.5, p.x_ticks.length + 0.5];
     if (!(xr[1] > xr[0])) xr = [xr[0] - 1, xr[0] + 1];
@@ -211,6 +230,19 @@
         draw: [(u) => { drawMarkers(u, p); state.drawn++; }],
       },
     };
+    // Log axes: ticks and grid at whole decades only (every 2nd or 3rd when there are many).
+    const decades = (u, ax, mn, mx) => {
+      const a = Math.ceil(Math.log10(mn) - 1e-9), b = Math.floor(Math.log10(mx) + 1e-9);
+      const step = Math.max(1, Math.ceil((b - a + 1) / 7));
+      const out = [];
+      for (let k = a; k <= b; k += step) out.push(Math.pow(10, k));
+      return out;
+    };
+    const decadeLabel = (u, splits) => splits.map((v) => (v == null ? '' : v >= 0.01 && v <= 1e4 ? String(Number(v.toPrecision(1))) : '1e' + Math.round(Math.log10(v))));
+    if (yLog) { axes[1].splits = decades; axes[1].values = decadeLabel; }
+    if (xLog) { axes[0].splits = decades; axes[0].values = decadeLabel; }
+    if (yRange) uopts.scales.y.range = clampRange(yRange);
+    if (xRange) uopts.scales.x.range = clampRange(xRange);
     // Categorical axes (trials, features) and single-valued axes get a fixed range.
     if (p.x_ticks || finiteX.length < 2 || xr[0] === Math.max.apply(null, finiteX)) uopts.scales.x.range = () => xr;
     return new uPlot(uopts, [x].concat(cols), el);
@@ -244,8 +276,8 @@
       height: chartHeight(p),
       series: [{ label: p.x_label }, { label: p.y_label, stroke: 'transparent', points: { show: false }, paths: () => null }],
       scales: {
-        x: { time: false, range: () => [xe[0], xe[nx]] },
-        y: { range: () => [ye[0], ye[ny]] },
+        x: { time: false, range: clampRange([xe[0], xe[nx]]) },
+        y: { range: clampRange([ye[0], ye[ny]]) },
       },
       axes: [
         { label: p.x_label, stroke: '#333', grid: { show: false } },
@@ -277,14 +309,22 @@
           ctx.lineWidth = devicePixelRatio;
           ctx.font = Math.round(10 * devicePixelRatio) + 'px sans-serif';
           ctx.fillStyle = 'white';
+          ctx.textAlign = 'right';
           (p.y_markers || []).forEach((m) => {
             const yy = u.valToPos(m.y, 'y', true);
             ctx.beginPath();
             ctx.moveTo(b.left, yy);
             ctx.lineTo(b.left + b.width, yy);
             ctx.stroke();
-            ctx.fillText(m.label, b.left + 4 * devicePixelRatio, yy - 3 * devicePixelRatio);
+            const label = m.label.split(' ')[0];
+            const w = ctx.measureText(label).width;
+            const xr = b.left + b.width - 4 * devicePixelRatio;
+            ctx.fillStyle = 'rgba(0,0,0,0.55)';
+            ctx.fillRect(xr - w - 3 * devicePixelRatio, yy - 14 * devicePixelRatio, w + 6 * devicePixelRatio, 12 * devicePixelRatio);
+            ctx.fillStyle = 'white';
+            ctx.fillText(label, xr, yy - 4 * devicePixelRatio);
           });
+          ctx.textAlign = 'left';
           ctx.setLineDash([]);
           (p.points || []).forEach((pt) => {
             const px = u.valToPos(pt.x, 'x', true), py = u.valToPos(pt.y, 'y', true);
@@ -315,7 +355,8 @@
         }],
       },
     };
-    const u = new uPlot(uopts, [x, new Array(nx).fill(null)], el);
+    // The x data runs from the first to the last cell edge, so the whole map is in view.
+    const u = new uPlot(uopts, [[xe[0]].concat(x, [xe[nx]]), new Array(nx + 2).fill(null)], el);
     el.appendChild(bar);
     el.appendChild(readout);
     return u;

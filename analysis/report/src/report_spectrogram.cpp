@@ -68,12 +68,16 @@ Spectrogram compute_spectrogram(std::span<const double> a, std::span<const doubl
     return sg;
   }
 
-  // Long record: equal slices, each the Welch average of its segments; a slice holding a
-  // non-finite sample becomes a NaN column rather than spreading NaN or being hidden.
+  // Long record: equal slices, each the Welch average of its segments. A slice is a whole
+  // number of steps, so its segments tile it and every sample contributes (only the last
+  // n mod slice samples, fewer than one slice, are left out). A slice holding a non-finite
+  // sample becomes a NaN column rather than spreading NaN or being hidden.
   sg.welch_columns = true;
-  const std::size_t slice = n / spec.max_columns;
+  const std::size_t per_column = (n + spec.max_columns - 1) / spec.max_columns;
+  const std::size_t slice = std::max(spec.nperseg, (per_column + step - 1) / step * step);
+  const std::size_t n_columns = n / slice;
   sg.segments_per_column = welch.n_segments(slice);
-  for (std::size_t c = 0; c < spec.max_columns; ++c) {
+  for (std::size_t c = 0; c < n_columns; ++c) {
     const std::size_t begin = c * slice;
     auto sa = a.subspan(begin, slice);
     const bool finite =

@@ -3,9 +3,10 @@
 // Welch estimator (spectrum.hpp). A record short enough for at most max_columns segments of
 // nperseg samples at 50 % overlap is shown exactly as scipy.signal.spectrogram(x, fs,
 // window='hann', nperseg, noverlap=nperseg/2, detrend='constant', scaling='density') computes
-// it. A longer record is cut into max_columns equal slices and each column is the Welch PSD of
-// its slice (same window, segment length and overlap), so an hour stays a few hundred columns
-// and every sample contributes. Values are 10 log10(S / 1 (m/s^2)^2/Hz), dB.
+// it. A longer record is cut into at most max_columns equal slices of a whole number of
+// segment steps (nperseg / 2) and each column is the Welch PSD of its slice (same window,
+// segment length and overlap), so an hour stays a few hundred columns and every sample
+// contributes (but the last n mod slice). Values are 10 log10(S / 1 (m/s^2)^2/Hz), dB.
 #include <cstddef>
 #include <cstdint>
 #include <span>
