@@ -230,7 +230,7 @@ async function main() {
         ['c0-spectrogram', 'report-spectrogram'], ['cal-landscape', 'report-calibration-landscape']]) {
         await page.locator('#fig-' + id).screenshot({ path: path.join(shots, name + '.png') });
       }
-      await page.locator('#cond-0 table.metrics').first().screenshot({ path: path.join(shots, 'report-condition-table.png') });
+      await page.locator('section.condition:not(:has(h2 .tag)) table.metrics').first().screenshot({ path: path.join(shots, 'report-condition-table.png') });
       await page.evaluate(() => window.scrollTo(0, 0));
       await page.screenshot({ path: path.join(shots, 'report-header.png') });
       console.log('user-guide screenshots in ' + shots);
