@@ -46,9 +46,10 @@ void run(const AnalyzeOptions& o, const GlobalOptions& global) {
 
   std::vector<analysis::RecordingResult> results;
   std::vector<bool> flags;
+  // One runner keeps windows, plans and buffers from file to file of equal length.
+  analysis::ProfileRunner runner(profile);
   auto add = [&](const std::string& path, bool is_baseline) {
-    results.push_back(
-        analysis::analyze_recording(profile, acquisition::read_recording(path), path));
+    results.push_back(runner.run(acquisition::read_recording(path), path));
     flags.push_back(is_baseline);
   };
   for (const auto& f : o.files) add(f, false);

@@ -2,12 +2,13 @@
 // record, trim, RMS and moments, Hann amplitude spectrum of the segment, Welch PSD, GMF table,
 // velocity, 1/3-octave bands) on synthetic 3-axis 5120 Hz data held in memory.
 //
-// Usage: analysis_bench DURATION_S SEGMENT_S SPECTRUM_LENGTH REPEATS
+// Usage: analysis_bench DURATION_S SEGMENT_S SPECTRUM_LENGTH REPEATS [cold]
 //   e.g. analysis_bench 20 10 segment 21     (one rig trial)
 //        analysis_bench 3600 3590 fast 3     (one hour, the middle 3590 s analysed)
 // Prints the median wall time of analyze_recording (data generation and the copy handed to
 // each run are excluded), frames/s, and the process peak RSS (getrusage ru_maxrss) against the
-// input size. Run one configuration per process so the RSS belongs to it.
+// input size. Run one configuration per process so the RSS belongs to it; with `cold` only
+// fresh runs are made, so no cached runner inflates the peak RSS.
 #include <sys/resource.h>
 
 #include <algorithm>
@@ -54,14 +55,15 @@ Recording make(double duration_s) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc != 5) {
-    std::fprintf(stderr, "usage: %s DURATION_S SEGMENT_S segment|fast REPEATS\n", argv[0]);
+  if (argc != 5 && argc != 6) {
+    std::fprintf(stderr, "usage: %s DURATION_S SEGMENT_S segment|fast REPEATS [cold]\n", argv[0]);
     return 2;
   }
   const double duration = std::atof(argv[1]);
   const double segment = std::atof(argv[2]);
   const std::string length = argv[3];
   const int repeats = std::atoi(argv[4]);
+  const bool cold_only = argc == 6 && std::string(argv[5]) == "cold";
 
   ConfigDocument doc = parse_config(analysis::builtin_chung2023_text(), "builtin:chung2023");
   apply_override(doc, "segment.duration_s=" + std::to_string(segment));
@@ -71,29 +73,40 @@ int main(int argc, char** argv) {
   const Recording base = make(duration);
   const std::size_t frames = base.data.n_samples();
   const double input_mb = static_cast<double>(frames * 3 * sizeof(double)) / 1e6;
-  std::vector<double> times;
+  // cold: a fresh analyze_recording per run (new window, plans, buffers); warm: one
+  // ProfileRunner reused, as `damprig analyze` does over the trials of a campaign.
+  std::vector<double> cold, warm;
   double check = 0;
+  analysis::ProfileRunner runner(profile);
   for (int k = 0; k < repeats; ++k) {
-    // The copy stands for reading the file; the run then filters it in place.
-    Recording rec = base;
-    const auto t0 = std::chrono::steady_clock::now();
-    const auto r = analysis::analyze_recording(profile, std::move(rec), "bench");
-    const auto t1 = std::chrono::steady_clock::now();
-    times.push_back(std::chrono::duration<double>(t1 - t0).count());
-    check += r.radial_rms;
+    for (int mode = 0; mode < (cold_only ? 1 : 2); ++mode) {
+      // The copy stands for reading the file; the run then filters it in place.
+      Recording rec = base;
+      const auto t0 = std::chrono::steady_clock::now();
+      const auto r = mode == 0 ? analysis::analyze_recording(profile, std::move(rec), "bench")
+                               : runner.run(std::move(rec), "bench");
+      const auto t1 = std::chrono::steady_clock::now();
+      (mode == 0 ? cold : warm).push_back(std::chrono::duration<double>(t1 - t0).count());
+      check += r.radial_rms;
+    }
   }
-  std::sort(times.begin(), times.end());
-  const double med = times[times.size() / 2];
+  std::sort(cold.begin(), cold.end());
+  std::sort(warm.begin(), warm.end());
+  const double med = cold[cold.size() / 2];
+  const double med_warm = warm.empty() ? 0.0 : warm[warm.size() / 2];
+  const auto& times = cold;
   rusage ru{};
   getrusage(RUSAGE_SELF, &ru);
   const double rss_mb = static_cast<double>(ru.ru_maxrss) / 1e3;  // ru_maxrss is in KiB
   // The resident base copy plus the run's copy are both counted in the peak: subtract one.
   std::printf(
-      "damprig  duration %.0f s  segment %.0f s  spectrum %s  frames %zu  median %.4f s "
-      "(min %.4f, max %.4f, n=%d)  %.3g frames/s  peak RSS %.0f MB  input %.0f MB  "
-      "(peak - resident base copy) / input = %.2f  [radial %.6f]\n",
+      "damprig  duration %.0f s  segment %.0f s  spectrum %s  frames %zu  cold median %.4f s "
+      "(min %.4f, max %.4f, n=%d) %.3g frames/s  warm median %.4f s %.3g frames/s  "
+      "peak RSS %.0f MB  input %.0f MB  (peak - resident base copy) / input = %.2f  "
+      "[radial %.6f]\n",
       duration, segment, length.c_str(), frames, med, times.front(), times.back(), repeats,
-      static_cast<double>(frames) / med, rss_mb, input_mb, (rss_mb - input_mb) / input_mb,
-      check / repeats);
+      static_cast<double>(frames) / med, med_warm, static_cast<double>(frames) / med_warm, rss_mb,
+      input_mb, (rss_mb - input_mb) / input_mb,
+      check / static_cast<double>(cold.size() + warm.size()));
   return 0;
 }

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Runs the damprig analysis benchmark and its scipy peer back to back; builds nothing.
 # Usage: bench/analysis_bench.sh [BUILD_DIR]   (default build/release)
-# Both sides run on one core (the damprig procedure is single-threaded; OMP/BLAS threads off).
+# Both sides are pinned to one core (taskset -c 0; the damprig procedure is single-threaded,
+# numpy/BLAS threads are set to 1).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${1:-$here/build/release}"
@@ -16,3 +17,5 @@ echo "== 1 h record (middle 3590 s) =="
 taskset -c 0 "$bin" 3600 3590 fast 3
 taskset -c 0 "$bin" 3600 3590 segment 3
 taskset -c 0 "$py" "$here/bench/analysis_bench.py" 3600 3590 3
+echo "== 1 h record, peak memory of one fresh run =="
+taskset -c 0 "$bin" 3600 3590 fast 1 cold

@@ -85,8 +85,28 @@ std::vector<std::pair<std::string, double>> RecordingResult::scalar_metrics() co
   return m;
 }
 
+struct ProfileRunner::Cache {
+  double fs = 0.0;
+  std::vector<DesignedFilter> filters;
+  std::unique_ptr<WelchEstimator> welch;
+  std::unique_ptr<SegmentSpectrum> whole;
+};
+
+ProfileRunner::ProfileRunner(AnalysisProfile profile, AnalyzeOptions options)
+    : profile_(std::move(profile)), options_(options), cache_(std::make_unique<Cache>()) {}
+
+ProfileRunner::~ProfileRunner() = default;
+
 RecordingResult analyze_recording(const AnalysisProfile& profile, Recording rec, std::string label,
                                   const AnalyzeOptions& options) {
+  ProfileRunner runner(profile, options);
+  return runner.run(std::move(rec), std::move(label));
+}
+
+RecordingResult ProfileRunner::run(Recording rec, std::string label) {
+  const AnalysisProfile& profile = profile_;
+  const AnalyzeOptions& options = options_;
+  Cache& cache = *cache_;
   RecordingResult r;
   r.label = std::move(label);
   SignalBlock& data = rec.data;
@@ -128,7 +148,13 @@ RecordingResult analyze_recording(const AnalysisProfile& profile, Recording rec,
   r.segment_start_s = static_cast<double>(seg_b) / fs;
   r.segment_end_s = static_cast<double>(seg_e) / fs;
 
-  r.filters = design_filters(profile, fs);
+  if (cache.fs != fs) {
+    cache.filters = design_filters(profile, fs);
+    cache.welch = std::make_unique<WelchEstimator>(profile.welch, fs);
+    cache.whole.reset();
+    cache.fs = fs;
+  }
+  r.filters = cache.filters;
   std::size_t settle = 0;
   for (const auto& f : r.filters) settle += settling_samples(f.sos, profile.settle_decay);
 
@@ -147,8 +173,8 @@ RecordingResult analyze_recording(const AnalysisProfile& profile, Recording rec,
         fmt::format("amplitude spectrum over the first {} of {} segment samples (fast FFT length)",
                     spec_len, m));
   }
-  std::unique_ptr<SegmentSpectrum> whole;
-  WelchEstimator welch(profile.welch, fs);
+  std::unique_ptr<SegmentSpectrum>& whole = cache.whole;
+  WelchEstimator& welch = *cache.welch;
   r.welch_df_hz = fs / static_cast<double>(profile.welch.nperseg);
 
   r.channels.resize(data.n_channels());

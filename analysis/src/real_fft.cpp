@@ -41,7 +41,6 @@ RealFft::RealFft(std::size_t n) : impl_(std::make_unique<Impl>()) {
   std::lock_guard lock(planner_mutex());
   impl_->buf = static_cast<double*>(fftw_malloc(nbuf * sizeof(double)));
   if (!impl_->buf) throw std::bad_alloc();
-  std::memset(impl_->buf, 0, nbuf * sizeof(double));
   impl_->plan = fftw_plan_dft_r2c_1d(static_cast<int>(n), impl_->buf,
                                      reinterpret_cast<fftw_complex*>(impl_->buf), FFTW_ESTIMATE);
   DAMPRIG_CHECK(impl_->plan != nullptr, "FFTW could not plan a real transform");

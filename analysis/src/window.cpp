@@ -1,6 +1,8 @@
 #include "damprig/analysis/window.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include <fmt/format.h>
@@ -69,7 +71,10 @@ std::vector<double> make_window(WindowKind kind, std::size_t n, bool periodic) {
   // numpy.linspace(-pi, pi, m): start + i * step, the last point set exactly to stop.
   const double step = 2.0 * std::numbers::pi / static_cast<double>(m - 1);
   std::vector<double> w(n);
-  for (std::size_t i = 0; i < n; ++i) {
+  // The m-point window is symmetric: compute the first half and mirror it (half the cosines,
+  // which dominate building an hour-long window).
+  const std::size_t half = (m + 1) / 2;
+  for (std::size_t i = 0; i < std::min(half, n); ++i) {
     const double phi =
         i == m - 1 ? std::numbers::pi : static_cast<double>(i) * step - std::numbers::pi;
     double v = 0.0;
@@ -78,6 +83,7 @@ std::vector<double> make_window(WindowKind kind, std::size_t n, bool periodic) {
     }
     w[i] = v;
   }
+  for (std::size_t i = half; i < n; ++i) w[i] = w[m - 1 - i];
   return w;
 }
 

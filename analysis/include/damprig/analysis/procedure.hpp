@@ -4,6 +4,7 @@
 // reduction against a baseline, and the report as JSON (docs/analysis-json.md), a terminal
 // table and CSV. No file I/O happens here; callers read recordings and write the strings.
 #include <cstddef>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -87,6 +88,30 @@ struct AnalyzeOptions {
 /// ConfigError (filter design impossible at this rate).
 RecordingResult analyze_recording(const AnalysisProfile& profile, Recording recording,
                                   std::string label, const AnalyzeOptions& options = {});
+
+/// Runs one profile over many recordings and keeps what can be reused between them: the
+/// designed filters, the Welch estimator and the whole-segment window, FFT plan and buffer
+/// (an hour-long segment's window and buffer are 150 MB each, and first-touching fresh pages
+/// costs more than the transform). Reuse happens only when the next recording has the same
+/// sample rate and segment length; results are identical either way. Not thread-safe: use one
+/// runner per thread.
+class ProfileRunner {
+ public:
+  explicit ProfileRunner(AnalysisProfile profile, AnalyzeOptions options = {});
+  ~ProfileRunner();
+  ProfileRunner(const ProfileRunner&) = delete;
+  ProfileRunner& operator=(const ProfileRunner&) = delete;
+
+  /// analyze_recording() with the cached resources; same contract and exceptions.
+  RecordingResult run(Recording recording, std::string label);
+  const AnalysisProfile& profile() const noexcept { return profile_; }
+
+ private:
+  struct Cache;
+  AnalysisProfile profile_;
+  AnalyzeOptions options_;
+  std::unique_ptr<Cache> cache_;
+};
 
 /// One metric summarised over the trials of a condition.
 struct MetricSummary {
