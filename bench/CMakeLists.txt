@@ -18,3 +18,22 @@ if(TARGET damprig_model_dem)
   add_executable(dem_bench dem_bench.cpp)
   target_link_libraries(dem_bench PRIVATE damprig::model_dem fmt::fmt damprig::warnings)
 endif()
+
+# Gear model: CPU/wall time per simulated second per integrator setting, with the housing-RMS
+# error against a DP45 reference from the same run.
+if(TARGET damprig_model)
+  add_executable(model_bench model_bench.cpp)
+  target_link_libraries(model_bench PRIVATE damprig::model damprig::warnings)
+endif()
+
+# Recorder: driver -> ring -> HDF5 as fast as possible, and CPU use at the real rate.
+if(TARGET damprig_acquisition)
+  add_executable(recorder_bench recorder_bench.cpp)
+  target_link_libraries(recorder_bench PRIVATE damprig::acquisition damprig::warnings)
+endif()
+
+# Calibration: the GP-emulator search against a brute-force simulator grid on the analytic rig.
+if(TARGET damprig_calibration)
+  add_executable(calib_bench calib_bench.cpp)
+  target_link_libraries(calib_bench PRIVATE damprig::calibration damprig::warnings)
+endif()

@@ -432,20 +432,27 @@ SimulationResult simulate(const Model& m, const SimulationOptions& opt) {
 
   std::int64_t separated = 0;
   auto check_policy = [&](std::int64_t g) {
-    if (s.anomaly == Anomaly::kNone && g % R == 0) {
+    // The residual is judged against the energy the vibration exchanges (dissipation and
+    // excitation), not against the motor-to-brake flow that passes straight through: an
+    // unstable step that saturates in the backlash keeps the latter balanced while the
+    // former doubles. A floor of 1e-6 of the through-flow avoids dividing by ~0 in undamped
+    // scenes, and the first 64 output samples are skipped while D is still tiny.
+    if (s.anomaly == Anomaly::kNone && g % R == 0 && g / R >= 64) {
       const EnergyBalance e = energy_balance(m, s);
-      const double scale = e.throughput() + std::abs(s.stored_energy0);
-      if (std::isfinite(e.residual) && std::abs(e.residual) > m.max_energy_residual * scale) {
-        flag(s, Anomaly::kEnergyResidual, e.residual / scale);
-      } else if (!std::isfinite(e.residual)) {
+      const double scale =
+          e.dissipated + std::abs(e.excitation_work) + std::abs(e.external_work) +
+          1e-6 * (std::abs(e.input_work) + std::abs(e.output_work) + std::abs(s.stored_energy0));
+      if (!std::isfinite(e.residual)) {
         flag(s, Anomaly::kNonFinite, 0.0);
+      } else if (std::abs(e.residual) > m.max_energy_residual * scale) {
+        flag(s, Anomaly::kEnergyResidual, e.residual / scale);
       }
     }
     if (s.anomaly != Anomaly::kNone) {
       std::string detail;
       if (s.anomaly == Anomaly::kEnergyResidual) {
-        detail = fmt::format(" ({:.3g} of the energy throughput, limit {:.3g})", s.anomaly_value,
-                             m.max_energy_residual);
+        detail = fmt::format(" ({:.3g} of the dissipated plus excitation energy, limit {:.3g})",
+                             s.anomaly_value, m.max_energy_residual);
       } else if (s.anomaly == Anomaly::kDeflection) {
         detail = fmt::format(" ({:.3g} m, limit {:.3g} m)", s.anomaly_value, m.max_deflection);
       }

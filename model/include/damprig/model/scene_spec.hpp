@@ -126,8 +126,9 @@ struct NumericsSpec {
   double relative_tolerance = 1e-8;         ///< dp45
   double absolute_tolerance = 1e-12;        ///< dp45, on positions in m / rad
   bool allow_unstable_step = false;         ///< run even past the explicit stability limit
-  double max_energy_residual = 0.02;  ///< stop when |residual| exceeds this fraction of throughput
-  double max_deflection_m = 0.01;     ///< stop when |mesh deflection| exceeds this
+  /// Stop when |residual| exceeds this fraction of (dissipated + |excitation| + |external|).
+  double max_energy_residual = 0.25;
+  double max_deflection_m = 0.01;  ///< stop when |mesh deflection| exceeds this
 };
 
 /// Length of the run.
