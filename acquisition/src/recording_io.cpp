@@ -56,6 +56,7 @@ void write_hdf5(const std::filesystem::path& path, const Recording& rec) {
   opt.swmr = false;
   // The rename is the commit of a whole-file write; per-chunk fdatasync would only slow it.
   opt.fdatasync_every = 0;
+  opt.stamp_provenance = false;
   RecordingWriter w(path, rec.meta, rec.data.channels(), rec.data.sample_rate_hz(),
                     rec.data.first_sample_index(), opt);
   w.append(rec.data);

@@ -137,9 +137,10 @@ void RecordingWriter::Impl::create(const RecordingMeta& meta_in,
   }
 
   RecordingMeta meta = meta_in;
-  if (meta.software_version.empty()) meta.software_version = kVersion;
-  if (meta.git_hash.empty()) meta.git_hash = kGitHash;
-  if (meta.start_time_utc.empty()) {
+  const bool stamp = options.stamp_provenance;
+  if (stamp && meta.software_version.empty()) meta.software_version = kVersion;
+  if (stamp && meta.git_hash.empty()) meta.git_hash = kGitHash;
+  if (stamp && meta.start_time_utc.empty()) {
     auto [iso, ns] = utc_now();
     meta.start_time_utc = iso;
     meta.start_time_unix_ns = ns;

@@ -97,3 +97,8 @@ void check_same_data(const SignalBlock& a, const SignalBlock& b) {
 }
 
 }  // namespace damprig::test
+
+// HDF5 1.10.8 cannot release a file whose root object header failed its checksum (it says
+// "infinite loop closing library" at exit): the one allocation it then leaks is the
+// library's, not damprig's. The corrupt-header test provokes exactly that.
+extern "C" const char* __lsan_default_suppressions() { return "leak:libhdf5_serial.so\n"; }

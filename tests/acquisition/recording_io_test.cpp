@@ -101,14 +101,13 @@ TEST_CASE("HDF5 metadata defaults: unknown numbers stay NaN, empty strings stay 
           "[acquisition][io]") {
   TempDir dir;
   Recording in;
-  in.meta.software_version = "0.0.0";
-  in.meta.git_hash = "0123456789ab";
-  in.meta.start_time_utc = "2026-01-01T00:00:00.000000Z";
   in.data = SignalBlock(triaxial_channels(), 10, 5120.0);
   write_recording(dir / "a.h5", in);
   const Recording out = read_recording(dir / "a.h5");
   damprig::test::check_same_meta(in.meta, out.meta);
   CHECK(std::isnan(out.meta.operating_point.rpm));
+  CHECK(out.meta.software_version.empty());
+  CHECK(out.meta.start_time_utc.empty());
   CHECK(out.gaps.empty());
 }
 

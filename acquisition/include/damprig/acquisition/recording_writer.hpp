@@ -28,6 +28,10 @@ struct RecordingWriterOptions {
   /// Shuffle + deflate level 1..9 for the samples; 0 = none. Measured in
   /// docs/file-format.md: small gain on vibration data, kept off by default.
   int deflate_level = 0;
+  /// Fill an empty meta.software_version / git_hash with this build's and an empty
+  /// start_time_utc with the current time. Off for copies of existing recordings, so that a
+  /// write -> read round trip returns the metadata unchanged.
+  bool stamp_provenance = true;
 };
 
 /// Appends SignalBlocks to one HDF5 recording.
@@ -45,8 +49,8 @@ struct RecordingWriterOptions {
 /// Not thread-safe: one thread appends. Failing HDF5 calls throw IoError naming the file.
 class RecordingWriter {
  public:
-  /// Creates `path` (truncating an existing file) with the metadata and channels. Empty
-  /// meta.software_version / meta.git_hash are filled with this build's. Throws ConfigError
+  /// Creates `path` (truncating an existing file) with the metadata and channels (see
+  /// RecordingWriterOptions::stamp_provenance). Throws ConfigError
   /// for bad options, DataError if sample_rate_hz is not finite and > 0 or there is no
   /// channel, IoError if the file cannot be created.
   RecordingWriter(const std::filesystem::path& path, const RecordingMeta& meta,
