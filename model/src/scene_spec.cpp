@@ -141,7 +141,7 @@ SceneSpec load_scene(const ConfigDocument& doc) {
     t->finish();
   }
   if (auto t = root.optional_table("damper")) {
-    DamperSpec& d = s.damper;
+    SceneDamperSpec& d = s.damper;
     d.kind = t->choice_or("kind", {"none", "equivalent_mass"}, d.kind);
     d.material = t->string_or("material", d.material);
     d.bead_density_kg_per_m3 =

@@ -94,7 +94,7 @@ struct CavitySetSpec {
 };
 
 /// The particle damper in the cavities.
-struct DamperSpec {
+struct SceneDamperSpec {
   std::string kind = "none";  ///< none | equivalent_mass
   std::string material = "steel";
   double bead_density_kg_per_m3 = 7850.0;
@@ -151,7 +151,7 @@ struct SceneSpec {
   DriveSpec drive;
   OperatingSpec operating;
   ErrorSpec errors;
-  DamperSpec damper;
+  SceneDamperSpec damper;
   SensorSpec sensor;
   NumericsSpec numerics;
   RunSpec run;
