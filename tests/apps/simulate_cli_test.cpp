@@ -17,9 +17,9 @@ std::string scene(const char* name) {
 TEST_CASE("cli simulate: writes a recording with the scene as provenance", "[cli][io]") {
   TempDir dir("simulate");
   const auto out = dir / "sim.h5";
-  auto r = run_process({cli_path().string(), "--json", "simulate", scene("minimal.toml"), "--duration",
-                        "0.05", "--rpm", "700", "--seed", "7", "--set", "mesh.backlash_mm=0.12",
-                        "-o", out.string()});
+  auto r = run_process({cli_path().string(), "--json", "simulate", scene("minimal.toml"),
+                        "--duration", "0.05", "--rpm", "700", "--seed", "7", "--set",
+                        "mesh.backlash_mm=0.12", "-o", out.string()});
   INFO(r.err);
   REQUIRE(r.exit_code == 0);
   const auto j = nlohmann::json::parse(r.out);
