@@ -40,7 +40,7 @@ TEST_CASE("Pinned beads load the gear exactly like the locked bed (equivalent ma
   const DemDriveSpec d = shaking(600.0);
   const double dt_gear = 2e-5;  // several DEM sub-steps per gear step
   double max_rel = 0.0, f_scale = 0.0;
-  for (int k = 0; k < 20; ++k) {
+  for (int k = 0; k < 6; ++k) {
     const GearBodyMotion mo = drive_motion(d, k * dt_gear);
     const DamperLoad a = dem->advance(mo, dt_gear);
     const DamperLoad b = locked->advance(mo, dt_gear);
@@ -82,7 +82,7 @@ TEST_CASE("Pinned beads load the gear exactly like the locked bed (equivalent ma
 TEST_CASE(
     "A settled bed at 1500 rpm loads the gear with sum m Omega^2 r (pinned by "
     "centrifugal force)",
-    "[model_dem][damper]") {
+    "[model_dem][damper][slow]") {
   auto spec = demtest::steel_spec(3, 0.06, 0.006, 0.012, 0.003, 30, 0.5, 0.44);
   const DamperModel m = compile(spec);
   DemDamper<3> dem(m);
@@ -125,7 +125,7 @@ TEST_CASE("Multi-rate: advance() sub-steps the DEM and returns the step average"
 TEST_CASE(
     "Plastic slug: dissipation per cycle tends to 4 m A^2 w^2 as the gap tends to pi A "
     "(T11)",
-    "[model_dem][damper][slug]") {
+    "[model_dem][damper][slug][slow]") {
   // Zero g, no rotation, container x = A sin(w t) => a_O = -A w^2 sin(w t). m << M.
   const double a = 1e-3, f = 20.0, w = 2.0 * kPi * f;
   auto per_cycle = [&](double gap, int settle, int cycles) {

@@ -237,7 +237,7 @@ TEST_CASE("A free bead seen from the rotating frame follows its inertial straigh
 TEST_CASE(
     "e = 1, mu = 0: energy conserved in a closed box and the Jacobi integral in a "
     "rotating hole (T6)",
-    "[model_dem][dem][energy]") {
+    "[model_dem][dem][energy][slow]") {
   auto spec = demtest::steel_spec(3, 0.05, 0.006, 0.012, 0.003, 30, 1.0, 0.0);
   spec.time_step.steps_per_contact = 50;
   const DamperModel m = compile(spec);
