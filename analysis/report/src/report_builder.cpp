@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <limits>
 #include <map>
 #include <set>
@@ -145,11 +146,12 @@ class DocumentBuilder {
     for (std::size_t i : c.recordings) {
       const auto& ri_res = rep_.analysis.recordings[i];
       for (const auto& f : detail::quality_findings(ri_res)) {
-        warnings.push_back(
-            fmt::format("{}{}: {}", ri_res.label, i == ri ? " (shown below)" : "", f));
+        warnings.push_back(fmt::format("{}{}: {}", detail::display_name(ri_res.label),
+                                       i == ri ? " (shown below)" : "", f));
       }
       for (const auto& n : ri_res.notes) {
-        if (n.rfind("channel ", 0) == 0) warnings.push_back(fmt::format("{}: {}", ri_res.label, n));
+        if (n.rfind("channel ", 0) == 0)
+          warnings.push_back(fmt::format("{}: {}", detail::display_name(ri_res.label), n));
       }
     }
 
@@ -208,7 +210,8 @@ class DocumentBuilder {
 
   std::string trace(const std::string& pre, const RecordingResult& r, const RecordingPlots& pl,
                     const json& warnings) {
-    json p = new_plot(pre + "-trace", "xy", fmt::format("Time trace: {}", r.label));
+    json p = new_plot(pre + "-trace", "xy",
+                      fmt::format("Time trace: {}", detail::display_name(r.label)));
     p["x_label"] = "time (s)";
     p["y_label"] = pl.channels.empty() ? "" : fmt::format("acceleration ({})", pl.channels[0].unit);
     std::vector<double> t, v;
@@ -267,7 +270,8 @@ class DocumentBuilder {
     if (s.empty()) return {};
     const double fm = f_max(r.sample_rate_hz / 2);
     const auto d = peak_decimate(s, r.spectrum_df_hz, fm, rep_.options.spectrum_points);
-    json p = new_plot(pre + "-amplitude", "xy", fmt::format("Amplitude spectrum: {}", r.label));
+    json p = new_plot(pre + "-amplitude", "xy",
+                      fmt::format("Amplitude spectrum: {}", detail::display_name(r.label)));
     p["x"] = arr6(d.freq_hz);
     for (std::size_t i = 0; i < labels.size(); ++i)
       p["series"].push_back(series(labels[i], d.values[i], "line"));
@@ -303,7 +307,8 @@ class DocumentBuilder {
     if (s.empty()) return {};
     const double fm = f_max(r.sample_rate_hz / 2);
     const auto d = peak_decimate(s, r.welch_df_hz, fm, rep_.options.spectrum_points);
-    json p = new_plot(pre + "-psd", "xy", fmt::format("Welch PSD: {}", r.label));
+    json p =
+        new_plot(pre + "-psd", "xy", fmt::format("Welch PSD: {}", detail::display_name(r.label)));
     p["x"] = arr6(d.freq_hz);
     for (std::size_t i = 0; i < labels.size(); ++i)
       p["series"].push_back(series(labels[i], d.values[i], "line"));
@@ -327,7 +332,8 @@ class DocumentBuilder {
   std::string spectrogram(const std::string& pre, const RecordingResult& r,
                           const RecordingPlots& pl) {
     const auto& sg = pl.spectrogram;
-    json p = new_plot(pre + "-spectrogram", "heatmap", fmt::format("Spectrogram: {}", r.label));
+    json p = new_plot(pre + "-spectrogram", "heatmap",
+                      fmt::format("Spectrogram: {}", detail::display_name(r.label)));
     p["kind"] = "heatmap";
     p["x"] = arr6(sg.times_s);
     p["y"] = arr6(sg.freq_hz);
@@ -579,6 +585,11 @@ std::size_t representative(const Report& report, const ConditionResult& c) {
       if (!ch.quality.clean()) return i;
   }
   return c.recordings.front();
+}
+
+std::string display_name(const std::string& label) {
+  const auto name = std::filesystem::path(label).filename().string();
+  return name.empty() ? label : name;
 }
 
 std::string damper_label(const RecordingMeta& meta) {

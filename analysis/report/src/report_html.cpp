@@ -295,9 +295,10 @@ class Page {
       o += fmt::format(
           "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:g}</td>"
           "<td>{:g} – {:g}</td><td>{}</td>{}{}<td class=\"{}\">{}</td></tr>",
-          esc(r.label), esc(condition_key(r.meta)), r.meta.trial, show(r.meta.operating_point.rpm),
-          show(rep_.plots[i].duration_s), r.sample_rate_hz, r.segment_start_s, r.segment_end_s,
-          show(r.gmf_hz), num_cell(r.radial_rms, attrs + " data-field=\"radial_rms\""),
+          esc(detail::display_name(r.label)), esc(condition_key(r.meta)), r.meta.trial,
+          show(r.meta.operating_point.rpm), show(rep_.plots[i].duration_s), r.sample_rate_hz,
+          r.segment_start_s, r.segment_end_s, show(r.gmf_hz),
+          num_cell(r.radial_rms, attrs + " data-field=\"radial_rms\""),
           num_cell(r.radial_velocity_mm_s, attrs + " data-field=\"radial_velocity_mm_s\""),
           f.empty() ? "ok" : "bad",
           f.empty() ? "clean" : esc(fmt::format("{}", fmt::join(f, "; "))));

@@ -34,6 +34,9 @@ std::size_t representative(const Report& report, const ConditionResult& c);
 /// Damper description used to group conditions in the trend charts, e.g. "particles steel 48 %".
 std::string damper_label(const RecordingMeta& meta);
 
+/// How a recording label (a path as given on the command line) is shown: its file name.
+std::string display_name(const std::string& label);
+
 /// Data quality findings of a recording, one sentence per unclean channel.
 std::vector<std::string> quality_findings(const RecordingResult& r);
 
