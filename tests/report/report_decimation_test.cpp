@@ -58,7 +58,7 @@ TEST_CASE("report envelope: every bucket holds exactly its extremes") {
   CHECK(t.front() == 100.0 / 5120.0);  // time from the integer first-sample index
 }
 
-TEST_CASE("report envelope: short traces are drawn sample by sample; NaN never enters") {
+TEST_CASE("report envelope: short traces are drawn sample by sample, NaN never enters") {
   std::vector<double> x = {1, kNaN, -2, 3, kNaN, kNaN, kNaN, kNaN};
   const auto e1 = min_max_envelope(x, 10.0, 0, 100);
   CHECK(e1.bucket_samples == 1);
