@@ -21,6 +21,12 @@ foreach(dep model analysis model_dem)
   endif()
 endforeach()
 
+# The rig simulator needs the gear model, the damper DEM and the analysis.
+if(TARGET damprig_model AND TARGET damprig_model_dem AND TARGET damprig_analysis)
+  list(APPEND DAMPRIG_CALIBRATION_SOURCES src/rig_scene.cpp)
+  set(DAMPRIG_CALIBRATION_RIG ON)
+endif()
+
 # The MPI transport is a small optional source; MPI never appears in a public header.
 if(MPI_CXX_FOUND)
   list(APPEND DAMPRIG_CALIBRATION_SOURCES src/mpi_transport.cpp)
@@ -32,6 +38,9 @@ damprig_library(calibration
   SOURCES ${DAMPRIG_CALIBRATION_SOURCES}
   DEPS ${DAMPRIG_CALIBRATION_DEPS}
   PRIVATE_DEPS Eigen3::Eigen nlohmann_json::nlohmann_json fmt::fmt Threads::Threads)
+if(DAMPRIG_CALIBRATION_RIG)
+  target_compile_definitions(damprig_calibration PRIVATE DAMPRIG_HAVE_RIG)
+endif()
 if(MPI_CXX_FOUND)
   target_link_libraries(damprig_calibration PRIVATE MPI::MPI_CXX)
   target_compile_definitions(damprig_calibration PRIVATE DAMPRIG_HAVE_MPI)

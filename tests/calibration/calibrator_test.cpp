@@ -42,11 +42,18 @@ const ParameterResult& param(const CalibrationResult& r, const std::string& name
 }  // namespace
 
 TEST_CASE("recovers a known (e, mu) with the truth inside the credible region", "[calibration]") {
-  const SyntheticSimulator sim(SyntheticSpec{});
+  // 1 % run-to-run and trial scatter, and 1 % model discrepancy (the twin's model is exact):
+  // the features then pin e to a few hundredths. With the default 5 % discrepancy the honest
+  // 90 % interval of e is about 0.36 wide and its median sits up to 0.06 off the truth.
+  SyntheticSpec spec;
+  spec.noise_rel = 0.01;
+  const SyntheticSimulator sim(spec);
   const double e = 0.62, mu = 0.34;
   const auto measured =
       synthetic_measurement(sim, {{"restitution_pw", e}, {"friction_pw", mu}}, 5, 77);
-  const auto r = run(sim, measured, two_parameter_options());
+  auto o = two_parameter_options();
+  o.likelihood.discrepancy_fraction = 0.01;
+  const auto r = run(sim, measured, o);
   REQUIRE(r.complete);
   CHECK(r.evaluations.size() <= 200);
   const auto& pe = param(r, "restitution_pw");

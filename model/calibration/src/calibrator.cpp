@@ -229,6 +229,7 @@ CalibrationResult calibrate(const Simulator& sim, const MeasuredData& measured,
   detail::PosteriorSample post;
   std::vector<detail::Marginal> prev;
   int stage = 0;
+  int stable_stages = 0;
   auto fit = [&] {
     std::vector<double> x, wv;
     std::vector<std::vector<double>> y(matched.size());
@@ -278,14 +279,18 @@ CalibrationResult calibrate(const Simulator& sim, const MeasuredData& measured,
     std::vector<detail::Marginal> cur;
     for (int k = 0; k < d; ++k) cur.push_back(detail::marginal(post, k, options.credible_mass));
     const int done = static_cast<int>(records.size());
-    bool settled = !prev.empty();
-    for (int k = 0; k < d && settled; ++k) {
+    bool moved = prev.empty();
+    for (int k = 0; k < d && !moved; ++k) {
       const auto& a = prev[static_cast<std::size_t>(k)];
       const auto& b = cur[static_cast<std::size_t>(k)];
       const double w = std::max(b.hi - b.lo, 1e-3);
-      settled = std::abs(a.lo - b.lo) < options.stop_change * w &&
-                std::abs(a.hi - b.hi) < options.stop_change * w;
+      moved = std::abs(a.lo - b.lo) >= options.stop_change * w ||
+              std::abs(a.hi - b.hi) >= options.stop_change * w;
     }
+    // Settled only after two refinement stages in a row left every interval in place: one
+    // quiet stage can be luck of where its points fell.
+    stable_stages = moved ? 0 : stable_stages + 1;
+    const bool settled = stable_stages >= 2;
     prev = cur;
     if (settled || done >= options.max_evaluations) break;
 

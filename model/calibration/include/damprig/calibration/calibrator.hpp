@@ -17,7 +17,7 @@
 // the largest posterior-weighted emulator variance sum_j v_j / s_j^2 (an integrated-variance
 // criterion: new runs go where the posterior sits and the emulator is least sure), until
 // `max_evaluations` or until every 90 % interval moves by less than `stop_change` of its
-// width between stages.
+// width in two successive stages.
 //
 // Posterior on the surrogate: a grid (1-2 parameters) or adaptive Metropolis MCMC (3-4).
 // Identifiability: contraction c = 1 - sd_post / sd_prior per parameter (prior sd =

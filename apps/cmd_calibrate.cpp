@@ -1,0 +1,356 @@
+// damprig calibrate: fit bead restitution and friction to measured features with a
+// Gaussian-process emulator of the scene's simulator; threads on one machine, or ranks under
+// `mpirun` (rank 0 searches, the others run the model). Wiring only: the engine is
+// damprig::calibration.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "cli_support.hpp"
+#include "damprig/acquisition/recording_io.hpp"
+#include "damprig/calibration/calibrator.hpp"
+#include "damprig/calibration/evaluator.hpp"
+#include "damprig/calibration/recording_features.hpp"
+#include "damprig/calibration/result_json.hpp"
+#include "damprig/calibration/scene_simulator.hpp"
+#include "damprig/calibration/sha256.hpp"
+#include "damprig/common/config.hpp"
+#include "damprig/common/errors.hpp"
+#include "damprig/common/log.hpp"
+#include "damprig/common/version.hpp"
+
+namespace damprig::cli {
+namespace {
+
+namespace cal = damprig::calibration;
+namespace fs = std::filesystem;
+
+struct CalibrateOptions {
+  std::string scene;
+  std::vector<std::string> measured;
+  std::string fit = "restitution_pw,friction_pw";
+  std::vector<std::string> bounds;
+  std::string level;
+  int evaluations = 150;
+  int threads = 0;
+  bool resume = false;
+  std::string log;
+  std::string output;
+  std::string scene_out;
+  std::uint64_t seed = 1;
+  double discrepancy = 0.05;
+  double student_dof = 4.0;
+  int initial_points = 0;
+  int replicates = 2;
+  int batch = 10;
+  int stop_after = -1;
+  std::string emit_truth;
+  int trials = 5;
+};
+
+cal::ParameterValues parse_truth(const std::string& text) {
+  cal::ParameterValues v;
+  std::size_t start = 0;
+  while (start < text.size()) {
+    const auto end = std::min(text.find(',', start), text.size());
+    const std::string item = text.substr(start, end - start);
+    const auto eq = item.find('=');
+    if (eq == std::string::npos)
+      throw ConfigError(fmt::format("--emit-measured '{}': must be name=value,...", text));
+    (void)cal::default_parameter(item.substr(0, eq));
+    try {
+      v.emplace_back(item.substr(0, eq), std::stod(item.substr(eq + 1)));
+    } catch (const std::exception&) {
+      throw ConfigError(
+          fmt::format("--emit-measured '{}': '{}' is not a number", text, item.substr(eq + 1)));
+    }
+    start = end + 1;
+  }
+  return v;
+}
+
+// Measured inputs: damprig-features files are read as they are; recordings and campaigns go
+// through the analysis profile into the same features the rig simulator produces.
+cal::MeasuredData load_measured(const std::vector<std::string>& paths, const cal::Simulator& sim) {
+  cal::MeasuredData all;
+  std::vector<std::string> recordings;
+  for (const auto& p : paths) {
+    if (cal::is_features_file(p)) {
+      auto d = cal::read_measured_features(p);
+      for (auto& f : d.features) all.features.push_back(std::move(f));
+      all.sources.push_back({p, cal::sha256_file(p)});
+    } else {
+      recordings.push_back(p);
+    }
+  }
+  if (!recordings.empty()) {
+    const auto* source = dynamic_cast<const cal::RecordingFeatureSource*>(&sim);
+    if (source == nullptr) {
+      throw ConfigError(
+          fmt::format("calibrate: {}: the scene's simulator ({}) takes measured "
+                      "features files, not recordings",
+                      recordings.front(), sim.description()));
+    }
+    // A campaign manifest stands for its trial files.
+    std::vector<fs::path> files;
+    for (const auto& p : recordings) {
+      if (fs::path(p).extension() == ".json") {
+        std::ifstream in(p);
+        nlohmann::json j;
+        try {
+          in >> j;
+        } catch (const nlohmann::json::exception& e) {
+          throw IoError(fmt::format("{}: not valid JSON: {}", p, e.what()));
+        }
+        if (j.value("format", std::string()) != "damprig-campaign") {
+          throw IoError(
+              fmt::format("{}: neither a damprig-features file nor a campaign manifest", p));
+        }
+        all.sources.push_back({p, cal::sha256_file(p)});
+        for (const auto& t : j.at("trials")) {
+          files.push_back(fs::path(p).parent_path() / t.at("file").get<std::string>());
+        }
+      } else {
+        files.emplace_back(p);
+      }
+    }
+    for (const auto& f : files) {
+      all.sources.push_back({f.string(), cal::sha256_file(f)});
+      auto [condition, values] = source->features_of(acquisition::read_recording(f), f.string());
+      for (const auto& [name, v] : values) {
+        auto it = std::find_if(all.features.begin(), all.features.end(), [&](const auto& m) {
+          return m.key.condition == condition && m.key.name == name;
+        });
+        if (it == all.features.end()) {
+          all.features.push_back({{condition, name}, "", {}, true, 0, 0, 0});
+          it = all.features.end() - 1;
+        }
+        it->trials.push_back(v);
+      }
+    }
+  }
+  cal::compute_statistics(all);
+  return all;
+}
+
+std::string format_duration(double s) {
+  if (s < 0) return "?";
+  if (s < 90) return fmt::format("{:.0f} s", s);
+  if (s < 5400) return fmt::format("{:.0f} min", s / 60);
+  return fmt::format("{:.1f} h", s / 3600);
+}
+
+void run(const CalibrateOptions& o, const GlobalOptions& global) {
+  const auto session = cal::mpi_init(nullptr, nullptr);
+  struct Finalize {
+    const cal::MpiSession& s;
+    ~Finalize() {
+      cal::mpi_stop_workers(s);
+      cal::mpi_finalize();
+    }
+  } finalize{session};
+
+  const ConfigDocument scene = load_config_file(o.scene);
+  cal::SceneSimulatorOptions so;
+  so.scene_path = o.scene;
+  if (!o.level.empty()) so.level = o.level;
+  const auto params = cal::parse_parameters(o.fit, o.bounds);
+  for (const auto& p : params) so.fitted.push_back(p.name);
+  std::vector<std::string> names = so.fitted;
+  const auto built = cal::make_scene_simulator(scene, so);
+  const cal::Simulator& sim = *built.simulator;
+
+  // Synthetic twin: features of the scene's simulator at a known truth, as a measurement.
+  if (!o.emit_truth.empty()) {
+    if (session.rank != 0) return;
+    auto data = cal::synthetic_measurement(sim, parse_truth(o.emit_truth), o.trials, o.seed);
+    cal::write_measured_features(o.output, data);
+    if (!global.quiet) {
+      fmt::print(stderr, "damprig: {} trials of {} features at level {} written to {}\n", o.trials,
+                 data.features.size(), built.level, o.output);
+    }
+    return;
+  }
+  if (o.measured.empty())
+    throw ConfigError("calibrate: --measured is required (or --emit-measured)");
+
+  if (session.available && session.rank != 0) {
+    cal::mpi_worker_loop(sim, names);
+    return;
+  }
+
+  const cal::MeasuredData measured = load_measured(o.measured, sim);
+  cal::CalibrationOptions co;
+  co.parameters = params;
+  co.likelihood.discrepancy_fraction = o.discrepancy;
+  co.likelihood.student_dof = o.student_dof;
+  co.initial_points = o.initial_points;
+  co.initial_replicates = o.replicates;
+  co.batch_size = o.batch;
+  co.max_evaluations = o.evaluations;
+  co.seed = o.seed;
+  co.resume = o.resume;
+  co.stop_after_new = o.stop_after;
+  const std::string log_path = o.log.empty() ? o.output + ".evaluations.jsonl" : o.log;
+  co.log_path = log_path;
+  const bool show = stderr_is_terminal() && !global.quiet && !global.json;
+  if (show) {
+    co.progress = [&](const cal::CalibrationProgress& p) {
+      std::string best = "-";
+      if (!p.best_theta.empty()) {
+        best =
+            fmt::format("{:.1f} at ({:.3g})", p.best_log_likelihood, fmt::join(p.best_theta, ", "));
+      }
+      std::fprintf(stderr, "\r\033[Kcalibrate: %d/%d evaluations, stage %d, best log L %s, %s left",
+                   p.done, p.planned, p.stage, best.c_str(),
+                   format_duration(p.remaining_s).c_str());
+      std::fflush(stderr);
+    };
+  }
+  std::unique_ptr<cal::BatchEvaluator> evaluator;
+  if (session.available) {
+    evaluator = cal::make_mpi_evaluator(session);
+  } else {
+    const int threads = o.threads > 0
+                            ? o.threads
+                            : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    evaluator = cal::make_thread_pool_evaluator(sim, names, threads);
+  }
+  log_info(fmt::format("calibrating {} against {} measured features at level {} ({})", o.fit,
+                       measured.features.size(), built.level, evaluator->describe()));
+  const auto result = cal::calibrate(sim, measured, co, *evaluator);
+  if (show) std::fprintf(stderr, "\n");
+  if (!result.complete) {
+    if (!global.quiet) {
+      fmt::print(stderr,
+                 "damprig: stopped after {} new evaluations (logged in {}); rerun with "
+                 "--resume to continue\n",
+                 result.evaluations_new, log_path);
+    }
+    return;
+  }
+
+  cal::ResultContext ctx;
+  ctx.scene_path = o.scene;
+  ctx.scene_sha256 = cal::sha256_file(o.scene);
+  ctx.model_level = built.level;
+  ctx.level_reasons = built.reasons;
+  ctx.evaluation_log = log_path;
+  ctx.software_version = kVersion;
+  ctx.git_hash = kGitHash;
+  ctx.command_line = "damprig calibrate --scene " + o.scene + " --fit " + o.fit;
+  fs::path scene_out = o.scene_out;
+  if (scene_out.empty()) {
+    const std::string stem = fs::path(o.scene).stem().string() + "_calibrated.toml";
+    scene_out = fs::is_directory("configs/calibrated") ? fs::path("configs/calibrated") / stem
+                                                       : fs::path(o.output).parent_path() / stem;
+  }
+  ctx.calibrated_scene = scene_out.string();
+  cal::write_calibrated_scene(
+      scene, result, scene_out,
+      fmt::format("scene {} (sha256 {}), {} measured features, level {}", o.scene, ctx.scene_sha256,
+                  measured.features.size(), built.level));
+  const std::string text = cal::result_to_json(result, co, measured, ctx);
+  {
+    std::ofstream f(o.output);
+    f << text << "\n";
+    if (!f) throw IoError(fmt::format("{}: cannot write the calibration result", o.output));
+  }
+
+  if (global.json) {
+    nlohmann::json j;
+    j["output"] = o.output;
+    j["calibrated_scene"] = scene_out.string();
+    j["model_level"] = built.level;
+    j["evaluations"] = result.evaluations.size();
+    for (const auto& p : result.parameters) {
+      j["parameters"].push_back({{"name", p.name},
+                                 {"estimate", p.estimate},
+                                 {"ci_low", p.ci_low},
+                                 {"ci_high", p.ci_high},
+                                 {"identifiable", p.identifiable}});
+    }
+    fmt::print("{}\n", j.dump());
+  } else if (!global.quiet) {
+    fmt::print("{} evaluations ({} reused, {} failed) at level {}, {}, {:.1f} s\n",
+               result.evaluations.size(), result.evaluations_reused, result.evaluations_failed,
+               built.level, result.evaluator, result.wall_time_s);
+    for (const auto& p : result.parameters) {
+      fmt::print("  {:<15} {:.4f}  {:.0f} % CI [{:.4f}, {:.4f}]  {}\n", p.name, p.estimate,
+                 100 * co.credible_mass, p.ci_low, p.ci_high, p.verdict);
+    }
+    for (const auto& c : result.conditions) {
+      if (!c.informative) {
+        fmt::print(
+            "  condition {}: the features do not respond to the parameters (sensitivity "
+            "{:.2f} sd): no information on them there\n",
+            c.condition, c.sensitivity);
+      }
+    }
+    fmt::print("result: {}\ncalibrated scene: {}\n", o.output, scene_out.string());
+  }
+}
+
+void add_calibrate_command(CLI::App& app, GlobalOptions& global) {
+  auto o = std::make_shared<CalibrateOptions>();
+  auto* cmd = app.add_subcommand(
+      "calibrate", "Fit bead restitution and friction to measured features (GP emulator)");
+  cmd->add_option("--scene", o->scene, "Scene file (configs/scenes/*.toml, or a [synthetic] scene)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--measured", o->measured,
+                  "Measured data: campaign.json, recordings, or a damprig-features JSON");
+  cmd->add_option("--fit", o->fit,
+                  "Parameters to fit, comma-separated (1-4 of restitution_pw, "
+                  "friction_pw, restitution_pp, friction_pp)");
+  cmd->add_option("--bounds", o->bounds, "Prior range: name=lo:hi (repeatable)");
+  cmd->add_option("--level", o->level, "Model level (overrides the fidelity selector)");
+  cmd->add_option("--evaluations", o->evaluations, "Budget of model runs")
+      ->check(CLI::Range(4, 100000));
+  cmd->add_option("--threads", o->threads, "Threads running the model (default: all cores)")
+      ->check(CLI::Range(1, 1024));
+  cmd->add_flag("--resume", o->resume, "Reuse every evaluation already in the log");
+  cmd->add_option("--log", o->log,
+                  "Evaluation log (JSON lines; default RESULT.json.evaluations.jsonl)");
+  cmd->add_option("-o,--output", o->output,
+                  "RESULT.json (or the features file with --emit-measured)")
+      ->required();
+  cmd->add_option("--scene-out", o->scene_out,
+                  "Calibrated scene file (default configs/calibrated/<scene>_calibrated.toml if "
+                  "that folder exists here, else next to RESULT.json)");
+  cmd->add_option("--seed", o->seed, "Seed of the design, the runs and the MCMC");
+  cmd->add_option("--discrepancy", o->discrepancy, "Model discrepancy, fraction of each feature")
+      ->check(CLI::Range(0.0, 10.0));
+  cmd->add_option("--student-dof", o->student_dof, "Student-t degrees of freedom (0 = Gaussian)")
+      ->check(CLI::Range(0.0, 1000.0));
+  cmd->add_option("--initial-points", o->initial_points,
+                  "Latin-hypercube points (0 = 15 per parameter)")
+      ->check(CLI::Range(0, 10000));
+  cmd->add_option("--replicates", o->replicates, "Seeds per initial point")
+      ->check(CLI::Range(1, 100));
+  cmd->add_option("--batch", o->batch, "New points per refinement stage")
+      ->check(CLI::Range(1, 10000));
+  cmd->add_option("--stop-after", o->stop_after, "Stop after this many new runs (tests resume)")
+      ->group("");
+  cmd->add_option("--emit-measured", o->emit_truth,
+                  "Write the scene simulator's features at name=value,... as measured data "
+                  "(a synthetic twin) to -o instead of calibrating");
+  cmd->add_option("--trials", o->trials, "Trials for --emit-measured")->check(CLI::Range(1, 1000));
+  cmd->footer(
+      "Exit codes: 3 bad scene/options/log, 4 unreadable files, 5 bad data, 7 model failure.");
+  cmd->callback([o, &global] { run(*o, global); });
+}
+
+}  // namespace
+DAMPRIG_COMMAND("55-calibrate", add_calibrate_command);
+}  // namespace damprig::cli

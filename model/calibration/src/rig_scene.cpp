@@ -1,0 +1,328 @@
+// The rig simulator: one candidate (e, mu) -> for each condition a gear-model run with the
+// particle damper coupled as an external load on its gear body -> the simulated SignalBlock
+// through the same analysis profile as the measurements -> the named scalar metrics.
+#include "rig_scene.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <memory>
+
+#include <fmt/format.h>
+
+#include "damprig/analysis/procedure.hpp"
+#include "damprig/analysis/profile.hpp"
+#include "damprig/calibration/parameter.hpp"
+#include "damprig/calibration/recording_features.hpp"
+#include "damprig/common/errors.hpp"
+#include "damprig/model/dem_damper_model.hpp"
+#include "damprig/model/dem_particle_damper.hpp"
+#include "damprig/model/dem_selector.hpp"
+#include "damprig/model/external_load.hpp"
+#include "damprig/model/model.hpp"
+#include "damprig/model/scene_spec.hpp"
+#include "damprig/model/simulator.hpp"
+
+namespace damprig::calibration::detail {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Explicit co-simulation: the damper advances over each accepted gear step from the step's
+// start motion (its angular and centre accelerations held, as ParticleDamper::advance
+// expects) and its step-averaged load acts on the gear during the next step. The one-step
+// lag is the usual multi-rate coupling error (ADAMS-EDEM works the same way); the gear step
+// is 50x finer than the mesh period, so the lag is far below the damper's own time scales.
+class DamperExternalLoad final : public model::ExternalLoad {
+ public:
+  explicit DamperExternalLoad(model::ParticleDamper& damper) : damper_(damper) {}
+
+  model::BodyWrench wrench(double, const model::BodyKinematics&) const noexcept override {
+    return wrench_;
+  }
+  void commit(double t, const model::BodyKinematics& k) noexcept override {
+    peak_alpha_ = std::max(peak_alpha_, std::abs(k.accel));
+    peak_centre_ = std::max(peak_centre_, std::hypot(k.ax, k.ay));
+    if (started_ && failed_.empty()) {
+      const double dt = t - t_last_;
+      if (dt > 0) {
+        model::GearBodyMotion m;
+        m.angle_rad = last_.angle;
+        m.rate_rad_s = last_.rate;
+        m.accel_rad_s2 = last_.accel;
+        m.centre_accel_m_s2 = {last_.ax, last_.ay, 0.0};
+        try {
+          const auto load = damper_.advance(m, dt);
+          wrench_ = {load.force_n[0], load.force_n[1], load.torque_n_m};
+        } catch (const std::exception& e) {
+          // commit() must not throw: remember the cause, stop loading, report after the run.
+          failed_ = e.what();
+          wrench_ = {};
+        }
+      }
+    }
+    started_ = true;
+    t_last_ = t;
+    last_ = k;
+  }
+  const std::string& failure() const noexcept { return failed_; }
+  double peak_alpha() const noexcept { return peak_alpha_; }
+  double peak_centre() const noexcept { return peak_centre_; }
+
+ private:
+  model::ParticleDamper& damper_;
+  model::BodyWrench wrench_{};
+  model::BodyKinematics last_{};
+  double t_last_ = 0.0;
+  bool started_ = false;
+  std::string failed_;
+  double peak_alpha_ = 0.0, peak_centre_ = 0.0;
+};
+
+struct Condition {
+  std::string id;
+  double rpm = 0;
+};
+
+void set_interaction(model::DamperSpec& d, const std::string& name, double value) {
+  const bool pw = name.ends_with("_pw");
+  const bool restitution = name.starts_with("restitution");
+  bool found = false;
+  for (auto& in : d.interactions) {
+    const bool wall = in.material_a == d.gear_material || in.material_b == d.gear_material;
+    if (wall != pw) continue;
+    (restitution ? in.restitution : in.friction) = value;
+    found = true;
+  }
+  if (!found) {
+    throw ConfigError(fmt::format("{}: no {} interaction to set {} in", d.source,
+                                  pw ? "bead-wall" : "bead-bead", name));
+  }
+}
+
+class RigSimulator final : public Simulator, public RecordingFeatureSource {
+ public:
+  RigSimulator(ConfigDocument gear, model::DamperSpec damper, analysis::AnalysisProfile profile,
+               std::vector<Condition> conditions, std::vector<std::string> features,
+               std::vector<std::string> scene_set, double duration_s, bool on_pinion,
+               std::string name)
+      : gear_(std::move(gear)),
+        damper_(std::move(damper)),
+        profile_(std::move(profile)),
+        conditions_(std::move(conditions)),
+        features_(std::move(features)),
+        scene_set_(std::move(scene_set)),
+        duration_s_(duration_s),
+        on_pinion_(on_pinion),
+        name_(std::move(name)) {}
+
+  void set_level(model::DamperLevel level) { level_ = level; }
+
+  std::vector<FeatureKey> features() const override {
+    std::vector<FeatureKey> keys;
+    for (const auto& c : conditions_) {
+      for (const auto& f : features_) keys.push_back({c.id, f});
+    }
+    return keys;
+  }
+  std::string level() const override { return model::damper_level_name(level_); }
+  std::string description() const override {
+    return fmt::format("rig '{}': gear model + particle damper ({}), {} conditions", name_, level(),
+                       conditions_.size());
+  }
+
+  // One gear-model run of condition c with the damper at `level`.
+  model::SimulationResult run(const Condition& c, const ParameterValues& values, std::uint64_t seed,
+                              model::DamperLevel level, bool probe = false) const {
+    ConfigDocument doc = gear_;
+    model::SceneOverrides ov;
+    ov.set = scene_set_;
+    // The beads' mass reaches the gear through the damper load, not as added mass.
+    ov.set.push_back("damper.kind=\"none\"");
+    ov.rpm = c.rpm;
+    ov.duration_s = duration_s_;
+    ov.seed = seed;
+    model::apply_scene_overrides(doc, ov);
+    const model::Model m = model::compile(model::load_scene(doc));
+    model::DamperSpec ds = damper_;
+    for (const auto& [n, v] : values) set_interaction(ds, n, v);
+    ds.seed = seed;
+    const model::DamperModel dm = model::compile(ds);
+    auto damper = model::make_particle_damper(dm, level);
+    DamperExternalLoad load(*damper);
+    model::SimulationOptions opt;
+    opt.load = &load;
+    opt.load_body = on_pinion_ ? model::Body::kPinion : model::Body::kGear;
+    auto r = model::simulate(m, opt);
+    if (!load.failure().empty()) {
+      throw SimulationError(fmt::format("particle damper ({}) at {} rpm: {}",
+                                        model::damper_level_name(level), c.rpm, load.failure()));
+    }
+    if (probe) {
+      peak_alpha_ = load.peak_alpha();
+      peak_centre_ = load.peak_centre();
+    }
+    return r;
+  }
+
+  std::vector<double> metrics(Recording rec, const std::string& label) const {
+    const auto res = analysis::analyze_recording(profile_, std::move(rec), label);
+    const auto all = res.scalar_metrics();
+    std::vector<double> out;
+    for (const auto& f : features_) {
+      const auto it =
+          std::find_if(all.begin(), all.end(), [&](const auto& p) { return p.first == f; });
+      if (it == all.end()) {
+        throw ConfigError(
+            fmt::format("calibration feature '{}' is not a metric of the analysis "
+                        "profile '{}'",
+                        f, profile_.name));
+      }
+      out.push_back(it->second);
+    }
+    return out;
+  }
+
+  Recording as_recording(const model::SimulationResult& r, double rpm) const {
+    Recording rec;
+    rec.data = r.acceleration;
+    rec.meta.operating_point.rpm = rpm;
+    const auto spec = model::load_scene(gear_);
+    rec.meta.gears.pinion_teeth = spec.pinion.teeth;
+    rec.meta.gears.gear_teeth = spec.gear.teeth;
+    rec.meta.axes.horizontal = spec.sensor.horizontal_axis;
+    rec.meta.axes.vertical = spec.sensor.vertical_axis;
+    rec.meta.axes.axial = spec.sensor.axial_axis;
+    rec.meta.damper.kind = "particles";
+    return rec;
+  }
+
+  std::vector<double> evaluate(const ParameterValues& values, std::uint64_t seed) const override {
+    std::vector<double> out;
+    for (std::size_t i = 0; i < conditions_.size(); ++i) {
+      const auto& c = conditions_[i];
+      const auto r = run(c, values, seed + i, level_);
+      const auto m = metrics(as_recording(r, c.rpm), c.id);
+      out.insert(out.end(), m.begin(), m.end());
+    }
+    return out;
+  }
+
+  std::pair<std::string, std::vector<std::pair<std::string, double>>> features_of(
+      Recording rec, const std::string& label) const override {
+    const double rpm = rec.meta.operating_point.rpm;
+    const auto it = std::find_if(conditions_.begin(), conditions_.end(),
+                                 [&](const Condition& c) { return std::abs(c.rpm - rpm) < 0.5; });
+    if (it == conditions_.end()) {
+      throw DataError(
+          fmt::format("{}: recorded at {} rpm, which is no condition of the "
+                      "calibration scene",
+                      label, rpm));
+    }
+    const auto m = metrics(std::move(rec), label);
+    std::vector<std::pair<std::string, double>> named;
+    for (std::size_t k = 0; k < m.size(); ++k) named.emplace_back(features_[k], m[k]);
+    return {it->id, named};
+  }
+
+  const std::vector<Condition>& conditions() const { return conditions_; }
+  const model::DamperSpec& damper() const { return damper_; }
+  mutable double peak_alpha_ = 0, peak_centre_ = 0;
+
+ private:
+  ConfigDocument gear_;
+  model::DamperSpec damper_;
+  analysis::AnalysisProfile profile_;
+  std::vector<Condition> conditions_;
+  std::vector<std::string> features_;
+  std::vector<std::string> scene_set_;
+  double duration_s_ = 1.0;
+  bool on_pinion_ = false;
+  std::string name_;
+  model::DamperLevel level_ = model::DamperLevel::kLockedBed;
+};
+
+fs::path relative_to(const fs::path& base_file, const std::string& p) {
+  const fs::path q(p);
+  return q.is_absolute() ? q : base_file.parent_path() / q;
+}
+
+}  // namespace
+
+SceneSimulator make_rig_simulator(const ConfigDocument& scene, const SceneSimulatorOptions& o) {
+  auto root = ConfigReader::root(scene, "");
+  auto c = root.table("calibration");
+  const std::string name = c.string_or("name", o.scene_path.stem().string());
+  const auto gear_path = relative_to(o.scene_path, c.string("gear_scene"));
+  const auto damper_path = relative_to(o.scene_path, c.string("damper"));
+  const std::string body = c.choice_or("body", {"gear", "pinion"}, "gear");
+  const double duration = c.number_or("duration_s", 1.0, Range::open_closed(0.0, 100.0));
+  const auto scene_set = c.strings_or("scene_set", {});
+  const std::string profile_name = c.string_or("profile", "builtin:chung2023");
+  const auto profile_set = c.strings_or("profile_set", {});
+  const auto features = c.strings_or("features", {"radial_rms", "rms.z", "gmf.h1.band_rms.radial"});
+  const auto rpms = c.numbers("rpm", Range::positive());
+  const double tolerance = c.number_or("selector_tolerance", 0.05, Range::open_closed(0.0, 1.0));
+  // Values written by an earlier calibration (write_calibrated_scene) or set by hand.
+  ParameterValues fixed;
+  if (auto p = c.optional_table("parameters")) {
+    for (const auto& n : known_parameter_names()) {
+      if (p->has(n)) fixed.emplace_back(n, p->number(n, Range::closed(0.0, 10.0)));
+    }
+    p->finish();
+  }
+  c.finish();
+  root.finish();
+  if (rpms.empty()) c.fail("rpm", "must list at least one speed");
+
+  ConfigDocument gear = load_config_file(gear_path);
+  (void)model::load_scene(gear);  // validate now, not in the first run
+  ConfigDocument profile_doc = profile_name == "builtin:chung2023"
+                                   ? parse_config(analysis::builtin_chung2023_text(), profile_name)
+                                   : load_config_file(relative_to(o.scene_path, profile_name));
+  for (const auto& s : profile_set) apply_override(profile_doc, s);
+  auto profile = analysis::load_profile(profile_doc);
+  auto damper_scene = model::load_damper_scene(damper_path);
+
+  std::vector<Condition> conds;
+  for (double r : rpms) conds.push_back({fmt::format("rpm{:g}", r), r});
+  for (const auto& [n, v] : fixed) set_interaction(damper_scene.damper, n, v);
+  auto sim =
+      std::make_unique<RigSimulator>(std::move(gear), damper_scene.damper, std::move(profile),
+                                     conds, features, scene_set, duration, body == "pinion", name);
+  SceneSimulator out;
+  const model::DamperModel dm = model::compile(damper_scene.damper);
+  model::DamperLevel level = model::DamperLevel::kNone;
+  bool needs_e = false;
+  for (const auto& n : o.fitted) needs_e = needs_e || n.starts_with("restitution");
+  // The selector's regime numbers come from a locked-bed (P0) run per condition.
+  for (const auto& cond : sim->conditions()) {
+    (void)sim->run(cond, {}, 1, model::DamperLevel::kLockedBed, true);
+    model::DamperSelectorInput in;
+    in.speed_rpm = cond.rpm;
+    in.peak_angular_accel_rad_s2 = sim->peak_alpha_;
+    in.peak_centre_accel_m_s2 = sim->peak_centre_;
+    in.needs_restitution = needs_e;
+    in.tolerance = tolerance;
+    if (o.level) in.override_level = model::parse_damper_level(*o.level, "--level");
+    const auto sel = model::select_damper_level(dm, in);
+    level = std::max(level, sel.level);
+    for (const auto& r : sel.reasons) {
+      out.reasons.push_back(fmt::format("{}: {} (S = {:.3g}, L = {:.3g})", cond.id, r,
+                                        sel.slip_number, sel.lift_number));
+    }
+  }
+  sim->set_level(level);
+  out.level = model::damper_level_name(level);
+  out.simulator = std::move(sim);
+  return out;
+}
+
+void set_rig_parameter(toml::table& root, const std::string& name, double value) {
+  auto* c = root["calibration"].as_table();
+  if (!c) return;
+  if (!c->contains("parameters")) c->insert("parameters", toml::table{});
+  (*c)["parameters"].as_table()->insert_or_assign(name, value);
+}
+
+}  // namespace damprig::calibration::detail
