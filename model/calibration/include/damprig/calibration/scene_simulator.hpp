@@ -36,7 +36,8 @@ SceneSimulator make_scene_simulator(const ConfigDocument& scene, const SceneSimu
 
 /// Writes `scene` with every identified parameter of `result` set to its estimate (the others
 /// keep the scene's value), preceded by a comment block naming the source and the verdicts.
-/// The file runs with `damprig simulate` (rig scenes) like the original. Throws IoError.
+/// The file is read by `damprig calibrate` like the original (rig scenes keep the values in
+/// [calibration.parameters]). Throws IoError.
 void write_calibrated_scene(const ConfigDocument& scene, const CalibrationResult& result,
                             const std::filesystem::path& out, const std::string& provenance);
 
