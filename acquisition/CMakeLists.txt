@@ -1,5 +1,6 @@
 # damprig::acquisition — recording file formats (HDF5 record of truth, WAV/FLAC, CSV),
-# the streaming SWMR writer and the deterministic signal generator.
+# the streaming SWMR writer, the deterministic signal generator, the drivers (siggen, file,
+# udp, alsa), the recorder and the campaign protocol.
 damprig_library(acquisition
   SOURCES
     src/channel_summary.cpp
@@ -11,6 +12,13 @@ damprig_library(acquisition
     src/csv_recording.cpp
     src/recording_io.cpp
     src/signal_generator.cpp
+    src/sensor_frame.cpp
+    src/sequence_tracker.cpp
+    src/udp_sensor.cpp
+    src/alsa_driver.cpp
+    src/drivers.cpp
+    src/recorder.cpp
+    src/campaign.cpp
   DEPS damprig::common
-  PRIVATE_DEPS damprig_hdf5 PkgConfig::SNDFILE nlohmann_json::nlohmann_json fmt::fmt
+  PRIVATE_DEPS damprig_hdf5 PkgConfig::SNDFILE PkgConfig::ALSA ZLIB::ZLIB nlohmann_json::nlohmann_json fmt::fmt
     Threads::Threads)

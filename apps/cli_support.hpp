@@ -10,9 +10,9 @@ namespace damprig::cli {
 
 /// Global flags, parsed before any subcommand runs.
 struct GlobalOptions {
-  bool json = false;    ///< machine-readable output on stdout
-  bool quiet = false;   ///< no progress, no informational messages
-  int verbosity = 0;    ///< -v: info, -vv: debug
+  bool json = false;   ///< machine-readable output on stdout
+  bool quiet = false;  ///< no progress, no informational messages
+  int verbosity = 0;   ///< -v: info, -vv: debug
 };
 
 /// A function that adds one subcommand (and its callback) to the app.
@@ -39,4 +39,4 @@ bool stderr_is_terminal();
 
 /// Registers `adder` (a CommandAdder) as a subcommand; `key` orders --help.
 #define DAMPRIG_COMMAND(key, adder) \
-  static const ::damprig::cli::CommandRegistration damprig_command_##adder{key, adder}
+  static const ::damprig::cli::CommandRegistration damprig_command_##adder { key, adder }

@@ -8,6 +8,7 @@
 
 #include <fmt/format.h>
 
+#include "cli_inputs.hpp"
 #include "cli_support.hpp"
 #include "damprig/acquisition/recording_io.hpp"
 #include "damprig/analysis/procedure.hpp"
@@ -52,8 +53,8 @@ void run(const AnalyzeOptions& o, const GlobalOptions& global) {
     results.push_back(runner.run(acquisition::read_recording(path), path));
     flags.push_back(is_baseline);
   };
-  for (const auto& f : o.files) add(f, false);
-  for (const auto& f : o.baseline) add(f, true);
+  for (const auto& f : expand_recordings(o.files)) add(f.string(), false);
+  for (const auto& f : expand_recordings(o.baseline)) add(f.string(), true);
   const auto report = analysis::summarize(profile, std::move(results), flags);
 
   if (!o.json_out.empty()) write_text(o.json_out, analysis::report_to_json(report));
@@ -69,7 +70,7 @@ void add_analyze_command(CLI::App& app, GlobalOptions& global) {
   auto o = std::make_shared<AnalyzeOptions>();
   auto* cmd = app.add_subcommand(
       "analyze", "RMS, spectra, gear-mesh orders and trial statistics of recordings");
-  cmd->add_option("files", o->files, "Recordings to analyse (.h5, .wav, .flac, .csv)")
+  cmd->add_option("files", o->files, "Recordings (.h5, .wav, .flac, .csv), campaign manifests (campaign.json) or folders")
       ->required()
       ->check(CLI::ExistingFile);
   cmd->add_option("--baseline", o->baseline,

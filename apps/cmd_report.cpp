@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "cli_inputs.hpp"
 #include "cli_support.hpp"
 #include "damprig/acquisition/recording_io.hpp"
 #include "damprig/analysis/report_builder.hpp"
@@ -41,27 +42,6 @@ struct ReportCliOptions {
   bool no_spectrogram = false;
 };
 
-// A folder stands for the campaign it holds: its recordings, in name order.
-std::vector<fs::path> expand(const std::vector<std::string>& inputs) {
-  std::vector<fs::path> out;
-  for (const auto& in : inputs) {
-    const fs::path p(in);
-    if (fs::is_directory(p)) {
-      std::vector<fs::path> found;
-      for (const auto& e : fs::directory_iterator(p)) {
-        const auto ext = e.path().extension().string();
-        if (e.is_regular_file() && (ext == ".h5" || ext == ".hdf5")) found.push_back(e.path());
-      }
-      std::sort(found.begin(), found.end());
-      if (found.empty()) throw IoError(fmt::format("{}: folder holds no .h5 recording", in));
-      out.insert(out.end(), found.begin(), found.end());
-    } else {
-      out.push_back(p);
-    }
-  }
-  return out;
-}
-
 void write_atomically(const fs::path& path, const std::string& text) {
   const auto tmp = path.parent_path() / ("." + path.filename().string() + ".partial");
   {
@@ -77,8 +57,8 @@ void write_atomically(const fs::path& path, const std::string& text) {
 }
 
 void run(const ReportCliOptions& o, const GlobalOptions& global) {
-  const auto files = expand(o.inputs);
-  const auto base = expand(o.baseline);
+  const auto files = expand_recordings(o.inputs);
+  const auto base = expand_recordings(o.baseline);
   if (files.empty() && base.empty() && o.calibration.empty() && o.speed_vs_error.empty()) {
     throw ConfigError(
         "report: give recordings, a campaign folder, --calibration or "
@@ -162,7 +142,7 @@ void add_report_command(CLI::App& app, GlobalOptions& global) {
   auto* cmd = app.add_subcommand(
       "report", "Write a self-contained HTML report with interactive charts (docs/report.md)");
   cmd->add_option("inputs", o->inputs,
-                  "Recordings, or folders whose .h5 recordings form a campaign");
+                  "Recordings, campaign manifests (campaign.json), or folders holding either");
   cmd->add_option("--baseline", o->baseline, "Recordings (or folders) of the baseline condition");
   cmd->add_option("--profile", o->profile,
                   "Analysis profile (configs/analysis/*.toml); default: built-in chung2023");

@@ -3,8 +3,8 @@
 #include <cstdio>
 #include <exception>
 
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <CLI/CLI.hpp>
 
 #include "cli_support.hpp"
 #include "damprig/common/errors.hpp"
@@ -18,8 +18,9 @@ int main(int argc, char** argv) {
   app.add_flag("--json", global.json, "Machine-readable JSON on stdout");
   app.add_flag("-q,--quiet", global.quiet, "No progress bars or informational messages");
   app.add_flag("-v,--verbose", global.verbosity, "More messages (-vv for debug)");
-  app.footer("Exit codes: 0 ok, 1 internal error, 2 usage, 3 config, 4 file I/O, 5 bad data,\n"
-             "6 device, 7 simulation diverged, 130 interrupted. See docs/cli.md.");
+  app.footer(
+      "Exit codes: 0 ok, 1 internal error, 2 usage, 3 config, 4 file I/O, 5 bad data,\n"
+      "6 device, 7 simulation diverged, 130 interrupted. See docs/cli.md.");
 
   auto& commands = cli::command_registry();
   std::sort(commands.begin(), commands.end(),
@@ -34,11 +35,14 @@ int main(int argc, char** argv) {
                                                     : "";
     std::fprintf(stderr, "damprig: %s%.*s\n", tag, static_cast<int>(msg.size()), msg.data());
   });
-  try {
-    app.parse(argc, argv);
+  // The level must be set after the flags are parsed but before any subcommand runs.
+  app.parse_complete_callback([&global] {
     set_log_level(global.verbosity >= 2   ? LogLevel::kDebug
                   : global.verbosity == 1 ? LogLevel::kInfo
                                           : LogLevel::kWarning);
+  });
+  try {
+    app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int rc = app.exit(e);
     return rc == 0 ? 0 : static_cast<int>(ExitCode::kUsage);

@@ -8,6 +8,8 @@ set -euo pipefail
 packages=(
   # LIGGGHTS 3.8 (DEM peer for bench/liggghts/run.sh)
   liggghts
+  # libFuzzer for bench/fuzz.sh
+  clang libclang-rt-14-dev
 )
 
 missing=()

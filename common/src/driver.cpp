@@ -14,11 +14,16 @@ namespace damprig {
 
 const char* to_string(ReadStatus s) noexcept {
   switch (s) {
-    case ReadStatus::kOk: return "ok";
-    case ReadStatus::kTimeout: return "timeout";
-    case ReadStatus::kOverrun: return "overrun";
-    case ReadStatus::kDisconnected: return "disconnected";
-    case ReadStatus::kEndOfStream: return "end_of_stream";
+    case ReadStatus::kOk:
+      return "ok";
+    case ReadStatus::kTimeout:
+      return "timeout";
+    case ReadStatus::kOverrun:
+      return "overrun";
+    case ReadStatus::kDisconnected:
+      return "disconnected";
+    case ReadStatus::kEndOfStream:
+      return "end_of_stream";
   }
   return "unknown";
 }
@@ -32,9 +37,10 @@ std::int64_t ReadResult::lost() const noexcept {
 Uri Uri::parse(const std::string& text) {
   const auto sep = text.find("://");
   if (sep == std::string::npos || sep == 0) {
-    throw ConfigError(fmt::format("'{}': expected a source URI like siggen://, udp://HOST:PORT, "
-                                  "file://PATH, alsa://DEVICE or rig://SCENE.toml",
-                                  text));
+    throw ConfigError(
+        fmt::format("'{}': expected a source URI like siggen://, udp://HOST:PORT, "
+                    "file://PATH, alsa://DEVICE or rig://SCENE.toml",
+                    text));
   }
   Uri u;
   u.text = text;

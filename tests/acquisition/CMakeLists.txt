@@ -5,4 +5,9 @@ damprig_test(damprig_acquisition_tests
     recording_io_test.cpp
     recording_writer_test.cpp
     signal_generator_test.cpp
-  DEPS damprig::acquisition nlohmann_json::nlohmann_json fmt::fmt)
+    sensor_frame_test.cpp
+    sequence_tracker_test.cpp
+    driver_conformance_test.cpp
+    recorder_test.cpp
+    campaign_test.cpp
+  DEPS damprig::acquisition nlohmann_json::nlohmann_json fmt::fmt ZLIB::ZLIB)

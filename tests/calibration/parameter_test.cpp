@@ -16,7 +16,7 @@ TEST_CASE("default bounds are the physically sensible ranges", "[calibration]") 
   CHECK_THROWS_AS(default_parameter("restitution"), ConfigError);
 }
 
-TEST_CASE("--fit and --bounds parse, and bad items are refused", "[calibration]") {
+TEST_CASE("fit and bounds options parse, and bad items are refused", "[calibration]") {
   const auto ps = parse_parameters("restitution_pw, friction_pw", {"friction_pw=0.1:0.8"});
   REQUIRE(ps.size() == 2);
   CHECK(ps[0].name == "restitution_pw");

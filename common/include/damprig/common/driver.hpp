@@ -1,9 +1,9 @@
 #pragma once
 // One interface for every source of samples (file replay, signal generator, network sensor,
 // sound card, simulated rig). It lives in common so that the model's simulated rig
-// implements it without depending on the acquisition library. A driver is opened from a URI through the registry, describes
-// its stream before it starts, and then hands out blocks whose sample index is the
-// authoritative timeline: lost samples are reported as gaps, never closed by shifting.
+// implements it without depending on the acquisition library. A driver is opened from a URI through
+// the registry, describes its stream before it starts, and then hands out blocks whose sample index
+// is the authoritative timeline: lost samples are reported as gaps, never closed by shifting.
 #include <chrono>
 #include <cstdint>
 #include <functional>

@@ -1,0 +1,16 @@
+#include "cli_drivers.hpp"
+
+#include "damprig/acquisition/drivers.hpp"
+
+namespace damprig::cli {
+
+const DriverRegistry& driver_registry() {
+  static const DriverRegistry registry = [] {
+    DriverRegistry r;
+    acquisition::register_acquisition_drivers(r);
+    return r;
+  }();
+  return registry;
+}
+
+}  // namespace damprig::cli

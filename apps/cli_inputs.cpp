@@ -1,0 +1,45 @@
+#include "cli_inputs.hpp"
+
+#include <algorithm>
+
+#include <fmt/format.h>
+
+#include "damprig/acquisition/campaign.hpp"
+#include "damprig/common/errors.hpp"
+
+namespace damprig::cli {
+
+namespace fs = std::filesystem;
+
+std::vector<fs::path> expand_recordings(const std::vector<std::string>& inputs) {
+  std::vector<fs::path> out;
+  auto add_manifest = [&](const fs::path& m) {
+    const auto files = acquisition::read_manifest(m).files();
+    if (files.empty()) throw IoError(fmt::format("{}: the campaign lists no trial", m.string()));
+    out.insert(out.end(), files.begin(), files.end());
+  };
+  for (const auto& in : inputs) {
+    const fs::path p(in);
+    if (fs::is_directory(p)) {
+      if (fs::exists(p / "campaign.json")) {
+        add_manifest(p / "campaign.json");
+        continue;
+      }
+      std::vector<fs::path> found;
+      for (const auto& e : fs::directory_iterator(p)) {
+        const auto ext = e.path().extension().string();
+        if (e.is_regular_file() && (ext == ".h5" || ext == ".hdf5")) found.push_back(e.path());
+      }
+      std::sort(found.begin(), found.end());
+      if (found.empty()) throw IoError(fmt::format("{}: folder holds no .h5 recording", in));
+      out.insert(out.end(), found.begin(), found.end());
+    } else if (p.extension() == ".json") {
+      add_manifest(p);
+    } else {
+      out.push_back(p);
+    }
+  }
+  return out;
+}
+
+}  // namespace damprig::cli
