@@ -70,12 +70,14 @@ void add_analyze_command(CLI::App& app, GlobalOptions& global) {
   auto o = std::make_shared<AnalyzeOptions>();
   auto* cmd = app.add_subcommand(
       "analyze", "RMS, spectra, gear-mesh orders and trial statistics of recordings");
-  cmd->add_option("files", o->files, "Recordings (.h5, .wav, .flac, .csv), campaign manifests (campaign.json) or folders")
+  cmd->add_option(
+         "files", o->files,
+         "Recordings (.h5, .wav, .flac, .csv), campaign manifests (campaign.json) or folders")
       ->required()
-      ->check(CLI::ExistingFile);
+      ->check(CLI::ExistingPath);
   cmd->add_option("--baseline", o->baseline,
                   "Recordings of the baseline condition (e.g. the equivalent-mass runs)")
-      ->check(CLI::ExistingFile);
+      ->check(CLI::ExistingPath);
   cmd->add_option("--profile", o->profile,
                   "Analysis profile (configs/analysis/*.toml); default: built-in chung2023");
   cmd->add_option("--set", o->overrides, "Override a profile key: key.path=value (repeatable)");

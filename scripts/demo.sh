@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The main job, end to end, with no hardware: installs what is missing, builds (Release),
 # records a bench campaign, simulates the rig model, analyses everything with the published
-# procedure, calibrates restitution and friction, and writes an HTML report.
+# procedure, calibrates restitution and friction (on the synthetic rig), and writes an HTML report.
 # Everything lands in out/demo/ (removed and rewritten on each run).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -25,15 +25,25 @@ step "3. Analyse the campaign with the published procedure (Chung et al. 2023)"
 "$damprig" analyze "$out/bench/campaign.json" --json "$out/bench_analysis.json"
 
 step "4. Simulate the Chung rig (gear-pair model): no damper vs equivalent mass, 600 rpm"
+mkdir -p "$out/sim"
 for kind in none equivalent_mass; do
   for trial in 1 2 3; do
-    "$damprig" simulate "$here/configs/scenes/chung2023.toml" --rpm 600 --duration 20 --seed "$trial" \
-      --set "damper.kind=$kind" --set "run.trial=$trial" -o "$out/sim/chung_${kind}_trial0${trial}.h5" -q
+    "$damprig" -q simulate "$here/configs/scenes/chung2023.toml" --rpm 600 --duration 20 --seed "$trial" \
+      --set "damper.kind=$kind" --set "run.trial=$trial" -o "$out/sim/chung_${kind}_trial0${trial}.h5"
   done
 done
 "$damprig" analyze "$out/sim" --json "$out/sim_analysis.json"
 
-step "5. Report: tables, traces, spectra with mesh orders, RMS against speed"
-"$damprig" report "$out/bench/campaign.json" -o "$out/report.html"
+step "5. Calibrate restitution and friction: the engine on the synthetic rig, hidden truth e=0.6, mu=0.35"
+# The particle damper is not yet coupled into 'damprig simulate', so the engine is shown on the
+# synthetic rig (smooth features of e and mu with trial scatter); see docs/calibration.md.
+"$damprig" calibrate --scene "$here/configs/calibrated/synthetic_rig.toml" \
+  --emit-measured restitution_pw=0.6,friction_pw=0.35 --trials 5 -o "$out/measured_features.json"
+"$damprig" calibrate --scene "$here/configs/calibrated/synthetic_rig.toml" \
+  --measured "$out/measured_features.json" --fit restitution_pw,friction_pw --evaluations 120 \
+  --scene-out "$out/calibrated_scene.toml" -o "$out/calibration.json"
+
+step "6. Report: tables, traces, spectra with mesh orders, RMS against speed, the calibration"
+"$damprig" report "$out/bench/campaign.json" --calibration "$out/calibration.json" -o "$out/report.html"
 
 printf '\nDone. Open %s in a browser (it works offline).\n' "$out/report.html"
