@@ -39,7 +39,7 @@ void SequenceTracker::gap(std::int64_t index, std::int64_t length, GapCause caus
   counters_.frames_lost += length;
 }
 
-void SequenceTracker::drain(std::vector<TrackedEvent>& out) {
+void SequenceTracker::drain(std::vector<TrackedEvent>& out, bool force) {
   while (!held_.empty()) {
     auto it = held_.begin();
     if (it->first + it->second.n_frames <= expected_) {  // fully covered meanwhile
@@ -48,7 +48,7 @@ void SequenceTracker::drain(std::vector<TrackedEvent>& out) {
       continue;
     }
     if (it->first > expected_) {
-      if (held_.size() <= window_) return;
+      if (!force && held_.size() <= window_) return;
       // The window is full and the hole is still open: what is missing is lost.
       const bool device = (it->second.flags & kFrameFlagDeviceOverflow) != 0;
       gap(expected_, it->first - expected_,
@@ -109,23 +109,6 @@ void SequenceTracker::push(SensorFrame frame, std::int64_t host_mono_ns,
   emit(std::move(frame), index, out);
 }
 
-void SequenceTracker::flush(std::vector<TrackedEvent>& out) {
-  while (!held_.empty()) {
-    auto it = held_.begin();
-    if (it->first > expected_) {
-      const bool device = (it->second.flags & kFrameFlagDeviceOverflow) != 0;
-      gap(expected_, it->first - expected_,
-          device ? GapCause::kDeviceOverrun : GapCause::kSequenceGap, out);
-    }
-    SensorFrame f = std::move(it->second);
-    const std::int64_t idx = it->first;
-    held_.erase(it);
-    if (idx + f.n_frames <= expected_) {
-      ++counters_.duplicates;
-      continue;
-    }
-    emit(std::move(f), idx, out);
-  }
-}
+void SequenceTracker::flush(std::vector<TrackedEvent>& out) { drain(out, /*force=*/true); }
 
 }  // namespace damprig::acquisition

@@ -53,7 +53,9 @@ class SequenceTracker {
  private:
   void emit(SensorFrame&& frame, std::int64_t index, std::vector<TrackedEvent>& out);
   void gap(std::int64_t index, std::int64_t length, GapCause cause, std::vector<TrackedEvent>& out);
-  void drain(std::vector<TrackedEvent>& out);
+  // Emits held messages in order; a hole becomes a gap once the window is full, or at once
+  // when `force` (end of stream).
+  void drain(std::vector<TrackedEvent>& out, bool force = false);
 
   std::size_t window_;
   bool started_ = false;
