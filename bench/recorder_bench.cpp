@@ -33,13 +33,20 @@ int main(int argc, char** argv) {
   DriverRegistry reg;
   register_acquisition_drivers(reg);
 
-  for (int deflate : {0, 1}) {
+  struct Variant {
+    int deflate;
+    int fdatasync_every;
+    const char* label;
+  };
+  for (const Variant v : {Variant{0, 1, "fdatasync every commit (default)"},
+                          Variant{0, 0, "no fdatasync"}, Variant{1, 0, "deflate 1, no fdatasync"}}) {
     std::vector<double> rates;
     for (int rep = 0; rep < 3; ++rep) {
       auto d = reg.open("siggen://?block=512&duration_s=" + std::to_string(fast_s));
       RecorderOptions opt;
       opt.duration_s = fast_s;
-      opt.writer.deflate_level = deflate;
+      opt.writer.deflate_level = v.deflate;
+      opt.writer.fdatasync_every = v.fdatasync_every;
       const auto t0 = std::chrono::steady_clock::now();
       auto r = record(*d, dir / "fast.h5", {}, opt);
       const double wall =
@@ -51,9 +58,9 @@ int main(int argc, char** argv) {
     std::sort(rates.begin(), rates.end());
     const auto size = std::filesystem::file_size(dir / "fast.h5");
     std::printf(
-        "fast, deflate %d: median %.3g frames/s = %.0fx real time (runs %.3g..%.3g), file %.1f MB "
+        "fast, %s: median %.3g frames/s = %.0fx real time (runs %.3g..%.3g), file %.1f MB "
         "for %.0f s\n",
-        deflate, rates[1], rates[1] / 5120.0, rates[0], rates[2], size / 1e6, fast_s);
+        v.label, rates[1], rates[1] / 5120.0, rates[0], rates[2], size / 1e6, fast_s);
   }
 
   auto d = reg.open("siggen://?block=512&paced=1&duration_s=" + std::to_string(paced_s));
