@@ -3,6 +3,7 @@
 # udp, alsa), the recorder and the campaign protocol.
 damprig_library(acquisition
   SOURCES
+    src/block_table.cpp
     src/channel_summary.cpp
     src/h5_support.cpp
     src/hdf5_recording.cpp

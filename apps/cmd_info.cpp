@@ -1,4 +1,5 @@
-// damprig info: what a recording holds — metadata, duration, per-channel summary, gaps.
+// damprig info: what a recording holds — metadata, duration, per-channel summary, gaps and,
+// for HDF5 recordings, the block table with the sample rate refitted from its host times.
 #include <cmath>
 #include <string>
 
@@ -6,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_support.hpp"
+#include "damprig/acquisition/block_table.hpp"
 #include "damprig/acquisition/channel_summary.hpp"
 #include "damprig/acquisition/recording_io.hpp"
 #include "damprig/acquisition/recording_json.hpp"
@@ -36,6 +38,38 @@ std::string text(const std::string& s) { return s.empty() ? "-" : s; }
 
 nlohmann::json jnum(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); }
 
+nlohmann::json block_json(const acquisition::BlockTable& t, const acquisition::RateFit& f) {
+  nlohmann::json j = {{"n_blocks", t.blocks.size()}, {"source_paced", t.source_paced}};
+  if (f.ok) {
+    j["host_fit"] = {{"rate_hz", f.rate_hz},
+                     {"ppm", f.ppm},
+                     {"span_s", f.span_s},
+                     {"residual_rms_s", f.residual_rms_s},
+                     {"residual_max_s", f.residual_max_s}};
+  }
+  if (f.device_ok) j["device_fit"] = {{"rate_hz", f.device_rate_hz}, {"ppm", f.device_ppm}};
+  return j;
+}
+
+// One line on the block table: how many blocks and, for a paced source, the rate the host
+// clock saw (a drifting device clock shows here as tens of ppm).
+std::string block_line(const acquisition::BlockTable& t, const acquisition::RateFit& f) {
+  if (t.blocks.empty()) return "none listed (file written whole, or by an older damprig)";
+  std::string s = fmt::format("{} read from the driver", t.blocks.size());
+  if (!t.source_paced) {
+    s += "; source not paced, so host times show the recorder's speed, not the sample clock";
+  } else if (f.ok) {
+    s += fmt::format(
+        "; host clock {:.3f} Hz = {:+.1f} ppm vs nominal over {:.1f} s (read "
+        "jitter rms {:.3g} ms)",
+        f.rate_hz, f.ppm, f.span_s, f.residual_rms_s * 1e3);
+  }
+  if (f.device_ok) {
+    s += fmt::format("; device clock {:.3f} Hz = {:+.1f} ppm", f.device_rate_hz, f.device_ppm);
+  }
+  return s;
+}
+
 void run(const std::string& path, const GlobalOptions& global) {
   const auto format = acquisition::format_from_path(path);
   const Recording rec = acquisition::read_recording(path);
@@ -49,6 +83,10 @@ void run(const std::string& path, const GlobalOptions& global) {
   // NaN inside declared gaps is expected; NaN elsewhere means damaged or unfaithful data.
   const std::int64_t nan_outside_gaps =
       nan_total - rec.frames_lost() * static_cast<std::int64_t>(d.n_channels());
+  const bool hdf5 = format == acquisition::FileFormat::kHdf5;
+  const acquisition::BlockTable blocks =
+      hdf5 ? acquisition::read_block_table(path) : acquisition::BlockTable{};
+  const acquisition::RateFit fit = acquisition::fit_sample_rate(blocks);
 
   if (global.json) {
     auto j = nlohmann::json::parse(acquisition::metadata_json(rec));
@@ -59,6 +97,7 @@ void run(const std::string& path, const GlobalOptions& global) {
     j["nan_count"] = nan_total;
     j["inf_count"] = inf_total;
     j["nan_outside_gaps"] = nan_outside_gaps;
+    if (hdf5) j["block_table"] = block_json(blocks, fit);
     auto& cs = j["channel_summary"] = nlohmann::json::array();
     for (std::size_t c = 0; c < d.n_channels(); ++c) {
       const auto& s = summaries[c];
@@ -114,6 +153,7 @@ void run(const std::string& path, const GlobalOptions& global) {
                  to_string(g.cause));
     }
   }
+  if (hdf5) fmt::print("blocks     {}\n", block_line(blocks, fit));
   if (nan_outside_gaps > 0 || inf_total > 0) {
     fmt::print("non-finite {} NaN outside declared gaps, {} Inf\n",
                std::max<std::int64_t>(nan_outside_gaps, 0), inf_total);

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <vector>
 
+#include "damprig/acquisition/block_table.hpp"
 #include "damprig/common/recording.hpp"
 
 namespace damprig::acquisition::hdf5 {
@@ -15,11 +16,16 @@ inline constexpr std::int64_t kSchemaVersion = 1;
 inline constexpr const char* kSamples = "/data/accel";
 inline constexpr const char* kGaps = "/acq/gaps";
 inline constexpr const char* kCounters = "/acq/counters";
-/// Fields of /acq/counters, in order.
+inline constexpr const char* kBlocks = "/acq/blocks";
+/// Fields of /acq/counters, in order. Files written before the block table hold only the
+/// first three; readers read min(extent, kCounterCount) entries.
 inline constexpr int kCounterCommitted = 0;
 inline constexpr int kCounterFramesLost = 1;
 inline constexpr int kCounterGaps = 2;
-inline constexpr int kCounterCount = 3;
+inline constexpr int kCounterBlocks = 3;
+inline constexpr int kCounterCount = 4;
+/// Rows per chunk of /acq/blocks (48 B each: 24 KiB).
+inline constexpr hsize_t kBlockChunkRows = 512;
 
 /// On-disk row of /acq/gaps.
 struct GapRow {
@@ -29,6 +35,18 @@ struct GapRow {
 };
 /// Compound type of GapRow (caller closes).
 hid_t gap_row_type();
+
+/// On-disk row of /acq/blocks.
+struct BlockRow {
+  std::int64_t start_index;
+  std::int64_t length;
+  std::int64_t host_utc_ns;
+  std::int64_t host_mono_ns;
+  std::int64_t device_time_ns;
+  std::uint32_t flags;
+};
+/// Compound type of BlockRow (caller closes).
+hid_t block_row_type();
 
 /// Writes /recording (+ /recording/extra, /recording/config_toml) and the channel
 /// attributes of the samples dataset.
@@ -47,5 +65,8 @@ MetaRead read_meta(hid_t file, hid_t samples, std::size_t n_channels, const std:
 
 /// Reads a recording file (plain, or a crashed/live SWMR file up to its committed rows).
 Recording read(const std::filesystem::path& path);
+
+/// Reads /acq/blocks up to its committed rows (empty for a file without the table).
+BlockTable read_blocks(const std::filesystem::path& path);
 
 }  // namespace damprig::acquisition::hdf5

@@ -23,6 +23,17 @@ hid_t gap_row_type() {
   return t;
 }
 
+hid_t block_row_type() {
+  hid_t t = H5Tcreate(H5T_COMPOUND, sizeof(BlockRow));
+  H5Tinsert(t, "start_index", HOFFSET(BlockRow, start_index), H5T_NATIVE_INT64);
+  H5Tinsert(t, "length", HOFFSET(BlockRow, length), H5T_NATIVE_INT64);
+  H5Tinsert(t, "host_utc_ns", HOFFSET(BlockRow, host_utc_ns), H5T_NATIVE_INT64);
+  H5Tinsert(t, "host_mono_ns", HOFFSET(BlockRow, host_mono_ns), H5T_NATIVE_INT64);
+  H5Tinsert(t, "device_time_ns", HOFFSET(BlockRow, device_time_ns), H5T_NATIVE_INT64);
+  H5Tinsert(t, "flags", HOFFSET(BlockRow, flags), H5T_NATIVE_UINT32);
+  return t;
+}
+
 namespace {
 
 std::string axis_string(char c) { return std::string(1, c); }
@@ -234,6 +245,38 @@ Hid open_file(const std::filesystem::path& path, bool& swmr_opened) {
   return Hid(f);
 }
 
+/// /acq/counters, of which files before the block table hold 3 entries; missing entries
+/// are 0, extra ones are ignored. Without the dataset every row counts as committed.
+std::array<std::int64_t, kCounterCount> read_counters(hid_t file, std::int64_t rows,
+                                                      const std::string& where) {
+  std::array<std::int64_t, kCounterCount> counters{};
+  if (H5Lexists(file, kCounters, H5P_DEFAULT) <= 0) {
+    counters[kCounterCommitted] = rows;
+    return counters;
+  }
+  Hid cd(h5::check(H5Dopen2(file, kCounters, H5P_DEFAULT), where, "cannot open /acq/counters"));
+  Hid cs(H5Dget_space(cd.get()));
+  hsize_t n = 0;
+  if (H5Sget_simple_extent_ndims(cs.get()) != 1 ||
+      H5Sget_simple_extent_dims(cs.get(), &n, nullptr) < 0 || n < 1) {
+    throw IoError(fmt::format("{}: /acq/counters must be a 1-D array of counters", where));
+  }
+  const hsize_t start[1] = {0};
+  const hsize_t count[1] = {std::min<hsize_t>(n, kCounterCount)};
+  H5Sselect_hyperslab(cs.get(), H5S_SELECT_SET, start, nullptr, count, nullptr);
+  Hid ms(H5Screate_simple(1, count, nullptr));
+  h5::check(H5Dread(cd.get(), H5T_NATIVE_INT64, ms.get(), cs.get(), H5P_DEFAULT, counters.data()),
+            where, "cannot read /acq/counters");
+  return counters;
+}
+
+bool read_clean_close(hid_t file, const std::string& where) {
+  if (H5Lexists(file, "summary", H5P_DEFAULT) <= 0) return false;
+  Hid s(h5::check(H5Gopen2(file, "summary", H5P_DEFAULT), where, "cannot open /summary"));
+  return h5::has_attr(s.get(), "clean_close") &&
+         h5::read_i64(s.get(), "clean_close", where + ": /summary") == 1;
+}
+
 }  // namespace
 
 Recording read(const std::filesystem::path& path) {
@@ -279,24 +322,11 @@ Recording read(const std::filesystem::path& path) {
   if (nc == 0) throw IoError(fmt::format("{}: /data/accel has no channel", where));
 
   // Rows beyond the committed counter may be unflushed fill: never read past it.
-  std::array<std::int64_t, kCounterCount> counters{};
-  if (H5Lexists(file.get(), kCounters, H5P_DEFAULT) > 0) {
-    Hid cd(h5::check(H5Dopen2(file.get(), kCounters, H5P_DEFAULT), where,
-                     "cannot open /acq/counters"));
-    h5::check(H5Dread(cd.get(), H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, counters.data()),
-              where, "cannot read /acq/counters");
-  } else {
-    counters[kCounterCommitted] = static_cast<std::int64_t>(dims[0]);
-  }
+  const auto counters = read_counters(file.get(), static_cast<std::int64_t>(dims[0]), where);
   const std::int64_t committed = counters[kCounterCommitted];
   const std::int64_t n_rows =
       std::clamp<std::int64_t>(committed, 0, static_cast<std::int64_t>(dims[0]));
-  bool clean = false;
-  if (H5Lexists(file.get(), "summary", H5P_DEFAULT) > 0) {
-    Hid s(h5::check(H5Gopen2(file.get(), "summary", H5P_DEFAULT), where, "cannot open /summary"));
-    clean = h5::has_attr(s.get(), "clean_close") &&
-            h5::read_i64(s.get(), "clean_close", where + ": /summary") == 1;
-  }
+  const bool clean = read_clean_close(file.get(), where);
   if (!clean) {
     log_warning(
         fmt::format("{}: the recording was not closed cleanly{}; reading the {} "
@@ -359,6 +389,82 @@ Recording read(const std::filesystem::path& path) {
     }
   }
   return rec;
+}
+
+BlockTable read_blocks(const std::filesystem::path& path) {
+  const std::string where = path.string();
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    throw IoError(fmt::format("{}: no such file", where));
+  }
+  h5::QuietErrors quiet;
+  if (H5Fis_hdf5(path.c_str()) <= 0) {
+    H5Eclear2(H5E_DEFAULT);
+    throw IoError(fmt::format("{}: not an HDF5 file (no HDF5 signature)", where));
+  }
+  bool swmr_opened = false;
+  Hid file = open_file(path, swmr_opened);
+  const htri_t has_format = H5Aexists(file.get(), "format");
+  if (has_format < 0) h5::fail(where, "corrupt HDF5 metadata (root group header)");
+  if (has_format == 0 || h5::read_string(file.get(), "format", where) != kFormatName) {
+    throw IoError(fmt::format("{}: an HDF5 file but not a damprig recording", where));
+  }
+  if (H5Lexists(file.get(), "data", H5P_DEFAULT) <= 0 ||
+      H5Lexists(file.get(), kSamples, H5P_DEFAULT) <= 0) {
+    throw IoError(fmt::format("{}: dataset {} is missing", where, kSamples));
+  }
+  Hid samples(
+      h5::check(H5Dopen2(file.get(), kSamples, H5P_DEFAULT), where, "cannot open /data/accel"));
+  Hid space(H5Dget_space(samples.get()));
+  hsize_t dims[2] = {0, 0};
+  if (H5Sget_simple_extent_ndims(space.get()) != 2) {
+    throw IoError(fmt::format("{}: /data/accel must be 2-D (samples, channels)", where));
+  }
+  H5Sget_simple_extent_dims(space.get(), dims, nullptr);
+  const auto counters = read_counters(file.get(), static_cast<std::int64_t>(dims[0]), where);
+  const std::int64_t n_rows =
+      std::clamp<std::int64_t>(counters[kCounterCommitted], 0, static_cast<std::int64_t>(dims[0]));
+  BlockTable table;
+  const std::string sw = where + ": /data/accel";
+  table.nominal_rate_hz = h5::read_f64(samples.get(), "sample_rate_hz", sw);
+  const std::int64_t first = h5::read_i64(samples.get(), "first_sample_index", sw);
+  if (H5Lexists(file.get(), "acq", H5P_DEFAULT) <= 0 ||
+      H5Lexists(file.get(), kBlocks, H5P_DEFAULT) <= 0) {
+    return table;  // written before the block table existed
+  }
+  Hid bd(h5::check(H5Dopen2(file.get(), kBlocks, H5P_DEFAULT), where, "cannot open /acq/blocks"));
+  if (h5::has_attr(bd.get(), "source_paced")) {
+    table.source_paced = h5::read_i64(bd.get(), "source_paced", where + ": /acq/blocks") != 0;
+  }
+  Hid bs(H5Dget_space(bd.get()));
+  hsize_t bdims[1] = {0};
+  if (H5Sget_simple_extent_ndims(bs.get()) != 1) {
+    throw IoError(fmt::format("{}: /acq/blocks must be 1-D", where));
+  }
+  H5Sget_simple_extent_dims(bs.get(), bdims, nullptr);
+  // Rows past the committed count may be unflushed after a crash; a clean file's count
+  // is exact as well (the last commit precedes the summary).
+  const std::int64_t n_blocks =
+      std::clamp<std::int64_t>(counters[kCounterBlocks], 0, static_cast<std::int64_t>(bdims[0]));
+  if (n_blocks == 0) return table;
+  std::vector<BlockRow> rows(static_cast<std::size_t>(n_blocks));
+  const hsize_t start[1] = {0};
+  const hsize_t count[1] = {static_cast<hsize_t>(n_blocks)};
+  H5Sselect_hyperslab(bs.get(), H5S_SELECT_SET, start, nullptr, count, nullptr);
+  Hid ms(H5Screate_simple(1, count, nullptr));
+  Hid type(block_row_type());
+  h5::check(H5Dread(bd.get(), type.get(), ms.get(), bs.get(), H5P_DEFAULT, rows.data()), where,
+            "cannot read /acq/blocks");
+  const std::int64_t end_index = first + n_rows;
+  table.blocks.reserve(rows.size());
+  for (const auto& r : rows) {
+    // Never a row whose samples are not committed (the writer guarantees it; a damaged
+    // file is clipped rather than believed).
+    if (r.length <= 0 || r.start_index < first || r.start_index > end_index - r.length) continue;
+    table.blocks.push_back(
+        {r.start_index, r.length, {r.host_utc_ns, r.host_mono_ns, r.device_time_ns, r.flags}});
+  }
+  return table;
 }
 
 }  // namespace damprig::acquisition::hdf5

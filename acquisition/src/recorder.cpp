@@ -108,7 +108,9 @@ RecorderResult record(Driver& driver, const std::filesystem::path& path, Recordi
   const std::int64_t target =
       opt.duration_s > 0 ? static_cast<std::int64_t>(std::llround(opt.duration_s * fs)) : -1;
 
-  RecordingWriter writer(path, meta, desc.channels, fs, 0, opt.writer);
+  RecordingWriterOptions wopt = opt.writer;
+  wopt.source_paced = desc.paced;
+  RecordingWriter writer(path, meta, desc.channels, fs, 0, wopt);
   BlockRing ring(opt.ring_blocks);
 
   std::atomic<bool> stop_reader{false};
@@ -127,6 +129,11 @@ RecorderResult record(Driver& driver, const std::filesystem::path& path, Recordi
       SignalBlock& dst = slot ? slot->block : scratch;
       ReadResult r = driver.read(dst, std::chrono::milliseconds(100));
       const bool has = dst.n_samples() > 0;
+      // The block table needs read times; stamp them here for a driver that does not.
+      if (has && r.host_mono_ns == 0) {
+        r.host_mono_ns = monotonic_ns();
+        r.host_utc_ns = realtime_ns();
+      }
       if (r.status == ReadStatus::kTimeout && !has && r.gaps.empty()) {
         if (std::chrono::steady_clock::now() - silent_since >
             std::chrono::duration<double>(opt.no_data_timeout_s)) {
@@ -253,7 +260,7 @@ RecorderResult record(Driver& driver, const std::filesystem::path& path, Recordi
       }
       if (n > 0) {
         if (n < b.n_samples()) b = b.slice(0, n);
-        writer.append(b);
+        writer.append(b, BlockTime{r.host_utc_ns, r.host_mono_ns, r.device_time_ns, r.flags});
         for (std::size_t c = 0; c < nch; ++c) {
           for (double x : b.channel(c)) {
             if (!std::isfinite(x)) continue;
@@ -262,8 +269,8 @@ RecorderResult record(Driver& driver, const std::filesystem::path& path, Recordi
             level[c] = std::max(level[c], std::abs(x));
           }
         }
+        ++res.blocks;
       }
-      ++res.blocks;
     }
     ring.pop();
     report(false);

@@ -48,6 +48,17 @@ Recording read_recording(const std::filesystem::path& path) {
   throw IoError("unreachable");
 }
 
+BlockTable read_block_table(const std::filesystem::path& path) {
+  if (format_from_path(path) != FileFormat::kHdf5) {
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(path, ec)) {
+      throw IoError(fmt::format("{}: no such file", path.string()));
+    }
+    return {};
+  }
+  return hdf5::read_blocks(path);
+}
+
 namespace formats {
 
 void write_hdf5(const std::filesystem::path& path, const Recording& rec) {

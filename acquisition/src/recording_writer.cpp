@@ -32,6 +32,7 @@ struct RecordingWriter::Impl {
   Hid samples;
   Hid gaps;
   Hid counters;
+  Hid blocks;
   bool open = false;
 
   // Staging buffer: one chunk of frame-major float32 rows starting at row buffer_row0.
@@ -43,6 +44,10 @@ struct RecordingWriter::Impl {
   std::int64_t rows = 0;            // rows appended in total
   std::int64_t committed = 0;
   std::int64_t gaps_written = 0;
+  // Block-table rows whose samples are all staged, written at the next commit.
+  std::vector<hdf5::BlockRow> pending_blocks;
+  std::int64_t blocks_written = 0;
+  std::int64_t blocks_committed = 0;
   std::int64_t frames_lost = 0;
   std::int64_t commits = 0;
   std::int64_t syncs = 0;
@@ -50,7 +55,9 @@ struct RecordingWriter::Impl {
 
   void create(const RecordingMeta& meta_in, const std::vector<ChannelInfo>& channels);
   void stage_row_nan();
+  void append(const SignalBlock& block, const BlockTime* time);
   void write_pending();
+  void write_blocks();
   void commit();
   void finish();
 };
@@ -118,7 +125,21 @@ void RecordingWriter::Impl::create(const RecordingMeta& meta_in,
     for (int c = 0; c <= 5; ++c) causes.emplace_back(to_string(static_cast<GapCause>(c)));
     h5::write_strings(gaps.get(), "cause_names", causes, where);
   }
-  // Counters: fixed (3,) int64, overwritten in place at every commit.
+  // Block table: one extendible compound row per block read from the driver.
+  {
+    const hsize_t dims[1] = {0};
+    const hsize_t maxdims[1] = {H5S_UNLIMITED};
+    const hsize_t chunk_dims[1] = {hdf5::kBlockChunkRows};
+    Hid space(H5Screate_simple(1, dims, maxdims));
+    Hid dcpl(H5Pcreate(H5P_DATASET_CREATE));
+    H5Pset_chunk(dcpl.get(), 1, chunk_dims);
+    Hid type(hdf5::block_row_type());
+    blocks = Hid(h5::check(H5Dcreate2(file.get(), hdf5::kBlocks, type.get(), space.get(),
+                                      H5P_DEFAULT, dcpl.get(), H5P_DEFAULT),
+                           where, "cannot create /acq/blocks"));
+    h5::write_i64(blocks.get(), "source_paced", options.source_paced ? 1 : 0, where);
+  }
+  // Counters: fixed (4,) int64, overwritten in place at every commit.
   {
     const hsize_t dims[1] = {hdf5::kCounterCount};
     Hid space(H5Screate_simple(1, dims, nullptr));
@@ -128,8 +149,8 @@ void RecordingWriter::Impl::create(const RecordingMeta& meta_in,
     counters = Hid(h5::check(H5Dcreate2(file.get(), hdf5::kCounters, H5T_STD_I64LE, space.get(),
                                         H5P_DEFAULT, dcpl.get(), H5P_DEFAULT),
                              where, "cannot create /acq/counters"));
-    h5::write_strings(counters.get(), "fields", {"frames_committed", "frames_lost", "n_gaps"},
-                      where);
+    h5::write_strings(counters.get(), "fields",
+                      {"frames_committed", "frames_lost", "n_gaps", "n_blocks"}, where);
     const std::array<std::int64_t, hdf5::kCounterCount> zero{};
     h5::check(
         H5Dwrite(counters.get(), H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, zero.data()),
@@ -178,20 +199,45 @@ void RecordingWriter::Impl::write_pending() {
   }
 }
 
+void RecordingWriter::Impl::write_blocks() {
+  if (pending_blocks.empty()) return;
+  h5::QuietErrors quiet;
+  const hsize_t n = pending_blocks.size();
+  const hsize_t dims[1] = {static_cast<hsize_t>(blocks_written) + n};
+  h5::check(H5Dset_extent(blocks.get(), dims), where, "cannot extend /acq/blocks");
+  Hid fspace(H5Dget_space(blocks.get()));
+  const hsize_t start[1] = {static_cast<hsize_t>(blocks_written)};
+  const hsize_t count[1] = {n};
+  H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, start, nullptr, count, nullptr);
+  Hid mspace(H5Screate_simple(1, count, nullptr));
+  Hid type(hdf5::block_row_type());
+  h5::check(H5Dwrite(blocks.get(), type.get(), mspace.get(), fspace.get(), H5P_DEFAULT,
+                     pending_blocks.data()),
+            where, "cannot write /acq/blocks");
+  blocks_written += static_cast<std::int64_t>(n);
+  pending_blocks.clear();  // keeps its capacity
+}
+
 void RecordingWriter::Impl::commit() {
   write_pending();
+  // Every pending block row describes samples written just above (rows are staged only
+  // once their block's last sample is).
+  write_blocks();
   h5::QuietErrors quiet;
   const bool swmr = options.swmr;
   // Rows first, counter second: a crash between the two leaves counter <= rows on disk.
   if (swmr) {
     h5::check(H5Dflush(samples.get()), where, "cannot flush samples");
     h5::check(H5Dflush(gaps.get()), where, "cannot flush gaps");
+    h5::check(H5Dflush(blocks.get()), where, "cannot flush the block table");
   }
-  const std::array<std::int64_t, hdf5::kCounterCount> c{rows, frames_lost, gaps_written};
+  const std::array<std::int64_t, hdf5::kCounterCount> c{rows, frames_lost, gaps_written,
+                                                        blocks_written};
   h5::check(H5Dwrite(counters.get(), H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, c.data()),
             where, "cannot write /acq/counters");
   if (swmr) h5::check(H5Dflush(counters.get()), where, "cannot flush counters");
   committed = rows;
+  blocks_committed = blocks_written;
   ++commits;
   if (options.fdatasync_every > 0 && commits % options.fdatasync_every == 0) {
     int* fd = nullptr;
@@ -221,6 +267,7 @@ void RecordingWriter::Impl::finish() {
   open = false;
   samples.reset();
   gaps.reset();
+  blocks.reset();
   counters.reset();
   h5::QuietErrors quiet;
   if (file.reset() < 0) h5::fail(where, "cannot close the recording");
@@ -288,6 +335,7 @@ RecordingWriter::RecordingWriter(const std::filesystem::path& path, const Record
                                      : std::max<std::int64_t>(1, std::llround(sample_rate_hz));
   m.buffer.assign(static_cast<std::size_t>(m.chunk) * m.n_channels, 0.0f);
   m.stats.resize(m.n_channels);
+  m.pending_blocks.reserve(256);
   m.create(meta, channels);
 }
 
@@ -336,8 +384,8 @@ void RecordingWriter::add_gap(const Gap& gap) {
   }
 }
 
-void RecordingWriter::append(const SignalBlock& block) {
-  auto& m = *impl_;
+void RecordingWriter::Impl::append(const SignalBlock& block, const BlockTime* time) {
+  auto& m = *this;
   DAMPRIG_CHECK(m.open, "append on a closed RecordingWriter");
   const std::int64_t next = m.first_index + m.rows;
   if (block.n_channels() != m.n_channels) {
@@ -370,8 +418,21 @@ void RecordingWriter::append(const SignalBlock& block) {
     m.buffer_rows += static_cast<std::int64_t>(take);
     m.rows += static_cast<std::int64_t>(take);
     i += take;
+    // The row is staged with the block's last sample, so the commit that writes that sample
+    // writes the row too.
+    if (i == n && time != nullptr) {
+      m.pending_blocks.push_back({block.first_sample_index(), static_cast<std::int64_t>(n),
+                                  time->host_utc_ns, time->host_mono_ns, time->device_time_ns,
+                                  time->flags});
+    }
     if (m.buffer_rows == m.chunk) m.commit();
   }
+}
+
+void RecordingWriter::append(const SignalBlock& block) { impl_->append(block, nullptr); }
+
+void RecordingWriter::append(const SignalBlock& block, const BlockTime& time) {
+  impl_->append(block, &time);
 }
 
 void RecordingWriter::flush() {
@@ -386,6 +447,7 @@ std::int64_t RecordingWriter::next_sample_index() const noexcept {
 }
 std::int64_t RecordingWriter::frames_appended() const noexcept { return impl_->rows; }
 std::int64_t RecordingWriter::frames_committed() const noexcept { return impl_->committed; }
+std::int64_t RecordingWriter::blocks_committed() const noexcept { return impl_->blocks_committed; }
 std::int64_t RecordingWriter::fdatasync_count() const noexcept { return impl_->syncs; }
 const std::filesystem::path& RecordingWriter::path() const noexcept { return impl_->path; }
 

@@ -4,7 +4,7 @@
 
 namespace damprig::acquisition {
 
-void SequenceTracker::emit(SensorFrame&& frame, std::int64_t index,
+void SequenceTracker::emit(SensorFrame&& frame, std::int64_t index, std::int64_t host_ns,
                            std::vector<TrackedEvent>& out) {
   // A message that overlaps what is already out contributes only its new tail.
   if (index < expected_) {
@@ -20,6 +20,7 @@ void SequenceTracker::emit(SensorFrame&& frame, std::int64_t index,
   e.index = index;
   e.length = frame.n_frames;
   e.frame = std::move(frame);
+  e.host_mono_ns = host_ns;
   expected_ = index + e.length;
   out.push_back(std::move(e));
 }
@@ -42,7 +43,7 @@ void SequenceTracker::gap(std::int64_t index, std::int64_t length, GapCause caus
 void SequenceTracker::drain(std::vector<TrackedEvent>& out, bool force) {
   while (!held_.empty()) {
     auto it = held_.begin();
-    if (it->first + it->second.n_frames <= expected_) {  // fully covered meanwhile
+    if (it->first + it->second.frame.n_frames <= expected_) {  // fully covered meanwhile
       ++counters_.duplicates;
       held_.erase(it);
       continue;
@@ -50,14 +51,15 @@ void SequenceTracker::drain(std::vector<TrackedEvent>& out, bool force) {
     if (it->first > expected_) {
       if (!force && held_.size() <= window_) return;
       // The window is full and the hole is still open: what is missing is lost.
-      const bool device = (it->second.flags & kFrameFlagDeviceOverflow) != 0;
+      const bool device = (it->second.frame.flags & kFrameFlagDeviceOverflow) != 0;
       gap(expected_, it->first - expected_,
           device ? GapCause::kDeviceOverrun : GapCause::kSequenceGap, out);
     }
-    SensorFrame f = std::move(it->second);
+    SensorFrame f = std::move(it->second.frame);
     const std::int64_t idx = it->first;
+    const std::int64_t host_ns = it->second.host_ns;
     held_.erase(it);
-    emit(std::move(f), idx, out);
+    emit(std::move(f), idx, host_ns, out);
   }
 }
 
@@ -102,11 +104,11 @@ void SequenceTracker::push(SensorFrame frame, std::int64_t host_mono_ns,
   }
   if (index > expected_ || !held_.empty()) {
     if (!held_.empty() && index < held_.rbegin()->first) ++counters_.reordered;
-    held_.emplace(index, std::move(frame));
+    held_.emplace(index, Held{std::move(frame), host_mono_ns});
     drain(out);
     return;
   }
-  emit(std::move(frame), index, out);
+  emit(std::move(frame), index, host_mono_ns, out);
 }
 
 void SequenceTracker::flush(std::vector<TrackedEvent>& out) { drain(out, /*force=*/true); }

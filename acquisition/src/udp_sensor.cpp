@@ -241,8 +241,10 @@ class UdpDriver final : public Driver {
       last_device_end_ = static_cast<std::int64_t>(e.frame.first_sample_index) + e.length;
       c.data = std::move(b);
       c.has_data = true;
-      c.host_mono_ns = mono;
-      c.host_utc_ns = utc;
+      // The arrival of the datagram that carried these samples, even when it was held back
+      // for reordering; UTC shifted by the same amount.
+      c.host_mono_ns = e.host_mono_ns != 0 ? e.host_mono_ns : mono;
+      c.host_utc_ns = utc - (mono - c.host_mono_ns);
       c.device_time_ns = e.frame.device_time_ns;
       c.flags = (e.frame.flags & kFrameFlagClipped) ? kFlagClipped : 0u;
       queued_frames_ += e.length;

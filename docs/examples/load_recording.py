@@ -7,6 +7,9 @@
     rec["sample_rate_hz"]     # t[i] = (rec["first_sample_index"] + i) / rec["sample_rate_hz"]
     rec["channels"][0]        # {"name": "acc_x", "axis": "x", "unit": "m/s^2", ...}
     rec["meta"]["rpm"], rec["gaps"], rec["summary"]
+    rec["blocks"]             # numpy structured array, one row per block read from the driver:
+                              # start_index, length, host_utc_ns, host_mono_ns, device_time_ns, flags
+    fit_rate(rec)             # effective sample rate from the host clock, and its ppm
 
 Run as a script it prints a JSON digest of the file (used by damprig's tests).
 Layout and field meanings: docs/file-format.md.
@@ -39,6 +42,30 @@ def _py(value):
     return value
 
 
+def _blocks(f, counters, end_index):
+    """Rows of /acq/blocks whose samples are committed (none in files without the table)."""
+    if "acq/blocks" not in f or len(counters) < 4:
+        return np.zeros(0, dtype=[("start_index", "<i8"), ("length", "<i8")])
+    rows = f["acq/blocks"][: int(counters[3])]
+    return rows[rows["start_index"] + rows["length"] <= end_index]
+
+
+def fit_rate(rec):
+    """Least-squares fit of host CLOCK_MONOTONIC time against each block's end index.
+
+    Returns (rate_hz, ppm vs the nominal rate), or None with fewer than 2 timed blocks.
+    Meaningful when /acq/blocks@source_paced is 1 (the source delivers at the real rate).
+    """
+    b = rec["blocks"]
+    if len(b) < 2 or "host_mono_ns" not in b.dtype.names:
+        return None
+    x = (b["start_index"] + b["length"]).astype(np.float64)
+    y = (b["host_mono_ns"] - b["host_mono_ns"][0]).astype(np.float64) * 1e-9
+    slope = np.polyfit(x - x[0], y, 1)[0]
+    rate = 1.0 / slope
+    return rate, (rate / rec["sample_rate_hz"] - 1.0) * 1e6
+
+
 def load(path):
     with _open(path) as f:
         accel = f["data/accel"]
@@ -65,6 +92,7 @@ def load(path):
         meta["extra"] = {k: _py(v) for k, v in f["recording/extra"].attrs.items()}
         summary = {k: _py(v) for k, v in f["summary"].attrs.items()}
         n_gaps = int(counters[2])
+        blocks = _blocks(f, counters, int(accel.attrs["first_sample_index"]) + n)
         cause_names = _py(f["acq/gaps"].attrs["cause_names"])
         gaps = [
             {"start_index": int(g["start_index"]), "length": int(g["length"]),
@@ -79,6 +107,7 @@ def load(path):
         "channels": channels,
         "meta": meta,
         "gaps": gaps,
+        "blocks": blocks,
         "summary": summary,
         "clean_close": int(summary.get("clean_close", 0)) == 1,
     }
@@ -102,6 +131,7 @@ def _digest(rec):
         "last_row": finite[-1].tolist() if len(x) else [],
         "meta": rec["meta"],
         "gaps": rec["gaps"],
+        "n_blocks": int(len(rec["blocks"])),
         "clean_close": rec["clean_close"],
     }
 

@@ -9,5 +9,6 @@ damprig_test(damprig_acquisition_tests
     sequence_tracker_test.cpp
     driver_conformance_test.cpp
     recorder_test.cpp
+    block_table_test.cpp
     campaign_test.cpp
   DEPS damprig::acquisition nlohmann_json::nlohmann_json fmt::fmt ZLIB::ZLIB)

@@ -138,6 +138,22 @@ TEST_CASE("recorder: UDP loss, duplication and reordering give the injected gap 
   CHECK(r.frames == total);
   CHECK(r.duplicates == rep.duplicated);
   auto rec = read_recording(dir / "udp.h5");
+  // One table row per data chunk; rows and gaps tile the recording; the sensor's clock
+  // travels in every row.
+  const BlockTable table = read_block_table(dir / "udp.h5");
+  CHECK(static_cast<std::int64_t>(table.blocks.size()) == r.blocks);
+  CHECK(table.source_paced);
+  std::int64_t next = 0;
+  std::size_t gi = 0;
+  bool tiled = true;
+  for (const auto& b : table.blocks) {
+    while (gi < rec.gaps.size() && rec.gaps[gi].start_index == next) next += rec.gaps[gi++].length;
+    tiled &= b.start_index == next && b.has_device_time();
+    next = b.start_index + b.length;
+  }
+  while (gi < rec.gaps.size() && rec.gaps[gi].start_index == next) next += rec.gaps[gi++].length;
+  CHECK(tiled);
+  CHECK(next == total);
   REQUIRE(rec.gaps.size() == rep.lost.size());
   for (std::size_t i = 0; i < rep.lost.size(); ++i) {
     CHECK(rec.gaps[i].start_index == rep.lost[i].start_index);
@@ -191,6 +207,18 @@ TEST_CASE("recorder: kill -9 mid-recording keeps every committed sample", "[reco
   CHECK(rec.data.n_samples() >= 2 * 5120);
   CHECK(rec.data.n_samples() % 5120 == 0);  // commits happen at 1 s chunk boundaries
   CHECK(samples_match_generator(rec, 9));
+  // The block table survives the same way: 256-sample blocks end on every commit boundary,
+  // so its committed rows cover the committed samples exactly, in read order.
+  const BlockTable t = read_block_table(path);
+  CHECK(t.source_paced);
+  REQUIRE(t.blocks.size() == rec.data.n_samples() / 256);
+  bool contiguous = true;
+  for (std::size_t k = 0; k < t.blocks.size(); ++k) {
+    contiguous &= t.blocks[k].start_index == static_cast<std::int64_t>(256 * k) &&
+                  t.blocks[k].length == 256 && t.blocks[k].time.host_mono_ns > 0 &&
+                  (k == 0 || t.blocks[k].time.host_mono_ns >= t.blocks[k - 1].time.host_mono_ns);
+  }
+  CHECK(contiguous);
   // Debian's h5py reads it too (a crashed SWMR file must be opened with swmr=True).
   auto py =
       test::run_process({test::system_python(), "-c",

@@ -154,9 +154,10 @@ TEST_CASE("a writer killed with SIGKILL leaves every committed sample readable",
       RecordingWriter w(path, meta(), gen.channels(), 5120.0, 0, opt);
       SignalBlock block(gen.channels(), 300, 5120.0);
       std::int64_t reported = 0;
-      for (;;) {
+      for (std::int64_t k = 0;; ++k) {
         gen.fill(block);
-        w.append(block);
+        // Block k is listed with made-up read times that identify it.
+        w.append(block, BlockTime{2000 + k, 1000 + k, 0, 0});
         if (w.frames_committed() != reported) {
           reported = w.frames_committed();
           if (::write(pipe_fd[1], &reported, sizeof reported) != sizeof reported) ::_exit(3);
@@ -213,6 +214,15 @@ TEST_CASE("a writer killed with SIGKILL leaves every committed sample readable",
     }
   }
   CHECK(mismatches == 0);
+  // The block table lists exactly the blocks whose samples are all committed.
+  const BlockTable t = read_block_table(path);
+  const std::int64_t n = static_cast<std::int64_t>(r.data.n_samples());
+  REQUIRE(static_cast<std::int64_t>(t.blocks.size()) == n / 300);
+  bool rows_ok = true;
+  for (std::int64_t k = 0; k < n / 300; ++k) {
+    rows_ok &= t.blocks[k] == BlockRecord{300 * k, 300, {2000 + k, 1000 + k, 0, 0}};
+  }
+  CHECK(rows_ok);
   damprig::test::check_same_meta(meta(), [&] {
     RecordingMeta m = r.meta;
     m.software_version.clear();
@@ -224,6 +234,7 @@ TEST_CASE("a writer killed with SIGKILL leaves every committed sample readable",
   const auto j = loader_digest(path);
   CHECK(j["n_frames"] == r.data.n_samples());
   CHECK(j["clean_close"] == false);
+  CHECK(j["n_blocks"] == t.blocks.size());
   CHECK(j["last_row"][0].get<double>() == r.data.channel(0)[r.data.n_samples() - 1]);
   // The file was not modified by reading it (no flag clearing, no truncation).
   damprig::test::ExpectWarnings again;

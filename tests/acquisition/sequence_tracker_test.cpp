@@ -81,6 +81,22 @@ TEST_CASE("tracker: reordering within the window loses nothing; duplicates are d
   CHECK(t.counters().reordered == 1);
 }
 
+TEST_CASE("tracker: a message held for reordering keeps its own arrival time", "[tracker]") {
+  SequenceTracker t(4);
+  std::vector<TrackedEvent> ev;
+  t.push(msg(0, 0), 100, ev);
+  t.push(msg(2, 20), 300, ev);  // held until seq 1 arrives
+  t.push(msg(3, 30), 400, ev);
+  t.push(msg(1, 10), 500, ev);
+  REQUIRE(ev.size() == 4);
+  // Released by the arrival at 500, but stamped with the arrival that carried each one:
+  // the block table's host times then follow the device clock.
+  CHECK(ev[0].host_mono_ns == 100);
+  CHECK(ev[1].host_mono_ns == 500);
+  CHECK(ev[2].host_mono_ns == 300);
+  CHECK(ev[3].host_mono_ns == 400);
+}
+
 TEST_CASE("tracker: a restart re-bases the index and records the estimated gap", "[tracker]") {
   SequenceTracker t(4);
   std::vector<TrackedEvent> ev;

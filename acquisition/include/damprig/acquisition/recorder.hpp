@@ -65,7 +65,7 @@ struct RecorderResult {
   std::vector<Gap> gaps;
   std::int64_t duplicates = 0;
   std::int64_t ring_overruns = 0;
-  std::int64_t blocks = 0;
+  std::int64_t blocks = 0;  ///< blocks written, = rows of the block table /acq/blocks
   double wall_s = 0.0;
   std::vector<double> rms;  ///< per channel, valid samples
 };

@@ -4,6 +4,7 @@
 // damprig metadata travels in a JSON sidecar so that nothing is lost silently.
 #include <filesystem>
 
+#include "damprig/acquisition/block_table.hpp"
 #include "damprig/common/recording.hpp"
 
 namespace damprig::acquisition {
@@ -29,6 +30,14 @@ struct WriteOptions {
 /// its last committed sample. Throws IoError (missing, truncated, corrupt) or DataError
 /// (inconsistent channel counts, non-numeric cells, bad sample rate) naming file and location.
 Recording read_recording(const std::filesystem::path& path);
+
+/// Reads the block table `/acq/blocks` of an HDF5 recording: one row per block the
+/// recorder read from its driver, with host (and device) read times. Only rows whose samples
+/// are committed are returned, so a crashed file gives the rows of its committed samples.
+/// Recordings written whole (write_recording, convert), files from before the table and the
+/// other formats have no rows (WAV/FLAC/CSV: an empty table, nominal_rate_hz 0). Throws
+/// IoError like read_recording.
+BlockTable read_block_table(const std::filesystem::path& path);
 
 /// Writes a whole recording, format chosen by extension. The output appears only when
 /// complete (written to a temporary name in the same folder, then renamed), so a failure

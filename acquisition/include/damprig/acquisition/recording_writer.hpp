@@ -7,6 +7,7 @@
 #include <memory>
 #include <vector>
 
+#include "damprig/acquisition/block_table.hpp"
 #include "damprig/common/recording.hpp"
 #include "damprig/common/signal_block.hpp"
 
@@ -32,6 +33,9 @@ struct RecordingWriterOptions {
   /// start_time_utc with the current time. Off for copies of existing recordings, so that a
   /// write -> read round trip returns the metadata unchanged.
   bool stamp_provenance = true;
+  /// Stored as /acq/blocks@source_paced: the blocks come from a source that delivers at the
+  /// real rate, so their host times follow the sample clock (see BlockTable).
+  bool source_paced = false;
 };
 
 /// Appends SignalBlocks to one HDF5 recording.
@@ -45,6 +49,11 @@ struct RecordingWriterOptions {
 ///
 /// Time base: row r of `/data/accel` holds sample index first_sample_index + r. Lost
 /// samples are declared with add_gap(); their rows are filled with NaN.
+///
+/// Block table: append(block, time) also lists the block in `/acq/blocks`. A row is written
+/// at the first commit that covers all of the block's samples, and `/acq/counters[3]`
+/// (n_blocks) is updated with frames_committed, so a reader never sees a row whose samples
+/// are not on disk.
 ///
 /// Not thread-safe: one thread appends. Failing HDF5 calls throw IoError naming the file.
 class RecordingWriter {
@@ -71,6 +80,9 @@ class RecordingWriter {
   /// count and rate must match the file. Throws DataError otherwise, IoError if a commit
   /// fails. Allocates nothing; converts to float32 (NaN and Inf are kept).
   void append(const SignalBlock& block);
+  /// As append(block), and lists the block with its read times in `/acq/blocks` (nothing is
+  /// listed for an empty block). Allocates nothing once the row staging has warmed up.
+  void append(const SignalBlock& block, const BlockTime& time);
 
   /// Commits every staged row now (partial chunk included) and applies the fdatasync policy.
   void flush();
@@ -84,6 +96,8 @@ class RecordingWriter {
   std::int64_t frames_appended() const noexcept;
   /// Rows a reader is guaranteed to find after a crash.
   std::int64_t frames_committed() const noexcept;
+  /// Rows of `/acq/blocks` a reader is guaranteed to find after a crash.
+  std::int64_t blocks_committed() const noexcept;
   /// Number of fdatasync calls made so far.
   std::int64_t fdatasync_count() const noexcept;
   const std::filesystem::path& path() const noexcept;

@@ -19,6 +19,9 @@ struct TrackedEvent {
   std::int64_t length = 0;  ///< frames
   GapCause cause = GapCause::kUnknown;
   SensorFrame frame;  ///< the data, when !is_gap
+  /// Host arrival time (as passed to push) of the message that carried the data, also for
+  /// a message held back for reordering.
+  std::int64_t host_mono_ns = 0;
 };
 
 /// Counters since construction.
@@ -51,7 +54,8 @@ class SequenceTracker {
   std::int64_t expected() const noexcept { return expected_; }
 
  private:
-  void emit(SensorFrame&& frame, std::int64_t index, std::vector<TrackedEvent>& out);
+  void emit(SensorFrame&& frame, std::int64_t index, std::int64_t host_ns,
+            std::vector<TrackedEvent>& out);
   void gap(std::int64_t index, std::int64_t length, GapCause cause, std::vector<TrackedEvent>& out);
   // Emits held messages in order; a hole becomes a gap once the window is full, or at once
   // when `force` (end of stream).
@@ -63,7 +67,11 @@ class SequenceTracker {
   std::int64_t expected_ = 0;  // next recording index to emit
   std::int64_t last_host_ns_ = 0;
   double rate_hz_ = 0.0;
-  std::map<std::int64_t, SensorFrame> held_;  // by recording index
+  struct Held {
+    SensorFrame frame;
+    std::int64_t host_ns;  // arrival
+  };
+  std::map<std::int64_t, Held> held_;  // by recording index
   struct Seen {
     std::uint32_t seq;
     std::int64_t index;
