@@ -51,7 +51,8 @@ const char* to_string(FrameError e) noexcept;
 std::vector<std::uint8_t> encode_frame(const SensorFrame& frame);
 
 /// Decodes one datagram. Any inconsistency is an error value, never an exception, and no
-/// allocation is larger than the datagram implies (fuzzed: bench/fuzz_sensor_frame.cpp).
+/// allocation is larger than the datagram implies (fuzzed: bench/fuzz/fuzz_sensor_frame.cpp,
+/// run by bench/fuzz.sh).
 FrameError decode_frame(std::span<const std::uint8_t> bytes, SensorFrame& out);
 
 }  // namespace damprig::acquisition
