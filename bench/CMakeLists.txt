@@ -26,10 +26,11 @@ if(TARGET damprig_model)
   target_link_libraries(model_bench PRIVATE damprig::model damprig::warnings)
 endif()
 
-# Recorder: driver -> ring -> HDF5 as fast as possible, and CPU use at the real rate.
+# Recorder: pool driver -> ring -> HDF5 as fast as possible, against RecordingWriter alone and
+# a bare HDF5 append of the same blocks; loss at 1000x real time; CPU use at the real rate.
 if(TARGET damprig_acquisition)
   add_executable(recorder_bench recorder_bench.cpp)
-  target_link_libraries(recorder_bench PRIVATE damprig::acquisition damprig::warnings)
+  target_link_libraries(recorder_bench PRIVATE damprig::acquisition damprig_hdf5 damprig::warnings)
 endif()
 
 # Calibration: the GP-emulator search against a brute-force simulator grid on the analytic rig.

@@ -27,6 +27,30 @@ void ChannelAccumulator::add(double x) noexcept {
 }
 
 void ChannelAccumulator::add(std::span<const double> x) noexcept {
+  if (x.empty()) return;
+  // Fast path for the usual all-finite block: the per-sample path's operations in the same
+  // order (so bit-identical figures) without its branches. A NaN or Inf anywhere makes the
+  // running sum non-finite; such a block (or one that overflows) is redone sample by sample.
+  double mn = finite_ > 0 ? min_ : x[0];
+  double mx = finite_ > 0 ? max_ : x[0];
+  double s = sum_;
+  double ss = sum_sq_;
+  for (double v : x) {
+    mn = std::min(mn, v);
+    mx = std::max(mx, v);
+    s += v;
+    ss += v * v;
+  }
+  if (std::isfinite(s) && std::isfinite(ss)) {
+    const auto n = static_cast<std::int64_t>(x.size());
+    n_ += n;
+    finite_ += n;
+    min_ = mn;
+    max_ = mx;
+    sum_ = s;
+    sum_sq_ = ss;
+    return;
+  }
   for (double v : x) add(v);
 }
 

@@ -172,6 +172,7 @@ RecorderResult record(Driver& driver, const std::filesystem::path& path, Recordi
     }
     driver.stop();
     reader_done = true;
+    ring.notify();
   });
   ReaderGuard guard{stop_reader, reader};
 
@@ -225,7 +226,8 @@ RecorderResult record(Driver& driver, const std::filesystem::path& path, Recordi
         stop_reader = true;
       }
       report(false);
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      // Woken by the next block; the timeout bounds how late the stop flag is seen.
+      ring.wait_for_data(std::chrono::milliseconds(20));
       continue;
     }
     // Stop while there is room to close the file properly, rather than at the first failed write.
@@ -261,7 +263,9 @@ RecorderResult record(Driver& driver, const std::filesystem::path& path, Recordi
       if (n > 0) {
         if (n < b.n_samples()) b = b.slice(0, n);
         writer.append(b, BlockTime{r.host_utc_ns, r.host_mono_ns, r.device_time_ns, r.flags});
-        for (std::size_t c = 0; c < nch; ++c) {
+        // The live view's figures; nobody watching, no pass over the samples (the final
+        // RMS comes from the writer's own statistics).
+        for (std::size_t c = 0; opt.on_progress && c < nch; ++c) {
           for (double x : b.channel(c)) {
             if (!std::isfinite(x)) continue;
             sum_sq[c] += x * x;
@@ -307,7 +311,9 @@ RecorderResult record(Driver& driver, const std::filesystem::path& path, Recordi
   res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   res.rms.resize(nch);
   for (std::size_t c = 0; c < nch; ++c) {
-    res.rms[c] = count[c] ? std::sqrt(sum_sq[c] / static_cast<double>(count[c])) : 0.0;
+    // Over the finite samples, as the running RMS (same sum, same order); 0 if none.
+    const double rms = writer.channel_summary(c).rms;
+    res.rms[c] = std::isfinite(rms) ? rms : 0.0;
   }
   return res;
 }

@@ -448,6 +448,9 @@ std::int64_t RecordingWriter::next_sample_index() const noexcept {
 std::int64_t RecordingWriter::frames_appended() const noexcept { return impl_->rows; }
 std::int64_t RecordingWriter::frames_committed() const noexcept { return impl_->committed; }
 std::int64_t RecordingWriter::blocks_committed() const noexcept { return impl_->blocks_committed; }
+ChannelSummary RecordingWriter::channel_summary(std::size_t c) const {
+  return impl_->stats.at(c).summary();
+}
 std::int64_t RecordingWriter::fdatasync_count() const noexcept { return impl_->syncs; }
 const std::filesystem::path& RecordingWriter::path() const noexcept { return impl_->path; }
 

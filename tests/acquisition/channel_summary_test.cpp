@@ -40,3 +40,31 @@ TEST_CASE("channel summary of no finite sample is NaN", "[acquisition]") {
   CHECK(std::isnan(s.rms));
   CHECK(std::isnan(s.peak));
 }
+
+TEST_CASE("block-wise accumulation equals sample-wise, bit for bit, NaN and Inf included",
+          "[acquisition]") {
+  std::vector<double> x(3000);
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    x[i] = std::sin(0.37 * static_cast<double>(i)) * (1.0 + 1e-3 * static_cast<double>(i));
+  }
+  x[1000] = kNaN;
+  x[2500] = -std::numeric_limits<double>::infinity();
+  ChannelAccumulator by_block, by_sample;
+  // Blocks of 0, 1, 7, 512 ... samples; some hold a NaN or Inf, most do not.
+  std::size_t pos = 0;
+  for (std::size_t n : {0, 1, 7, 512, 480, 1000, 0, 999, 1}) {
+    by_block.add(std::span<const double>(x.data() + pos, n));
+    pos += n;
+  }
+  REQUIRE(pos == x.size());
+  for (double v : x) by_sample.add(v);
+  const auto a = by_block.summary(), b = by_sample.summary();
+  CHECK(a.n_samples == b.n_samples);
+  CHECK(a.nan_count == 1);
+  CHECK(a.inf_count == 1);
+  CHECK(a.min == b.min);
+  CHECK(a.max == b.max);
+  CHECK(a.mean == b.mean);
+  CHECK(a.rms == b.rms);
+  CHECK(a.peak == b.peak);
+}

@@ -9,6 +9,7 @@
 
 #include <catch2/catch.hpp>
 
+#include "damprig/acquisition/block_ring.hpp"
 #include "damprig/acquisition/drivers.hpp"
 #include "damprig/acquisition/recording_io.hpp"
 #include "damprig/acquisition/signal_generator.hpp"
@@ -296,4 +297,30 @@ TEST_CASE("recorder: the stop flag ends the trial cleanly and keeps what was rea
   CHECK(r.frames > 0);
   CHECK(r.frames < 30 * 5120);
   CHECK(samples_match_generator(rec, 2));
+}
+
+TEST_CASE("ring: a waiting writer is woken by the next push, not by its timeout", "[recorder]") {
+  BlockRing ring(4);
+  using clock = std::chrono::steady_clock;
+  const auto t0 = clock::now();
+  std::thread producer([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    REQUIRE(ring.begin_push() != nullptr);
+    ring.end_push();
+  });
+  // A spurious wake-up only repeats the wait.
+  while (!ring.front() && clock::now() - t0 < std::chrono::seconds(10)) {
+    ring.wait_for_data(std::chrono::seconds(10));
+  }
+  const auto woke = clock::now() - t0;
+  producer.join();
+  CHECK(ring.front() != nullptr);
+  CHECK(woke >= std::chrono::milliseconds(45));
+  CHECK(woke < std::chrono::seconds(5));  // the push woke it, long before its timeout
+  ring.pop();
+  // Nothing pushed: it returns by its timeout (or earlier, spuriously), never hangs.
+  const auto t1 = clock::now();
+  ring.wait_for_data(std::chrono::milliseconds(30));
+  CHECK(clock::now() - t1 < std::chrono::seconds(5));
+  CHECK(ring.front() == nullptr);
 }

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "damprig/acquisition/block_table.hpp"
+#include "damprig/acquisition/channel_summary.hpp"
 #include "damprig/common/recording.hpp"
 #include "damprig/common/signal_block.hpp"
 
@@ -98,6 +99,9 @@ class RecordingWriter {
   std::int64_t frames_committed() const noexcept;
   /// Rows of `/acq/blocks` a reader is guaranteed to find after a crash.
   std::int64_t blocks_committed() const noexcept;
+  /// Statistics of channel `c` over every row appended so far (what close() stores in
+  /// `/summary`; NaN gap rows are counted as NaN and left out of the figures).
+  ChannelSummary channel_summary(std::size_t c) const;
   /// Number of fdatasync calls made so far.
   std::int64_t fdatasync_count() const noexcept;
   const std::filesystem::path& path() const noexcept;
