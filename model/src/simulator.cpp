@@ -5,6 +5,7 @@
 #include <cmath>
 #include <ctime>
 #include <numbers>
+#include <stdexcept>
 
 #include <fmt/format.h>
 
@@ -390,10 +391,10 @@ void step(const Model& m, State& s) noexcept {
   post_step_checks(m, s);
 }
 
-SimulationResult simulate(const Model& m, const SimulationOptions& opt) {
-  const auto wall0 = std::chrono::steady_clock::now();
-  const double cpu0 = thread_cpu_seconds();
-  State s = make_state(m);
+Simulation::Simulation(const Model& m, const SimulationOptions& opt)
+    : m_(m), s_(std::make_unique<State>(make_state(m))) {
+  wall0_ = std::chrono::steady_clock::now();
+  State& s = *s_;
   if (opt.load != nullptr) {
     s.load = opt.load;
     s.load_body = opt.load_body;
@@ -401,111 +402,135 @@ SimulationResult simulate(const Model& m, const SimulationOptions& opt) {
     s.stored_energy0 = stored_energy(m, s);
   }
   derivatives(m, s, 0.0, s.y.data(), nullptr, s.dy.data(), &s.mesh);
+  sample_now(now_);
+  for (std::size_t c = 0; c < 4; ++c) s.filters[c].settle_to(m.anti_alias, now_[c]);
+}
 
-  const std::int64_t n_record =
-      opt.duration_s >= 0
-          ? std::max<std::int64_t>(1, std::llround(opt.duration_s * m.output_rate_hz))
-          : m.record_samples;
-  const std::int64_t n_out = m.settle_samples + n_record;
+Simulation::~Simulation() = default;
+
+void Simulation::sample_now(std::array<double, 4>& v) const noexcept {
+  const int hx = m_.output_housing_is_gear ? kXh2 : kXh1;
+  const int hy = m_.output_housing_is_gear ? kYh2 : kYh1;
+  v[0] = s_->dy[static_cast<std::size_t>(kNumDof + hx)];
+  v[1] = s_->dy[static_cast<std::size_t>(kNumDof + hy)];
+  v[2] = s_->mesh.force;
+  v[3] = s_->mesh.deflection;
+}
+
+void Simulation::check_policy(std::int64_t g) {
+  const Model& m = m_;
+  State& s = *s_;
+  // The residual is judged against the energy the vibration exchanges (dissipation and
+  // excitation), not against the motor-to-brake flow that passes straight through: an
+  // unstable step that saturates in the backlash keeps the latter balanced while the
+  // former doubles. A floor of 1e-6 of the through-flow avoids dividing by ~0 in undamped
+  // scenes, and the first 64 output samples are skipped while D is still tiny.
+  if (s.anomaly == Anomaly::kNone && g % m.grid_decimation == 0 && g / m.grid_decimation >= 64) {
+    const EnergyBalance e = energy_balance(m, s);
+    const double scale =
+        e.dissipated + std::abs(e.excitation_work) + std::abs(e.external_work) +
+        1e-6 * (std::abs(e.input_work) + std::abs(e.output_work) + std::abs(s.stored_energy0));
+    if (!std::isfinite(e.residual)) {
+      flag(s, Anomaly::kNonFinite, 0.0);
+    } else if (std::abs(e.residual) > m.max_energy_residual * scale) {
+      flag(s, Anomaly::kEnergyResidual, e.residual / scale);
+    }
+  }
+  if (s.anomaly != Anomaly::kNone) {
+    std::string detail;
+    if (s.anomaly == Anomaly::kEnergyResidual) {
+      detail = fmt::format(" ({:.3g} of the dissipated plus excitation energy, limit {:.3g})",
+                           s.anomaly_value, m.max_energy_residual);
+    } else if (s.anomaly == Anomaly::kDeflection) {
+      detail = fmt::format(" ({:.3g} m, limit {:.3g} m)", s.anomaly_value, m.max_deflection);
+    }
+    throw SimulationError(fmt::format(
+        "simulation of scene '{}' stopped at t = {:.6f} s: {}{}; integrator {} with step "
+        "{:.4g} s (omega_max dt = {:.3f})",
+        m.spec.name, s.anomaly_time, to_string(s.anomaly), detail, m.spec.numerics.integrator,
+        m.integrator == Integrator::kDp45 ? s.dt_adaptive : m.dt, m.stability_product));
+  }
+}
+
+void Simulation::emit(std::int64_t g, const std::array<double, 4>& v) noexcept {
+  const Model& m = m_;
+  State& s = *s_;
   const std::int64_t R = m.grid_decimation;
-  const std::int64_t n_grid = n_out * R;
-
-  SimulationResult res;
-  res.acceleration = SignalBlock(m.channels, static_cast<std::size_t>(n_record), m.output_rate_hz,
-                                 m.settle_samples);
-  res.mesh_force_n.assign(static_cast<std::size_t>(n_record), 0.0);
-  res.dte_m.assign(static_cast<std::size_t>(n_record), 0.0);
-  std::array<std::span<double>, 3> out{res.acceleration.channel(0), res.acceleration.channel(1),
-                                       res.acceleration.channel(2)};
-
-  const int hx = m.output_housing_is_gear ? kXh2 : kXh1;
-  const int hy = m.output_housing_is_gear ? kYh2 : kYh1;
-  auto sample_now = [&](std::array<double, 4>& v) {
-    v[0] = s.dy[static_cast<std::size_t>(kNumDof + hx)];
-    v[1] = s.dy[static_cast<std::size_t>(kNumDof + hy)];
-    v[2] = s.mesh.force;
-    v[3] = s.mesh.deflection;
-  };
-  std::array<double, 4> prev{}, now{};
-  sample_now(now);
-  for (std::size_t c = 0; c < 4; ++c) s.filters[c].settle_to(m.anti_alias, now[c]);
-
-  std::int64_t separated = 0;
-  auto check_policy = [&](std::int64_t g) {
-    // The residual is judged against the energy the vibration exchanges (dissipation and
-    // excitation), not against the motor-to-brake flow that passes straight through: an
-    // unstable step that saturates in the backlash keeps the latter balanced while the
-    // former doubles. A floor of 1e-6 of the through-flow avoids dividing by ~0 in undamped
-    // scenes, and the first 64 output samples are skipped while D is still tiny.
-    if (s.anomaly == Anomaly::kNone && g % R == 0 && g / R >= 64) {
-      const EnergyBalance e = energy_balance(m, s);
-      const double scale =
-          e.dissipated + std::abs(e.excitation_work) + std::abs(e.external_work) +
-          1e-6 * (std::abs(e.input_work) + std::abs(e.output_work) + std::abs(s.stored_energy0));
-      if (!std::isfinite(e.residual)) {
-        flag(s, Anomaly::kNonFinite, 0.0);
-      } else if (std::abs(e.residual) > m.max_energy_residual * scale) {
-        flag(s, Anomaly::kEnergyResidual, e.residual / scale);
-      }
+  std::array<double, 4> f;
+  for (std::size_t c = 0; c < 4; ++c) f[c] = s.filters[c].process(m.anti_alias, v[c]);
+  const std::int64_t j = g / R - 1 - m.settle_samples;
+  if (g % R == 0 && j >= 0) {
+    // j counts recorded samples from the end of the settle; the caller's chunk starts at
+    // out_first_.
+    const auto u = static_cast<std::size_t>(j - out_first_);
+    for (std::size_t c = 0; c < 3; ++c) {
+      const int src = m.channel_source[c];
+      const double x = src == 2 ? 0.0 : f[static_cast<std::size_t>(src)];
+      out_[c][u] = x + (m.noise_rms > 0 ? m.noise_rms * gaussian(s.rng) : 0.0);
     }
-    if (s.anomaly != Anomaly::kNone) {
-      std::string detail;
-      if (s.anomaly == Anomaly::kEnergyResidual) {
-        detail = fmt::format(" ({:.3g} of the dissipated plus excitation energy, limit {:.3g})",
-                             s.anomaly_value, m.max_energy_residual);
-      } else if (s.anomaly == Anomaly::kDeflection) {
-        detail = fmt::format(" ({:.3g} m, limit {:.3g} m)", s.anomaly_value, m.max_deflection);
-      }
-      throw SimulationError(fmt::format(
-          "simulation of scene '{}' stopped at t = {:.6f} s: {}{}; integrator {} with step "
-          "{:.4g} s (omega_max dt = {:.3f})",
-          m.spec.name, s.anomaly_time, to_string(s.anomaly), detail, m.spec.numerics.integrator,
-          m.integrator == Integrator::kDp45 ? s.dt_adaptive : m.dt, m.stability_product));
-    }
-  };
-  auto emit = [&](std::int64_t g, const std::array<double, 4>& v) {
-    std::array<double, 4> f;
-    for (std::size_t c = 0; c < 4; ++c) f[c] = s.filters[c].process(m.anti_alias, v[c]);
-    const std::int64_t j = g / R - 1 - m.settle_samples;
-    if (g % R == 0 && j >= 0) {
-      const auto u = static_cast<std::size_t>(j);
-      for (std::size_t c = 0; c < 3; ++c) {
-        const int src = m.channel_source[c];
-        const double x = src == 2 ? 0.0 : f[static_cast<std::size_t>(src)];
-        out[c][u] = x + (m.noise_rms > 0 ? m.noise_rms * gaussian(s.rng) : 0.0);
-      }
-      res.mesh_force_n[u] = f[2];
-      res.dte_m[u] = f[3];
-    }
-    if (g > m.settle_samples * R && s.mode.contact != 1) ++separated;
-  };
+    if (out_force_ != nullptr) out_force_[u] = f[2];
+    if (out_dte_ != nullptr) out_dte_[u] = f[3];
+  }
+  if (g > m.settle_samples * R && s.mode.contact != 1) ++separated_;
+}
 
-  std::int64_t g = 0;
-  while (g < n_grid) {
+void Simulation::run_grid_until(std::int64_t g_end) {
+  const Model& m = m_;
+  State& s = *s_;
+  const double cpu0 = thread_cpu_seconds();
+  std::int64_t& g = g_;
+  while (g < g_end) {
     if (m.integrator == Integrator::kDp45 || m.grid_per_step == 1) {
       for (int k = 0; k < (m.integrator == Integrator::kDp45 ? 1 : m.substeps); ++k) step(m, s);
       ++g;
-      sample_now(now);
-      emit(g, now);
+      sample_now(now_);
+      emit(g, now_);
+      check_policy(g);
+    } else if (pending_ > 0) {
+      // Grid points left over from a step that straddled the previous chunk's end.
+      ++g;
+      const double w = static_cast<double>(m.grid_per_step - pending_ + 1) / m.grid_per_step;
+      std::array<double, 4> v;
+      for (std::size_t c = 0; c < 4; ++c) v[c] = prev_[c] + w * (now_[c] - prev_[c]);
+      --pending_;
+      emit(g, v);
       check_policy(g);
     } else {
       // A step spans several grid intervals: interpolate the outputs linearly between its ends.
-      prev = now;
+      prev_ = now_;
       step(m, s);
-      sample_now(now);
-      for (int j = 1; j <= m.grid_per_step && g < n_grid; ++j) {
-        ++g;
-        const double w = static_cast<double>(j) / m.grid_per_step;
-        std::array<double, 4> v;
-        for (std::size_t c = 0; c < 4; ++c) v[c] = prev[c] + w * (now[c] - prev[c]);
-        emit(g, v);
-        check_policy(g);
-      }
+      sample_now(now_);
+      pending_ = m.grid_per_step;
     }
   }
+  cpu_s_ += thread_cpu_seconds() - cpu0;
+}
 
-  res.energy = energy_balance(m, s);
-  auto& d = res.diagnostics;
+void Simulation::advance(std::int64_t n, SignalBlock& accel, std::vector<double>* mesh_force_n,
+                         std::vector<double>* dte_m) {
+  if (n < 0) throw std::invalid_argument("Simulation::advance: negative sample count");
+  accel = SignalBlock(m_.channels, static_cast<std::size_t>(n), m_.output_rate_hz,
+                      m_.settle_samples + recorded_);
+  if (mesh_force_n != nullptr) mesh_force_n->assign(static_cast<std::size_t>(n), 0.0);
+  if (dte_m != nullptr) dte_m->assign(static_cast<std::size_t>(n), 0.0);
+  out_ = {accel.channel(0).data(), accel.channel(1).data(), accel.channel(2).data()};
+  out_force_ = mesh_force_n != nullptr ? mesh_force_n->data() : nullptr;
+  out_dte_ = dte_m != nullptr ? dte_m->data() : nullptr;
+  out_first_ = recorded_;
+  // Sample j (0-based, after the settle) is emitted at grid point (settle + j + 1) R.
+  run_grid_until((m_.settle_samples + recorded_ + n) * m_.grid_decimation);
+  recorded_ += n;
+  out_ = {};
+  out_force_ = out_dte_ = nullptr;
+}
+
+EnergyBalance Simulation::energy() const { return energy_balance(m_, *s_); }
+
+const State& Simulation::state() const noexcept { return *s_; }
+
+SimulationDiagnostics Simulation::diagnostics() const {
+  const State& s = *s_;
+  SimulationDiagnostics d;
   d.accepted_steps = s.accepted_steps;
   d.rejected_steps = s.rejected_steps;
   d.rhs_evaluations = s.rhs_evaluations;
@@ -513,13 +538,29 @@ SimulationResult simulate(const Model& m, const SimulationOptions& opt) {
   d.separations = s.separations;
   d.back_contacts = s.back_contacts;
   d.stiffness_switches = s.stiffness_switches;
-  d.separated_fraction = static_cast<double>(separated) / static_cast<double>(n_record * R);
-  d.simulated_s = static_cast<double>(n_out) / m.output_rate_hz;
-  d.dt_s = m.integrator == Integrator::kDp45
+  const std::int64_t recorded_grid = recorded_ * m_.grid_decimation;
+  d.separated_fraction =
+      recorded_grid > 0 ? static_cast<double>(separated_) / static_cast<double>(recorded_grid)
+                        : 0.0;
+  d.simulated_s = static_cast<double>(g_) / (m_.output_rate_hz * m_.grid_decimation);
+  d.dt_s = m_.integrator == Integrator::kDp45
                ? d.simulated_s / std::max<std::int64_t>(1, s.accepted_steps)
-               : m.dt;
-  d.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  d.cpu_time_s = thread_cpu_seconds() - cpu0;
+               : m_.dt;
+  d.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0_).count();
+  d.cpu_time_s = cpu_s_;
+  return d;
+}
+
+SimulationResult simulate(const Model& m, const SimulationOptions& opt) {
+  const std::int64_t n_record =
+      opt.duration_s >= 0
+          ? std::max<std::int64_t>(1, std::llround(opt.duration_s * m.output_rate_hz))
+          : m.record_samples;
+  Simulation sim(m, opt);
+  SimulationResult res;
+  sim.advance(n_record, res.acceleration, &res.mesh_force_n, &res.dte_m);
+  res.energy = sim.energy();
+  res.diagnostics = sim.diagnostics();
   return res;
 }
 

@@ -296,6 +296,38 @@ TEST_CASE("simulator: recording layout, determinism and the sensor chain", "[mod
   CHECK(r3.acceleration.channel(2)[10] != a.channel(2)[10]);
 }
 
+TEST_CASE("simulator: a run in chunks gives exactly the samples of one run", "[model]") {
+  // The streaming driver relies on this: advance(a) + advance(b) == advance(a + b), bit for
+  // bit, for every integrator, with chunk boundaries at odd sample counts.
+  for (const char* integ : {"rk4", "verlet", "dp45"}) {
+    SceneSpec s = chung_short();
+    s.sensor.noise_rms_m_per_s2 = 0.05;
+    s.numerics.integrator = integ;
+    const Model m = compile(s);
+    const SimulationResult whole = simulate(m);
+    Simulation sim(m);
+    std::vector<double> joined_x, joined_force;
+    std::int64_t first = -1;
+    for (std::int64_t n : {1, 37, 100, 118}) {
+      SignalBlock b;
+      std::vector<double> f;
+      sim.advance(n, b, &f);
+      if (first < 0) first = b.first_sample_index();
+      CHECK(b.first_sample_index() == first + static_cast<std::int64_t>(joined_x.size()));
+      joined_x.insert(joined_x.end(), b.channel(0).begin(), b.channel(0).end());
+      joined_force.insert(joined_force.end(), f.begin(), f.end());
+    }
+    INFO(integ);
+    REQUIRE(joined_x.size() == whole.acceleration.n_samples());
+    CHECK(first == whole.acceleration.first_sample_index());
+    const auto wx = whole.acceleration.channel(0);
+    CHECK(std::equal(wx.begin(), wx.end(), joined_x.begin()));
+    CHECK(std::equal(whole.mesh_force_n.begin(), whole.mesh_force_n.end(), joined_force.begin()));
+    CHECK(sim.energy().residual == whole.energy.residual);
+    CHECK(sim.diagnostics().separated_fraction == whole.diagnostics.separated_fraction);
+  }
+}
+
 TEST_CASE("simulator hard case: light load gives repeated separation and impact", "[model]") {
   SceneSpec s = chung_short();
   s.operating.power_w = 0;

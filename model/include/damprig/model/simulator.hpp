@@ -5,7 +5,10 @@
 // re-contact and the stiffness jumps as events, restarting the step at each one.
 // Output: housing acceleration on the internal grid (rate = output rate x grid_decimation)
 // -> Butterworth anti-alias model -> every grid_decimation-th sample, indexed by an integer.
+#include <array>
+#include <chrono>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "damprig/common/signal_block.hpp"
@@ -73,6 +76,51 @@ struct SimulationResult {
   std::vector<double> dte_m;         ///< dynamic transmission error delta, same filter
   EnergyBalance energy;
   SimulationDiagnostics diagnostics;
+};
+
+/// A run that produces its recording in pieces, for sources that stream (the simulated rig
+/// driver) or runs longer than memory should hold. The settle is simulated before the first
+/// sample; advance(a) then advance(b) gives exactly the samples of advance(a + b). Holds the
+/// model by reference: it must outlive the Simulation.
+class Simulation {
+ public:
+  explicit Simulation(const Model& model, const SimulationOptions& options = {});
+  ~Simulation();
+  Simulation(const Simulation&) = delete;
+  Simulation& operator=(const Simulation&) = delete;
+
+  /// Simulates the next `n` recorded output samples into `accel` (replaced; its first
+  /// sample index continues the previous chunk) and, if given, the mesh force (N) and the
+  /// dynamic transmission error (m) through the same anti-alias model. Throws
+  /// SimulationError naming the cause and the simulated time when the divergence policy
+  /// stops the run; the Simulation is then finished.
+  void advance(std::int64_t n, SignalBlock& accel, std::vector<double>* mesh_force_n = nullptr,
+               std::vector<double>* dte_m = nullptr);
+  /// Recorded samples produced so far.
+  std::int64_t recorded_samples() const noexcept { return recorded_; }
+  EnergyBalance energy() const;
+  SimulationDiagnostics diagnostics() const;
+  const State& state() const noexcept;
+
+ private:
+  void sample_now(std::array<double, 4>& v) const noexcept;
+  void check_policy(std::int64_t g);
+  void emit(std::int64_t g, const std::array<double, 4>& v) noexcept;
+  void run_grid_until(std::int64_t g_end);
+
+  const Model& m_;
+  std::unique_ptr<State> s_;
+  std::array<double, 4> prev_{}, now_{};
+  std::int64_t g_ = 0;        ///< output-grid points done (internal rate)
+  int pending_ = 0;           ///< grid points of the last step not yet emitted
+  std::int64_t recorded_ = 0;
+  std::int64_t separated_ = 0;
+  std::int64_t out_first_ = 0;
+  std::array<double*, 3> out_{};
+  double* out_force_ = nullptr;
+  double* out_dte_ = nullptr;
+  std::chrono::steady_clock::time_point wall0_;
+  double cpu_s_ = 0;
 };
 
 /// Runs settle + duration and returns the recording. Throws SimulationError naming the
