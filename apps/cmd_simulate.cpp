@@ -15,6 +15,7 @@
 #include "damprig/common/log.hpp"
 #include "damprig/common/recording.hpp"
 #include "damprig/common/version.hpp"
+#include "damprig/model/coupled_scene.hpp"
 #include "damprig/model/harmonics.hpp"
 #include "damprig/model/model.hpp"
 #include "damprig/model/simulator.hpp"
@@ -29,6 +30,7 @@ struct SimulateOptions {
   double duration = -1;
   double rpm = -1;
   std::int64_t seed = -1;
+  std::string level;
 };
 
 void run(const SimulateOptions& o, const GlobalOptions& global) {
@@ -40,46 +42,32 @@ void run(const SimulateOptions& o, const GlobalOptions& global) {
   if (o.seed >= 0) ov.seed = static_cast<std::uint64_t>(o.seed);
   model::apply_scene_overrides(doc, ov);
   const model::SceneSpec spec = model::load_scene(doc);
-  const model::Model m = model::compile(spec);
+  model::CoupledSceneOptions copt;
+  if (!o.level.empty()) copt.level = model::parse_damper_level(o.level, "--level");
+  const model::CompiledScene scene(spec, copt);
+  const model::Model& m = scene.model();
   log_info(fmt::format("simulating '{}': {} s after {} s settle, {} step {:.3g} s, grid {:.0f} Hz",
                        spec.name, spec.run.duration_s, spec.run.settle_s, spec.numerics.integrator,
                        m.dt, m.grid_rate_hz));
-  model::SimulationResult r = model::simulate(m);
+  if (scene.has_particles()) {
+    log_info(fmt::format("particle damper ({} beads) at level {}:", scene.damper().bead_count(),
+                         model::damper_level_name(scene.level())));
+    for (const auto& reason : scene.level_reasons()) log_info("  " + reason);
+  }
+  model::SceneRun run(scene);
+  model::SimulationResult r = run.run();
 
   Recording rec;
+  rec.meta = model::scene_recording_meta(scene, doc);
   auto& meta = rec.meta;
   std::tie(meta.start_time_utc, meta.start_time_unix_ns) = utc_now();
-  meta.rig_id = spec.name;
-  meta.trial = spec.run.trial;
-  meta.source = "sim:" + spec.name;
-  meta.notes = spec.description;
-  meta.operating_point.rpm = spec.operating.profile_rpm.front() * 1.0;
-  const double t0 = static_cast<double>(m.settle_samples) / m.output_rate_hz;
-  meta.operating_point.load_nm = m.load_torque_at(t0);
-  meta.operating_point.power_w = m.load_torque_at(t0) * m.profile.omega(t0) * m.rb1 / m.rb2;
-  meta.damper.kind = spec.damper.kind;
-  if (spec.damper.kind != "none") {
-    meta.damper.material = spec.damper.material;
-    meta.damper.bead_diameter_m = spec.damper.bead_diameter_m;
-    meta.damper.fill_ratio = spec.damper.fill_ratio;
-  }
-  for (const auto& c : spec.damper.cavities) meta.damper.holes += c.count;
-  meta.gears.pinion_teeth = spec.pinion.teeth;
-  meta.gears.gear_teeth = spec.gear.teeth;
-  meta.gears.rpm_shaft = "input";
-  meta.axes.horizontal = spec.sensor.horizontal_axis;
-  meta.axes.vertical = spec.sensor.vertical_axis;
-  meta.axes.axial = spec.sensor.axial_axis;
-  meta.software_version = kVersion;
-  meta.git_hash = kGitHash;
-  meta.config_toml = model::to_toml_text(doc);
-  meta.extra["seed"] = std::to_string(spec.sensor.noise_seed);
-  meta.extra["model.integrator"] = spec.numerics.integrator;
   meta.extra["model.dt_s"] = fmt::format("{:.6g}", r.diagnostics.dt_s);
-  meta.extra["model.sensor_housing"] = spec.sensor.housing;
   meta.extra["model.energy_residual"] = fmt::format("{:.3g}", r.energy.relative_residual());
   meta.extra["model.separated_fraction"] = fmt::format("{:.4f}", r.diagnostics.separated_fraction);
-  meta.extra["model.mesh_stiffness_mean_n_per_m"] = fmt::format("{:.6g}", m.stiffness.mean());
+  const model::DemEnergy de = run.damper_energy();
+  if (scene.has_particles()) {
+    meta.extra["model.damper_dissipated_j"] = fmt::format("{:.6g}", de.dissipated());
+  }
   rec.data = std::move(r.acceleration);
   acquisition::write_recording(o.output, rec);
 
@@ -105,6 +93,16 @@ void run(const SimulateOptions& o, const GlobalOptions& global) {
                        {"residual_j", e.residual},
                        {"relative_residual", e.relative_residual()}}},
                      {"wall_time_s", r.diagnostics.wall_time_s}};
+    if (scene.has_particles()) {
+      j["damper"] = {{"level", model::damper_level_name(scene.level())},
+                     {"reasons", scene.level_reasons()},
+                     {"beads", scene.damper().bead_count()},
+                     {"dissipated_j", de.dissipated()},
+                     {"dissipated_normal_j", de.dissipated_normal},
+                     {"dissipated_tangential_j", de.dissipated_tangential},
+                     {"dissipated_rolling_j", de.dissipated_rolling},
+                     {"residual_j", de.residual()}};
+    }
     fmt::print("{}\n", j.dump());
   } else if (!global.quiet) {
     fmt::print("{}: {} samples x 3 at {:g} Hz ({:g} s); RMS x {:.4g}, y {:.4g}, z {:.4g} m/s^2\n",
@@ -120,6 +118,13 @@ void run(const SimulateOptions& o, const GlobalOptions& global) {
         "{:.3g} s wall\n",
         100.0 * r.diagnostics.separated_fraction, r.diagnostics.separations,
         r.diagnostics.back_contacts, r.diagnostics.wall_time_s);
+    if (scene.has_particles()) {
+      fmt::print(
+          "particle damper at level {}: dissipated {:.4g} J (collisions {:.4g}, friction "
+          "{:.4g}, rolling {:.4g}), audit residual {:.3g} J\n",
+          model::damper_level_name(scene.level()), de.dissipated(), de.dissipated_normal,
+          de.dissipated_tangential, de.dissipated_rolling, de.residual());
+    }
   }
 }
 
@@ -139,6 +144,10 @@ void add_simulate_command(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--set", o->set, "Override a scene key: key.path=value (repeatable)");
   cmd->add_option("--seed", o->seed, "Sensor-noise seed (sensor.noise_seed)")
       ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--level", o->level,
+                  "Particle-damper fidelity level (none, locked_bed, slug, pendulum, "
+                  "effective_mass, dem2d, dem3d); default: the scene's damper.level, auto = the "
+                  "selector");
   cmd->footer("Exit code 7 when the run diverges (the message names the cause and the time).");
   cmd->callback([o, &global] { run(*o, global); });
 }

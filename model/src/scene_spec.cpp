@@ -142,7 +142,20 @@ SceneSpec load_scene(const ConfigDocument& doc) {
   }
   if (auto t = root.optional_table("damper")) {
     SceneDamperSpec& d = s.damper;
-    d.kind = t->choice_or("kind", {"none", "equivalent_mass"}, d.kind);
+    d.kind = t->choice_or("kind", {"none", "equivalent_mass", "particles"}, d.kind);
+    // Read whatever the kind, so a scene can switch kind with one --set and keep the rest.
+    if (t->has("dem")) {
+      const std::filesystem::path p(t->string("dem"));
+      d.dem_file = p.is_absolute() ? p : std::filesystem::path(doc.source).parent_path() / p;
+    }
+    d.level = t->string_or("level", d.level);
+    d.selector_tolerance =
+        t->number_or("tolerance", d.selector_tolerance, Range::open_closed(0.0, 1.0));
+    d.body = t->choice_or("body", {"pinion", "gear"}, d.body);
+    if (d.kind == "particles" && d.dem_file.empty()) {
+      t->fail("dem", "kind = \"particles\" needs the DEM damper file, e.g. dem = "
+                     "\"../dampers/chung_rig.toml\" (relative to the scene file)");
+    }
     d.material = t->string_or("material", d.material);
     d.bead_density_kg_per_m3 =
         t->number_or("bead_density_kg_per_m3", d.bead_density_kg_per_m3, Range::positive());

@@ -18,6 +18,7 @@
 #include "damprig/model/dem_damper_model.hpp"
 #include "damprig/model/dem_particle_damper.hpp"
 #include "damprig/model/dem_selector.hpp"
+#include "damprig/model/coupled_scene.hpp"
 #include "damprig/model/external_load.hpp"
 #include "damprig/model/model.hpp"
 #include "damprig/model/scene_spec.hpp"
@@ -27,57 +28,6 @@ namespace damprig::calibration::detail {
 namespace {
 
 namespace fs = std::filesystem;
-
-// Explicit co-simulation: the damper advances over each accepted gear step from the step's
-// start motion (its angular and centre accelerations held, as ParticleDamper::advance
-// expects) and its step-averaged load acts on the gear during the next step. The one-step
-// lag is the usual multi-rate coupling error (ADAMS-EDEM works the same way); the gear step
-// is 50x finer than the mesh period, so the lag is far below the damper's own time scales.
-class DamperExternalLoad final : public model::ExternalLoad {
- public:
-  explicit DamperExternalLoad(model::ParticleDamper& damper) : damper_(damper) {}
-
-  model::BodyWrench wrench(double, const model::BodyKinematics&) const noexcept override {
-    return wrench_;
-  }
-  void commit(double t, const model::BodyKinematics& k) noexcept override {
-    peak_alpha_ = std::max(peak_alpha_, std::abs(k.accel));
-    peak_centre_ = std::max(peak_centre_, std::hypot(k.ax, k.ay));
-    if (started_ && failed_.empty()) {
-      const double dt = t - t_last_;
-      if (dt > 0) {
-        model::GearBodyMotion m;
-        m.angle_rad = last_.angle;
-        m.rate_rad_s = last_.rate;
-        m.accel_rad_s2 = last_.accel;
-        m.centre_accel_m_s2 = {last_.ax, last_.ay, 0.0};
-        try {
-          const auto load = damper_.advance(m, dt);
-          wrench_ = {load.force_n[0], load.force_n[1], load.torque_n_m};
-        } catch (const std::exception& e) {
-          // commit() must not throw: remember the cause, stop loading, report after the run.
-          failed_ = e.what();
-          wrench_ = {};
-        }
-      }
-    }
-    started_ = true;
-    t_last_ = t;
-    last_ = k;
-  }
-  const std::string& failure() const noexcept { return failed_; }
-  double peak_alpha() const noexcept { return peak_alpha_; }
-  double peak_centre() const noexcept { return peak_centre_; }
-
- private:
-  model::ParticleDamper& damper_;
-  model::BodyWrench wrench_{};
-  model::BodyKinematics last_{};
-  double t_last_ = 0.0;
-  bool started_ = false;
-  std::string failed_;
-  double peak_alpha_ = 0.0, peak_centre_ = 0.0;
-};
 
 struct Condition {
   std::string id;
@@ -138,29 +88,23 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
     model::SceneOverrides ov;
     ov.set = scene_set_;
     // The beads' mass reaches the gear through the damper load, not as added mass.
-    ov.set.push_back("damper.kind=\"none\"");
+    ov.set.push_back("damper.kind=\"particles\"");
+    ov.set.push_back(on_pinion_ ? "damper.body=\"pinion\"" : "damper.body=\"gear\"");
     ov.rpm = c.rpm;
     ov.duration_s = duration_s_;
     ov.seed = seed;
     model::apply_scene_overrides(doc, ov);
-    const model::Model m = model::compile(model::load_scene(doc));
     model::DamperSpec ds = damper_;
     for (const auto& [n, v] : values) set_interaction(ds, n, v);
-    ds.seed = seed;
-    const model::DamperModel dm = model::compile(ds);
-    auto damper = model::make_particle_damper(dm, level);
-    DamperExternalLoad load(*damper);
-    model::SimulationOptions opt;
-    opt.load = &load;
-    opt.load_body = on_pinion_ ? model::Body::kPinion : model::Body::kGear;
-    auto r = model::simulate(m, opt);
-    if (!load.failure().empty()) {
-      throw SimulationError(fmt::format("particle damper ({}) at {} rpm: {}",
-                                        model::damper_level_name(level), c.rpm, load.failure()));
-    }
+    model::CoupledSceneOptions opt;
+    opt.level = level;
+    opt.damper = std::move(ds);
+    const model::CompiledScene scene(model::load_scene(doc), opt);
+    model::SceneRun run(scene);
+    auto r = run.run();
     if (probe) {
-      peak_alpha_ = load.peak_alpha();
-      peak_centre_ = load.peak_centre();
+      peak_alpha_ = run.coupling()->peak_angular_accel();
+      peak_centre_ = run.coupling()->peak_centre_accel();
     }
     return r;
   }

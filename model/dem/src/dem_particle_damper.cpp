@@ -85,10 +85,7 @@ class NoDamper final : public ParticleDamper {
 class LockedBed final : public ParticleDamper {
  public:
   explicit LockedBed(const DamperModel& model, double scale = 1.0)
-      : layout_(layout_of(model)), dt_(model.dt()) {
-    for (auto& m : layout_.masses) m *= scale;
-    for (auto& i : layout_.inertias) i *= scale;
-  }
+      : layout_(reduce(layout_of(model), scale)), dt_(model.dt()) {}
   DamperLevel level() const noexcept override { return DamperLevel::kLockedBed; }
   DemEnergy energy() const override { return energy_; }
   double max_substep() const noexcept override { return dt_; }
@@ -111,6 +108,32 @@ class LockedBed final : public ParticleDamper {
   }
 
  private:
+  // The rigid bed's load depends on its mass, first moment and polar moment only (see
+  // locked_bed_load: force and torque are linear in m, m x, m y and m (x^2 + y^2) + I), so
+  // the thousands of beads collapse into one point mass at the centroid with the remaining
+  // polar inertia: the same load to rounding, at O(1) instead of O(beads) per sub-step.
+  static Layout reduce(const Layout& full, double scale) {
+    double m = 0, mx = 0, my = 0, j = 0;
+    const auto d = static_cast<std::size_t>(full.dim);
+    for (std::size_t b = 0; b < full.masses.size(); ++b) {
+      const double x = full.positions[b * d], y = full.positions[b * d + 1];
+      const double mb = scale * full.masses[b];
+      m += mb;
+      mx += mb * x;
+      my += mb * y;
+      j += mb * (x * x + y * y) + scale * full.inertias[b];
+    }
+    Layout r;
+    r.dim = full.dim;
+    if (m <= 0) return r;
+    const double xc = mx / m, yc = my / m;
+    r.positions = {xc, yc};
+    if (r.dim == 3) r.positions.push_back(0.0);
+    r.masses = {m};
+    r.inertias = {j - m * (xc * xc + yc * yc)};
+    return r;
+  }
+
   Layout layout_;
   double dt_;
   DamperLoad last_;

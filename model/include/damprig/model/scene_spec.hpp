@@ -95,7 +95,13 @@ struct CavitySetSpec {
 
 /// The particle damper in the cavities.
 struct SceneDamperSpec {
-  std::string kind = "none";  ///< none | equivalent_mass
+  /// none | equivalent_mass (beads locked rigidly, the seeds' control group) | particles
+  /// (the beads of the DEM damper file `dem_file`, coupled at the level `level`)
+  std::string kind = "none";
+  std::filesystem::path dem_file;      ///< particles: configs/dampers/*.toml, resolved
+  std::string level = "auto";          ///< particles: a ladder level, or auto = the selector
+  double selector_tolerance = 0.05;    ///< particles: relative error the selector may accept
+  std::string body = "gear";           ///< particles: pinion | gear, the body holding the beads
   std::string material = "steel";
   double bead_density_kg_per_m3 = 7850.0;
   double bead_diameter_m = 0.003;

@@ -1,0 +1,138 @@
+#pragma once
+// A scene with its particle damper coupled two-way to the gear model: the one way every
+// caller (simulate, the rig:// driver, calibration) runs a scene, so a scene whose
+// damper.kind is "particles" gets the beads of its DEM damper file at the level the selector
+// picks, and every other scene runs the plain gear model at no extra cost.
+//
+// Immutable part: CompiledScene (gear Model + DamperModel + the chosen level and why).
+// Mutable part: SceneRun (gear state, damper state, the coupling between them).
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "damprig/common/config.hpp"
+#include "damprig/common/recording.hpp"
+#include "damprig/common/signal_block.hpp"
+#include "damprig/model/dem_damper_model.hpp"
+#include "damprig/model/dem_particle_damper.hpp"
+#include "damprig/model/external_load.hpp"
+#include "damprig/model/model.hpp"
+#include "damprig/model/scene_spec.hpp"
+#include "damprig/model/simulator.hpp"
+
+namespace damprig::model {
+
+/// Explicit co-simulation of the damper with the gear model. The damper advances over each
+/// accepted gear step from the step's start motion (its angular and centre accelerations
+/// held, as ParticleDamper::advance expects) and its step-averaged load acts on the gear
+/// during the next step. The one-step lag is the usual multi-rate coupling error (ADAMS-EDEM
+/// works the same way); the gear step is 50x finer than the mesh period, so the lag is far
+/// below the damper's own time scales.
+class DamperCoupling final : public ExternalLoad {
+ public:
+  explicit DamperCoupling(ParticleDamper& damper) : damper_(damper) {}
+  BodyWrench wrench(double t, const BodyKinematics& k) const noexcept override;
+  void commit(double t, const BodyKinematics& k) noexcept override;
+  /// Why the damper stopped (its anomaly policy), empty while it runs. commit() must not
+  /// throw, so the cause is kept here and the run reports it.
+  const std::string& failure() const noexcept { return failed_; }
+  /// Peak |angular acceleration| (rad/s^2) and |centre acceleration| (m/s^2) of the body.
+  double peak_angular_accel() const noexcept { return peak_alpha_; }
+  double peak_centre_accel() const noexcept { return peak_centre_; }
+
+ private:
+  ParticleDamper& damper_;
+  BodyWrench wrench_{};
+  BodyKinematics last_{};
+  double t_last_ = 0.0;
+  bool started_ = false;
+  std::string failed_;
+  double peak_alpha_ = 0.0, peak_centre_ = 0.0;
+};
+
+/// How to build a scene's damper.
+struct CoupledSceneOptions {
+  /// Replaces the scene's damper.level ("auto" = the selector).
+  std::optional<DamperLevel> level;
+  /// The DEM damper to use instead of the scene's damper.dem file (calibration edits the
+  /// contact coefficients of one spec for each candidate).
+  std::optional<DamperSpec> damper;
+  bool needs_restitution = false;  ///< the output depends on restitution (calibrating it)
+  bool needs_bead_detail = false;  ///< per-bead outputs requested
+  /// Simulated seconds of the locked-bed probe run that gives the selector its slip and lift
+  /// numbers (after the scene's settle).
+  double probe_duration_s = 0.2;
+};
+
+/// A scene ready to run. Immutable after construction and safe to share between threads.
+class CompiledScene {
+ public:
+  /// Compiles the gear model; for damper.kind = "particles" also loads and compiles the DEM
+  /// damper file, checks that its holes are holes of the scene on damper.body, and picks the
+  /// level (a probe run at locked bed when it is "auto"). Throws ConfigError naming the file
+  /// and key, SimulationError if the probe diverges.
+  explicit CompiledScene(const SceneSpec& spec, const CoupledSceneOptions& options = {});
+
+  const SceneSpec& spec() const noexcept { return spec_; }
+  const Model& model() const noexcept { return *model_; }
+  bool has_particles() const noexcept { return damper_ != nullptr; }
+  const DamperModel& damper() const;  ///< throws std::logic_error without particles
+  DamperLevel level() const noexcept { return level_; }
+  Body body() const noexcept { return body_; }
+  /// The selector's reasons (or the override), one line each; empty without particles.
+  const std::vector<std::string>& level_reasons() const noexcept { return reasons_; }
+  double slip_number() const noexcept { return slip_; }
+  double lift_number() const noexcept { return lift_; }
+
+ private:
+  SceneSpec spec_;
+  std::shared_ptr<const Model> model_;
+  std::shared_ptr<const DamperModel> damper_;
+  DamperLevel level_ = DamperLevel::kNone;
+  Body body_ = Body::kGear;
+  std::vector<std::string> reasons_;
+  double slip_ = 0.0, lift_ = 0.0;
+};
+
+/// One run of a compiled scene: the gear state and, with particles, the damper's state and
+/// the coupling. The scene must outlive the run.
+class SceneRun {
+ public:
+  /// `level` overrides the scene's level for this run (the selector's probe uses it).
+  explicit SceneRun(const CompiledScene& scene, std::optional<DamperLevel> level = {});
+  ~SceneRun();
+  SceneRun(const SceneRun&) = delete;
+  SceneRun& operator=(const SceneRun&) = delete;
+
+  /// The next n recorded samples (Simulation::advance). Throws SimulationError naming the
+  /// damper's cause and the simulated time when the damper's anomaly policy stopped it.
+  void advance(std::int64_t n, SignalBlock& accel, std::vector<double>* mesh_force_n = nullptr,
+               std::vector<double>* dte_m = nullptr);
+  /// settle + duration (< 0: the scene's run.duration_s) in one piece.
+  SimulationResult run(double duration_s = -1);
+
+  EnergyBalance energy() const { return sim_->energy(); }
+  SimulationDiagnostics diagnostics() const { return sim_->diagnostics(); }
+  /// The damper's own energy audit (J); zero without particles.
+  DemEnergy damper_energy() const;
+  DamperLevel level() const noexcept { return level_; }
+  const DamperCoupling* coupling() const noexcept { return coupling_.get(); }
+
+ private:
+  const CompiledScene& scene_;
+  DamperLevel level_ = DamperLevel::kNone;
+  std::unique_ptr<ParticleDamper> damper_;
+  std::unique_ptr<DamperCoupling> coupling_;
+  std::unique_ptr<Simulation> sim_;
+};
+
+/// What a recording of this scene says about itself, as a measured one would: rig, operating
+/// point at the start of the record, damper (from the DEM file for particles), gear train,
+/// sensor axes, software, and under `extra` the model's integrator, step and damper level.
+/// `doc` is the scene document after overrides; its text becomes config_toml. The caller
+/// sets the start time, trial, campaign fields and the run's diagnostics.
+RecordingMeta scene_recording_meta(const CompiledScene& scene, const ConfigDocument& doc);
+
+}  // namespace damprig::model

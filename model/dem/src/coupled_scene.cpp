@@ -1,0 +1,215 @@
+#include "damprig/model/coupled_scene.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+#include "damprig/common/errors.hpp"
+#include "damprig/common/version.hpp"
+#include "damprig/model/dem_selector.hpp"
+
+namespace damprig::model {
+
+BodyWrench DamperCoupling::wrench(double, const BodyKinematics&) const noexcept { return wrench_; }
+
+void DamperCoupling::commit(double t, const BodyKinematics& k) noexcept {
+  peak_alpha_ = std::max(peak_alpha_, std::abs(k.accel));
+  peak_centre_ = std::max(peak_centre_, std::hypot(k.ax, k.ay));
+  if (started_ && failed_.empty()) {
+    const double dt = t - t_last_;
+    if (dt > 0) {
+      GearBodyMotion m;
+      m.angle_rad = last_.angle;
+      m.rate_rad_s = last_.rate;
+      m.accel_rad_s2 = last_.accel;
+      m.centre_accel_m_s2 = {last_.ax, last_.ay, 0.0};
+      try {
+        const auto load = damper_.advance(m, dt);
+        wrench_ = {load.force_n[0], load.force_n[1], load.torque_n_m};
+      } catch (const std::exception& e) {
+        failed_ = e.what();
+        wrench_ = {};
+      }
+    }
+  }
+  started_ = true;
+  t_last_ = t;
+  last_ = k;
+}
+
+namespace {
+
+// The DEM file describes the holes it fills; they must be holes the scene bores into the
+// body, or the gear model's mass and the beads' positions describe two different gears.
+void check_holes(const SceneSpec& spec, const DamperSpec& d) {
+  constexpr double kTol = 1e-6;  // m: a config written in mm round-trips well within this
+  for (std::size_t i = 0; i < d.cavities.size(); ++i) {
+    const auto& c = d.cavities[i];
+    const bool found = std::any_of(
+        spec.damper.cavities.begin(), spec.damper.cavities.end(), [&](const CavitySetSpec& s) {
+          return s.body == spec.damper.body && s.count == c.count &&
+                 std::abs(s.pitch_radius_m - c.radius_position_m) < kTol &&
+                 std::abs(s.hole_radius_m - c.hole_radius_m) < kTol &&
+                 c.length_m <= s.hole_depth_m + kTol;
+        });
+    if (!found) {
+      throw ConfigError(fmt::format(
+          "{}: damper.cavities[{}] ({} holes of radius {:.2f} mm at {:.2f} mm, {:.2f} mm long) "
+          "is not a [[damper.cavities]] set on the {} of scene '{}' (damper.dem = {}); the "
+          "holes the beads fill must be holes of the scene",
+          d.source, i, c.count, c.hole_radius_m * 1e3, c.radius_position_m * 1e3,
+          c.length_m * 1e3, spec.damper.body, spec.name, spec.damper.dem_file.string()));
+    }
+  }
+}
+
+}  // namespace
+
+CompiledScene::CompiledScene(const SceneSpec& spec, const CoupledSceneOptions& options)
+    : spec_(spec) {
+  model_ = std::make_shared<const Model>(compile(spec_));
+  if (spec_.damper.kind != "particles") return;
+  body_ = spec_.damper.body == "pinion" ? Body::kPinion : Body::kGear;
+  DamperSpec ds = options.damper ? *options.damper
+                                 : load_damper_scene(spec_.damper.dem_file).damper;
+  ds.seed = spec_.sensor.noise_seed;
+  check_holes(spec_, ds);
+  damper_ = std::make_shared<const DamperModel>(compile(ds));
+
+  std::optional<DamperLevel> forced = options.level;
+  if (!forced && spec_.damper.level != "auto") {
+    forced = parse_damper_level(spec_.damper.level, "damper.level");
+  }
+  DamperSelectorInput in;
+  in.override_level = forced;
+  in.needs_restitution = options.needs_restitution;
+  in.needs_bead_detail = options.needs_bead_detail;
+  in.tolerance = spec_.damper.selector_tolerance;
+  // The rate of the body the beads ride on, at the slowest point of the profile (the
+  // regime numbers are worst there: S and L grow as Omega falls).
+  const double ratio = body_ == Body::kGear ? static_cast<double>(spec_.pinion.teeth) /
+                                                  static_cast<double>(spec_.gear.teeth)
+                                            : 1.0;
+  const double rpm_min =
+      *std::min_element(spec_.operating.profile_rpm.begin(), spec_.operating.profile_rpm.end());
+  in.speed_rpm = rpm_min * ratio;
+  const double f_mesh = model_->mesh_frequency_hz(0.0);
+  in.mesh_period_s = f_mesh > 0 ? 1.0 / f_mesh : 0.0;
+  if (!forced) {
+    // The slip and lift numbers need the body's vibration, which only the gear model knows:
+    // a short locked-bed run (the beads' mass carried, no dissipation) measures it.
+    SceneRun probe(*this, DamperLevel::kLockedBed);
+    probe.run(std::min(options.probe_duration_s, std::max(spec_.run.duration_s, 1e-3)));
+    in.peak_angular_accel_rad_s2 = probe.coupling()->peak_angular_accel();
+    in.peak_centre_accel_m_s2 = probe.coupling()->peak_centre_accel();
+  }
+  const DamperSelection sel = select_damper_level(*damper_, in);
+  level_ = sel.level;
+  slip_ = sel.slip_number;
+  lift_ = sel.lift_number;
+  reasons_ = sel.reasons;
+  if (!forced) {
+    reasons_.push_back(fmt::format(
+        "from a {:.3g} s locked-bed probe at {:.0f} rpm of the {}: peak angular acceleration "
+        "{:.4g} rad/s^2, centre acceleration {:.4g} m/s^2 (S = {:.3g}, L = {:.3g})",
+        std::min(options.probe_duration_s, spec_.run.duration_s), in.speed_rpm,
+        spec_.damper.body, in.peak_angular_accel_rad_s2, in.peak_centre_accel_m_s2, slip_,
+        lift_));
+  }
+}
+
+const DamperModel& CompiledScene::damper() const {
+  if (!damper_) throw std::logic_error("CompiledScene::damper: the scene has no particles");
+  return *damper_;
+}
+
+SceneRun::SceneRun(const CompiledScene& scene, std::optional<DamperLevel> level) : scene_(scene) {
+  SimulationOptions opt;
+  if (scene.has_particles()) {
+    level_ = level.value_or(scene.level());
+    damper_ = make_particle_damper(scene.damper(), level_);
+    coupling_ = std::make_unique<DamperCoupling>(*damper_);
+    opt.load = coupling_.get();
+    opt.load_body = scene.body();
+  }
+  sim_ = std::make_unique<Simulation>(scene.model(), opt);
+}
+
+SceneRun::~SceneRun() = default;
+
+void SceneRun::advance(std::int64_t n, SignalBlock& accel, std::vector<double>* mesh_force_n,
+                       std::vector<double>* dte_m) {
+  sim_->advance(n, accel, mesh_force_n, dte_m);
+  if (coupling_ && !coupling_->failure().empty()) {
+    throw SimulationError(fmt::format("scene '{}', particle damper at level {}: {}",
+                                      scene_.spec().name, damper_level_name(level_),
+                                      coupling_->failure()));
+  }
+}
+
+SimulationResult SceneRun::run(double duration_s) {
+  const Model& m = scene_.model();
+  const std::int64_t n =
+      duration_s >= 0 ? std::max<std::int64_t>(1, std::llround(duration_s * m.output_rate_hz))
+                      : m.record_samples;
+  SimulationResult r;
+  advance(n, r.acceleration, &r.mesh_force_n, &r.dte_m);
+  r.energy = energy();
+  r.diagnostics = diagnostics();
+  return r;
+}
+
+DemEnergy SceneRun::damper_energy() const { return damper_ ? damper_->energy() : DemEnergy{}; }
+
+RecordingMeta scene_recording_meta(const CompiledScene& scene, const ConfigDocument& doc) {
+  const SceneSpec& spec = scene.spec();
+  const Model& m = scene.model();
+  RecordingMeta meta;
+  meta.rig_id = spec.name;
+  meta.trial = spec.run.trial;
+  meta.source = "sim:" + spec.name;
+  meta.notes = spec.description;
+  const double t0 = static_cast<double>(m.settle_samples) / m.output_rate_hz;
+  meta.operating_point.rpm = m.profile.omega(t0) * 60.0 / (2.0 * std::numbers::pi);
+  meta.operating_point.load_nm = m.load_torque_at(t0);
+  meta.operating_point.power_w = m.load_torque_at(t0) * m.profile.omega(t0) * m.rb1 / m.rb2;
+  meta.damper.kind = spec.damper.kind;
+  if (scene.has_particles()) {
+    const auto& cav = scene.damper().cavities();
+    if (!cav.empty()) {
+      meta.damper.material = cav.front().material;
+      meta.damper.bead_diameter_m = 2.0 * cav.front().bead_radius;
+      meta.damper.fill_ratio = cav.front().fill_ratio;
+    }
+    meta.damper.holes = static_cast<int>(cav.size());
+    meta.extra["model.damper_level"] = damper_level_name(scene.level());
+    meta.extra["model.damper_file"] = spec.damper.dem_file.filename().string();
+    meta.extra["model.damper_beads"] = std::to_string(scene.damper().bead_count());
+  } else {
+    if (spec.damper.kind != "none") {
+      meta.damper.material = spec.damper.material;
+      meta.damper.bead_diameter_m = spec.damper.bead_diameter_m;
+      meta.damper.fill_ratio = spec.damper.fill_ratio;
+      for (const auto& c : spec.damper.cavities) meta.damper.holes += c.count;
+    }
+  }
+  meta.gears.pinion_teeth = spec.pinion.teeth;
+  meta.gears.gear_teeth = spec.gear.teeth;
+  meta.gears.rpm_shaft = "input";
+  meta.axes.horizontal = spec.sensor.horizontal_axis;
+  meta.axes.vertical = spec.sensor.vertical_axis;
+  meta.axes.axial = spec.sensor.axial_axis;
+  meta.software_version = kVersion;
+  meta.git_hash = kGitHash;
+  meta.config_toml = to_toml_text(doc);
+  meta.extra["seed"] = std::to_string(spec.sensor.noise_seed);
+  meta.extra["model.integrator"] = spec.numerics.integrator;
+  meta.extra["model.sensor_housing"] = spec.sensor.housing;
+  meta.extra["model.mesh_stiffness_mean_n_per_m"] = fmt::format("{:.6g}", m.stiffness.mean());
+  return meta;
+}
+
+}  // namespace damprig::model
