@@ -124,20 +124,13 @@ cal::MeasuredData load_measured(const std::vector<std::string>& paths, const cal
         files.emplace_back(p);
       }
     }
+    std::vector<cal::TrialMetrics> trials;
     for (const auto& f : files) {
       all.sources.push_back({f.string(), cal::sha256_file(f)});
-      auto [condition, values] = source->features_of(acquisition::read_recording(f), f.string());
-      for (const auto& [name, v] : values) {
-        auto it = std::find_if(all.features.begin(), all.features.end(), [&](const auto& m) {
-          return m.key.condition == condition && m.key.name == name;
-        });
-        if (it == all.features.end()) {
-          all.features.push_back({{condition, name}, "", {}, true, 0, 0, 0});
-          it = all.features.end() - 1;
-        }
-        it->trials.push_back(v);
-      }
+      trials.push_back(source->trial_metrics(acquisition::read_recording(f), f.string()));
     }
+    auto from_recordings = cal::assemble_measured(trials, source->ratio_to_baseline());
+    for (auto& f : from_recordings.features) all.features.push_back(std::move(f));
   }
   cal::compute_statistics(all);
   return all;

@@ -13,7 +13,8 @@ set(DAMPRIG_CALIBRATION_SOURCES
   src/result_json.cpp
   src/sha256.cpp
   src/synthetic_simulator.cpp
-  src/scene_simulator.cpp)
+  src/scene_simulator.cpp
+  src/recording_features.cpp)
 set(DAMPRIG_CALIBRATION_DEPS damprig::common)
 foreach(dep model analysis model_dem)
   if(TARGET damprig_${dep})

@@ -210,6 +210,11 @@ Model compile(const SceneSpec& s) {
           (c.pitch_radius_m * c.pitch_radius_m + 0.5 * c.hole_radius_m * c.hole_radius_m);
     }
   }
+  if (s.damper.kind == "particles") {
+    AddedMass& add = s.damper.body == "pinion" ? m.added_pinion : m.added_gear;
+    add.mass_kg += s.damper.carried_mass_kg;
+    add.inertia_kg_m2 += s.damper.carried_inertia_kg_m2;
+  }
   if (s.damper.kind == "equivalent_mass" && s.damper.cavities.empty()) {
     fail("damper.cavities", "kind = \"equivalent_mass\" needs at least one [[damper.cavities]]");
   }

@@ -11,6 +11,7 @@
 #include "damprig/acquisition/signal_generator.hpp"
 #include "damprig/acquisition/udp_sensor.hpp"
 #include "damprig/common/errors.hpp"
+#include "driver_contract.hpp"
 #include "test_support.hpp"
 
 using namespace damprig;
@@ -18,52 +19,8 @@ using namespace damprig::acquisition;
 
 namespace {
 
-struct Stream {
-  std::int64_t frames = 0;
-  std::int64_t lost = 0;
-  std::vector<Gap> gaps;
-  bool contiguous = true;
-  bool consistent = true;
-  ReadStatus last = ReadStatus::kOk;
-};
-
-// Reads until the stream ends (or `max_frames`), checking the contract on every block.
-Stream drain(Driver& d, std::int64_t max_frames = 1 << 20) {
-  const StreamDescriptor desc = d.describe();
-  Stream s;
-  std::int64_t next = -1;
-  SignalBlock b;
-  int idle = 0;
-  while (s.frames + s.lost < max_frames) {
-    ReadResult r = d.read(b, std::chrono::milliseconds(200));
-    for (const auto& g : r.gaps) {
-      if (next >= 0 && g.start_index != next) s.contiguous = false;
-      next = g.start_index + g.length;
-      s.lost += g.length;
-      s.gaps.push_back(g);
-    }
-    if (!r.gaps.empty() && r.status != ReadStatus::kOverrun) s.consistent = false;
-    s.last = r.status;
-    if (r.status == ReadStatus::kEndOfStream || r.status == ReadStatus::kDisconnected) break;
-    if (b.n_samples() == 0) {
-      if (++idle > 20) break;
-      continue;
-    }
-    idle = 0;
-    if (b.n_channels() != desc.channels.size() || b.sample_rate_hz() != desc.sample_rate_hz) {
-      s.consistent = false;
-    }
-    for (std::size_t c = 0; c < b.n_channels() && c < desc.channels.size(); ++c) {
-      if (b.info(c).name != desc.channels[c].name || b.info(c).unit != desc.channels[c].unit) {
-        s.consistent = false;
-      }
-    }
-    if (next >= 0 && b.first_sample_index() != next) s.contiguous = false;
-    next = b.first_sample_index() + static_cast<std::int64_t>(b.n_samples());
-    s.frames += static_cast<std::int64_t>(b.n_samples());
-  }
-  return s;
-}
+using Stream = test::DrainedStream;
+using test::drain;
 
 struct Case {
   std::string name;

@@ -55,7 +55,7 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
   RigSimulator(ConfigDocument gear, model::DamperSpec damper, analysis::AnalysisProfile profile,
                std::vector<Condition> conditions, std::vector<std::string> features,
                std::vector<std::string> scene_set, double duration_s, bool on_pinion,
-               std::string name)
+               std::string name, bool ratio)
       : gear_(std::move(gear)),
         damper_(std::move(damper)),
         profile_(std::move(profile)),
@@ -64,14 +64,15 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
         scene_set_(std::move(scene_set)),
         duration_s_(duration_s),
         on_pinion_(on_pinion),
-        name_(std::move(name)) {}
+        name_(std::move(name)),
+        ratio_(ratio) {}
 
   void set_level(model::DamperLevel level) { level_ = level; }
 
   std::vector<FeatureKey> features() const override {
     std::vector<FeatureKey> keys;
     for (const auto& c : conditions_) {
-      for (const auto& f : features_) keys.push_back({c.id, f});
+      for (const auto& f : features_) keys.push_back({c.id, ratio_ ? f + ".ratio" : f});
     }
     return keys;
   }
@@ -146,28 +147,42 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
     for (std::size_t i = 0; i < conditions_.size(); ++i) {
       const auto& c = conditions_[i];
       const auto r = run(c, values, seed + i, level_);
-      const auto m = metrics(as_recording(r, c.rpm), c.id);
+      auto m = metrics(as_recording(r, c.rpm), c.id);
+      if (ratio_) {
+        // The baseline of the same seed (sensor noise, speed): the equivalent mass is the
+        // locked bed of the same beads, which no fitted parameter changes.
+        const auto rb = run(c, values, seed + i, model::DamperLevel::kLockedBed);
+        const auto b = metrics(as_recording(rb, c.rpm), c.id);
+        for (std::size_t k = 0; k < m.size(); ++k) m[k] /= b[k];
+      }
       out.insert(out.end(), m.begin(), m.end());
     }
     return out;
   }
 
-  std::pair<std::string, std::vector<std::pair<std::string, double>>> features_of(
-      Recording rec, const std::string& label) const override {
+  TrialMetrics trial_metrics(Recording rec, const std::string& label) const override {
     const double rpm = rec.meta.operating_point.rpm;
     const auto it = std::find_if(conditions_.begin(), conditions_.end(),
                                  [&](const Condition& c) { return std::abs(c.rpm - rpm) < 0.5; });
     if (it == conditions_.end()) {
-      throw DataError(
-          fmt::format("{}: recorded at {} rpm, which is no condition of the "
-                      "calibration scene",
-                      label, rpm));
+      std::string known;
+      for (const auto& c : conditions_) known += fmt::format("{}{:g}", known.empty() ? "" : ", ", c.rpm);
+      throw DataError(fmt::format(
+          "{}: recorded at {} rpm, which is no condition of the calibration scene (rpm = [{}])",
+          label, rpm, known));
     }
+    TrialMetrics t;
+    t.label = label;
+    t.condition = it->id;
+    // A particle-damper trial, or its control group: the same holes with an equivalent
+    // (locked) mass, or empty.
+    t.baseline = rec.meta.damper.kind != "particles";
+    t.trial = rec.meta.trial;
     const auto m = metrics(std::move(rec), label);
-    std::vector<std::pair<std::string, double>> named;
-    for (std::size_t k = 0; k < m.size(); ++k) named.emplace_back(features_[k], m[k]);
-    return {it->id, named};
+    for (std::size_t k = 0; k < m.size(); ++k) t.values.emplace_back(features_[k], m[k]);
+    return t;
   }
+  bool ratio_to_baseline() const override { return ratio_; }
 
   const std::vector<Condition>& conditions() const { return conditions_; }
   const model::DamperSpec& damper() const { return damper_; }
@@ -183,6 +198,7 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
   double duration_s_ = 1.0;
   bool on_pinion_ = false;
   std::string name_;
+  bool ratio_ = false;
   model::DamperLevel level_ = model::DamperLevel::kLockedBed;
 };
 
@@ -207,6 +223,7 @@ SceneSimulator make_rig_simulator(const ConfigDocument& scene, const SceneSimula
   const auto features = c.strings_or("features", {"radial_rms", "rms.z", "gmf.h1.band_rms.radial"});
   const auto rpms = c.numbers("rpm", Range::positive());
   const double tolerance = c.number_or("selector_tolerance", 0.05, Range::open_closed(0.0, 1.0));
+  const bool ratio = c.boolean_or("ratio_to_baseline", false);
   // Values written by an earlier calibration (write_calibrated_scene) or set by hand.
   ParameterValues fixed;
   if (auto p = c.optional_table("parameters")) {
@@ -233,7 +250,8 @@ SceneSimulator make_rig_simulator(const ConfigDocument& scene, const SceneSimula
   for (const auto& [n, v] : fixed) set_interaction(damper_scene.damper, n, v);
   auto sim =
       std::make_unique<RigSimulator>(std::move(gear), damper_scene.damper, std::move(profile),
-                                     conds, features, scene_set, duration, body == "pinion", name);
+                                     conds, features, scene_set, duration, body == "pinion", name,
+                                     ratio);
   SceneSimulator out;
   const model::DamperModel dm = model::compile(damper_scene.damper);
   model::DamperLevel level = model::DamperLevel::kNone;

@@ -29,6 +29,12 @@ void DamperCoupling::commit(double t, const BodyKinematics& k) noexcept {
       try {
         const auto load = damper_.advance(m, dt);
         wrench_ = {load.force_n[0], load.force_n[1], load.torque_n_m};
+        if (locked_ != nullptr) {
+          const auto rigid = locked_->advance(m, dt);
+          wrench_.fx -= rigid.force_n[0];
+          wrench_.fy -= rigid.force_n[1];
+          wrench_.torque -= rigid.torque_n_m;
+        }
       } catch (const std::exception& e) {
         failed_ = e.what();
         wrench_ = {};
@@ -70,14 +76,32 @@ void check_holes(const SceneSpec& spec, const DamperSpec& d) {
 
 CompiledScene::CompiledScene(const SceneSpec& spec, const CoupledSceneOptions& options)
     : spec_(spec) {
-  model_ = std::make_shared<const Model>(compile(spec_));
-  if (spec_.damper.kind != "particles") return;
+  if (spec_.damper.kind != "particles") {
+    model_ = std::make_shared<const Model>(compile(spec_));
+    return;
+  }
   body_ = spec_.damper.body == "pinion" ? Body::kPinion : Body::kGear;
   DamperSpec ds = options.damper ? *options.damper
                                  : load_damper_scene(spec_.damper.dem_file).damper;
   ds.seed = spec_.sensor.noise_seed;
   check_holes(spec_, ds);
   damper_ = std::make_shared<const DamperModel>(compile(ds));
+  // The locked bed's moments, carried by the gear body in the gear model.
+  const DamperModel& dm = *damper_;
+  const int dim = dm.dimension();
+  double mass = 0, inertia = 0;
+  for (const auto& c : dm.cavities()) {
+    for (int b = 0; b < c.bead_count; ++b) {
+      const auto i = static_cast<std::size_t>(dim * (c.first_bead + b));
+      const double x = dm.initial_positions()[i] + c.centre_x;
+      const double y = dm.initial_positions()[i + 1] + c.centre_y;
+      mass += c.bead_mass;
+      inertia += c.bead_mass * (x * x + y * y) + c.bead_inertia;
+    }
+  }
+  spec_.damper.carried_mass_kg = mass;
+  spec_.damper.carried_inertia_kg_m2 = inertia;
+  model_ = std::make_shared<const Model>(compile(spec_));
 
   std::optional<DamperLevel> forced = options.level;
   if (!forced && spec_.damper.level != "auto") {
@@ -108,6 +132,11 @@ CompiledScene::CompiledScene(const SceneSpec& spec, const CoupledSceneOptions& o
   }
   const DamperSelection sel = select_damper_level(*damper_, in);
   level_ = sel.level;
+  if (level_ == DamperLevel::kNone) {
+    // No beads: the body carries nothing either.
+    spec_.damper.carried_mass_kg = spec_.damper.carried_inertia_kg_m2 = 0.0;
+    model_ = std::make_shared<const Model>(compile(spec_));
+  }
   slip_ = sel.slip_number;
   lift_ = sel.lift_number;
   reasons_ = sel.reasons;
@@ -131,7 +160,10 @@ SceneRun::SceneRun(const CompiledScene& scene, std::optional<DamperLevel> level)
   if (scene.has_particles()) {
     level_ = level.value_or(scene.level());
     damper_ = make_particle_damper(scene.damper(), level_);
-    coupling_ = std::make_unique<DamperCoupling>(*damper_);
+    if (scene.spec().damper.carried_mass_kg > 0) {
+      locked_ = make_particle_damper(scene.damper(), DamperLevel::kLockedBed);
+    }
+    coupling_ = std::make_unique<DamperCoupling>(*damper_, locked_.get());
     opt.load = coupling_.get();
     opt.load_body = scene.body();
   }

@@ -27,12 +27,17 @@ namespace damprig::model {
 /// Explicit co-simulation of the damper with the gear model. The damper advances over each
 /// accepted gear step from the step's start motion (its angular and centre accelerations
 /// held, as ParticleDamper::advance expects) and its step-averaged load acts on the gear
-/// during the next step. The one-step lag is the usual multi-rate coupling error (ADAMS-EDEM
-/// works the same way); the gear step is 50x finer than the mesh period, so the lag is far
-/// below the damper's own time scales.
+/// during the next step. A one-step lag on the whole load would act on the beads' inertia,
+/// a phase error of 2 pi f dt (0.3 rad at the highest mode): measured, 0.2 % on housing RMS
+/// against the exact equivalent mass. So the gear model carries the locked bed's mass and
+/// inertia itself (SceneDamperSpec::carried_*) and the coupling passes only the load beyond
+/// the locked bed (damper minus locked bed on the same motion), which is what the beads'
+/// relative motion adds: zero for a locked bed, small and slow for the others.
 class DamperCoupling final : public ExternalLoad {
  public:
-  explicit DamperCoupling(ParticleDamper& damper) : damper_(damper) {}
+  /// `locked` is the locked-bed level of the same damper model, or null when the gear model
+  /// carries no bead mass (then the whole load is passed).
+  DamperCoupling(ParticleDamper& damper, ParticleDamper* locked) : damper_(damper), locked_(locked) {}
   BodyWrench wrench(double t, const BodyKinematics& k) const noexcept override;
   void commit(double t, const BodyKinematics& k) noexcept override;
   /// Why the damper stopped (its anomaly policy), empty while it runs. commit() must not
@@ -44,6 +49,7 @@ class DamperCoupling final : public ExternalLoad {
 
  private:
   ParticleDamper& damper_;
+  ParticleDamper* locked_;
   BodyWrench wrench_{};
   BodyKinematics last_{};
   double t_last_ = 0.0;
@@ -76,6 +82,8 @@ class CompiledScene {
   explicit CompiledScene(const SceneSpec& spec, const CoupledSceneOptions& options = {});
 
   const SceneSpec& spec() const noexcept { return spec_; }
+  /// The gear model. With particles it carries the locked bed's mass and inertia (for the
+  /// level none, it does not).
   const Model& model() const noexcept { return *model_; }
   bool has_particles() const noexcept { return damper_ != nullptr; }
   const DamperModel& damper() const;  ///< throws std::logic_error without particles
@@ -124,6 +132,7 @@ class SceneRun {
   const CompiledScene& scene_;
   DamperLevel level_ = DamperLevel::kNone;
   std::unique_ptr<ParticleDamper> damper_;
+  std::unique_ptr<ParticleDamper> locked_;
   std::unique_ptr<DamperCoupling> coupling_;
   std::unique_ptr<Simulation> sim_;
 };
