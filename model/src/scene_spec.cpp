@@ -152,6 +152,12 @@ SceneSpec load_scene(const ConfigDocument& doc) {
     d.selector_tolerance =
         t->number_or("tolerance", d.selector_tolerance, Range::open_closed(0.0, 1.0));
     d.body = t->choice_or("body", {"pinion", "gear"}, d.body);
+    for (const char* name : {"restitution_pw", "friction_pw", "restitution_pp", "friction_pp"}) {
+      if (!t->has(name)) continue;
+      const bool e = std::string_view(name).starts_with("restitution");
+      d.contact_overrides.emplace_back(
+          name, t->number(name, e ? Range::closed(0.01, 1.0) : Range::closed(0.0, 10.0)));
+    }
     if (d.kind == "particles" && d.dem_file.empty()) {
       t->fail("dem", "kind = \"particles\" needs the DEM damper file, e.g. dem = "
                      "\"../dampers/chung_rig.toml\" (relative to the scene file)");

@@ -35,19 +35,7 @@ struct Condition {
 };
 
 void set_interaction(model::DamperSpec& d, const std::string& name, double value) {
-  const bool pw = name.ends_with("_pw");
-  const bool restitution = name.starts_with("restitution");
-  bool found = false;
-  for (auto& in : d.interactions) {
-    const bool wall = in.material_a == d.gear_material || in.material_b == d.gear_material;
-    if (wall != pw) continue;
-    (restitution ? in.restitution : in.friction) = value;
-    found = true;
-  }
-  if (!found) {
-    throw ConfigError(fmt::format("{}: no {} interaction to set {} in", d.source,
-                                  pw ? "bead-wall" : "bead-bead", name));
-  }
+  model::set_contact_parameter(d, name, value);
 }
 
 class RigSimulator final : public Simulator, public RecordingFeatureSource {
@@ -93,7 +81,7 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
     ov.set.push_back(on_pinion_ ? "damper.body=\"pinion\"" : "damper.body=\"gear\"");
     ov.rpm = c.rpm;
     ov.duration_s = duration_s_;
-    ov.seed = seed;
+    ov.seed = seed & 0x7fffffffffffffffull;  // TOML integers are signed 64-bit
     model::apply_scene_overrides(doc, ov);
     model::DamperSpec ds = damper_;
     for (const auto& [n, v] : values) set_interaction(ds, n, v);

@@ -46,6 +46,29 @@ void DamperCoupling::commit(double t, const BodyKinematics& k) noexcept {
   last_ = k;
 }
 
+void set_contact_parameter(DamperSpec& d, const std::string& name, double value) {
+  if (name != "restitution_pw" && name != "friction_pw" && name != "restitution_pp" &&
+      name != "friction_pp") {
+    throw ConfigError(fmt::format(
+        "{}: '{}' is no contact parameter: restitution_pw, friction_pw, restitution_pp, "
+        "friction_pp",
+        d.source, name));
+  }
+  const bool pw = name.ends_with("_pw");
+  const bool restitution = name.starts_with("restitution");
+  bool found = false;
+  for (auto& in : d.interactions) {
+    const bool wall = in.material_a == d.gear_material || in.material_b == d.gear_material;
+    if (wall != pw) continue;
+    (restitution ? in.restitution : in.friction) = value;
+    found = true;
+  }
+  if (!found) {
+    throw ConfigError(fmt::format("{}: no {} interaction to set {} in", d.source,
+                                  pw ? "bead-wall" : "bead-bead", name));
+  }
+}
+
 namespace {
 
 // The DEM file describes the holes it fills; they must be holes the scene bores into the
@@ -83,6 +106,11 @@ CompiledScene::CompiledScene(const SceneSpec& spec, const CoupledSceneOptions& o
   body_ = spec_.damper.body == "pinion" ? Body::kPinion : Body::kGear;
   DamperSpec ds = options.damper ? *options.damper
                                  : load_damper_scene(spec_.damper.dem_file).damper;
+  if (!options.damper) {
+    for (const auto& [name, value] : spec_.damper.contact_overrides) {
+      set_contact_parameter(ds, name, value);
+    }
+  }
   ds.seed = spec_.sensor.noise_seed;
   check_holes(spec_, ds);
   damper_ = std::make_shared<const DamperModel>(compile(ds));
@@ -219,6 +247,9 @@ RecordingMeta scene_recording_meta(const CompiledScene& scene, const ConfigDocum
     meta.damper.holes = static_cast<int>(cav.size());
     meta.extra["model.damper_level"] = damper_level_name(scene.level());
     meta.extra["model.damper_file"] = spec.damper.dem_file.filename().string();
+    for (const auto& [name, value] : spec.damper.contact_overrides) {
+      meta.extra["model.damper." + name] = fmt::format("{:.6g}", value);
+    }
     meta.extra["model.damper_beads"] = std::to_string(scene.damper().bead_count());
   } else {
     if (spec.damper.kind != "none") {

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "damprig/common/config.hpp"
@@ -106,6 +107,10 @@ struct SceneDamperSpec {
   /// locked in place, carried by `body` in the gear model itself. Set by the coupled scene
   /// from the bead layout, not read from a file: the coupling then passes only the load
   /// beyond the locked bed, so the rigid part has no co-simulation lag.
+  /// particles: contact coefficients replacing the DEM file's, by calibration name
+  /// (restitution_pw, friction_pw: bead-wall; restitution_pp, friction_pp: bead-bead), so a
+  /// calibrated value is one scene key (or one --set) away from a simulation.
+  std::vector<std::pair<std::string, double>> contact_overrides;
   double carried_mass_kg = 0.0;
   double carried_inertia_kg_m2 = 0.0;
   std::string material = "steel";

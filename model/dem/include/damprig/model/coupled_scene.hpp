@@ -58,6 +58,12 @@ class DamperCoupling final : public ExternalLoad {
   double peak_alpha_ = 0.0, peak_centre_ = 0.0;
 };
 
+/// Sets a contact coefficient of the damper by its calibration name: restitution_pw /
+/// friction_pw (every bead-wall interaction: one material is the gear's), restitution_pp /
+/// friction_pp (every bead-bead interaction). Throws ConfigError naming the damper file when
+/// the name is unknown or no interaction of that kind exists.
+void set_contact_parameter(DamperSpec& damper, const std::string& name, double value);
+
 /// How to build a scene's damper.
 struct CoupledSceneOptions {
   /// Replaces the scene's damper.level ("auto" = the selector).
