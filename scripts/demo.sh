@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The main job, end to end, with no hardware: installs what is missing, builds (Release),
-# records a bench campaign, simulates the rig model, analyses everything with the published
-# procedure, calibrates restitution and friction (on the synthetic rig), and writes an HTML report.
+# records a bench campaign on the simulated rig (gear model + particle damper), analyses it
+# with the published procedure, calibrates the beads' friction from the recordings, simulates
+# the calibrated rig, and writes an HTML report of the campaign and its calibration.
 # Everything lands in out/demo/ (removed and rewritten on each run).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -13,37 +14,39 @@ rm -rf "$out"
 mkdir -p "$out"
 step() { printf '\n== %s\n' "$*"; }
 
-step "1. Record a 5-trial bench campaign (signal generator as the rig; 4 conditions x 5 x 20 s)"
-"$damprig" record --campaign "$here/configs/campaigns/demo_bench.toml" -o "$out/bench" --unattended
-"$damprig" info "$out/bench/demo_bench_beads_600_trial01.h5"
+# The simulated rig's trials are 2 s (the published procedure records 20 s and analyses the
+# middle 10 s): the analysis takes the middle 1 s with 2048-sample Welch segments.
+profile=(--set segment.duration_s=1.0 --set welch.nperseg=2048 --set welch.noverlap=1024)
 
-step "2. The same recording as WAV and CSV, and back (metadata travels in a sidecar)"
-"$damprig" convert "$out/bench/demo_bench_beads_600_trial01.h5" "$out/trial01.wav" --pcm pcm24
+step "1. Record a 5-trial bench campaign on the simulated rig (rig://: gear model + steel beads)"
+# 400 and 600 rpm, beads locked (the equivalent-mass baseline) and free, 5 trials of 2 s each;
+# each trial has its own sensor noise, bead packing and speed/load scatter. The campaign
+# hides a bead-wall friction of 0.15 for step 5 to find.
+(cd "$here" && "$damprig" record --campaign configs/campaigns/rig_chung.toml -o "$out/bench" --unattended)
+"$damprig" info "$out/bench/rig_chung_beads_600_trial01.h5"
+
+step "2. The same recording as WAV and back (metadata travels in a sidecar)"
+"$damprig" convert "$out/bench/rig_chung_beads_600_trial01.h5" "$out/trial01.wav" --pcm pcm24
 "$damprig" convert "$out/trial01.wav" "$out/trial01_back.h5"
 
 step "3. Analyse the campaign with the published procedure (Chung et al. 2023)"
-"$damprig" analyze "$out/bench/campaign.json" --json "$out/bench_analysis.json"
+"$damprig" analyze "$out/bench/campaign.json" "${profile[@]}" --json "$out/bench_analysis.json"
 
-step "4. Simulate the Chung rig (gear-pair model): no damper vs equivalent mass, 600 rpm"
-mkdir -p "$out/sim"
-for kind in none equivalent_mass; do
-  for trial in 1 2 3; do
-    "$damprig" -q simulate "$here/configs/scenes/chung2023.toml" --rpm 600 --duration 20 --seed "$trial" \
-      --set "damper.kind=$kind" --set "run.trial=$trial" -o "$out/sim/chung_${kind}_trial0${trial}.h5"
-  done
-done
-"$damprig" analyze "$out/sim" --json "$out/sim_analysis.json"
-
-step "5. Calibrate restitution and friction: the engine on the synthetic rig, hidden truth e=0.6, mu=0.35"
-# The particle damper is not yet coupled into 'damprig simulate', so the engine is shown on the
-# synthetic rig (smooth features of e and mu with trial scatter); see docs/calibration.md.
-"$damprig" calibrate --scene "$here/configs/calibrated/synthetic_rig.toml" \
-  --emit-measured restitution_pw=0.6,friction_pw=0.35 --trials 5 -o "$out/measured_features.json"
-"$damprig" calibrate --scene "$here/configs/calibrated/synthetic_rig.toml" \
-  --measured "$out/measured_features.json" --fit restitution_pw,friction_pw --evaluations 120 \
+step "4. Calibrate bead-wall friction from the recordings alone (damper / baseline ratios)"
+# The pendulum level (P1b) is forced: at mu = 0.15 the selector asks for 2D DEM, which costs
+# about 50 s per simulated second here; the campaign was recorded at the same level.
+"$damprig" calibrate --scene "$here/configs/calibrated/chung_pendulum.toml" \
+  --measured "$out/bench/campaign.json" --fit friction_pw --bounds friction_pw=0.05:1.0 \
+  --level pendulum --evaluations 40 --discrepancy 0.002 \
   --scene-out "$out/calibrated_scene.toml" -o "$out/calibration.json"
 
+step "5. Simulate the rig with the calibrated friction"
+mu=$(/usr/bin/python3 -c 'import json,sys; print([p for p in json.load(open(sys.argv[1]))["parameters"] if p["name"] == "friction_pw"][0]["estimate"])' "$out/calibration.json")
+"$damprig" simulate "$here/configs/scenes/chung2023.toml" --rpm 600 --duration 2 --level pendulum \
+  --set 'damper.kind="particles"' --set "damper.friction_pw=$mu" -o "$out/calibrated_600.h5"
+
 step "6. Report: tables, traces, spectra with mesh orders, RMS against speed, the calibration"
-"$damprig" report "$out/bench/campaign.json" --calibration "$out/calibration.json" -o "$out/report.html"
+"$damprig" report "$out/bench/campaign.json" "${profile[@]}" --calibration "$out/calibration.json" \
+  --speed-vs-error "$here/docs/speed-vs-error.md" -o "$out/report.html"
 
 printf '\nDone. Open %s in a browser (it works offline).\n' "$out/report.html"
