@@ -39,6 +39,45 @@ TEST_CASE("cli simulate: writes a recording with the scene as provenance", "[cli
   CHECK(dump.find("rpm = 700") != std::string::npos);
 }
 
+TEST_CASE("cli simulate: a particle-damper scene runs coupled at the chosen level",
+          "[cli][io]") {
+  TempDir dir("simulate-particles");
+  const auto out = dir / "beads.h5";
+  auto r = run_process({cli_path().string(), "--json", "simulate", scene("chung2023.toml"),
+                        "--duration", "0.1", "--rpm", "600", "--set", "damper.kind=\"particles\"",
+                        "-o", out.string()});
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  const auto j = nlohmann::json::parse(r.out);
+  // The DEM file's friction 0.44 at 600 rpm: intermittent slip, so the selector picks the
+  // friction pendulum and says it measured that with a locked-bed probe.
+  REQUIRE(j.contains("damper"));
+  CHECK(j["damper"]["beads"] == 2250);
+  CHECK(j["damper"]["level"] == "pendulum");
+  CHECK(j["damper"]["reasons"].dump().find("locked-bed probe") != std::string::npos);
+  auto forced = run_process({cli_path().string(), "--json", "simulate", scene("chung2023.toml"),
+                             "--duration", "0.1", "--rpm", "600", "--set",
+                             "damper.kind=\"particles\"", "--level", "locked_bed", "-o",
+                             (dir / "p.h5").string()});
+  INFO(forced.err);
+  REQUIRE(forced.exit_code == 0);
+  const auto f = nlohmann::json::parse(forced.out);
+  CHECK(f["damper"]["level"] == "locked_bed");
+  CHECK(f["damper"]["reasons"].dump().find("override") != std::string::npos);
+  CHECK(f["energy"]["relative_residual"].get<double>() < 0.01);
+  auto info = run_process({cli_path().string(), "--json", "info", (dir / "p.h5").string()});
+  REQUIRE(info.exit_code == 0);
+  const std::string dump = nlohmann::json::parse(info.out).dump();
+  CHECK(dump.find("model.damper_level") != std::string::npos);
+  CHECK(dump.find("chung_gear.toml") != std::string::npos);
+  // An unknown level is a config error (exit code 3) naming the option and the choices.
+  auto bad = run_process({cli_path().string(), "simulate", scene("chung2023.toml"), "--set",
+                          "damper.kind=\"particles\"", "--level", "dem4d", "-o",
+                          (dir / "x.h5").string()});
+  CHECK(bad.exit_code == 3);
+  CHECK(bad.err.find("--level") != std::string::npos);
+}
+
 TEST_CASE("cli simulate: config errors and divergence map to exit codes", "[cli]") {
   TempDir dir("simulate-bad");
   auto bad = run_process({cli_path().string(), "simulate", scene("minimal.toml"), "--set",

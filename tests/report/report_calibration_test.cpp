@@ -83,3 +83,19 @@ TEST_CASE("report calibration: the calibration engine's spellings are read too")
                                           "r.json");
   CHECK(q.landscape.value_name == "log posterior");
 }
+
+TEST_CASE("report calibration: a one-parameter fit has a curve, not a map") {
+  // What `damprig calibrate --fit friction_pw` writes: one row over x, no y grid.
+  const auto c = parse_calibration_result(R"({"parameters": [{"name": "friction_pw",
+    "estimate": 0.16, "ci_low": 0.145, "ci_high": 0.26}], "landscape": {"x_name":
+    "friction_pw", "y_name": "", "x": [0.1, 0.2, 0.3], "y": [], "value": [[-2, 0, -1]],
+    "quantity": "log posterior"}})",
+                                          "r.json");
+  REQUIRE(c.landscape.x.size() == 3);
+  CHECK(c.landscape.y.empty());
+  CHECK(c.landscape.value == std::vector<double>{-2, 0, -1});
+  CHECK_THROWS_AS(parse_calibration_result(R"({"landscape": {"x_name": "mu", "y_name": "",
+    "x": [0.1, 0.2], "y": [], "value": [[0, 1], [2, 3]]}})",
+                                           "r.json"),
+                  DataError);
+}

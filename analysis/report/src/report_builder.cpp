@@ -436,7 +436,36 @@ class DocumentBuilder {
     if (!rep_.calibration) return nullptr;
     const auto& cal = *rep_.calibration;
     json out = {{"plots", json::array()}};
-    if (!cal.landscape.empty()) {
+    if (!cal.landscape.empty() && cal.landscape.y.empty()) {
+      // One fitted parameter: the landscape is a curve, with the estimate and its interval.
+      const auto& l = cal.landscape;
+      // The engine's quantity text also explains the 2D indexing, which a curve does not need.
+      const std::string value_name = l.value_name.substr(0, l.value_name.find(';'));
+      json p = new_plot("cal-landscape", "xy", fmt::format("{} over {}", value_name, l.x_name));
+      p["x"] = arr6(l.x);
+      std::vector<double> v(l.value.begin(), l.value.begin() + static_cast<long>(l.x.size()));
+      p["series"].push_back(series(value_name, v, "line"));
+      for (const auto& q : cal.parameters) {
+        if (q.name != l.x_name) continue;
+        const double lo = *std::min_element(v.begin(), v.end());
+        std::vector<double> mark(l.x.size(), kNaN);
+        // The estimate and the interval ends as ticks at the bottom of the curve's range.
+        for (double at : {q.ci_low, q.estimate, q.ci_high}) {
+          const auto k = static_cast<std::size_t>(
+              std::min_element(l.x.begin(), l.x.end(),
+                               [&](double a, double b) { return std::abs(a - at) < std::abs(b - at); }) -
+              l.x.begin());
+          mark[k] = lo;
+        }
+        p["series"].push_back(series("estimate and credible interval", mark, "points"));
+      }
+      p["x_label"] = l.x_name;
+      p["y_label"] = value_name;
+      p["subtitle"] = "grid values as given in the calibration result; points: the interval "
+                      "ends and the estimate (nearest grid value)";
+      add(p);
+      out["plots"].push_back("cal-landscape");
+    } else if (!cal.landscape.empty()) {
       const auto& l = cal.landscape;
       json p = new_plot("cal-landscape", "heatmap",
                         fmt::format("{} over ({}, {})", l.value_name, l.x_name, l.y_name));

@@ -154,10 +154,12 @@ CalibrationResult parse_calibration_result(std::string_view text, const std::str
     l.x = r.numbers(r.need(*it, p, "x"), p + ".x");
     l.y = r.numbers(r.need(*it, p, "y"), p + ".y");
     r.increasing(l.x, p + ".x");
-    r.increasing(l.y, p + ".y");
+    // A one-parameter calibration has a one-row landscape over x and no y grid.
+    if (!l.y.empty()) r.increasing(l.y, p + ".y");
     const json& v = r.array(r.need(*it, p, "value"), p + ".value");
-    if (v.size() != l.y.size()) {
-      r.fail(p + ".value", fmt::format("must have one row per y value ({})", l.y.size()));
+    const std::size_t rows = l.y.empty() ? 1 : l.y.size();
+    if (v.size() != rows) {
+      r.fail(p + ".value", fmt::format("must have one row per y value ({})", rows));
     }
     for (std::size_t j = 0; j < v.size(); ++j) {
       const auto row = r.numbers(v[j], fmt::format("{}.value[{}]", p, j));

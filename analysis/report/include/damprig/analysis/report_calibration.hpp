@@ -21,11 +21,12 @@ struct CalibratedParameter {
 
 /// An objective or posterior landscape over two parameters.
 struct CalibrationLandscape {
-  std::string x_name, y_name;  ///< parameter names of the two axes
+  std::string x_name, y_name;  ///< parameter names of the two axes (y empty: one parameter)
   std::string value_name;      ///< e.g. "log posterior" or "objective"
   std::vector<double> x;       ///< strictly increasing grid, nx values
-  std::vector<double> y;       ///< strictly increasing grid, ny values
+  std::vector<double> y;       ///< strictly increasing grid, ny values; empty for one parameter
   std::vector<double> value;   ///< row-major over y: value[j * nx + i] at (x[i], y[j]); NaN allowed
+                               ///< (one row of nx for a one-parameter fit)
   bool empty() const noexcept { return x.empty(); }
 };
 
