@@ -18,6 +18,7 @@
 #include "damprig/model/dem_damper_model.hpp"
 #include "damprig/model/dem_particle_damper.hpp"
 #include "damprig/model/dem_selector.hpp"
+#include "damprig/model/coupled_scene.hpp"
 #include "damprig/model/external_load.hpp"
 #include "damprig/model/model.hpp"
 #include "damprig/model/scene_spec.hpp"
@@ -28,76 +29,13 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// Explicit co-simulation: the damper advances over each accepted gear step from the step's
-// start motion (its angular and centre accelerations held, as ParticleDamper::advance
-// expects) and its step-averaged load acts on the gear during the next step. The one-step
-// lag is the usual multi-rate coupling error (ADAMS-EDEM works the same way); the gear step
-// is 50x finer than the mesh period, so the lag is far below the damper's own time scales.
-class DamperExternalLoad final : public model::ExternalLoad {
- public:
-  explicit DamperExternalLoad(model::ParticleDamper& damper) : damper_(damper) {}
-
-  model::BodyWrench wrench(double, const model::BodyKinematics&) const noexcept override {
-    return wrench_;
-  }
-  void commit(double t, const model::BodyKinematics& k) noexcept override {
-    peak_alpha_ = std::max(peak_alpha_, std::abs(k.accel));
-    peak_centre_ = std::max(peak_centre_, std::hypot(k.ax, k.ay));
-    if (started_ && failed_.empty()) {
-      const double dt = t - t_last_;
-      if (dt > 0) {
-        model::GearBodyMotion m;
-        m.angle_rad = last_.angle;
-        m.rate_rad_s = last_.rate;
-        m.accel_rad_s2 = last_.accel;
-        m.centre_accel_m_s2 = {last_.ax, last_.ay, 0.0};
-        try {
-          const auto load = damper_.advance(m, dt);
-          wrench_ = {load.force_n[0], load.force_n[1], load.torque_n_m};
-        } catch (const std::exception& e) {
-          // commit() must not throw: remember the cause, stop loading, report after the run.
-          failed_ = e.what();
-          wrench_ = {};
-        }
-      }
-    }
-    started_ = true;
-    t_last_ = t;
-    last_ = k;
-  }
-  const std::string& failure() const noexcept { return failed_; }
-  double peak_alpha() const noexcept { return peak_alpha_; }
-  double peak_centre() const noexcept { return peak_centre_; }
-
- private:
-  model::ParticleDamper& damper_;
-  model::BodyWrench wrench_{};
-  model::BodyKinematics last_{};
-  double t_last_ = 0.0;
-  bool started_ = false;
-  std::string failed_;
-  double peak_alpha_ = 0.0, peak_centre_ = 0.0;
-};
-
 struct Condition {
   std::string id;
   double rpm = 0;
 };
 
 void set_interaction(model::DamperSpec& d, const std::string& name, double value) {
-  const bool pw = name.ends_with("_pw");
-  const bool restitution = name.starts_with("restitution");
-  bool found = false;
-  for (auto& in : d.interactions) {
-    const bool wall = in.material_a == d.gear_material || in.material_b == d.gear_material;
-    if (wall != pw) continue;
-    (restitution ? in.restitution : in.friction) = value;
-    found = true;
-  }
-  if (!found) {
-    throw ConfigError(fmt::format("{}: no {} interaction to set {} in", d.source,
-                                  pw ? "bead-wall" : "bead-bead", name));
-  }
+  model::set_contact_parameter(d, name, value);
 }
 
 class RigSimulator final : public Simulator, public RecordingFeatureSource {
@@ -105,7 +43,7 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
   RigSimulator(ConfigDocument gear, model::DamperSpec damper, analysis::AnalysisProfile profile,
                std::vector<Condition> conditions, std::vector<std::string> features,
                std::vector<std::string> scene_set, double duration_s, bool on_pinion,
-               std::string name)
+               std::string name, bool ratio)
       : gear_(std::move(gear)),
         damper_(std::move(damper)),
         profile_(std::move(profile)),
@@ -114,14 +52,15 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
         scene_set_(std::move(scene_set)),
         duration_s_(duration_s),
         on_pinion_(on_pinion),
-        name_(std::move(name)) {}
+        name_(std::move(name)),
+        ratio_(ratio) {}
 
   void set_level(model::DamperLevel level) { level_ = level; }
 
   std::vector<FeatureKey> features() const override {
     std::vector<FeatureKey> keys;
     for (const auto& c : conditions_) {
-      for (const auto& f : features_) keys.push_back({c.id, f});
+      for (const auto& f : features_) keys.push_back({c.id, ratio_ ? f + ".ratio" : f});
     }
     return keys;
   }
@@ -138,29 +77,23 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
     model::SceneOverrides ov;
     ov.set = scene_set_;
     // The beads' mass reaches the gear through the damper load, not as added mass.
-    ov.set.push_back("damper.kind=\"none\"");
+    ov.set.push_back("damper.kind=\"particles\"");
+    ov.set.push_back(on_pinion_ ? "damper.body=\"pinion\"" : "damper.body=\"gear\"");
     ov.rpm = c.rpm;
     ov.duration_s = duration_s_;
-    ov.seed = seed;
+    ov.seed = seed & 0x7fffffffffffffffull;  // TOML integers are signed 64-bit
     model::apply_scene_overrides(doc, ov);
-    const model::Model m = model::compile(model::load_scene(doc));
     model::DamperSpec ds = damper_;
     for (const auto& [n, v] : values) set_interaction(ds, n, v);
-    ds.seed = seed;
-    const model::DamperModel dm = model::compile(ds);
-    auto damper = model::make_particle_damper(dm, level);
-    DamperExternalLoad load(*damper);
-    model::SimulationOptions opt;
-    opt.load = &load;
-    opt.load_body = on_pinion_ ? model::Body::kPinion : model::Body::kGear;
-    auto r = model::simulate(m, opt);
-    if (!load.failure().empty()) {
-      throw SimulationError(fmt::format("particle damper ({}) at {} rpm: {}",
-                                        model::damper_level_name(level), c.rpm, load.failure()));
-    }
+    model::CoupledSceneOptions opt;
+    opt.level = level;
+    opt.damper = std::move(ds);
+    const model::CompiledScene scene(model::load_scene(doc), opt);
+    model::SceneRun run(scene);
+    auto r = run.run();
     if (probe) {
-      peak_alpha_ = load.peak_alpha();
-      peak_centre_ = load.peak_centre();
+      peak_alpha_ = run.coupling()->peak_angular_accel();
+      peak_centre_ = run.coupling()->peak_centre_accel();
     }
     return r;
   }
@@ -202,28 +135,42 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
     for (std::size_t i = 0; i < conditions_.size(); ++i) {
       const auto& c = conditions_[i];
       const auto r = run(c, values, seed + i, level_);
-      const auto m = metrics(as_recording(r, c.rpm), c.id);
+      auto m = metrics(as_recording(r, c.rpm), c.id);
+      if (ratio_) {
+        // The baseline of the same seed (sensor noise, speed): the equivalent mass is the
+        // locked bed of the same beads, which no fitted parameter changes.
+        const auto rb = run(c, values, seed + i, model::DamperLevel::kLockedBed);
+        const auto b = metrics(as_recording(rb, c.rpm), c.id);
+        for (std::size_t k = 0; k < m.size(); ++k) m[k] /= b[k];
+      }
       out.insert(out.end(), m.begin(), m.end());
     }
     return out;
   }
 
-  std::pair<std::string, std::vector<std::pair<std::string, double>>> features_of(
-      Recording rec, const std::string& label) const override {
+  TrialMetrics trial_metrics(Recording rec, const std::string& label) const override {
     const double rpm = rec.meta.operating_point.rpm;
     const auto it = std::find_if(conditions_.begin(), conditions_.end(),
                                  [&](const Condition& c) { return std::abs(c.rpm - rpm) < 0.5; });
     if (it == conditions_.end()) {
-      throw DataError(
-          fmt::format("{}: recorded at {} rpm, which is no condition of the "
-                      "calibration scene",
-                      label, rpm));
+      std::string known;
+      for (const auto& c : conditions_) known += fmt::format("{}{:g}", known.empty() ? "" : ", ", c.rpm);
+      throw DataError(fmt::format(
+          "{}: recorded at {} rpm, which is no condition of the calibration scene (rpm = [{}])",
+          label, rpm, known));
     }
+    TrialMetrics t;
+    t.label = label;
+    t.condition = it->id;
+    // A particle-damper trial, or its control group: the same holes with an equivalent
+    // (locked) mass, or empty.
+    t.baseline = rec.meta.damper.kind != "particles";
+    t.trial = rec.meta.trial;
     const auto m = metrics(std::move(rec), label);
-    std::vector<std::pair<std::string, double>> named;
-    for (std::size_t k = 0; k < m.size(); ++k) named.emplace_back(features_[k], m[k]);
-    return {it->id, named};
+    for (std::size_t k = 0; k < m.size(); ++k) t.values.emplace_back(features_[k], m[k]);
+    return t;
   }
+  bool ratio_to_baseline() const override { return ratio_; }
 
   const std::vector<Condition>& conditions() const { return conditions_; }
   const model::DamperSpec& damper() const { return damper_; }
@@ -239,6 +186,7 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
   double duration_s_ = 1.0;
   bool on_pinion_ = false;
   std::string name_;
+  bool ratio_ = false;
   model::DamperLevel level_ = model::DamperLevel::kLockedBed;
 };
 
@@ -263,6 +211,7 @@ SceneSimulator make_rig_simulator(const ConfigDocument& scene, const SceneSimula
   const auto features = c.strings_or("features", {"radial_rms", "rms.z", "gmf.h1.band_rms.radial"});
   const auto rpms = c.numbers("rpm", Range::positive());
   const double tolerance = c.number_or("selector_tolerance", 0.05, Range::open_closed(0.0, 1.0));
+  const bool ratio = c.boolean_or("ratio_to_baseline", false);
   // Values written by an earlier calibration (write_calibrated_scene) or set by hand.
   ParameterValues fixed;
   if (auto p = c.optional_table("parameters")) {
@@ -289,7 +238,8 @@ SceneSimulator make_rig_simulator(const ConfigDocument& scene, const SceneSimula
   for (const auto& [n, v] : fixed) set_interaction(damper_scene.damper, n, v);
   auto sim =
       std::make_unique<RigSimulator>(std::move(gear), damper_scene.damper, std::move(profile),
-                                     conds, features, scene_set, duration, body == "pinion", name);
+                                     conds, features, scene_set, duration, body == "pinion", name,
+                                     ratio);
   SceneSimulator out;
   const model::DamperModel dm = model::compile(damper_scene.damper);
   model::DamperLevel level = model::DamperLevel::kNone;

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "damprig/common/config.hpp"
@@ -95,7 +96,23 @@ struct CavitySetSpec {
 
 /// The particle damper in the cavities.
 struct SceneDamperSpec {
-  std::string kind = "none";  ///< none | equivalent_mass
+  /// none | equivalent_mass (beads locked rigidly, the seeds' control group) | particles
+  /// (the beads of the DEM damper file `dem_file`, coupled at the level `level`)
+  std::string kind = "none";
+  std::filesystem::path dem_file;      ///< particles: configs/dampers/*.toml, resolved
+  std::string level = "auto";          ///< particles: a ladder level, or auto = the selector
+  double selector_tolerance = 0.05;    ///< particles: relative error the selector may accept
+  std::string body = "gear";           ///< particles: pinion | gear, the body holding the beads
+  /// particles: the beads' mass (kg) and polar inertia about the gear axis (kg m^2) when
+  /// locked in place, carried by `body` in the gear model itself. Set by the coupled scene
+  /// from the bead layout, not read from a file: the coupling then passes only the load
+  /// beyond the locked bed, so the rigid part has no co-simulation lag.
+  /// particles: contact coefficients replacing the DEM file's, by calibration name
+  /// (restitution_pw, friction_pw: bead-wall; restitution_pp, friction_pp: bead-bead), so a
+  /// calibrated value is one scene key (or one --set) away from a simulation.
+  std::vector<std::pair<std::string, double>> contact_overrides;
+  double carried_mass_kg = 0.0;
+  double carried_inertia_kg_m2 = 0.0;
   std::string material = "steel";
   double bead_density_kg_per_m3 = 7850.0;
   double bead_diameter_m = 0.003;
