@@ -40,10 +40,9 @@ step "4. Calibrate bead-wall friction from the recordings alone (damper / baseli
   --level pendulum --evaluations 40 --discrepancy 0.002 \
   --scene-out "$out/calibrated_scene.toml" -o "$out/calibration.json"
 
-step "5. Simulate the rig with the calibrated friction"
-mu=$(/usr/bin/python3 -c 'import json,sys; print([p for p in json.load(open(sys.argv[1]))["parameters"] if p["name"] == "friction_pw"][0]["estimate"])' "$out/calibration.json")
-"$damprig" simulate "$here/configs/scenes/chung2023.toml" --rpm 600 --duration 2 --level pendulum \
-  --set 'damper.kind="particles"' --set "damper.friction_pw=$mu" -o "$out/calibrated_600.h5"
+step "5. Simulate the rig from the calibrated scene (the fitted friction written into it)"
+"$damprig" simulate "$out/calibrated_scene.toml" --rpm 600 --duration 2 --level pendulum \
+  -o "$out/calibrated_600.h5"
 
 step "6. Report: tables, traces, spectra with mesh orders, RMS against speed, the calibration"
 "$damprig" report "$out/bench/campaign.json" "${profile[@]}" --calibration "$out/calibration.json" \

@@ -279,18 +279,21 @@ bool read_clean_close(hid_t file, const std::string& where) {
 
 }  // namespace
 
-Recording read(const std::filesystem::path& path) {
+namespace {
+
+// Opens a damprig recording for reading (SWMR when a writer may still hold it) after the
+// checks every reader needs: a regular file, the HDF5 signature, an intact root header, the
+// format attribute, a schema this build reads, and the sample dataset.
+Hid open_recording(const std::filesystem::path& path, bool& swmr_opened) {
   const std::string where = path.string();
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) {
     throw IoError(fmt::format("{}: no such file", where));
   }
-  h5::QuietErrors quiet;
   if (H5Fis_hdf5(path.c_str()) <= 0) {
     H5Eclear2(H5E_DEFAULT);
     throw IoError(fmt::format("{}: not an HDF5 file (no HDF5 signature)", where));
   }
-  bool swmr_opened = false;
   Hid file = open_file(path, swmr_opened);
   // The root object header is read here first: a negative answer means it is damaged.
   const htri_t has_format = H5Aexists(file.get(), "format");
@@ -310,6 +313,16 @@ Recording read(const std::filesystem::path& path) {
       H5Lexists(file.get(), kSamples, H5P_DEFAULT) <= 0) {
     throw IoError(fmt::format("{}: dataset {} is missing", where, kSamples));
   }
+  return file;
+}
+
+}  // namespace
+
+Recording read(const std::filesystem::path& path) {
+  const std::string where = path.string();
+  h5::QuietErrors quiet;
+  bool swmr_opened = false;
+  Hid file = open_recording(path, swmr_opened);
   Hid samples(
       h5::check(H5Dopen2(file.get(), kSamples, H5P_DEFAULT), where, "cannot open /data/accel"));
   Hid space(H5Dget_space(samples.get()));
@@ -393,26 +406,9 @@ Recording read(const std::filesystem::path& path) {
 
 BlockTable read_blocks(const std::filesystem::path& path) {
   const std::string where = path.string();
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) {
-    throw IoError(fmt::format("{}: no such file", where));
-  }
   h5::QuietErrors quiet;
-  if (H5Fis_hdf5(path.c_str()) <= 0) {
-    H5Eclear2(H5E_DEFAULT);
-    throw IoError(fmt::format("{}: not an HDF5 file (no HDF5 signature)", where));
-  }
   bool swmr_opened = false;
-  Hid file = open_file(path, swmr_opened);
-  const htri_t has_format = H5Aexists(file.get(), "format");
-  if (has_format < 0) h5::fail(where, "corrupt HDF5 metadata (root group header)");
-  if (has_format == 0 || h5::read_string(file.get(), "format", where) != kFormatName) {
-    throw IoError(fmt::format("{}: an HDF5 file but not a damprig recording", where));
-  }
-  if (H5Lexists(file.get(), "data", H5P_DEFAULT) <= 0 ||
-      H5Lexists(file.get(), kSamples, H5P_DEFAULT) <= 0) {
-    throw IoError(fmt::format("{}: dataset {} is missing", where, kSamples));
-  }
+  Hid file = open_recording(path, swmr_opened);
   Hid samples(
       h5::check(H5Dopen2(file.get(), kSamples, H5P_DEFAULT), where, "cannot open /data/accel"));
   Hid space(H5Dget_space(samples.get()));

@@ -27,3 +27,14 @@ assert r["evaluations"]["total"] <= 200
 names = {f["name"] for f in r["features"]}
 assert any(n.endswith(".ratio") for n in names), names
 PY
+# The calibrated scene runs as it is, with the fitted friction in it.
+"$cli" -q simulate "$out/calibrated.toml" --rpm 400 --duration 0.2 --level pendulum -o "$out/calibrated.h5"
+"$python" - "$out/result.json" "$out/calibrated.toml" <<'PY'
+import json, sys, tomllib
+r = json.load(open(sys.argv[1]))
+est = {q["name"]: q for q in r["parameters"]}["friction_pw"]["estimate"]
+scene = tomllib.load(open(sys.argv[2], "rb"))
+assert scene["damper"]["kind"] == "particles", scene["damper"]
+assert abs(scene["damper"]["friction_pw"] - est) < 1e-12, (scene["damper"]["friction_pw"], est)
+print("calibrated scene runs with friction_pw", est)
+PY

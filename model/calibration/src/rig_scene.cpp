@@ -4,6 +4,8 @@
 #include "rig_scene.hpp"
 
 #include <algorithm>
+#include <fstream>
+#include <sstream>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -266,6 +268,52 @@ SceneSimulator make_rig_simulator(const ConfigDocument& scene, const SceneSimula
   out.level = model::damper_level_name(level);
   out.simulator = std::move(sim);
   return out;
+}
+
+void write_calibrated_gear_scene(const ConfigDocument& scene, const CalibrationResult& result,
+                                 const std::filesystem::path& out, const std::string& provenance) {
+  const fs::path scene_path(scene.source);
+  const toml::table& c = *scene.root["calibration"].as_table();
+  const auto text = [&](const char* key, const std::string& fallback) {
+    const auto* v = c.get(key);
+    return v != nullptr && v->is_string() ? v->as_string()->get() : fallback;
+  };
+  const fs::path gear_path = relative_to(scene_path, text("gear_scene", ""));
+  const fs::path damper_path = relative_to(scene_path, text("damper", ""));
+  ConfigDocument gear = load_config_file(gear_path);
+  if (const auto* set = c.get("scene_set"); set != nullptr && set->is_array()) {
+    for (const auto& v : *set->as_array()) {
+      if (v.is_string()) apply_override(gear, v.as_string()->get());
+    }
+  }
+  if (!gear.root.contains("damper")) gear.root.insert("damper", toml::table{});
+  toml::table& d = *gear.root["damper"].as_table();
+  d.insert_or_assign("kind", "particles");
+  const fs::path out_dir = fs::absolute(out).parent_path();
+  d.insert_or_assign("dem", fs::relative(fs::absolute(damper_path), out_dir).generic_string());
+  d.insert_or_assign("body", text("body", "gear"));
+  std::ostringstream head;
+  head << "# Calibrated scene written by `damprig calibrate`: run it with `damprig simulate`.\n# "
+       << provenance << "\n# Gear scene " << gear_path.filename().string() << ", particles of "
+       << damper_path.filename().string() << ".\n";
+  // Values the calibration scene fixed by hand (or an earlier calibration) stay fixed.
+  if (const auto* fixed = c.get("parameters"); fixed != nullptr && fixed->is_table()) {
+    for (const auto& [k, v] : *fixed->as_table()) {
+      if (v.is_number()) d.insert_or_assign(std::string(k.str()), v.value<double>().value_or(0.0));
+    }
+  }
+  for (const auto& p : result.parameters) {
+    head << fmt::format("# {} = {:.4g} [{:.4g}, {:.4g}]: {}\n", p.name, p.estimate, p.ci_low,
+                        p.ci_high, p.verdict);
+    if (p.identifiable) {
+      d.insert_or_assign(p.name, p.estimate);
+    } else {
+      head << "# " << p.name << " is not identified: the damper file's value is kept.\n";
+    }
+  }
+  std::ofstream f(out);
+  f << head.str() << "\n" << toml::toml_formatter(gear.root) << "\n";
+  if (!f) throw IoError(fmt::format("{}: cannot write the calibrated scene", out.string()));
 }
 
 void set_rig_parameter(toml::table& root, const std::string& name, double value) {

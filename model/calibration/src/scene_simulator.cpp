@@ -45,6 +45,12 @@ SceneSimulator make_scene_simulator(const ConfigDocument& scene, const SceneSimu
 
 void write_calibrated_scene(const ConfigDocument& scene, const CalibrationResult& result,
                             const std::filesystem::path& out, const std::string& provenance) {
+#if defined(DAMPRIG_HAVE_RIG)
+  if (scene.root.contains("calibration")) {
+    detail::write_calibrated_gear_scene(scene, result, out, provenance);
+    return;
+  }
+#endif
   toml::table root = scene.root;
   std::ostringstream head;
   head << "# Calibrated scene written by `damprig calibrate`.\n# " << provenance << "\n";
