@@ -12,6 +12,7 @@
 #include "cli_support.hpp"
 #include "damprig/acquisition/recording_io.hpp"
 #include "damprig/common/config.hpp"
+#include "damprig/common/errors.hpp"
 #include "damprig/common/log.hpp"
 #include "damprig/common/recording.hpp"
 #include "damprig/common/version.hpp"
@@ -31,6 +32,7 @@ struct SimulateOptions {
   double rpm = -1;
   std::int64_t seed = -1;
   std::string level;
+  bool escalate = false;
 };
 
 void run(const SimulateOptions& o, const GlobalOptions& global) {
@@ -68,6 +70,16 @@ void run(const SimulateOptions& o, const GlobalOptions& global) {
   if (scene.has_particles()) {
     meta.extra["model.damper_dissipated_j"] = fmt::format("{:.6g}", de.dissipated());
   }
+  std::optional<model::EscalationCheck> esc;
+  if (o.escalate) {
+    if (!scene.has_particles()) {
+      throw ConfigError("--escalate: the scene has no particles (damper.kind = \"particles\")");
+    }
+    log_info(fmt::format("escalation check: running level {} once to compare",
+                         model::damper_level_name(model::escalation_level(scene.level()))));
+    esc = model::escalation_check(scene, r);
+  }
+
   rec.data = std::move(r.acceleration);
   acquisition::write_recording(o.output, rec);
 
@@ -103,6 +115,17 @@ void run(const SimulateOptions& o, const GlobalOptions& global) {
                      {"dissipated_rolling_j", de.dissipated_rolling},
                      {"residual_j", de.residual()}};
     }
+    if (esc) {
+      j["escalation"] = {{"level", model::damper_level_name(esc->level)},
+                         {"next", model::damper_level_name(esc->next)},
+                         {"radial_rms_m_s2", esc->radial_rms},
+                         {"radial_rms_next_m_s2", esc->radial_rms_next},
+                         {"relative_difference", esc->relative_difference},
+                         {"tolerance", esc->tolerance},
+                         {"within_tolerance", esc->within()},
+                         {"cpu_s", esc->cpu_s},
+                         {"cpu_s_next", esc->cpu_s_next}};
+    }
     fmt::print("{}\n", j.dump());
   } else if (!global.quiet) {
     fmt::print("{}: {} samples x 3 at {:g} Hz ({:g} s); RMS x {:.4g}, y {:.4g}, z {:.4g} m/s^2\n",
@@ -124,6 +147,16 @@ void run(const SimulateOptions& o, const GlobalOptions& global) {
           "{:.4g}, rolling {:.4g}), audit residual {:.3g} J\n",
           model::damper_level_name(scene.level()), de.dissipated(), de.dissipated_normal,
           de.dissipated_tangential, de.dissipated_rolling, de.residual());
+    }
+    if (esc) {
+      fmt::print(
+          "escalation check: {} gives radial RMS {:.5g} m/s^2, {} gives {:.5g} ({:.2f} % apart, "
+          "tolerance {:.2f} %): {}; CPU {:.3g} s against {:.3g} s\n",
+          model::damper_level_name(esc->level), esc->radial_rms,
+          model::damper_level_name(esc->next), esc->radial_rms_next,
+          100.0 * esc->relative_difference, 100.0 * esc->tolerance,
+          esc->within() ? "the cheaper level holds" : "the cheaper level is outside the tolerance",
+          esc->cpu_s, esc->cpu_s_next);
     }
   }
 }
@@ -148,6 +181,9 @@ void add_simulate_command(CLI::App& app, GlobalOptions& global) {
                   "Particle-damper fidelity level (none, locked_bed, slug, pendulum, "
                   "effective_mass, dem2d, dem3d); default: the scene's damper.level, auto = the "
                   "selector");
+  cmd->add_flag("--escalate", o->escalate,
+                "Escalation check: also run the next damper level once (same seed and length) "
+                "and compare housing radial RMS against the scene's damper.tolerance");
   cmd->footer("Exit code 7 when the run diverges (the message names the cause and the time).");
   cmd->callback([o, &global] { run(*o, global); });
 }

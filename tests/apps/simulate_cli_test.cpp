@@ -1,3 +1,4 @@
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
@@ -70,6 +71,26 @@ TEST_CASE("cli simulate: a particle-damper scene runs coupled at the chosen leve
   const std::string dump = nlohmann::json::parse(info.out).dump();
   CHECK(dump.find("model.damper_level") != std::string::npos);
   CHECK(dump.find("chung_gear.toml") != std::string::npos);
+  // The escalation check runs the next level once on the same seed and reports the gap:
+  // locked bed -> pendulum here, whose beds slip intermittently at 600 rpm.
+  auto esc = run_process({cli_path().string(), "--json", "simulate", scene("chung2023.toml"),
+                          "--duration", "0.1", "--rpm", "600", "--set",
+                          "damper.kind=\"particles\"", "--level", "locked_bed", "--escalate",
+                          "-o", (dir / "e.h5").string()});
+  INFO(esc.err);
+  REQUIRE(esc.exit_code == 0);
+  const auto e = nlohmann::json::parse(esc.out)["escalation"];
+  CHECK(e["level"] == "locked_bed");
+  CHECK(e["next"] == "pendulum");
+  const auto rms = nlohmann::json::parse(esc.out)["rms_m_s2"];
+  CHECK(e["radial_rms_m_s2"].get<double>() ==
+        Approx(std::hypot(rms["x"].get<double>(), rms["y"].get<double>())).epsilon(1e-12));
+  CHECK(e["radial_rms_next_m_s2"].get<double>() != e["radial_rms_m_s2"].get<double>());
+  CHECK(e["relative_difference"].get<double>() > 0.0);
+  CHECK(e["within_tolerance"] == (e["relative_difference"].get<double>() <= 0.05));
+  auto plain = run_process({cli_path().string(), "simulate", scene("minimal.toml"), "--escalate",
+                            "-o", (dir / "m.h5").string()});
+  CHECK(plain.exit_code == 3);
   // An unknown level is a config error (exit code 3) naming the option and the choices.
   auto bad = run_process({cli_path().string(), "simulate", scene("chung2023.toml"), "--set",
                           "damper.kind=\"particles\"", "--level", "dem4d", "-o",

@@ -224,6 +224,63 @@ SimulationResult SceneRun::run(double duration_s) {
 
 DemEnergy SceneRun::damper_energy() const { return damper_ ? damper_->energy() : DemEnergy{}; }
 
+DamperLevel escalation_level(DamperLevel level) noexcept {
+  switch (level) {
+    case DamperLevel::kNone:
+      return DamperLevel::kLockedBed;
+    case DamperLevel::kLockedBed:
+      return DamperLevel::kFrictionPendulum;
+    case DamperLevel::kPlasticSlug:
+    case DamperLevel::kFrictionPendulum:
+    case DamperLevel::kEffectiveMass:
+      return DamperLevel::kDem2d;
+    case DamperLevel::kDem2d:
+    case DamperLevel::kDem3d:
+      return DamperLevel::kDem3d;
+  }
+  return DamperLevel::kDem3d;
+}
+
+namespace {
+
+double radial_rms(const SceneSpec& spec, const SignalBlock& b) {
+  double ss = 0;
+  for (char axis : {spec.sensor.horizontal_axis, spec.sensor.vertical_axis}) {
+    const int c = b.find_axis(axis);
+    if (c < 0) continue;
+    for (double v : b.channel(static_cast<std::size_t>(c))) ss += v * v;
+  }
+  return b.n_samples() > 0 ? std::sqrt(ss / static_cast<double>(b.n_samples())) : 0.0;
+}
+
+}  // namespace
+
+EscalationCheck escalation_check(const CompiledScene& scene, const SimulationResult& done) {
+  if (!scene.has_particles()) {
+    throw std::logic_error("escalation_check: the scene has no particles");
+  }
+  EscalationCheck e;
+  e.level = scene.level();
+  e.next = escalation_level(e.level);
+  e.tolerance = scene.spec().damper.selector_tolerance;
+  e.radial_rms = radial_rms(scene.spec(), done.acceleration);
+  e.cpu_s = done.diagnostics.cpu_time_s;
+  if (e.next == e.level) {
+    e.radial_rms_next = e.radial_rms;
+    e.cpu_s_next = e.cpu_s;
+    return e;
+  }
+  SceneRun run(scene, e.next);
+  const SimulationResult r =
+      run.run(static_cast<double>(done.acceleration.n_samples()) / done.acceleration.sample_rate_hz());
+  e.radial_rms_next = radial_rms(scene.spec(), r.acceleration);
+  e.cpu_s_next = r.diagnostics.cpu_time_s;
+  e.relative_difference = e.radial_rms_next > 0
+                              ? std::abs(e.radial_rms_next - e.radial_rms) / e.radial_rms_next
+                              : 0.0;
+  return e;
+}
+
 RecordingMeta scene_recording_meta(const CompiledScene& scene, const ConfigDocument& doc) {
   const SceneSpec& spec = scene.spec();
   const Model& m = scene.model();

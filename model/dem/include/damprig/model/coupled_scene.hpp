@@ -143,6 +143,26 @@ class SceneRun {
   std::unique_ptr<Simulation> sim_;
 };
 
+/// The level an escalation check compares against: locked bed -> pendulum, the reduced
+/// levels (slug, pendulum, effective mass) -> dem2d, dem2d -> dem3d, none -> locked bed;
+/// dem3d has none (returns dem3d).
+DamperLevel escalation_level(DamperLevel level) noexcept;
+
+/// "Run the next level once and compare": the scene's chosen level against the next one on
+/// the same seed, by the housing's radial RMS (horizontal and vertical sensor axes).
+struct EscalationCheck {
+  DamperLevel level = DamperLevel::kNone, next = DamperLevel::kNone;
+  double radial_rms = 0, radial_rms_next = 0;  ///< m/s^2
+  double relative_difference = 0;              ///< |next - level| / next
+  double tolerance = 0;                        ///< the scene's damper.tolerance
+  double cpu_s = 0, cpu_s_next = 0;            ///< CPU time of each run
+  bool within() const noexcept { return relative_difference <= tolerance; }
+};
+/// Runs the next level for the same duration and compares it with `done` (the scene's run
+/// at its level, `cpu_s` its CPU time). Throws std::logic_error without particles,
+/// SimulationError when the next level's run diverges.
+EscalationCheck escalation_check(const CompiledScene& scene, const SimulationResult& done);
+
 /// What a recording of this scene says about itself, as a measured one would: rig, operating
 /// point at the start of the record, damper (from the DEM file for particles), gear train,
 /// sensor axes, software, and under `extra` the model's integrator, step and damper level.
