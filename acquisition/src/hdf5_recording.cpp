@@ -316,6 +316,31 @@ Hid open_recording(const std::filesystem::path& path, bool& swmr_opened) {
   return file;
 }
 
+// The first n rows of a 1-D compound dataset (gaps, blocks); `type` is adopted and closed.
+template <typename Row>
+std::vector<Row> read_first_rows(hid_t dataset, hid_t space, std::int64_t n, hid_t type,
+                                 const std::string& where, const char* what) {
+  Hid t(type);
+  std::vector<Row> rows(static_cast<std::size_t>(n));
+  const hsize_t start[1] = {0};
+  const hsize_t count[1] = {static_cast<hsize_t>(n)};
+  H5Sselect_hyperslab(space, H5S_SELECT_SET, start, nullptr, count, nullptr);
+  Hid ms(H5Screate_simple(1, count, nullptr));
+  h5::check(H5Dread(dataset, t.get(), ms.get(), space, H5P_DEFAULT, rows.data()), where, what);
+  return rows;
+}
+
+// The sample dataset and its (rows, channels) extent; it must be 2-D.
+Hid open_samples(hid_t file, const std::string& where, hsize_t (&dims)[2]) {
+  Hid samples(h5::check(H5Dopen2(file, kSamples, H5P_DEFAULT), where, "cannot open /data/accel"));
+  Hid space(H5Dget_space(samples.get()));
+  if (H5Sget_simple_extent_ndims(space.get()) != 2) {
+    throw IoError(fmt::format("{}: /data/accel must be 2-D (samples, channels)", where));
+  }
+  H5Sget_simple_extent_dims(space.get(), dims, nullptr);
+  return samples;
+}
+
 }  // namespace
 
 Recording read(const std::filesystem::path& path) {
@@ -323,14 +348,8 @@ Recording read(const std::filesystem::path& path) {
   h5::QuietErrors quiet;
   bool swmr_opened = false;
   Hid file = open_recording(path, swmr_opened);
-  Hid samples(
-      h5::check(H5Dopen2(file.get(), kSamples, H5P_DEFAULT), where, "cannot open /data/accel"));
-  Hid space(H5Dget_space(samples.get()));
   hsize_t dims[2] = {0, 0};
-  if (H5Sget_simple_extent_ndims(space.get()) != 2) {
-    throw IoError(fmt::format("{}: /data/accel must be 2-D (samples, channels)", where));
-  }
-  H5Sget_simple_extent_dims(space.get(), dims, nullptr);
+  Hid samples = open_samples(file.get(), where, dims);
   const std::size_t nc = dims[1];
   if (nc == 0) throw IoError(fmt::format("{}: /data/accel has no channel", where));
 
@@ -383,14 +402,8 @@ Recording read(const std::filesystem::path& path) {
     std::int64_t n_gaps = static_cast<std::int64_t>(gdims[0]);
     if (!clean) n_gaps = std::min(n_gaps, counters[kCounterGaps]);
     if (n_gaps > 0) {
-      std::vector<GapRow> rows(static_cast<std::size_t>(n_gaps));
-      const hsize_t start[1] = {0};
-      const hsize_t count[1] = {static_cast<hsize_t>(n_gaps)};
-      H5Sselect_hyperslab(gs.get(), H5S_SELECT_SET, start, nullptr, count, nullptr);
-      Hid ms(H5Screate_simple(1, count, nullptr));
-      Hid type(gap_row_type());
-      h5::check(H5Dread(gd.get(), type.get(), ms.get(), gs.get(), H5P_DEFAULT, rows.data()), where,
-                "cannot read /acq/gaps");
+      const auto rows = read_first_rows<GapRow>(gd.get(), gs.get(), n_gaps, gap_row_type(),
+                                                where, "cannot read /acq/gaps");
       const std::int64_t end_index = mr.first_sample_index + n_rows;
       for (const auto& g : rows) {
         // A crash can leave a gap listed whose NaN rows were not committed: clip it.
@@ -409,14 +422,8 @@ BlockTable read_blocks(const std::filesystem::path& path) {
   h5::QuietErrors quiet;
   bool swmr_opened = false;
   Hid file = open_recording(path, swmr_opened);
-  Hid samples(
-      h5::check(H5Dopen2(file.get(), kSamples, H5P_DEFAULT), where, "cannot open /data/accel"));
-  Hid space(H5Dget_space(samples.get()));
   hsize_t dims[2] = {0, 0};
-  if (H5Sget_simple_extent_ndims(space.get()) != 2) {
-    throw IoError(fmt::format("{}: /data/accel must be 2-D (samples, channels)", where));
-  }
-  H5Sget_simple_extent_dims(space.get(), dims, nullptr);
+  Hid samples = open_samples(file.get(), where, dims);
   const auto counters = read_counters(file.get(), static_cast<std::int64_t>(dims[0]), where);
   const std::int64_t n_rows =
       std::clamp<std::int64_t>(counters[kCounterCommitted], 0, static_cast<std::int64_t>(dims[0]));
@@ -443,14 +450,8 @@ BlockTable read_blocks(const std::filesystem::path& path) {
   const std::int64_t n_blocks =
       std::clamp<std::int64_t>(counters[kCounterBlocks], 0, static_cast<std::int64_t>(bdims[0]));
   if (n_blocks == 0) return table;
-  std::vector<BlockRow> rows(static_cast<std::size_t>(n_blocks));
-  const hsize_t start[1] = {0};
-  const hsize_t count[1] = {static_cast<hsize_t>(n_blocks)};
-  H5Sselect_hyperslab(bs.get(), H5S_SELECT_SET, start, nullptr, count, nullptr);
-  Hid ms(H5Screate_simple(1, count, nullptr));
-  Hid type(block_row_type());
-  h5::check(H5Dread(bd.get(), type.get(), ms.get(), bs.get(), H5P_DEFAULT, rows.data()), where,
-            "cannot read /acq/blocks");
+  const auto rows = read_first_rows<BlockRow>(bd.get(), bs.get(), n_blocks, block_row_type(),
+                                              where, "cannot read /acq/blocks");
   const std::int64_t end_index = first + n_rows;
   table.blocks.reserve(rows.size());
   for (const auto& r : rows) {
