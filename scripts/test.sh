@@ -9,7 +9,8 @@ kind=release
 ctest_args=()
 if [ "${1:-}" = "--sanitize" ]; then
   kind=sanitize
-  # [slow] physics sweeps, the browser and the MPI runs grow 10-20x under ASan (and the latter
+  # Slow-labelled runs (whole calibration searches, the known-truth chain, the hour-long report),
+  # the browser and the MPI runs grow 10-20x under ASan (and the latter
   # two test other programs too); they run in the release build.
   ctest_args+=(-LE "slow|browser|mpi")
   export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1"

@@ -7,13 +7,19 @@ target_compile_definitions(damprig_test_support PUBLIC
   DAMPRIG_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   DAMPRIG_BINARY_DIR="${PROJECT_BINARY_DIR}")
 
-# damprig_test(<name> SOURCES ... DEPS ...): executable <name> registered with CTest.
+# damprig_test(<name> SOURCES ... DEPS ... [LABELS ...]): executable <name> registered with
+# CTest; LABELS go on every test case it holds (e.g. slow: left out of the sanitizer run).
 function(damprig_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE damprig_test_support damprig::warnings ${ARG_DEPS})
-  catch_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_BINARY_DIR}
-    PROPERTIES ENVIRONMENT "DAMPRIG_CLI=$<TARGET_FILE:damprig>")
+  if(ARG_LABELS)
+    catch_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_BINARY_DIR}
+      PROPERTIES ENVIRONMENT "DAMPRIG_CLI=$<TARGET_FILE:damprig>" LABELS "${ARG_LABELS}")
+  else()
+    catch_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_BINARY_DIR}
+      PROPERTIES ENVIRONMENT "DAMPRIG_CLI=$<TARGET_FILE:damprig>")
+  endif()
 endfunction()
 
 add_subdirectory(common)

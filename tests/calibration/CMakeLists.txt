@@ -1,7 +1,13 @@
 damprig_test(damprig_calibration_tests
   SOURCES parameter_test.cpp design_test.cpp gaussian_process_test.cpp sha256_test.cpp
-          evaluation_log_test.cpp calibrator_test.cpp synthetic_simulator_test.cpp
+          evaluation_log_test.cpp synthetic_simulator_test.cpp
   DEPS damprig::calibration nlohmann_json::nlohmann_json)
+# The whole searches (design, emulator, posterior, resume, threads) take a minute each under
+# the sanitizers and exercise the same code as the CLI calibration tests, which do run there.
+damprig_test(damprig_calibration_search_tests
+  SOURCES calibrator_test.cpp
+  DEPS damprig::calibration nlohmann_json::nlohmann_json
+  LABELS slow)
 # The MPI transport: the same calibration under `mpirun -np 2` equals the threaded run.
 if(MPI_CXX_FOUND)
   find_program(DAMPRIG_MPIRUN NAMES mpirun mpiexec)
