@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "damprig/common/errors.hpp"
+#include "damprig/model/random.hpp"
 
 namespace damprig::model {
 namespace {
@@ -337,14 +338,6 @@ double thread_cpu_seconds() noexcept {
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
-double gaussian(std::mt19937_64& rng) noexcept {
-  // Box-Muller on the engine's raw output, so the sequence is the same on every platform.
-  constexpr double kScale = 1.0 / 18446744073709551616.0;
-  const double u1 = (static_cast<double>(rng()) + 0.5) * kScale;
-  const double u2 = (static_cast<double>(rng()) + 0.5) * kScale;
-  return std::sqrt(-2.0 * std::log(u1)) * std::cos(kTwoPi * u2);
-}
-
 }  // namespace
 
 double EnergyBalance::throughput() const noexcept {
@@ -466,7 +459,7 @@ void Simulation::emit(std::int64_t g, const std::array<double, 4>& v) noexcept {
     for (std::size_t c = 0; c < 3; ++c) {
       const int src = m.channel_source[c];
       const double x = src == 2 ? 0.0 : f[static_cast<std::size_t>(src)];
-      out_[c][u] = x + (m.noise_rms > 0 ? m.noise_rms * gaussian(s.rng) : 0.0);
+      out_[c][u] = x + (m.noise_rms > 0 ? m.noise_rms * standard_normal(s.rng) : 0.0);
     }
     if (out_force_ != nullptr) out_force_[u] = f[2];
     if (out_dte_ != nullptr) out_dte_[u] = f[3];

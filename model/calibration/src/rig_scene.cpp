@@ -4,11 +4,12 @@
 #include "rig_scene.hpp"
 
 #include <algorithm>
-#include <fstream>
-#include <sstream>
 #include <cmath>
+#include <fstream>
 #include <limits>
 #include <memory>
+#include <optional>
+#include <sstream>
 
 #include <fmt/format.h>
 
@@ -18,10 +19,8 @@
 #include "damprig/calibration/recording_features.hpp"
 #include "damprig/common/errors.hpp"
 #include "damprig/model/dem_damper_model.hpp"
-#include "damprig/model/dem_particle_damper.hpp"
-#include "damprig/model/dem_selector.hpp"
 #include "damprig/model/coupled_scene.hpp"
-#include "damprig/model/external_load.hpp"
+#include "damprig/model/dem_particle_damper.hpp"
 #include "damprig/model/model.hpp"
 #include "damprig/model/scene_spec.hpp"
 #include "damprig/model/simulator.hpp"
@@ -36,16 +35,12 @@ struct Condition {
   double rpm = 0;
 };
 
-void set_interaction(model::DamperSpec& d, const std::string& name, double value) {
-  model::set_contact_parameter(d, name, value);
-}
-
 class RigSimulator final : public Simulator, public RecordingFeatureSource {
  public:
   RigSimulator(ConfigDocument gear, model::DamperSpec damper, analysis::AnalysisProfile profile,
                std::vector<Condition> conditions, std::vector<std::string> features,
                std::vector<std::string> scene_set, double duration_s, bool on_pinion,
-               std::string name, bool ratio)
+               std::string name, bool ratio, double tolerance)
       : gear_(std::move(gear)),
         damper_(std::move(damper)),
         profile_(std::move(profile)),
@@ -55,7 +50,8 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
         duration_s_(duration_s),
         on_pinion_(on_pinion),
         name_(std::move(name)),
-        ratio_(ratio) {}
+        ratio_(ratio),
+        tolerance_(tolerance) {}
 
   void set_level(model::DamperLevel level) { level_ = level; }
 
@@ -72,32 +68,37 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
                        conditions_.size());
   }
 
-  // One gear-model run of condition c with the damper at `level`.
-  model::SimulationResult run(const Condition& c, const ParameterValues& values, std::uint64_t seed,
-                              model::DamperLevel level, bool probe = false) const {
+  // The coupled scene of condition c with the candidate's contact values; `level` empty lets
+  // the selector pick (from its locked-bed probe), as `damprig simulate` does.
+  model::CompiledScene scene(const Condition& c, const ParameterValues& values,
+                             std::uint64_t seed, std::optional<model::DamperLevel> level,
+                             bool needs_restitution = false) const {
     ConfigDocument doc = gear_;
     model::SceneOverrides ov;
     ov.set = scene_set_;
     // The beads' mass reaches the gear through the damper load, not as added mass.
     ov.set.push_back("damper.kind=\"particles\"");
     ov.set.push_back(on_pinion_ ? "damper.body=\"pinion\"" : "damper.body=\"gear\"");
+    ov.set.push_back(fmt::format("damper.tolerance={:.17g}", tolerance_));
     ov.rpm = c.rpm;
     ov.duration_s = duration_s_;
     ov.seed = seed & 0x7fffffffffffffffull;  // TOML integers are signed 64-bit
     model::apply_scene_overrides(doc, ov);
     model::DamperSpec ds = damper_;
-    for (const auto& [n, v] : values) set_interaction(ds, n, v);
+    for (const auto& [n, v] : values) model::set_contact_parameter(ds, n, v);
     model::CoupledSceneOptions opt;
     opt.level = level;
     opt.damper = std::move(ds);
-    const model::CompiledScene scene(model::load_scene(doc), opt);
-    model::SceneRun run(scene);
-    auto r = run.run();
-    if (probe) {
-      peak_alpha_ = run.coupling()->peak_angular_accel();
-      peak_centre_ = run.coupling()->peak_centre_accel();
-    }
-    return r;
+    opt.needs_restitution = needs_restitution;
+    return model::CompiledScene(model::load_scene(doc), opt);
+  }
+
+  // One gear-model run of condition c with the damper at `level`.
+  model::SimulationResult run(const Condition& c, const ParameterValues& values, std::uint64_t seed,
+                              model::DamperLevel level) const {
+    const model::CompiledScene s = scene(c, values, seed, level);
+    model::SceneRun run(s);
+    return run.run();
   }
 
   std::vector<double> metrics(Recording rec, const std::string& label) const {
@@ -176,7 +177,6 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
 
   const std::vector<Condition>& conditions() const { return conditions_; }
   const model::DamperSpec& damper() const { return damper_; }
-  mutable double peak_alpha_ = 0, peak_centre_ = 0;
 
  private:
   ConfigDocument gear_;
@@ -189,6 +189,7 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
   bool on_pinion_ = false;
   std::string name_;
   bool ratio_ = false;
+  double tolerance_ = 0.05;  ///< the selector's tolerance (damper.tolerance of each scene)
   model::DamperLevel level_ = model::DamperLevel::kLockedBed;
 };
 
@@ -237,32 +238,23 @@ SceneSimulator make_rig_simulator(const ConfigDocument& scene, const SceneSimula
 
   std::vector<Condition> conds;
   for (double r : rpms) conds.push_back({fmt::format("rpm{:g}", r), r});
-  for (const auto& [n, v] : fixed) set_interaction(damper_scene.damper, n, v);
+  for (const auto& [n, v] : fixed) model::set_contact_parameter(damper_scene.damper, n, v);
   auto sim =
       std::make_unique<RigSimulator>(std::move(gear), damper_scene.damper, std::move(profile),
                                      conds, features, scene_set, duration, body == "pinion", name,
-                                     ratio);
+                                     ratio, tolerance);
   SceneSimulator out;
-  const model::DamperModel dm = model::compile(damper_scene.damper);
   model::DamperLevel level = model::DamperLevel::kNone;
   bool needs_e = false;
   for (const auto& n : o.fitted) needs_e = needs_e || n.starts_with("restitution");
-  // The selector's regime numbers come from a locked-bed (P0) run per condition.
+  std::optional<model::DamperLevel> forced;
+  if (o.level) forced = model::parse_damper_level(*o.level, "--level");
+  // Each speed's coupled scene runs the selector (a locked-bed probe for its slip and lift
+  // numbers); the highest level any speed needs is used for all.
   for (const auto& cond : sim->conditions()) {
-    (void)sim->run(cond, {}, 1, model::DamperLevel::kLockedBed, true);
-    model::DamperSelectorInput in;
-    in.speed_rpm = cond.rpm;
-    in.peak_angular_accel_rad_s2 = sim->peak_alpha_;
-    in.peak_centre_accel_m_s2 = sim->peak_centre_;
-    in.needs_restitution = needs_e;
-    in.tolerance = tolerance;
-    if (o.level) in.override_level = model::parse_damper_level(*o.level, "--level");
-    const auto sel = model::select_damper_level(dm, in);
-    level = std::max(level, sel.level);
-    for (const auto& r : sel.reasons) {
-      out.reasons.push_back(fmt::format("{}: {} (S = {:.3g}, L = {:.3g})", cond.id, r,
-                                        sel.slip_number, sel.lift_number));
-    }
+    const model::CompiledScene s = sim->scene(cond, {}, 1, forced, needs_e);
+    level = std::max(level, s.level());
+    for (const auto& r : s.level_reasons()) out.reasons.push_back(cond.id + ": " + r);
   }
   sim->set_level(level);
   out.level = model::damper_level_name(level);

@@ -114,21 +114,10 @@ CompiledScene::CompiledScene(const SceneSpec& spec, const CoupledSceneOptions& o
   ds.seed = spec_.sensor.noise_seed;
   check_holes(spec_, ds);
   damper_ = std::make_shared<const DamperModel>(compile(ds));
-  // The locked bed's moments, carried by the gear body in the gear model.
-  const DamperModel& dm = *damper_;
-  const int dim = dm.dimension();
-  double mass = 0, inertia = 0;
-  for (const auto& c : dm.cavities()) {
-    for (int b = 0; b < c.bead_count; ++b) {
-      const auto i = static_cast<std::size_t>(dim * (c.first_bead + b));
-      const double x = dm.initial_positions()[i] + c.centre_x;
-      const double y = dm.initial_positions()[i + 1] + c.centre_y;
-      mass += c.bead_mass;
-      inertia += c.bead_mass * (x * x + y * y) + c.bead_inertia;
-    }
-  }
-  spec_.damper.carried_mass_kg = mass;
-  spec_.damper.carried_inertia_kg_m2 = inertia;
+  // The locked bed's mass and inertia, carried by the gear body in the gear model.
+  const LockedBedMoments bed = locked_bed_moments(*damper_);
+  spec_.damper.carried_mass_kg = bed.mass_kg;
+  spec_.damper.carried_inertia_kg_m2 = bed.polar_inertia_kg_m2;
   model_ = std::make_shared<const Model>(compile(spec_));
 
   std::optional<DamperLevel> forced = options.level;

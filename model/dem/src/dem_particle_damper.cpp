@@ -69,6 +69,21 @@ Layout layout_of(const DamperModel& model) {
   return l;
 }
 
+// A rigid bed's load depends on its moments only, so its thousands of beads collapse into
+// one point mass at the centroid with the remaining polar inertia: the same load to
+// rounding, at O(1) instead of O(beads) per sub-step.
+Layout collapsed(const LockedBedMoments& b, int dim) {
+  Layout r;
+  r.dim = dim;
+  if (b.mass_kg <= 0) return r;
+  const double xc = b.centroid_x_m, yc = b.centroid_y_m;
+  r.positions = {xc, yc};
+  if (dim == 3) r.positions.push_back(0.0);
+  r.masses = {b.mass_kg};
+  r.inertias = {b.polar_inertia_kg_m2 - b.mass_kg * (xc * xc + yc * yc)};
+  return r;
+}
+
 // ---- P-none ---------------------------------------------------------------------------------
 class NoDamper final : public ParticleDamper {
  public:
@@ -85,7 +100,7 @@ class NoDamper final : public ParticleDamper {
 class LockedBed final : public ParticleDamper {
  public:
   explicit LockedBed(const DamperModel& model, double scale = 1.0)
-      : layout_(reduce(layout_of(model), scale)), dt_(model.dt()) {}
+      : layout_(collapsed(locked_bed_moments(model, scale), model.dimension())), dt_(model.dt()) {}
   DamperLevel level() const noexcept override { return DamperLevel::kLockedBed; }
   DemEnergy energy() const override { return energy_; }
   double max_substep() const noexcept override { return dt_; }
@@ -108,32 +123,6 @@ class LockedBed final : public ParticleDamper {
   }
 
  private:
-  // The rigid bed's load depends on its mass, first moment and polar moment only (see
-  // locked_bed_load: force and torque are linear in m, m x, m y and m (x^2 + y^2) + I), so
-  // the thousands of beads collapse into one point mass at the centroid with the remaining
-  // polar inertia: the same load to rounding, at O(1) instead of O(beads) per sub-step.
-  static Layout reduce(const Layout& full, double scale) {
-    double m = 0, mx = 0, my = 0, j = 0;
-    const auto d = static_cast<std::size_t>(full.dim);
-    for (std::size_t b = 0; b < full.masses.size(); ++b) {
-      const double x = full.positions[b * d], y = full.positions[b * d + 1];
-      const double mb = scale * full.masses[b];
-      m += mb;
-      mx += mb * x;
-      my += mb * y;
-      j += mb * (x * x + y * y) + scale * full.inertias[b];
-    }
-    Layout r;
-    r.dim = full.dim;
-    if (m <= 0) return r;
-    const double xc = mx / m, yc = my / m;
-    r.positions = {xc, yc};
-    if (r.dim == 3) r.positions.push_back(0.0);
-    r.masses = {m};
-    r.inertias = {j - m * (xc * xc + yc * yc)};
-    return r;
-  }
-
   Layout layout_;
   double dt_;
   DamperLoad last_;
@@ -401,10 +390,10 @@ class FrictionPendulum final : public ParticleDamper {
 class EffectiveMass final : public ParticleDamper {
  public:
   explicit EffectiveMass(const DamperModel& model)
-      : locked_(layout_of(model)), dt_(std::min(model.dt() * 10.0, 1e-5)) {
+      : locked_(collapsed(locked_bed_moments(model, model.spec().reduced.effective_mass_ratio),
+                          model.dimension())),
+        dt_(std::min(model.dt() * 10.0, 1e-5)) {
     const auto& r = model.spec().reduced;
-    for (auto& m : locked_.masses) m *= r.effective_mass_ratio;
-    for (auto& i : locked_.inertias) i *= r.effective_mass_ratio;
     const auto full = layout_of(model);
     double j = 0.0;
     for (std::size_t b = 0; b < full.masses.size(); ++b) {
@@ -540,6 +529,31 @@ DamperLoad ParticleDamper::advance(const GearBodyMotion& motion, double dt_gear)
                     damper_level_name(level()), time_s_));
   }
   return sum;
+}
+
+LockedBedMoments locked_bed_moments(const DamperModel& model, double scale) noexcept {
+  const int dim = model.dimension();
+  const auto& init = model.initial_positions();
+  double m = 0, mx = 0, my = 0, j = 0;
+  for (const auto& c : model.cavities()) {
+    for (int b = 0; b < c.bead_count; ++b) {
+      const auto i = static_cast<std::size_t>((c.first_bead + b) * dim);
+      const double x = init[i] + c.centre_x, y = init[i + 1] + c.centre_y;
+      const double mb = scale * c.bead_mass;
+      m += mb;
+      mx += mb * x;
+      my += mb * y;
+      j += mb * (x * x + y * y) + scale * c.bead_inertia;
+    }
+  }
+  LockedBedMoments out;
+  out.mass_kg = m;
+  out.polar_inertia_kg_m2 = j;
+  if (m > 0) {
+    out.centroid_x_m = mx / m;
+    out.centroid_y_m = my / m;
+  }
+  return out;
 }
 
 DamperLoad locked_bed_load(const std::vector<double>& positions, int dim,

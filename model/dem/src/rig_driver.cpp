@@ -11,17 +11,10 @@
 #include "damprig/common/errors.hpp"
 #include "damprig/common/log.hpp"
 #include "damprig/model/coupled_scene.hpp"
+#include "damprig/model/random.hpp"
 
 namespace damprig::model {
 namespace {
-
-// Normal deviate from the engine's raw output (platform-independent, like the sensor noise).
-double gaussian(std::mt19937_64& rng) {
-  constexpr double kScale = 1.0 / 18446744073709551616.0;
-  const double u1 = (static_cast<double>(rng()) + 0.5) * kScale;
-  const double u2 = (static_cast<double>(rng()) + 0.5) * kScale;
-  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * 3.141592653589793 * u2);
-}
 
 std::vector<std::string> split(const std::string& s, char sep) {
   std::vector<std::string> out;
@@ -94,8 +87,8 @@ RigSetup setup_from(const Uri& uri) {
   // A bench never repeats its operating point exactly: the drive's speed regulation and the
   // brake's torque scatter from trial to trial. The seed makes the scatter reproducible.
   std::mt19937_64 rng(seed * 0x9E3779B97F4A7C15ull + 12345u);
-  const double fs = 1.0 + jitter * gaussian(rng);
-  const double fl = 1.0 + load_jitter * gaussian(rng);
+  const double fs = 1.0 + jitter * standard_normal(rng);
+  const double fl = 1.0 + load_jitter * standard_normal(rng);
   if (op->contains("profile_rpm")) {
     toml::array a;
     for (double v : plain.operating.profile_rpm) a.push_back(v * fs);

@@ -69,6 +69,17 @@ class ParticleDamper {
 /// Throws ConfigError when the level cannot be built from this spec.
 std::unique_ptr<ParticleDamper> make_particle_damper(const DamperModel& model, DamperLevel level);
 
+/// The beds of a model locked in their initial layout, reduced to what their load depends on
+/// (locked_bed_load is linear in m, m x, m y and m (x^2 + y^2) + I): total mass, centroid in
+/// the gear frame and polar inertia about the gear axis including the beads' spin. `scale`
+/// multiplies every bead's mass and inertia. Never throws.
+struct LockedBedMoments {
+  double mass_kg = 0.0;
+  double centroid_x_m = 0.0, centroid_y_m = 0.0;  ///< 0 when mass_kg is 0
+  double polar_inertia_kg_m2 = 0.0;
+};
+LockedBedMoments locked_bed_moments(const DamperModel& model, double scale = 1.0) noexcept;
+
 /// Instantaneous load of a locked bed (point masses m_i at gear-frame positions r_i from the
 /// axis, spin inertias I_i) under `motion`: F = sum m_i (Omega^2 r_i - alpha z x r_i + Rz(-theta)(g
 /// - a_O)), T = -alpha sum (m_i |r_i,perp|^2 + I_i) + sum m_i (r_i x Rz(-theta)(g - a_O))_z.
