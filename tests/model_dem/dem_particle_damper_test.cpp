@@ -218,3 +218,35 @@ TEST_CASE("Every level runs behind the one interface and returns finite loads",
   }
   CHECK_THROWS_AS(parse_damper_level("dem4d", "damper.level"), ConfigError);
 }
+
+TEST_CASE(
+    "Plastic slug held on its wall by a steady rotation dissipates nothing, whatever the step",
+    "[model_dem][damper][slug]") {
+  // 600 rpm, gravity, no vibration: the slug rides the outer point of its clearance circle and
+  // its load is the bed's centrifugal load. A slug projected back onto the wall each step would
+  // book m (h Omega^2 r)^2 / 2 per step as collision loss (about 1 % of the kinetic energy per
+  // second here) and would halve it with the step.
+  auto spec = demtest::steel_spec(3, 0.06, 0.0125, 0.03, 0.003, 300, 0.5, 0.44);
+  const DamperModel m = compile(spec);
+  const double omega = 600.0 * 2.0 * kPi / 60.0;
+  DemDriveSpec d;
+  d.speed_rpm = 600.0;
+  d.gravity_m_s2 = {0.0, -9.81, 0.0};
+  for (double dt_gear : {2e-5, 2e-6}) {
+    CAPTURE(dt_gear);
+    auto slug = make_particle_damper(m, DamperLevel::kPlasticSlug);
+    DamperLoad l;
+    const int steps = static_cast<int>(std::lround(0.05 / dt_gear));
+    for (int k = 0; k < steps; ++k) l = slug->advance(drive_motion(d, k * dt_gear), dt_gear);
+    const DemEnergy e = slug->energy();
+    // Gravity rocks the slug along its wall (mu g / (Omega^2 r) ~ 0.02): at most a
+    // micro-slip, no collisions.
+    CHECK(e.dissipated_normal == 0.0);
+    CHECK(e.dissipated() < 1e-6 * e.kinetic);
+    // The wall work is taken at the start of each sub-step: 1.4e-5 / 1.0e-5 of T (measured).
+    CHECK(std::abs(e.residual()) < 5e-5 * e.kinetic);
+    const double r = 0.06 + m.cavities()[0].slug_clearance;
+    CHECK(std::hypot(l.force_gear_frame_n[0], l.force_gear_frame_n[1]) ==
+          Approx(m.total_bead_mass() * omega * omega * r).epsilon(0.02));
+  }
+}

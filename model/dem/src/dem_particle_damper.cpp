@@ -132,11 +132,17 @@ class LockedBed final : public ParticleDamper {
 
 // ---- P1a: plastic slug ----------------------------------------------------------------------
 // Each hole's bed as one point mass in the gear plane, free inside a circle of radius
-// slug_clearance about the hole centre; at the circle it loses its outward normal velocity
-// (times 1 + e_slug) and Coulomb friction bounded by mu times the normal impulse acts on the
-// tangential velocity. Symplectic Euler with the Coriolis rotation; dissipation is the
-// kinetic energy lost in the impulses, measured relative to the wall point (at rest in the
-// gear frame).
+// slug_clearance about the hole centre. Two modes:
+//  * flight: symplectic Euler with the Coriolis rotation; on reaching the circle it loses its
+//    outward normal velocity (times 1 + e_slug) and Coulomb friction bounded by mu times the
+//    normal impulse acts on the tangential velocity. Dissipation is the kinetic energy lost in
+//    the impulses, relative to the wall point (at rest in the gear frame).
+//  * riding the circle (after a landing it cannot rebound from within a step): the pendulum's
+//    equations on the clearance circle, N = m (a . u + v_t^2/rho + 2 Omega v_t), implicit
+//    Coulomb friction, lift-off when N falls below zero.
+// The riding mode matters: a slug held against the wall by the frame forces and projected
+// back each step would lose m (h a_n)^2 / 2 per step to the projection and book it as
+// collision loss, an O(h) artefact that looked like damping in a pinned bed.
 class PlasticSlug final : public ParticleDamper {
  public:
   explicit PlasticSlug(const DamperModel& model) : dt_(std::min(model.dt() * 10.0, 1e-5)) {
@@ -152,6 +158,7 @@ class PlasticSlug final : public ParticleDamper {
       const double r = std::hypot(c.centre_x, c.centre_y);
       h.px = r > 0.0 ? h.clearance * c.centre_x / r : h.clearance;
       h.py = r > 0.0 ? h.clearance * c.centre_y / r : 0.0;
+      h.riding = h.clearance > 0.0;
       holes_.push_back(h);
     }
   }
@@ -167,48 +174,11 @@ class PlasticSlug final : public ParticleDamper {
   }
   DamperLoad substep(const GearBodyMotion& end, double h) override {
     const FrameSample f = sample(end);
-    const double om = 0.5 * (omega_prev_ + f.omega);
-    const double cr = std::cos(-2.0 * om * h), sr = std::sin(-2.0 * om * h);
     Vec3 force{0.0, 0.0, 0.0};
     double torque = 0.0;
     for (auto& s : holes_) {
-      const double rx = s.cx + s.px, ry = s.cy + s.py;
-      // Kick (frame terms at the end of the step), Coriolis rotation, drift.
-      s.vx += h * (f.omega * f.omega * rx + f.alpha * ry + f.field[0]);
-      s.vy += h * (f.omega * f.omega * ry - f.alpha * rx + f.field[1]);
-      const double vx = cr * s.vx - sr * s.vy, vy = sr * s.vx + cr * s.vy;
-      s.vx = vx;
-      s.vy = vy;
-      s.px += h * s.vx;
-      s.py += h * s.vy;
-      const double rho = std::hypot(s.px, s.py);
-      if (rho <= s.clearance || rho <= 0.0) continue;
-      // Contact with the clearance circle: project, normal then friction impulse.
-      const double nx = s.px / rho, ny = s.py / rho;
-      s.px = s.clearance * nx;
-      s.py = s.clearance * ny;
-      const double vn = s.vx * nx + s.vy * ny;
-      if (vn <= 0.0) continue;
-      const double ke0 = 0.5 * s.mass * (s.vx * s.vx + s.vy * s.vy);
-      const double dvn = (1.0 + s.restitution) * vn;
-      s.vx -= dvn * nx;
-      s.vy -= dvn * ny;
-      const double ke1 = 0.5 * s.mass * (s.vx * s.vx + s.vy * s.vy);
-      const double tx = -ny, ty = nx;
-      const double vt = s.vx * tx + s.vy * ty;
-      const double dvt = std::copysign(std::min(std::abs(vt), s.friction * dvn), vt);
-      s.vx -= dvt * tx;
-      s.vy -= dvt * ty;
-      const double ke2 = 0.5 * s.mass * (s.vx * s.vx + s.vy * s.vy);
-      energy_.dissipated_normal += ke0 - ke1;
-      energy_.dissipated_tangential += ke1 - ke2;
-      // Impulse on the slug; its reaction, spread over the step, loads the gear.
-      const double jx = -s.mass * (dvn * nx + dvt * tx), jy = -s.mass * (dvn * ny + dvt * ty);
-      const double cx = s.cx + s.px, cy = s.cy + s.py;
-      energy_.work_walls += f.omega * (cx * jy - cy * jx);  // J . (Omega z x r_c)
-      force[0] -= jx / h;
-      force[1] -= jy / h;
-      torque -= (cx * jy - cy * jx) / h;
+      if (s.riding && ride(s, f, h, force, torque)) continue;
+      fly(s, f, h, force, torque);
     }
     omega_prev_ = f.omega;
     field_work_and_kinetic(f, h);
@@ -219,7 +189,111 @@ class PlasticSlug final : public ParticleDamper {
   struct Hole {
     double cx = 0, cy = 0, mass = 0, clearance = 0, restitution = 0, friction = 0;
     double px = 0, py = 0, vx = 0, vy = 0;
+    bool riding = false;
   };
+
+  // Frame acceleration (centrifugal, Euler, field) at the slug's position, gear frame.
+  static std::array<double, 2> frame_accel(const Hole& s, const FrameSample& f) {
+    const double rx = s.cx + s.px, ry = s.cy + s.py;
+    return {f.omega * f.omega * rx + f.alpha * ry + f.field[0],
+            f.omega * f.omega * ry - f.alpha * rx + f.field[1]};
+  }
+
+  // One step on the clearance circle; false (and riding off) when the wall lets go.
+  bool ride(Hole& s, const FrameSample& f, double h, Vec3& force, double& torque) {
+    const double rho = s.clearance;
+    const double ux = s.px / rho, uy = s.py / rho, tx = -uy, ty = ux;
+    const auto a = frame_accel(s, f);
+    const double v_t = s.vx * tx + s.vy * ty;
+    const double n = s.mass * (a[0] * ux + a[1] * uy + v_t * v_t / rho + 2.0 * f.omega * v_t);
+    if (n <= 0.0) {
+      s.riding = false;
+      return false;
+    }
+    const double a_t = a[0] * tx + a[1] * ty;
+    const double v_free = v_t + h * a_t;
+    const double dv_cap = h * s.friction * n / s.mass;
+    double fric = 0.0, v_new = 0.0;
+    if (std::abs(v_free) <= dv_cap) {
+      fric = -s.mass * (v_t / h + a_t);  // sticks: friction removes the whole tangential motion
+    } else {
+      fric = -std::copysign(s.friction * n, v_free);
+      v_new = v_free + fric * h / s.mass;
+    }
+    energy_.dissipated_tangential -= fric * 0.5 * (v_t + v_new) * h;
+    // Wall on slug: -N u + F t; its power through the wall point's velocity Omega z x r.
+    const double rx = s.cx + s.px, ry = s.cy + s.py;
+    const double fx = -n * ux + fric * tx, fy = -n * uy + fric * ty;
+    energy_.work_walls += h * f.omega * (rx * fy - ry * fx);
+    force[0] -= fx;
+    force[1] -= fy;
+    torque -= rx * fy - ry * fx;
+    // Rotate along the circle by the step's angle (a slug at rest stays bit-exactly put, so
+    // rounding seeds no motion along a frictionless wall).
+    const double dpsi = h * 0.5 * (v_t + v_new) / rho;
+    const double c = std::cos(dpsi), sn = std::sin(dpsi);
+    const double nux = c * ux + sn * tx, nuy = c * uy + sn * ty;
+    s.px = rho * nux;
+    s.py = rho * nuy;
+    s.vx = -v_new * nuy;
+    s.vy = v_new * nux;
+    return true;
+  }
+
+  void fly(Hole& s, const FrameSample& f, double h, Vec3& force, double& torque) {
+    const double om = 0.5 * (omega_prev_ + f.omega);
+    const double cr = std::cos(-2.0 * om * h), sr = std::sin(-2.0 * om * h);
+    // Kick (frame terms at the end of the step), Coriolis rotation, drift.
+    const auto a = frame_accel(s, f);
+    s.vx += h * a[0];
+    s.vy += h * a[1];
+    const double vx = cr * s.vx - sr * s.vy, vy = sr * s.vx + cr * s.vy;
+    s.vx = vx;
+    s.vy = vy;
+    s.px += h * s.vx;
+    s.py += h * s.vy;
+    const double rho = std::hypot(s.px, s.py);
+    if (rho <= s.clearance || rho <= 0.0) return;
+    // Contact with the clearance circle: project, normal then friction impulse.
+    const double nx = s.px / rho, ny = s.py / rho;
+    s.px = s.clearance * nx;
+    s.py = s.clearance * ny;
+    const double vn = s.vx * nx + s.vy * ny;
+    if (vn <= 0.0) return;
+    const double ke0 = 0.5 * s.mass * (s.vx * s.vx + s.vy * s.vy);
+    const double dvn = (1.0 + s.restitution) * vn;
+    s.vx -= dvn * nx;
+    s.vy -= dvn * ny;
+    const double ke1 = 0.5 * s.mass * (s.vx * s.vx + s.vy * s.vy);
+    const double tx = -ny, ty = nx;
+    const double vt = s.vx * tx + s.vy * ty;
+    const double dvt = std::copysign(std::min(std::abs(vt), s.friction * dvn), vt);
+    s.vx -= dvt * tx;
+    s.vy -= dvt * ty;
+    const double ke2 = 0.5 * s.mass * (s.vx * s.vx + s.vy * s.vy);
+    energy_.dissipated_normal += ke0 - ke1;
+    energy_.dissipated_tangential += ke1 - ke2;
+    // Impulse on the slug; its reaction, spread over the step, loads the gear.
+    const double jx = -s.mass * (dvn * nx + dvt * tx), jy = -s.mass * (dvn * ny + dvt * ty);
+    const double cx = s.cx + s.px, cy = s.cy + s.py;
+    energy_.work_walls += f.omega * (cx * jy - cy * jx);  // J . (Omega z x r_c)
+    force[0] -= jx / h;
+    force[1] -= jy / h;
+    torque -= (cx * jy - cy * jx) / h;
+    // A rebound slower than what the frame forces add in one step cannot leave the wall.
+    const auto a_end = frame_accel(s, f);
+    const double a_n = a_end[0] * nx + a_end[1] * ny;
+    if (s.restitution * vn <= h * std::max(a_n, 0.0)) {
+      s.vx += s.restitution * vn * nx;  // the rebound is absorbed into the ride (counted below)
+      s.vy += s.restitution * vn * ny;
+      const double ke3 = 0.5 * s.mass * (s.vx * s.vx + s.vy * s.vy);
+      const double vr = s.vx * nx + s.vy * ny;
+      s.vx -= vr * nx;
+      s.vy -= vr * ny;
+      energy_.dissipated_normal += ke3 - 0.5 * s.mass * (s.vx * s.vx + s.vy * s.vy);
+      s.riding = true;
+    }
+  }
 
   double kinetic(const FrameSample& f, bool initial) {
     double t = 0.0, p = 0.0;
