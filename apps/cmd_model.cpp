@@ -9,7 +9,10 @@
 
 #include "cli_support.hpp"
 #include "damprig/common/config.hpp"
+#include "damprig/common/errors.hpp"
 #include "damprig/model/convergence.hpp"
+#include "damprig/model/damper_convergence.hpp"
+#include "damprig/model/scene_spec.hpp"
 
 namespace damprig::cli {
 namespace {
@@ -19,18 +22,223 @@ struct ConvergenceOptions {
   std::vector<std::string> set;
   double duration = -1;
   double rpm = -1;
+  bool damper = false;
+  // selector-check
+  std::vector<double> rpms;
+  std::vector<std::string> beds;
+  double reference_steps = 30;
 };
 
 std::string pct(double x) { return fmt::format("{:.3f}", 100.0 * x); }
 
-void run(const ConvergenceOptions& o, const GlobalOptions& global) {
+model::SceneSpec load(const ConvergenceOptions& o) {
   ConfigDocument doc = load_config_file(o.scene);
   model::SceneOverrides ov;
   ov.set = o.set;
   if (o.rpm >= 0) ov.rpm = o.rpm;
   if (o.duration > 0) ov.duration_s = o.duration;
   model::apply_scene_overrides(doc, ov);
-  const model::SceneSpec spec = model::load_scene(doc);
+  return model::load_scene(doc);
+}
+
+nlohmann::json to_json(const model::DamperRunMeasures& m) {
+  return {{"ok", m.ok},
+          {"failure", m.failure},
+          {"dt_s", m.dt_s},
+          {"steps_per_contact", m.steps_per_contact},
+          {"wall_per_simulated_s", m.wall_per_simulated_s},
+          {"cpu_per_simulated_s", m.cpu_per_simulated_s},
+          {"radial_rms_m_s2", m.radial_rms},
+          {"harmonics_m_s2", m.harmonics},
+          {"dissipated_power_w", m.dissipated_power_w},
+          {"collision_power_w", m.collision_power_w},
+          {"friction_power_w", m.friction_power_w},
+          {"energy_residual_ratio", m.energy_residual_ratio}};
+}
+
+// The part of a SimulationError worth a table cell.
+std::string short_failure(std::string why) {
+  const auto pos = why.find("stopped at");
+  if (pos != std::string::npos) why = why.substr(pos);
+  return why;
+}
+
+void run_damper(const ConvergenceOptions& o, const GlobalOptions& global) {
+  const model::SceneSpec spec = load(o);
+  const model::DamperSpec file = model::load_damper_scene(spec.damper.dem_file).damper;
+  const model::DamperConvergenceReport rep = model::run_damper_convergence(
+      spec, model::default_damper_convergence_cases(file.time_step.steps_per_contact));
+  const auto& ref = rep.reference_run;
+  const std::size_t nh = ref.harmonics.size();
+  if (global.json) {
+    nlohmann::json rows = nlohmann::json::array();
+    for (const auto& r : rep.rows) {
+      rows.push_back({{"label", r.config.label},
+                      {"level", model::damper_level_name(r.config.level)},
+                      {"stiffness_scale", r.config.stiffness_scale},
+                      {"linear_law", r.config.linear_law},
+                      {"run", to_json(r.run)},
+                      {"rms_rel_error", r.rms_error},
+                      {"harmonic_rel_errors", r.harmonic_errors},
+                      {"power_rel_error", r.power_error}});
+    }
+    nlohmann::json j{{"scene", rep.scene},
+                     {"damper_file", rep.damper_file},
+                     {"beads", rep.beads},
+                     {"gear_rpm", rep.gear_rpm},
+                     {"mesh_frequency_hz", rep.mesh_frequency_hz},
+                     {"duration_s", rep.duration_s},
+                     {"settle_s", rep.settle_s},
+                     {"reference", {{"label", rep.reference.label}, {"run", to_json(ref)}}},
+                     {"rows", rows}};
+    fmt::print("{}\n", j.dump());
+    return;
+  }
+  fmt::print("scene {} with {} ({} beads) at {:.0f} rpm of the damper's body: {:g} s recorded "
+             "after {:g} s settle, mesh frequency {:.2f} Hz\n",
+             rep.scene, rep.damper_file, rep.beads, rep.gear_rpm, rep.duration_s, rep.settle_s,
+             rep.mesh_frequency_hz);
+  fmt::print("{}: dt {:.3g} us ({:.0f} steps/contact), radial RMS {:.5g} m/s^2, dissipated "
+             "{:.4g} mW (collisions {:.4g}, friction {:.4g}), wall {:.3g} s/s, cpu {:.3g} s/s\n",
+             rep.reference.label, ref.dt_s * 1e6, ref.steps_per_contact, ref.radial_rms,
+             ref.dissipated_power_w * 1e3, ref.collision_power_w * 1e3,
+             ref.friction_power_w * 1e3, ref.wall_per_simulated_s, ref.cpu_per_simulated_s);
+  fmt::print("mesh harmonics (m/s^2):");
+  for (std::size_t k = 0; k < nh; ++k) fmt::print(" {}x={:.4g}", k + 1, ref.harmonics[k]);
+  fmt::print("\n\n");
+  std::string head =
+      "| case | dt (us) | wall s/s | cpu s/s | cost vs ref | power (mW) | power err % | RMS err % |";
+  std::string rule = "|---|---|---|---|---|---|---|---|";
+  for (std::size_t k = 0; k < nh; ++k) {
+    head += fmt::format(" {}x err % |", k + 1);
+    rule += "---|";
+  }
+  head += " audit residual |";
+  rule += "---|";
+  fmt::print("{}\n{}\n", head, rule);
+  for (const auto& r : rep.rows) {
+    if (!r.run.ok) {
+      fmt::print("| {} | {} | stopped: {} |\n", r.config.label,
+                 r.run.dt_s > 0 ? fmt::format("{:.3g}", r.run.dt_s * 1e6) : "-",
+                 short_failure(r.run.failure));
+      continue;
+    }
+    std::string line = fmt::format(
+        "| {} | {} | {:.3g} | {:.3g} | {:.3g} | {:.4g} | {} | {} |", r.config.label,
+        r.run.dt_s > 0 ? fmt::format("{:.3g}", r.run.dt_s * 1e6) : "-",
+        r.run.wall_per_simulated_s, r.run.cpu_per_simulated_s,
+        r.run.cpu_per_simulated_s / ref.cpu_per_simulated_s, r.run.dissipated_power_w * 1e3,
+        ref.dissipated_power_w > 0 ? pct(r.power_error) : "-", pct(r.rms_error));
+    for (double h : r.harmonic_errors) line += fmt::format(" {} |", pct(h));
+    line += fmt::format(" {:.2e} |", r.run.energy_residual_ratio);
+    fmt::print("{}\n", line);
+  }
+}
+
+void run_selector_check(const ConvergenceOptions& o, const GlobalOptions& global) {
+  const model::SceneSpec spec = load(o);
+  std::vector<model::SelectorCheckScene> scenes;
+  const std::vector<double> rpms =
+      o.rpms.empty() ? std::vector<double>{spec.operating.profile_rpm.front()} : o.rpms;
+  std::vector<std::pair<std::string, double>> beds;
+  for (const auto& b : o.beds) {
+    const auto colon = b.find(':');
+    double fill = 0;
+    try {
+      if (colon == std::string::npos) throw std::invalid_argument(b);
+      fill = std::stod(b.substr(colon + 1));
+    } catch (const std::exception&) {
+      throw ConfigError(fmt::format("--bed '{}': expected MATERIAL:FILL, e.g. steel_bead:0.36", b));
+    }
+    if (!(fill > 0 && fill <= 0.74)) {
+      throw ConfigError(fmt::format("--bed '{}': fill must be in (0, 0.74]", b));
+    }
+    beds.emplace_back(b.substr(0, colon), fill);
+  }
+  if (beds.empty()) {
+    const auto file = model::load_damper_scene(spec.damper.dem_file).damper;
+    if (file.cavities.empty() || !file.cavities.front().fill_ratio) {
+      throw ConfigError("selector-check: give the beds with --bed MATERIAL:FILL");
+    }
+    beds.emplace_back(file.cavities.front().material, *file.cavities.front().fill_ratio);
+  }
+  for (double rpm : rpms) {
+    for (const auto& [mat, fill] : beds) scenes.push_back({rpm, mat, fill});
+  }
+  const model::SelectorCheckReport rep =
+      model::run_selector_check(spec, scenes, o.reference_steps);
+  if (global.json) {
+    nlohmann::json rows = nlohmann::json::array();
+    for (const auto& r : rep.rows) {
+      rows.push_back({{"rpm", r.scene.rpm},
+                      {"material", r.scene.material},
+                      {"fill_ratio", r.scene.fill_ratio},
+                      {"beads", r.beads},
+                      {"slip_number", r.slip_number},
+                      {"lift_number", r.lift_number},
+                      {"reference_steps_per_contact", r.steps_per_contact},
+                      {"pick", model::damper_level_name(r.pick)},
+                      {"reasons", r.reasons},
+                      {"picked", to_json(r.picked)},
+                      {"reference", to_json(r.reference)},
+                      {"locked", to_json(r.locked)},
+                      {"rms_rel_error", r.rms_error},
+                      {"power_rel_error", r.power_error},
+                      {"tolerance", r.tolerance},
+                      {"within", r.within()},
+                      {"speedup", r.speedup()}});
+    }
+    fmt::print("{}\n", nlohmann::json{{"scene", rep.scene},
+                                      {"damper_file", rep.damper_file},
+                                      {"duration_s", rep.duration_s},
+                                      {"settle_s", rep.settle_s},
+                                      {"rows", rows}}
+                           .dump());
+    return;
+  }
+  fmt::print("scene {} with {}: {:g} s recorded after {:g} s settle; reference dem3d, real E, "
+             "{:g} steps/contact\n\n",
+             rep.scene, rep.damper_file, rep.duration_s, rep.settle_s,
+             rep.reference_steps_per_contact);
+  fmt::print("| rpm | beads | fill | n | S | L | pick | RMS ref (m/s^2) | beads vs locked % | "
+             "pick err % | tolerance % | within | power ref (mW) | power pick (mW) | cpu ref s/s | "
+             "cpu pick s/s | faster |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+             "---|---|\n");
+  for (const auto& r : rep.rows) {
+    const auto cell = [](const model::DamperRunMeasures& m, double v, const char* f) {
+      return m.ok ? fmt::format(fmt::runtime(f), v) : "stopped";
+    };
+    fmt::print("| {:.0f} | {} | {:.2f} | {} | {:.3g} | {:.3g} | {} | {} | {} | {} | {:.0f} | {} | {} "
+               "| {} | {} | {} | {} |\n",
+               r.scene.rpm, r.scene.material, r.scene.fill_ratio, r.beads, r.slip_number,
+               r.lift_number, model::damper_level_name(r.pick),
+               cell(r.reference, r.reference.radial_rms, "{:.5g}"),
+               r.reference.ok && r.locked.ok
+                   ? fmt::format("{:+.2f}", 100.0 * (r.reference.radial_rms / r.locked.radial_rms - 1))
+                   : "-",
+               r.reference.ok && r.picked.ok ? pct(r.rms_error) : "-", 100.0 * r.tolerance,
+               r.within() ? "yes" : "NO", cell(r.reference, r.reference.dissipated_power_w * 1e3, "{:.4g}"),
+               cell(r.picked, r.picked.dissipated_power_w * 1e3, "{:.4g}"),
+               cell(r.reference, r.reference.cpu_per_simulated_s, "{:.3g}"),
+               cell(r.picked, r.picked.cpu_per_simulated_s, "{:.3g}"),
+               r.reference.ok && r.picked.ok ? fmt::format("{:.0f}x", r.speedup()) : "-");
+  }
+  for (const auto& r : rep.rows) {
+    for (const auto* m : {&r.picked, &r.reference, &r.locked}) {
+      if (!m->ok) {
+        fmt::print("{:.0f} rpm, {} {:.2f}: {}\n", r.scene.rpm, r.scene.material, r.scene.fill_ratio,
+                   m->failure);
+      }
+    }
+  }
+}
+
+void run(const ConvergenceOptions& o, const GlobalOptions& global) {
+  if (o.damper) {
+    run_damper(o, global);
+    return;
+  }
+  const model::SceneSpec spec = load(o);
   const model::ConvergenceReport rep =
       model::run_convergence(spec, model::default_convergence_cases());
   const std::size_t nh = rep.reference_harmonics.size();
@@ -83,9 +291,7 @@ void run(const ConvergenceOptions& o, const GlobalOptions& global) {
   fmt::print("{}\n{}\n", head, rule);
   for (const auto& r : rep.rows) {
     if (!r.ok) {
-      std::string why = r.failure;
-      const auto pos = why.find("stopped at");
-      if (pos != std::string::npos) why = why.substr(pos);
+      const std::string why = short_failure(r.failure);
       fmt::print("| {} | {:.3g} | {:.1f} | {:.2f} | diverged: {} |\n", r.config.label, r.dt_s * 1e6,
                  r.steps_per_mesh_period, r.stability_product, why);
       continue;
@@ -101,7 +307,7 @@ void run(const ConvergenceOptions& o, const GlobalOptions& global) {
 }
 
 void add_model_command(CLI::App& app, GlobalOptions& global) {
-  auto* cmd = app.add_subcommand("model", "Gear-model numerics: convergence sweeps");
+  auto* cmd = app.add_subcommand("model", "Model numerics: convergence sweeps of the gear model and the particle damper, the damper selector's check");
   cmd->require_subcommand(1);
   auto o = std::make_shared<ConvergenceOptions>();
   auto* conv = cmd->add_subcommand(
@@ -112,7 +318,30 @@ void add_model_command(CLI::App& app, GlobalOptions& global) {
   conv->add_option("--duration", o->duration, "Recorded duration in s")->check(CLI::PositiveNumber);
   conv->add_option("--rpm", o->rpm, "Constant input speed in rpm")->check(CLI::NonNegativeNumber);
   conv->add_option("--set", o->set, "Override a scene key: key.path=value (repeatable)");
+  conv->add_flag("--damper", o->damper,
+                 "Sweep the particle damper's knobs and ladder levels instead (damper.kind = "
+                 "particles): against 3D DEM at the real modulus and 100 steps per contact");
   conv->callback([o, &global] { run(*o, global); });
+
+  auto* sel = cmd->add_subcommand(
+      "selector-check",
+      "Run the level the damper selector picks against the 3D DEM reference over a set of "
+      "speeds and beds, and compare housing RMS with the scene's tolerance");
+  sel->add_option("scene", o->scene, "Scene file (damper.kind = particles)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  sel->add_option("--rpm", o->rpms, "Input speeds in rpm (comma-separated)")
+      ->delimiter(',')
+      ->check(CLI::NonNegativeNumber);
+  sel->add_option("--bed", o->beds,
+                  "Bead material (of the damper file) and fill of every hole, MATERIAL:FILL "
+                  "(repeatable; default the file's)");
+  sel->add_option("--duration", o->duration, "Recorded duration in s")->check(CLI::PositiveNumber);
+  sel->add_option("--reference-steps", o->reference_steps,
+                  "Steps per contact of the 3D reference (>= 10)")
+      ->check(CLI::Range(10.0, 1000.0));
+  sel->add_option("--set", o->set, "Override a scene key: key.path=value (repeatable)");
+  sel->callback([o, &global] { run_selector_check(*o, global); });
 }
 
 }  // namespace

@@ -11,30 +11,6 @@
 namespace damprig::model {
 namespace {
 
-struct Measures {
-  double rms = 0;
-  std::vector<double> harmonics;
-};
-
-// Radial (horizontal + vertical) RMS and mesh-harmonic amplitudes of the housing signal.
-Measures measure(const Model& m, const SimulationResult& r) {
-  const auto& a = r.acceleration;
-  int ih = -1, iv = -1;
-  for (int c = 0; c < 3; ++c) {
-    if (m.channel_source[static_cast<std::size_t>(c)] == 0) ih = c;
-    if (m.channel_source[static_cast<std::size_t>(c)] == 1) iv = c;
-  }
-  const auto h = a.channel(static_cast<std::size_t>(ih)),
-             v = a.channel(static_cast<std::size_t>(iv));
-  Measures out;
-  out.rms = std::hypot(rms(h), rms(v));
-  const double f1 = m.mesh_frequency_hz(0.0);
-  const auto ah = harmonic_amplitudes(h, a.sample_rate_hz(), f1, m.anti_alias.cutoff_hz);
-  const auto av = harmonic_amplitudes(v, a.sample_rate_hz(), f1, m.anti_alias.cutoff_hz);
-  for (std::size_t k = 0; k < ah.size(); ++k) out.harmonics.push_back(std::hypot(ah[k], av[k]));
-  return out;
-}
-
 SceneSpec configure(SceneSpec s, const ConvergenceCase& c) {
   s.numerics.integrator = c.integrator;
   s.numerics.steps_per_mesh_period = c.steps_per_mesh_period;
@@ -47,6 +23,23 @@ SceneSpec configure(SceneSpec s, const ConvergenceCase& c) {
 }
 
 }  // namespace
+
+HousingMeasures housing_measures(const Model& m, const SignalBlock& a) {
+  int ih = -1, iv = -1;
+  for (int c = 0; c < 3; ++c) {
+    if (m.channel_source[static_cast<std::size_t>(c)] == 0) ih = c;
+    if (m.channel_source[static_cast<std::size_t>(c)] == 1) iv = c;
+  }
+  const auto h = a.channel(static_cast<std::size_t>(ih)),
+             v = a.channel(static_cast<std::size_t>(iv));
+  HousingMeasures out;
+  out.radial_rms = std::hypot(rms(h), rms(v));
+  const double f1 = m.mesh_frequency_hz(0.0);
+  const auto ah = harmonic_amplitudes(h, a.sample_rate_hz(), f1, m.anti_alias.cutoff_hz);
+  const auto av = harmonic_amplitudes(v, a.sample_rate_hz(), f1, m.anti_alias.cutoff_hz);
+  for (std::size_t k = 0; k < ah.size(); ++k) out.harmonics.push_back(std::hypot(ah[k], av[k]));
+  return out;
+}
 
 std::vector<ConvergenceCase> default_convergence_cases() {
   return {
@@ -72,8 +65,8 @@ ConvergenceReport run_convergence(SceneSpec spec, const std::vector<ConvergenceC
   const Model ref_model = compile(configure(spec, rep.reference));
   rep.mesh_frequency_hz = ref_model.mesh_frequency_hz(0.0);
   const SimulationResult ref = simulate(ref_model);
-  const Measures mref = measure(ref_model, ref);
-  rep.reference_rms = mref.rms;
+  const HousingMeasures mref = housing_measures(ref_model, ref.acceleration);
+  rep.reference_rms = mref.radial_rms;
   rep.reference_harmonics = mref.harmonics;
   rep.reference_wall_per_simulated_s = ref.diagnostics.wall_per_simulated_s();
   rep.reference_cpu_per_simulated_s = ref.diagnostics.cpu_per_simulated_s();
@@ -85,12 +78,12 @@ ConvergenceReport run_convergence(SceneSpec spec, const std::vector<ConvergenceC
     row.stability_product = m.stability_product;
     try {
       const SimulationResult r = simulate(m);
-      const Measures mm = measure(m, r);
+      const HousingMeasures mm = housing_measures(m, r.acceleration);
       row.ok = true;
       row.dt_s = r.diagnostics.dt_s;
       row.wall_per_simulated_s = r.diagnostics.wall_per_simulated_s();
       row.cpu_per_simulated_s = r.diagnostics.cpu_per_simulated_s();
-      row.rms_error = std::abs(mm.rms - mref.rms) / mref.rms;
+      row.rms_error = std::abs(mm.radial_rms - mref.radial_rms) / mref.radial_rms;
       for (std::size_t k = 0; k < mref.harmonics.size() && k < mm.harmonics.size(); ++k) {
         row.harmonic_errors.push_back(std::abs(mm.harmonics[k] - mref.harmonics[k]) /
                                       mref.harmonics[k]);

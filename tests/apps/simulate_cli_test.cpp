@@ -126,3 +126,25 @@ TEST_CASE("cli model convergence: prints the sweep", "[cli][slow]") {
     if (row["label"] == "rk4 T_min/40") CHECK(row["rms_rel_error"].get<double>() < 0.01);
   }
 }
+
+TEST_CASE("cli model selector-check and convergence --damper: bad beds and scenes are refused",
+          "[cli]") {
+  const std::string particles = "damper.kind=\"particles\"";
+  const std::string set_file = "damper.dem=\"../dampers/chung_gear_set.toml\"";
+  auto unknown = run_process({cli_path().string(), "model", "selector-check", scene("chung2023.toml"),
+                              "--set", particles, "--set", set_file, "--bed", "glass:0.2"});
+  CHECK(unknown.exit_code == 3);
+  CHECK(unknown.err.find("no material 'glass'") != std::string::npos);
+  auto malformed = run_process({cli_path().string(), "model", "selector-check",
+                                scene("chung2023.toml"), "--set", particles, "--bed", "steel_bead"});
+  CHECK(malformed.exit_code == 3);
+  CHECK(malformed.err.find("MATERIAL:FILL") != std::string::npos);
+  auto full = run_process({cli_path().string(), "model", "selector-check", scene("chung2023.toml"),
+                           "--set", particles, "--bed", "steel_bead:0.9"});
+  CHECK(full.exit_code == 3);
+  CHECK(full.err.find("(0, 0.74]") != std::string::npos);
+  auto bare = run_process(
+      {cli_path().string(), "model", "convergence", scene("chung2023.toml"), "--damper"});
+  CHECK(bare.exit_code == 3);
+  CHECK(bare.err.find("damper.kind = \"particles\"") != std::string::npos);
+}

@@ -47,8 +47,9 @@ const DemInteractionSpec& find_interaction(const DamperSpec& spec, const std::st
 
 // Lattice sites inside one hole (relative to its centre, in the hole's frame whose +x points
 // away from the gear axis), outermost first: FCC in 3D, hexagonal in 2D, nearest-neighbour spacing
-// 2 R_b (1 + kGap).
-std::vector<std::array<double, 3>> lattice_sites(int dim, double r_h, double len, double r_b) {
+// 2 R_b (1 + kGap), the lattice shifted by `offset` (fractions of its cell).
+std::vector<std::array<double, 3>> lattice_sites(int dim, double r_h, double len, double r_b,
+                                                 const std::array<double, 3>& offset = {}) {
   const double a = 2.0 * r_b * (1.0 + kGap);
   const double rho_max = r_h - r_b * (1.0 + kGap);
   const double z_max = 0.5 * len - r_b * (1.0 + kGap);
@@ -60,7 +61,7 @@ std::vector<std::array<double, 3>> lattice_sites(int dim, double r_h, double len
     const int nx = static_cast<int>(std::ceil(r_h / a)) + 1;
     for (int j = -ny; j <= ny; ++j) {
       for (int i = -nx; i <= nx; ++i) {
-        const double x = (i + 0.5 * (j & 1)) * a, y = j * dy;
+        const double x = (i + 0.5 * (j & 1) + offset[0]) * a, y = (j + offset[1]) * dy;
         if (std::hypot(x, y) <= rho_max) sites.push_back({x, y, 0.0});
       }
     }
@@ -73,7 +74,8 @@ std::vector<std::array<double, 3>> lattice_sites(int dim, double r_h, double len
       for (int j = -nxy; j <= nxy; ++j) {
         for (int i = -nxy; i <= nxy; ++i) {
           for (const auto& b : kBasis) {
-            const double x = (i + b[0]) * c, y = (j + b[1]) * c, z = (k + b[2]) * c;
+            const double x = (i + b[0] + offset[0]) * c, y = (j + b[1] + offset[1]) * c,
+                         z = (k + b[2] + offset[2]) * c;
             if (std::hypot(x, y) <= rho_max && std::abs(z) <= z_max) sites.push_back({x, y, z});
           }
         }
@@ -86,6 +88,24 @@ std::vector<std::array<double, 3>> lattice_sites(int dim, double r_h, double len
     return p < q;
   });
   return sites;
+}
+
+// The centred lattice, or when it holds fewer than n beads the shift (eighths of the cell) that
+// holds the most: in a hole a few beads wide the wall cuts the lattice coarsely, and the best
+// shift holds up to half as many again (5 mm beads in a 25 x 30 mm hole: 75 -> 112, fill 0.33 ->
+// 0.50). Layouts that fit centred stay as they were.
+std::vector<std::array<double, 3>> lattice_for(int dim, double r_h, double len, double r_b, int n) {
+  auto best = lattice_sites(dim, r_h, len, r_b);
+  if (static_cast<int>(best.size()) >= n) return best;
+  for (int i = 0; i < 8; ++i) {
+    for (int j = 0; j < 8; ++j) {
+      for (int k = 0; k < (dim == 3 ? 8 : 1); ++k) {
+        auto s = lattice_sites(dim, r_h, len, r_b, {i / 8.0, j / 8.0, k / 8.0});
+        if (s.size() > best.size()) best = std::move(s);
+      }
+    }
+  }
+  return best;
 }
 
 ContactPairCoefficients make_pair(const DamperSpec& spec, const DemMaterialSpec& a,
@@ -219,7 +239,7 @@ DamperModel compile(const DamperSpec& spec) {
       c.material = cs.material;
       const double ox = cs.radius_position_m > 0.0 ? std::cos(ang) : 1.0;
       const double oy = cs.radius_position_m > 0.0 ? std::sin(ang) : 0.0;
-      auto sites = lattice_sites(spec.dimension, cs.hole_radius_m, cs.length_m, r_b);
+      auto sites = lattice_for(spec.dimension, cs.hole_radius_m, cs.length_m, r_b, n);
       if (static_cast<int>(sites.size()) < n) {
         fail(spec, key + (cs.bead_count ? ".bead_count" : ".fill_ratio"),
              fmt::format("asks for {} beads of diameter {} m, but the hole holds at most {} in "

@@ -109,6 +109,8 @@ class LockedBed final : public ParticleDamper {
   void start(const GearBodyMotion& m) override {
     last_ = locked_bed_load(layout_.positions, layout_.dim, layout_.masses, layout_.inertias, m);
     last_rate_ = m.rate_rad_s;
+    last_field_power_ = audit(m);
+    energy_.initial = energy_.kinetic;
   }
   DamperLoad substep(const GearBodyMotion& end, double h) override {
     const DamperLoad now =
@@ -116,6 +118,9 @@ class LockedBed final : public ParticleDamper {
     // The gear does work on the bed through the torque; nothing is dissipated.
     energy_.work_walls +=
         -0.5 * h * (now.torque_n_m * end.rate_rad_s + last_.torque_n_m * last_rate_);
+    const double p = audit(end);
+    energy_.work_field += 0.5 * h * (p + last_field_power_);
+    last_field_power_ = p;
     const DamperLoad avg = average(last_, now);
     last_ = now;
     last_rate_ = end.rate_rad_s;
@@ -123,10 +128,27 @@ class LockedBed final : public ParticleDamper {
   }
 
  private:
+  // Kinetic energy of the bed turning with the gear (about the axis, spins included) into
+  // energy_; returns the power of the field (g - a_O) on it. The torque's work then closes
+  // the audit.
+  double audit(const GearBodyMotion& m) {
+    const FrameSample f = sample(m);
+    double t = 0.0, p = 0.0;
+    const auto d = static_cast<std::size_t>(layout_.dim);
+    for (std::size_t b = 0; b < layout_.masses.size(); ++b) {
+      const double x = layout_.positions[b * d], y = layout_.positions[b * d + 1];
+      t += 0.5 * (layout_.masses[b] * (x * x + y * y) + layout_.inertias[b]) * f.omega * f.omega;
+      p += layout_.masses[b] * f.omega * (-y * f.field[0] + x * f.field[1]);
+    }
+    energy_.kinetic = t;
+    return p;
+  }
+
   Layout layout_;
   double dt_;
   DamperLoad last_;
   double last_rate_ = 0.0;
+  double last_field_power_ = 0.0;
   DemEnergy energy_;
 };
 

@@ -6,9 +6,21 @@
 #include <string>
 #include <vector>
 
+#include "damprig/common/signal_block.hpp"
 #include "damprig/model/scene_spec.hpp"
 
 namespace damprig::model {
+
+struct Model;
+
+/// What the sweeps compare: the housing's radial RMS sqrt(rms_h^2 + rms_v^2) (m/s^2) and the
+/// radial amplitude of every mesh harmonic below the anti-alias cutoff (m/s^2), of a recording
+/// of model `m`.
+struct HousingMeasures {
+  double radial_rms = 0;
+  std::vector<double> harmonics;
+};
+HousingMeasures housing_measures(const Model& m, const SignalBlock& accel);
 
 /// One numerical configuration of the sweep.
 struct ConvergenceCase {
