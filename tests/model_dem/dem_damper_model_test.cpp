@@ -142,3 +142,35 @@ TEST_CASE("Thornton correction is refused for the linear law", "[model_dem][conf
   s.contact_end = ContactEnd::kClampedThornton;
   CHECK_THROWS_WITH(compile(s), Contains("damper.contact_end"));
 }
+
+TEST_CASE("Initial layout: a hole a few beads wide takes a shifted lattice when the centred one "
+          "is too small",
+          "[model_dem][config]") {
+  // Chung's best bed: 5 mm beads at 48 % in a 25 x 30 mm hole, 108 beads. The centred FCC
+  // lattice holds 75 (fill 0.33); the best shift of it holds 112.
+  auto spec = load_damper_scene(damprig::test::source_dir() / "configs/dampers/chung_gear_set.toml")
+                  .damper;
+  for (auto& c : spec.cavities) c.fill_ratio = 0.48;
+  const DamperModel m = compile(spec);
+  const auto& c = m.cavities()[0];
+  CHECK(c.bead_count == 108);
+  CHECK(m.bead_count() == 6 * 108);
+  // No bead overlaps another or the walls at the start.
+  const auto& p = m.initial_positions();
+  double closest = 1e300, outermost = 0.0, deepest = 0.0;
+  for (int i = 0; i < c.bead_count; ++i) {
+    const auto a = static_cast<std::size_t>(3 * i);
+    outermost = std::max(outermost, std::hypot(p[a], p[a + 1]) + c.bead_radius);
+    deepest = std::max(deepest, std::abs(p[a + 2]) + c.bead_radius);
+    for (int j = i + 1; j < c.bead_count; ++j) {
+      const auto b = static_cast<std::size_t>(3 * j);
+      closest = std::min(closest, std::hypot(p[a] - p[b], p[a + 1] - p[b + 1], p[a + 2] - p[b + 2]));
+    }
+  }
+  CHECK(closest >= 2.0 * c.bead_radius);
+  CHECK(outermost <= c.hole_radius);
+  CHECK(deepest <= 0.5 * c.length);
+  // Beyond what any shift holds it is still refused with the maximum.
+  for (auto& cv : spec.cavities) cv.fill_ratio = 0.55;
+  CHECK_THROWS_WITH(compile(spec), Contains("holds at most 112"));
+}
