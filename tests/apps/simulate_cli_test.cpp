@@ -148,3 +148,28 @@ TEST_CASE("cli model selector-check and convergence --damper: bad beds and scene
   CHECK(bare.exit_code == 3);
   CHECK(bare.err.find("damper.kind = \"particles\"") != std::string::npos);
 }
+
+TEST_CASE("cli dem: a damper file on its own drive, with the selector's verdict and the audit",
+          "[cli]") {
+  auto r = run_process({cli_path().string(), "--json", "dem",
+                        (source_dir() / "configs/dampers/chung_single_hole.toml").string(),
+                        "--duration", "0.0005", "--set", "damper.cavities[0].fill_ratio=0.1"});
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  const auto j = nlohmann::json::parse(r.out);
+  CHECK(j["dimension"] == 3);
+  CHECK(j["beads"].get<int>() > 50);
+  CHECK(j["holes"].size() == 1);
+  CHECK_FALSE(j["selector"]["reasons"].empty());
+  CHECK(j["steps"].get<long>() == static_cast<long>(std::ceil(0.0005 / j["dt_s"].get<double>() - 1e-9)));
+  const auto& e = j["energy"];
+  // The audit closes: residual far below the work and dissipation scale.
+  const double scale = std::abs(e["work_walls_j"].get<double>()) +
+                       std::abs(e["work_field_j"].get<double>()) + e["kinetic_j"].get<double>();
+  CHECK(std::abs(e["residual_j"].get<double>()) < 1e-4 * scale);
+  auto bad = run_process({cli_path().string(), "dem",
+                          (source_dir() / "configs/dampers/chung_single_hole.toml").string(),
+                          "--set", "damper.cavities[0].fill_ratio=0.9"});
+  CHECK(bad.exit_code == 3);
+  CHECK(bad.err.find("fill_ratio") != std::string::npos);
+}

@@ -174,3 +174,21 @@ TEST_CASE("Initial layout: a hole a few beads wide takes a shifted lattice when 
   for (auto& cv : spec.cavities) cv.fill_ratio = 0.55;
   CHECK_THROWS_WITH(compile(spec), Contains("holds at most 112"));
 }
+
+TEST_CASE("Overlap bound: the file's ratio, or twice a design-speed impact's overlap for soft beads",
+          "[model_dem][config]") {
+  auto spec = load_damper_scene(damprig::test::source_dir() / "configs/dampers/chung_gear_set.toml")
+                  .damper;
+  // Steel at 1 m/s overlaps 0.1-0.2 % of the radius: the file's 2 % holds.
+  const DamperModel steel = compile(spec);
+  CHECK(steel.cavities()[0].max_overlap == Approx(0.02 * 0.0025).epsilon(1e-12));
+  // NBR (E = 8 MPa): (15 m* v^2 / (16 E* sqrt(R*)))^(2/5) on the bead-bead pair (m* = m/2,
+  // R* = R/2, E* = E / (2 (1 - nu^2))) is 4.9 % of the radius; the bound is twice that.
+  for (auto& c : spec.cavities) c.material = "nbr";
+  const DamperModel nbr = compile(spec);
+  const double r = 0.0025, m = 1000.0 * 4.0 / 3.0 * std::numbers::pi * r * r * r;
+  const double e_star = 8e6 / (2.0 * (1.0 - 0.47 * 0.47));
+  const double design = std::pow(15.0 * 0.5 * m / (16.0 * e_star * std::sqrt(0.5 * r)), 0.4);
+  CHECK(design / r == Approx(0.049).epsilon(0.02));
+  CHECK(nbr.cavities()[0].max_overlap == Approx(2.0 * design).epsilon(1e-9));
+}

@@ -287,6 +287,21 @@ DamperModel compile(const DamperSpec& spec) {
     }
     m.longest_contact_ = std::max(m.longest_contact_, tc);
   }
+  // The overlap bound of each hole, now that its pairs are known.
+  const double v = spec.time_step.design_impact_speed_m_s;
+  for (auto& c : m.cavities_) {
+    double design = 0.0;
+    for (int p : {c.pair_bead_bead, c.pair_bead_wall, c.pair_bead_end}) {
+      const auto& q = m.pairs_[static_cast<std::size_t>(p)];
+      // Undamped head-on peak overlap: Hertz (15 m* v^2 / (16 E* sqrt(R*)))^(2/5), linear
+      // v sqrt(m*/k_n).
+      design = std::max(design, q.hertz ? std::pow(15.0 * q.m_eff * v * v /
+                                                       (16.0 * q.e_star * std::sqrt(q.r_eff)),
+                                                   0.4)
+                                        : v * std::sqrt(q.m_eff / q.k_n));
+    }
+    c.max_overlap = std::max(spec.anomalies.max_overlap_ratio * c.bead_radius, 2.0 * design);
+  }
   if (spec.time_step.dt_s) {
     const double dt_max = m.shortest_contact_ / kMinStepsPerContact;
     if (*spec.time_step.dt_s > dt_max) {

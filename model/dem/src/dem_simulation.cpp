@@ -115,7 +115,7 @@ class ForceKernel {
     const auto& pbw = model_.pairs()[static_cast<std::size_t>(c.pair_bead_wall)];
     const auto& pbe = model_.pairs()[static_cast<std::size_t>(c.pair_bead_end)];
     const double rb = c.bead_radius;
-    const double max_overlap = model_.anomalies().max_overlap_ratio * rb;
+    const double max_overlap = c.max_overlap;
 
     // Cell lists for this hole.
     const int off = s_.cell_offset[static_cast<std::size_t>(hi)];
@@ -600,11 +600,13 @@ void enforce_dem_policy(const DamperModel& model, const DemState<D>& s) {
   const auto& a = s.anomalies;
   std::string extra;
   if (a.first == DemAnomaly::kOverlap) {
+    double bound = 0.0;
+    for (const auto& c : model.cavities()) bound = std::max(bound, c.max_overlap / c.bead_radius);
     extra = fmt::format(
-        " (worst overlap {:.3g} of the bead radius, bound {:.3g}; the step {:.3g} s "
-        "is too coarse for the contacts met, or impacts are faster than "
-        "design_impact_speed_m_s)",
-        a.worst_overlap_ratio, model.anomalies().max_overlap_ratio, model.dt());
+        " (worst overlap {:.3g} of the bead radius, bound {:.3g}: max_overlap_ratio or twice "
+        "the overlap of a design-speed impact; the step {:.3g} s is too coarse for the "
+        "contacts met, or impacts are faster than design_impact_speed_m_s)",
+        a.worst_overlap_ratio, bound, model.dt());
   }
   throw SimulationError(fmt::format(
       "{}: particle-damper DEM stopped at t = {:.6g} s: {}{}; counts: non-finite {}, overlap {}, "

@@ -29,6 +29,11 @@ struct DemCavity {
   int pair_bead_wall = 0;       ///< cylinder wall (curvature per wall_curvature)
   int pair_bead_end = 0;        ///< flat end walls
   double fill_ratio = 0.0;      ///< achieved bead volume (area in 2D) / hole volume
+  /// Overlap beyond which a contact in this hole is an anomaly, m: the file's
+  /// max_overlap_ratio x R_b, or twice the overlap of a head-on impact at the design speed on
+  /// the hole's softest pair if that is larger (a rubber bead at 1 m/s overlaps 5 % of its
+  /// radius: a 2 % bound would stop every rubber run on its first real impact).
+  double max_overlap = 0.0;
   double slug_clearance = 0.0;  ///< P1a free radius of the slug's centre, m
   double slug_restitution = 0.0;
   std::string material;  ///< bead material name

@@ -1,0 +1,41 @@
+#pragma once
+// A damper-only run (a damper file with its [drive]): what a designer asks of a bed before
+// putting it in a gear scene. Which level the selector would pick for this drive, and what the
+// DEM says: the wall load in the gear frame, the energy audit per hole, speed and anomalies.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "damprig/model/dem_damper_spec.hpp"
+#include "damprig/model/dem_selector.hpp"
+#include "damprig/model/dem_state.hpp"
+
+namespace damprig::model {
+
+struct DamperSceneRun {
+  int dimension = 3;
+  int beads = 0;
+  double dt_s = 0;
+  double steps_per_contact = 0;    ///< shortest contact / dt
+  std::string shortest_pair;       ///< the pair that sets the step
+  double longest_contact_s = 0;    ///< of the softest pair, at the design impact speed
+  DamperSelection selection;       ///< the selector on the drive's peaks
+  double simulated_s = 0;
+  std::int64_t steps = 0;
+  double cpu_s = 0, wall_s = 0;
+  double particle_steps_per_cpu_s = 0;
+  /// Mean load on the gear after the spin-up (the whole run without one), gear frame.
+  double mean_force_x_n = 0, mean_force_y_n = 0, mean_torque_n_m = 0;
+  double averaged_from_s = 0;        ///< start of that window
+  std::vector<DemEnergy> hole_energy;  ///< the audit of each hole, J
+  DemEnergy total;                   ///< their sum, J
+  DemAnomalyCounters anomalies;
+};
+
+/// Runs `scene` with the DEM of the damper's dimension for its drive's duration. The selector's
+/// input is the drive: speed_rpm, the peak angular and translational accelerations and the
+/// in-plane gravity (mesh period unknown: the impulsive-contact rule is skipped). Throws
+/// ConfigError for an invalid damper, SimulationError when the anomaly policy stops the run.
+DamperSceneRun run_damper_scene(const DamperScene& scene);
+
+}  // namespace damprig::model
