@@ -105,6 +105,7 @@ class ForceKernel {
       hole(static_cast<int>(hi), cavities[hi], sums[hi]);
     }
     std::swap(s_.contacts, s_.contacts_next);
+    std::swap(s_.contact_partner, s_.contact_partner_next);
     std::swap(s_.contact_count, s_.contact_count_next);
   }
 
@@ -124,7 +125,12 @@ class ForceKernel {
     const int nz = s_.cell_dims[static_cast<std::size_t>(3 * hi + 2)];
     const double csxy = s_.cell_size[static_cast<std::size_t>(2 * hi)];
     const double csz = s_.cell_size[static_cast<std::size_t>(2 * hi + 1)];
-    std::fill(s_.cell_head.begin() + off, s_.cell_head.begin() + off + nx * ny * nz, -1);
+    const int ncell = nx * ny * nz;
+    // This hole's cells run [off, off + ncell); the entry at off + ncell is the end sentinel
+    // (the next hole's first start, rewritten when that hole is binned).
+    int* start = s_.cell_start.data() + off;
+    int* fill = s_.cell_fill.data() + off;
+    std::fill(start, start + ncell + 1, 0);
     const double rh = c.hole_radius, half_len = 0.5 * c.length;
     for (int i = first; i < last; ++i) {
       const auto& p = s_.position[static_cast<std::size_t>(i)];
@@ -132,10 +138,9 @@ class ForceKernel {
       const int iy = std::clamp(static_cast<int>((p[1] + rh) / csxy), 0, ny - 1);
       int iz = 0;
       if constexpr (D == 3) iz = std::clamp(static_cast<int>((p[2] + half_len) / csz), 0, nz - 1);
-      const int cell = off + (iz * ny + iy) * nx + ix;
+      const int cell = (iz * ny + iy) * nx + ix;
       s_.bead_cell[static_cast<std::size_t>(i)] = cell;
-      s_.bead_next[static_cast<std::size_t>(i)] = s_.cell_head[static_cast<std::size_t>(cell)];
-      s_.cell_head[static_cast<std::size_t>(cell)] = i;
+      ++start[cell + 1];
       // NaN fails both comparisons, so a non-finite bead also counts here.
       double rho2 = p[0] * p[0] + p[1] * p[1];
       bool inside = rho2 <= rh * rh;
@@ -144,6 +149,18 @@ class ForceKernel {
         ++s_.anomalies.escaped;
         note(s_, DemAnomaly::kEscaped);
       }
+    }
+    start[0] = first;
+    for (int k = 0; k < ncell; ++k) {
+      start[k + 1] += start[k];
+      fill[k] = start[k + 1];
+    }
+    // Filled from each cell's end, so a cell lists its beads in descending index: the order
+    // in which contacts have always been met, which keeps the force sums' rounding unchanged.
+    for (int i = first; i < last; ++i) {
+      const int k = --fill[s_.bead_cell[static_cast<std::size_t>(i)]];
+      s_.cell_bead[static_cast<std::size_t>(k)] = i;
+      s_.cell_pos[static_cast<std::size_t>(k)] = s_.position[static_cast<std::size_t>(i)];
     }
 
     // Wall contacts.
@@ -166,26 +183,38 @@ class ForceKernel {
       }
     }
 
-    // Bead-bead contacts: same cell (later in the list) and a half stencil of neighbours.
+    // Bead-bead contacts: the rest of the own cell and a half stencil of neighbour cells,
+    // visited as (+x), (y+1: x-1..x+1), then in 3D (z+1, y-1..y+1: x-1..x+1). Cells adjacent
+    // in x are adjacent in cell_bead, so each stencil row is one contiguous run, and the own
+    // cell's tail joins the +x cell's run.
     const double reach2 = 4.0 * rb * rb;
+    const int* cb = s_.cell_bead.data();
+    const DemVec<D>* cp = s_.cell_pos.data();
     for (int cz = 0; cz < nz; ++cz) {
       for (int cy = 0; cy < ny; ++cy) {
+        const int row = (cz * ny + cy) * nx;
         for (int cx = 0; cx < nx; ++cx) {
-          const int cell = off + (cz * ny + cy) * nx + cx;
-          for (int i = s_.cell_head[static_cast<std::size_t>(cell)]; i >= 0;
-               i = s_.bead_next[static_cast<std::size_t>(i)]) {
-            const auto& pi = s_.position[static_cast<std::size_t>(i)];
-            for (int j = s_.bead_next[static_cast<std::size_t>(i)]; j >= 0;
-                 j = s_.bead_next[static_cast<std::size_t>(j)]) {
-              if (close(pi, j, reach2)) pair(i, j, c, pbb, max_overlap, sum);
-            }
-            for (const auto& o : stencil()) {
-              const int ax = cx + o[0], ay = cy + o[1], az = cz + o[2];
-              if (ax < 0 || ax >= nx || ay < 0 || ay >= ny || az < 0 || az >= nz) continue;
-              const int other = off + (az * ny + ay) * nx + ax;
-              for (int j = s_.cell_head[static_cast<std::size_t>(other)]; j >= 0;
-                   j = s_.bead_next[static_cast<std::size_t>(j)]) {
-                if (close(pi, j, reach2)) pair(i, j, c, pbb, max_overlap, sum);
+          const int cell = row + cx;
+          const int xlo = std::max(cx - 1, 0) - cx, xhi = std::min(cx + 1, nx - 1) - cx;
+          for (int k = start[cell]; k < start[cell + 1]; ++k) {
+            const int i = cb[k];
+            const DemVec<D> pi = cp[k];
+            auto scan = [&](int lo, int hi) {
+              for (int m = lo; m < hi; ++m) {
+                const DemVec<D> d = cp[m] - pi;
+                const double dist2 = dot(d, d);
+                if (dist2 < reach2 && dist2 > 0.0) pair(i, cb[m], d, dist2, c, pbb, max_overlap, sum);
+              }
+            };
+            scan(k + 1, start[cell + xhi + 1]);
+            if (cy + 1 < ny) scan(start[cell + nx + xlo], start[cell + nx + xhi + 1]);
+            if constexpr (D == 3) {
+              if (cz + 1 < nz) {
+                for (int dy = -1; dy <= 1; ++dy) {
+                  if (cy + dy < 0 || cy + dy >= ny) continue;
+                  const int other = cell + nx * ny + dy * nx;
+                  scan(start[other + xlo], start[other + xhi + 1]);
+                }
               }
             }
           }
@@ -227,35 +256,13 @@ class ForceKernel {
     }
   }
 
-  static const std::array<std::array<int, 3>, (D == 3 ? 13 : 4)>& stencil() noexcept {
-    if constexpr (D == 3) {
-      static constexpr std::array<std::array<int, 3>, 13> k = {{{1, 0, 0},
-                                                                {-1, 1, 0},
-                                                                {0, 1, 0},
-                                                                {1, 1, 0},
-                                                                {-1, -1, 1},
-                                                                {0, -1, 1},
-                                                                {1, -1, 1},
-                                                                {-1, 0, 1},
-                                                                {0, 0, 1},
-                                                                {1, 0, 1},
-                                                                {-1, 1, 1},
-                                                                {0, 1, 1},
-                                                                {1, 1, 1}}};
-      return k;
-    } else {
-      static constexpr std::array<std::array<int, 3>, 4> k = {
-          {{1, 0, 0}, {-1, 1, 0}, {0, 1, 0}, {1, 1, 0}}};
-      return k;
-    }
-  }
-
   // History slot of (owner, partner) from the previous step, or nullptr.
-  DemContact<D>* find_history(int owner, int partner) noexcept {
+  const DemContact<D>* find_history(int owner, int partner) const noexcept {
     const int cnt = s_.contact_count[static_cast<std::size_t>(owner)];
-    DemContact<D>* base = &s_.contacts[static_cast<std::size_t>(owner) * kMaxContactsPerBead];
+    const auto base = static_cast<std::size_t>(owner) * kMaxContactsPerBead;
+    const int* partners = &s_.contact_partner[base];
     for (int k = 0; k < cnt; ++k) {
-      if (base[k].partner == partner) return &base[k];
+      if (partners[k] == partner) return &s_.contacts[base + static_cast<std::size_t>(k)];
     }
     return nullptr;
   }
@@ -267,15 +274,19 @@ class ForceKernel {
       note(s_, DemAnomaly::kContactOverflow);
       return nullptr;
     }
-    DemContact<D>* slot = &s_.contacts_next[static_cast<std::size_t>(owner) * kMaxContactsPerBead +
-                                            static_cast<std::size_t>(cnt)];
+    const auto at =
+        static_cast<std::size_t>(owner) * kMaxContactsPerBead + static_cast<std::size_t>(cnt);
+    DemContact<D>* slot = &s_.contacts_next[at];
+    s_.contact_partner_next[at] = partner;
     ++cnt;
-    const DemContact<D>* old = find_history(owner, partner);
-    if (old) {
-      *slot = *old;
+    // Only the springs carry over; contact() rewrites the force fields of every slot.
+    slot->partner = partner;
+    if (const DemContact<D>* old = find_history(owner, partner)) {
+      slot->xi = old->xi;
+      slot->m_roll = old->m_roll;
     } else {
-      *slot = DemContact<D>{};
-      slot->partner = partner;
+      slot->xi = DemVec<D>{};
+      slot->m_roll = DemSpin<D>{};
     }
     return slot;
   }
@@ -340,19 +351,9 @@ class ForceKernel {
     s_.hole_torque[static_cast<std::size_t>(hi)] -= spin_z<D>(moment(cp, f)) + spin_z<D>(m_roll);
   }
 
-  // Cheap rejection of candidate pairs, inlined in the cell loops; only touching pairs pay for
-  // the contact call.
-  bool close(const DemVec<D>& pi, int j, double reach2) const noexcept {
-    const DemVec<D> d = s_.position[static_cast<std::size_t>(j)] - pi;
-    const double dist2 = dot(d, d);
-    return dist2 < reach2 && dist2 > 0.0;
-  }
-
-  void pair(int i, int j, const DemCavity& c, const ContactPairCoefficients& pc, double max_overlap,
-            HoleSums& sum) noexcept {
-    DemVec<D> d =
-        s_.position[static_cast<std::size_t>(j)] - s_.position[static_cast<std::size_t>(i)];
-    const double dist2 = dot(d, d);
+  // d = position[j] - position[i] and its square, from the candidate scan.
+  void pair(int i, int j, DemVec<D> d, double dist2, const DemCavity& c,
+            const ContactPairCoefficients& pc, double max_overlap, HoleSums& sum) noexcept {
     // Orient the pair so that the owner (history holder) is the lower index.
     int a = i, b = j;
     if (a > b) {

@@ -54,6 +54,8 @@ DemState<D>::DemState(const DamperModel& model) {
   }
   contacts.assign(n * kMaxContactsPerBead, DemContact<D>{});
   contacts_next.assign(n * kMaxContactsPerBead, DemContact<D>{});
+  contact_partner.assign(n * kMaxContactsPerBead, 0);
+  contact_partner_next.assign(n * kMaxContactsPerBead, 0);
   contact_count.assign(n, 0);
   contact_count_next.assign(n, 0);
   int cells = 0;
@@ -71,8 +73,10 @@ DemState<D>::DemState(const DamperModel& model) {
     cell_size.push_back(D == 3 ? c.length / nz : 1.0);
     cells += nxy * nxy * nz;
   }
-  cell_head.assign(static_cast<std::size_t>(cells), -1);
-  bead_next.assign(n, -1);
+  cell_start.assign(static_cast<std::size_t>(cells) + 1, 0);
+  cell_fill.assign(static_cast<std::size_t>(cells), 0);
+  cell_bead.assign(n, 0);
+  cell_pos.assign(n, DemVec<D>{});
   bead_cell.assign(n, 0);
   hole_force.assign(holes * 3, 0.0);
   hole_torque.assign(holes, 0.0);
