@@ -163,16 +163,22 @@ class ForceKernel {
       s_.cell_pos[static_cast<std::size_t>(k)] = s_.position[static_cast<std::size_t>(i)];
     }
 
-    // Wall contacts.
+    // Wall contacts. Most beads are clear of the curved wall by far more than rounding, which
+    // rho^2 alone shows; the margin keeps the exact test below the only one that decides.
+    worst_delta_ = 0.0;
+    const double clear = rh - rb, clear2 = clear > 0.0 ? clear * clear * (1.0 - 1e-9) : 0.0;
     for (int i = first; i < last; ++i) {
       const auto& p = s_.position[static_cast<std::size_t>(i)];
-      const double rho = std::sqrt(p[0] * p[0] + p[1] * p[1]);
-      const double delta = rho + rb - rh;
-      if (delta > 0.0 && rho > 0.0) {
-        DemVec<D> nrm{};
-        nrm[0] = p[0] / rho;
-        nrm[1] = p[1] / rho;
-        wall(hi, c, i, -1, nrm, delta, pbw, max_overlap, sum);
+      const double rho2 = p[0] * p[0] + p[1] * p[1];
+      if (rho2 >= clear2) {
+        const double rho = std::sqrt(rho2);
+        const double delta = rho + rb - rh;
+        if (delta > 0.0 && rho > 0.0) {
+          DemVec<D> nrm{};
+          nrm[0] = p[0] / rho;
+          nrm[1] = p[1] / rho;
+          wall(hi, c, i, -1, nrm, delta, pbw, max_overlap, sum);
+        }
       }
       if constexpr (D == 3) {
         const double d_lo = -half_len - (p[2] - rb);
@@ -221,6 +227,9 @@ class ForceKernel {
         }
       }
     }
+
+    // max(delta) / rb equals the max of the ratios: division by rb > 0 rounds monotonically.
+    s_.anomalies.worst_overlap_ratio = std::max(s_.anomalies.worst_overlap_ratio, worst_delta_ / rb);
 
     // Convert forces to accelerations, or hold pinned beads with the gear.
     const double m = c.bead_mass, inv_m = 1.0 / c.bead_mass, inv_i = 1.0 / c.bead_inertia;
@@ -291,12 +300,12 @@ class ForceKernel {
     return slot;
   }
 
-  void check_overlap(double delta, double max_overlap, double rb) noexcept {
+  void check_overlap(double delta, double max_overlap) noexcept {
     if (delta > max_overlap) {
       ++s_.anomalies.overlap;
       note(s_, DemAnomaly::kOverlap);
     }
-    s_.anomalies.worst_overlap_ratio = std::max(s_.anomalies.worst_overlap_ratio, delta / rb);
+    worst_delta_ = std::max(worst_delta_, delta);
   }
 
   // One contact with a relative contact-point velocity v_rel of bead i (minus partner),
@@ -335,7 +344,7 @@ class ForceKernel {
 
   void wall(int hi, const DemCavity& c, int i, int code, const DemVec<D>& n, double delta,
             const ContactPairCoefficients& pc, double max_overlap, HoleSums& sum) noexcept {
-    check_overlap(delta, max_overlap, c.bead_radius);
+    check_overlap(delta, max_overlap);
     const auto iu = static_cast<std::size_t>(i);
     const DemVec<D> lever = c.bead_radius * n;
     const DemVec<D> v_rel = s_.velocity[iu] + cross(s_.spin[iu], lever);
@@ -362,7 +371,7 @@ class ForceKernel {
     }
     const double dist = std::sqrt(dist2);
     const double delta = 2.0 * c.bead_radius - dist;
-    check_overlap(delta, max_overlap, c.bead_radius);
+    check_overlap(delta, max_overlap);
     const DemVec<D> n = d * (1.0 / dist);
     const auto au = static_cast<std::size_t>(a), bu = static_cast<std::size_t>(b);
     const DemVec<D> lever = c.bead_radius * n;
@@ -385,6 +394,7 @@ class ForceKernel {
   const Frame& f_;
   double h_;
   bool rolling_;
+  double worst_delta_ = 0.0;  // largest overlap met in the current hole, m
 };
 
 // Kinetic energy and field power of each hole, in the frame translating with the gear centre.
