@@ -209,7 +209,8 @@ class ForceKernel {
               for (int m = lo; m < hi; ++m) {
                 const DemVec<D> d = cp[m] - pi;
                 const double dist2 = dot(d, d);
-                if (dist2 < reach2 && dist2 > 0.0) pair(i, cb[m], d, dist2, c, pbb, max_overlap, sum);
+                if (dist2 < reach2 && dist2 > 0.0)
+                  pair(i, cb[m], d, dist2, c, pbb, max_overlap, sum);
               }
             };
             scan(k + 1, start[cell + xhi + 1]);
@@ -229,7 +230,8 @@ class ForceKernel {
     }
 
     // max(delta) / rb equals the max of the ratios: division by rb > 0 rounds monotonically.
-    s_.anomalies.worst_overlap_ratio = std::max(s_.anomalies.worst_overlap_ratio, worst_delta_ / rb);
+    s_.anomalies.worst_overlap_ratio =
+        std::max(s_.anomalies.worst_overlap_ratio, worst_delta_ / rb);
 
     // Convert forces to accelerations, or hold pinned beads with the gear.
     const double m = c.bead_mass, inv_m = 1.0 / c.bead_mass, inv_i = 1.0 / c.bead_inertia;
@@ -310,9 +312,12 @@ class ForceKernel {
 
   // One contact with a relative contact-point velocity v_rel of bead i (minus partner),
   // normal n from i towards the partner. Returns the force on i; sets its moment on i.
-  DemVec<D> contact(const ContactPairCoefficients& pc, DemContact<D>* slot, const DemVec<D>& n,
-                    double delta, const DemVec<D>& v_rel, const DemSpin<D>& w_rel,
-                    DemSpin<D>& moment_on_i, HoleSums& sum) noexcept {
+  // Inlined into its two callers: as a call it was a sixth of the step, passing and
+  // returning small vectors through memory.
+  [[gnu::always_inline]] DemVec<D> contact(const ContactPairCoefficients& pc, DemContact<D>* slot,
+                                           const DemVec<D>& n, double delta, const DemVec<D>& v_rel,
+                                           const DemSpin<D>& w_rel, DemSpin<D>& moment_on_i,
+                                           HoleSums& sum) noexcept {
     const double delta_dot = dot(v_rel, n);
     const DemVec<D> v_t = v_rel - delta_dot * n;
     const NormalForce nf = normal_force(pc, delta, delta_dot);

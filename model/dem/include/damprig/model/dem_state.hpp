@@ -109,14 +109,14 @@ struct DemState {
   // Neighbour cells, one grid per hole, rebuilt by a counting sort at every evaluation: the
   // beads of cell k are cell_bead[cell_start[k] .. cell_start[k+1]), with a copy of their
   // positions in the same order (cell_pos) for the candidate scan.
-  std::vector<int> cell_offset;   ///< per hole, first cell index
-  std::vector<int> cell_dims;     ///< per hole, 3 ints (nx, ny, nz)
-  std::vector<double> cell_size;  ///< per hole, m
-  std::vector<int> cell_start;    ///< cells + 1
-  std::vector<int> cell_fill;     ///< cells, scratch of the sort
-  std::vector<int> cell_bead;     ///< N, bead indices grouped by cell
+  std::vector<int> cell_offset;     ///< per hole, first cell index
+  std::vector<int> cell_dims;       ///< per hole, 3 ints (nx, ny, nz)
+  std::vector<double> cell_size;    ///< per hole, m
+  std::vector<int> cell_start;      ///< cells + 1
+  std::vector<int> cell_fill;       ///< cells, scratch of the sort
+  std::vector<int> cell_bead;       ///< N, bead indices grouped by cell
   std::vector<DemVec<D>> cell_pos;  ///< N, positions in cell_bead order
-  std::vector<int> bead_cell;     ///< N, cell of each bead within its hole's grid
+  std::vector<int> bead_cell;       ///< N, cell of each bead within its hole's grid
 
   // Frame at the last force evaluation.
   double frame_angle = 0.0, frame_rate = 0.0, frame_accel = 0.0;
