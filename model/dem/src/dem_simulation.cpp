@@ -474,34 +474,40 @@ void evaluate(const DamperModel& model, DemState<D>& s, const Frame& f, double h
 template <int D>
 void contact_powers(const DamperModel& model, const DemState<D>& s, double* p_d, double* p_t,
                     double* p_r) noexcept {
-  const auto holes = model.cavities().size();
-  for (std::size_t hi = 0; hi < holes; ++hi) p_d[hi] = p_t[hi] = p_r[hi] = 0.0;
-  const auto n = s.position.size();
-  for (std::size_t a = 0; a < n; ++a) {
-    const int cnt = s.contact_count[a];
-    if (cnt == 0) continue;
-    const auto hi = static_cast<std::size_t>(s.cavity_of[a]);
-    const double rb = model.cavities()[hi].bead_radius;
-    const DemContact<D>* base = &s.contacts[a * kMaxContactsPerBead];
-    for (int k = 0; k < cnt; ++k) {
-      const DemContact<D>& c = base[k];
-      const DemVec<D> lever = rb * c.normal;
-      DemVec<D> v_rel;
-      DemSpin<D> w_rel;
-      if (c.partner >= 0) {
-        const auto b = static_cast<std::size_t>(c.partner);
-        v_rel = s.velocity[a] - s.velocity[b] + cross(s.spin[a] + s.spin[b], lever);
-        w_rel = s.spin[a] - s.spin[b];
-      } else {
-        v_rel = s.velocity[a] + cross(s.spin[a], lever);
-        w_rel = s.spin[a];
+  const auto& cavities = model.cavities();
+  for (std::size_t hi = 0; hi < cavities.size(); ++hi) {
+    // A hole's beads are contiguous, so its sums run in bead order in registers.
+    const auto& cav = cavities[hi];
+    const double rb = cav.bead_radius;
+    double pd = 0.0, pt = 0.0, pr = 0.0;
+    const auto first = static_cast<std::size_t>(cav.first_bead);
+    const auto last = first + static_cast<std::size_t>(cav.bead_count);
+    for (std::size_t a = first; a < last; ++a) {
+      const int cnt = s.contact_count[a];
+      const DemContact<D>* base = &s.contacts[a * kMaxContactsPerBead];
+      for (int k = 0; k < cnt; ++k) {
+        const DemContact<D>& c = base[k];
+        const DemVec<D> lever = rb * c.normal;
+        DemVec<D> v_rel;
+        DemSpin<D> w_rel;
+        if (c.partner >= 0) {
+          const auto b = static_cast<std::size_t>(c.partner);
+          v_rel = s.velocity[a] - s.velocity[b] + cross(s.spin[a] + s.spin[b], lever);
+          w_rel = s.spin[a] - s.spin[b];
+        } else {
+          v_rel = s.velocity[a] + cross(s.spin[a], lever);
+          w_rel = s.spin[a];
+        }
+        const double delta_dot = dot(v_rel, c.normal);
+        const DemVec<D> v_t = v_rel - delta_dot * c.normal;
+        pd += c.damping * delta_dot;
+        pt -= dot(c.tangential, v_t);
+        pr -= dot(c.rolling, w_rel);
       }
-      const double delta_dot = dot(v_rel, c.normal);
-      const DemVec<D> v_t = v_rel - delta_dot * c.normal;
-      p_d[hi] += c.damping * delta_dot;
-      p_t[hi] -= dot(c.tangential, v_t);
-      p_r[hi] -= dot(c.rolling, w_rel);
     }
+    p_d[hi] = pd;
+    p_t[hi] = pt;
+    p_r[hi] = pr;
   }
 }
 
