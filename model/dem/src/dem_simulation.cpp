@@ -205,8 +205,8 @@ class ForceKernel {
           for (int k = start[cell]; k < start[cell + 1]; ++k) {
             const int i = cb[k];
             const DemVec<D> pi = cp[k];
-            auto scan = [&](int lo, int hi) {
-              for (int m = lo; m < hi; ++m) {
+            auto scan = [&](int from, int to) {
+              for (int m = from; m < to; ++m) {
                 const DemVec<D> d = cp[m] - pi;
                 const double dist2 = dot(d, d);
                 if (dist2 < reach2 && dist2 > 0.0)
