@@ -250,3 +250,26 @@ TEST_CASE(
           Approx(m.total_bead_mass() * omega * omega * r).epsilon(0.02));
   }
 }
+
+TEST_CASE("The 2D level of a 3D damper carries the 3D bed's mass in every hole",
+          "[model_dem][damper]") {
+  // 5 mm beads at 36 % in a 25 x 30 mm hole: 81 spheres in 3D, a handful of discs in 2D. The
+  // discs are made heavier so the hole's bed mass, and so its inertial load, is the same.
+  const auto spec =
+      load_damper_scene(damprig::test::source_dir() / "configs/dampers/chung_gear_set.toml")
+          .damper;
+  const DamperModel m3 = compile(spec);
+  auto p = make_particle_damper(m3, DamperLevel::kDem2d);
+  const auto* d2 = dynamic_cast<const DemDamper<2>*>(p.get());
+  REQUIRE(d2 != nullptr);
+  const DamperModel& m2 = d2->model();
+  REQUIRE(m2.cavities().size() == m3.cavities().size());
+  CHECK(m2.bead_count() < m3.bead_count() / 4);
+  for (std::size_t h = 0; h < m3.cavities().size(); ++h) {
+    const auto& a = m3.cavities()[h];
+    const auto& b = m2.cavities()[h];
+    CHECK(b.bead_mass * b.bead_count == Approx(a.bead_mass * a.bead_count).epsilon(1e-12));
+    CHECK(b.bead_radius == a.bead_radius);
+  }
+  CHECK(m2.total_bead_mass() == Approx(m3.total_bead_mass()).epsilon(1e-12));
+}

@@ -534,7 +534,11 @@ class EffectiveMass final : public ParticleDamper {
 };
 
 // The same damper in another dimension: bead counts become fill ratios (volume in 3D, area in
-// 2D), so a 3D bed of fill phi is represented by a 2D bed of area fraction phi.
+// 2D), so a 3D bed of fill phi is represented by a 2D bed of area fraction phi. A 2D bed of
+// fill phi holds far fewer beads (9 discs for 81 spheres of 5 mm in a 25 x 30 mm hole), so the
+// 2D beads get the 3D bed's mass per hole through their density: with sphere masses the 2D
+// bed was 9x too light, and a coupled run saw a nearly empty hole (housing RMS 2.6 % off the
+// 3D reference, as far off as no beads at all).
 DamperModel recompile(const DamperModel& model, int dim) {
   if (model.dimension() == dim) return model;
   DamperSpec s = model.spec();
@@ -549,6 +553,43 @@ DamperModel recompile(const DamperModel& model, int dim) {
       }
     }
     c.bead_count.reset();
+  }
+  const DamperModel plain = compile(s);
+  // Per cavity set: a copy of its bead material, density scaled to the source bed's mass.
+  for (std::size_t i = 0; i < s.cavities.size(); ++i) {
+    double m_src = 0.0, m_new = 0.0;
+    for (const auto& h : model.cavities()) {
+      if (h.spec_index == static_cast<int>(i)) m_src += h.bead_mass * h.bead_count;
+    }
+    for (const auto& h : plain.cavities()) {
+      if (h.spec_index == static_cast<int>(i)) m_new += h.bead_mass * h.bead_count;
+    }
+    if (m_new <= 0.0 || m_src <= 0.0) continue;
+    auto& c = s.cavities[i];
+    const std::string base = c.material;
+    const double k = m_src / m_new;
+    const std::string name = fmt::format("{} ({}D, mass x{:.3g})", base, dim, k);
+    auto mat = std::find_if(s.materials.begin(), s.materials.end(),
+                            [&](const DemMaterialSpec& m) { return m.name == base; });
+    DemMaterialSpec scaled = *mat;
+    scaled.name = name;
+    scaled.density_kg_m3 *= k;
+    s.materials.push_back(scaled);
+    std::vector<DemInteractionSpec> added;
+    for (const auto& in : s.interactions) {
+      const bool a = in.material_a == base, b = in.material_b == base;
+      if (!a && !b) continue;
+      DemInteractionSpec copy = in;
+      if (a) copy.material_a = name;
+      if (b) copy.material_b = name;
+      added.push_back(copy);
+      if (a && b && s.gear_material == base) {  // beads of the gear's own material: the wall
+        copy.material_b = base;
+        added.push_back(copy);
+      }
+    }
+    s.interactions.insert(s.interactions.end(), added.begin(), added.end());
+    c.material = name;
   }
   return compile(s);
 }
