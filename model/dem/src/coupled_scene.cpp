@@ -95,6 +95,16 @@ void check_holes(const SceneSpec& spec, const DamperSpec& d) {
   }
 }
 
+double radial_rms(const SceneSpec& spec, const SignalBlock& b) {
+  double ss = 0;
+  for (char axis : {spec.sensor.horizontal_axis, spec.sensor.vertical_axis}) {
+    const int c = b.find_axis(axis);
+    if (c < 0) continue;
+    for (double v : b.channel(static_cast<std::size_t>(c))) ss += v * v;
+  }
+  return b.n_samples() > 0 ? std::sqrt(ss / static_cast<double>(b.n_samples())) : 0.0;
+}
+
 }  // namespace
 
 CompiledScene::CompiledScene(const SceneSpec& spec, const CoupledSceneOptions& options)
@@ -139,15 +149,39 @@ CompiledScene::CompiledScene(const SceneSpec& spec, const CoupledSceneOptions& o
   in.speed_rpm = rpm_min * ratio;
   const double f_mesh = model_->mesh_frequency_hz(0.0);
   in.mesh_period_s = f_mesh > 0 ? 1.0 / f_mesh : 0.0;
+  const double probe_s = std::min(options.probe_duration_s, std::max(spec_.run.duration_s, 1e-3));
+  double locked_rms = 0.0;
   if (!forced) {
     // The slip and lift numbers need the body's vibration, which only the gear model knows:
     // a short locked-bed run (the beads' mass carried, no dissipation) measures it.
     SceneRun probe(*this, DamperLevel::kLockedBed);
-    probe.run(std::min(options.probe_duration_s, std::max(spec_.run.duration_s, 1e-3)));
+    locked_rms = radial_rms(spec_, probe.run(probe_s).acceleration);
     in.peak_angular_accel_rad_s2 = probe.coupling()->peak_angular_accel();
     in.peak_centre_accel_m_s2 = probe.coupling()->peak_centre_accel();
   }
-  const DamperSelection sel = select_damper_level(*damper_, in);
+  DamperSelection sel = select_damper_level(*damper_, in);
+  if (!forced && sel.level == DamperLevel::kFrictionPendulum) {
+    // The pendulum holds while the bed's motion barely reaches the housing. Where the pendulum
+    // itself moves the housing RMS by half the tolerance against the locked bed, the bed's
+    // motion is an output and the rigid one-DOF bed is not enough (measured: at 1200 rpm, 48 %
+    // steel, the pendulum was 8 % off 3D DEM while moving 2.9 % from the locked bed; 2D DEM
+    // was 0.13 % off). The check costs one more probe of the cheap level.
+    SceneRun probe(*this, DamperLevel::kFrictionPendulum);
+    const double pendulum_rms = radial_rms(spec_, probe.run(probe_s).acceleration);
+    const double moved = locked_rms > 0 ? std::abs(pendulum_rms - locked_rms) / locked_rms : 0.0;
+    if (moved > 0.5 * in.tolerance) {
+      sel.level = in.tolerance < 0.05 ? DamperLevel::kDem3d : DamperLevel::kDem2d;
+      sel.reasons.push_back(fmt::format(
+          "the pendulum probe moved the housing's radial RMS by {:.2f} % against the locked bed "
+          "(more than half the {:.3g} % tolerance): the bed's motion reaches the housing, {}",
+          100.0 * moved, 100.0 * in.tolerance, damper_level_name(sel.level)));
+    } else {
+      sel.reasons.push_back(fmt::format(
+          "the pendulum probe moved the housing's radial RMS by {:.2f} % against the locked bed "
+          "(within half the {:.3g} % tolerance): pendulum kept",
+          100.0 * moved, 100.0 * in.tolerance));
+    }
+  }
   level_ = sel.level;
   if (level_ == DamperLevel::kNone) {
     // No beads: the body carries nothing either.
@@ -229,20 +263,6 @@ DamperLevel escalation_level(DamperLevel level) noexcept {
   }
   return DamperLevel::kDem3d;
 }
-
-namespace {
-
-double radial_rms(const SceneSpec& spec, const SignalBlock& b) {
-  double ss = 0;
-  for (char axis : {spec.sensor.horizontal_axis, spec.sensor.vertical_axis}) {
-    const int c = b.find_axis(axis);
-    if (c < 0) continue;
-    for (double v : b.channel(static_cast<std::size_t>(c))) ss += v * v;
-  }
-  return b.n_samples() > 0 ? std::sqrt(ss / static_cast<double>(b.n_samples())) : 0.0;
-}
-
-}  // namespace
 
 EscalationCheck escalation_check(const CompiledScene& scene, const SimulationResult& done) {
   if (!scene.has_particles()) {
