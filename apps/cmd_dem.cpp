@@ -46,53 +46,56 @@ void run(const DemOptions& o, const GlobalOptions& global) {
   if (global.json) {
     nlohmann::json holes = nlohmann::json::array();
     for (const auto& e : r.hole_energy) holes.push_back(energy_json(e));
-    fmt::print("{}\n",
-               nlohmann::json{
-                   {"file", o.file},
-                   {"dimension", r.dimension},
-                   {"beads", r.beads},
-                   {"dt_s", r.dt_s},
-                   {"steps_per_contact", r.steps_per_contact},
-                   {"shortest_contact_pair", r.shortest_pair},
-                   {"longest_contact_s", r.longest_contact_s},
-                   {"selector",
-                    {{"level", model::damper_level_name(sel.level)},
-                     {"slip_number", sel.slip_number},
-                     {"lift_number", sel.lift_number},
-                     {"reasons", sel.reasons}}},
-                   {"simulated_s", r.simulated_s},
-                   {"steps", r.steps},
-                   {"cpu_s", r.cpu_s},
-                   {"wall_s", r.wall_s},
-                   {"particle_steps_per_cpu_s", r.particle_steps_per_cpu_s},
-                   {"mean_wall_load_gear_frame",
-                    {{"from_s", r.averaged_from_s},
-                     {"force_n", {r.mean_force_x_n, r.mean_force_y_n}},
-                     {"torque_n_m", r.mean_torque_n_m}}},
-                   {"energy", energy_json(r.total)},
-                   {"holes", holes},
-                   {"anomalies", {{"total", r.anomalies.total()},
-                                  {"worst_overlap_ratio", r.anomalies.worst_overlap_ratio}}}}
-                   .dump());
+    fmt::print("{}\n", nlohmann::json{{"file", o.file},
+                                      {"dimension", r.dimension},
+                                      {"beads", r.beads},
+                                      {"dt_s", r.dt_s},
+                                      {"steps_per_contact", r.steps_per_contact},
+                                      {"shortest_contact_pair", r.shortest_pair},
+                                      {"longest_contact_s", r.longest_contact_s},
+                                      {"selector",
+                                       {{"level", model::damper_level_name(sel.level)},
+                                        {"slip_number", sel.slip_number},
+                                        {"lift_number", sel.lift_number},
+                                        {"reasons", sel.reasons}}},
+                                      {"simulated_s", r.simulated_s},
+                                      {"steps", r.steps},
+                                      {"cpu_s", r.cpu_s},
+                                      {"wall_s", r.wall_s},
+                                      {"particle_steps_per_cpu_s", r.particle_steps_per_cpu_s},
+                                      {"mean_wall_load_gear_frame",
+                                       {{"from_s", r.averaged_from_s},
+                                        {"force_n", {r.mean_force_x_n, r.mean_force_y_n}},
+                                        {"torque_n_m", r.mean_torque_n_m}}},
+                                      {"energy", energy_json(r.total)},
+                                      {"holes", holes},
+                                      {"anomalies",
+                                       {{"total", r.anomalies.total()},
+                                        {"worst_overlap_ratio", r.anomalies.worst_overlap_ratio}}}}
+                           .dump());
     return;
   }
-  fmt::print("{}: {}D DEM, {} beads, dt {:.4g} us ({:.1f} steps over the shortest contact, {}); "
-             "longest contact {:.3g} us\n",
-             o.file, r.dimension, r.beads, r.dt_s * 1e6, r.steps_per_contact, r.shortest_pair,
-             r.longest_contact_s * 1e6);
+  fmt::print(
+      "{}: {}D DEM, {} beads, dt {:.4g} us ({:.1f} steps over the shortest contact, {}); "
+      "longest contact {:.3g} us\n",
+      o.file, r.dimension, r.beads, r.dt_s * 1e6, r.steps_per_contact, r.shortest_pair,
+      r.longest_contact_s * 1e6);
   fmt::print("selector for this drive: {} (S = {:.3g}, L = {:.3g})\n",
              model::damper_level_name(sel.level), sel.slip_number, sel.lift_number);
   for (const auto& why : sel.reasons) fmt::print("  {}\n", why);
-  fmt::print("ran {:g} s in {} steps: {:.3g} s CPU ({:.3g} s wall), {:.3g} particle-steps per "
-             "CPU s, {:.3g} CPU s per simulated s\n",
-             r.simulated_s, r.steps, r.cpu_s, r.wall_s, r.particle_steps_per_cpu_s,
-             r.cpu_s / r.simulated_s);
-  fmt::print("mean wall load on the gear from t = {:g} s, gear frame: F = ({:.6g}, {:.6g}) N, "
-             "T = {:.6g} N m\n",
-             r.averaged_from_s, r.mean_force_x_n, r.mean_force_y_n, r.mean_torque_n_m);
-  fmt::print("\n| hole | work by walls (J) | work by field (J) | kinetic (J) | elastic (J) | "
-             "collisions (J) | friction (J) | rolling (J) | residual (J) |\n"
-             "|---|---|---|---|---|---|---|---|---|\n");
+  fmt::print(
+      "ran {:g} s in {} steps: {:.3g} s CPU ({:.3g} s wall), {:.3g} particle-steps per "
+      "CPU s, {:.3g} CPU s per simulated s\n",
+      r.simulated_s, r.steps, r.cpu_s, r.wall_s, r.particle_steps_per_cpu_s,
+      r.cpu_s / r.simulated_s);
+  fmt::print(
+      "mean wall load on the gear from t = {:g} s, gear frame: F = ({:.6g}, {:.6g}) N, "
+      "T = {:.6g} N m\n",
+      r.averaged_from_s, r.mean_force_x_n, r.mean_force_y_n, r.mean_torque_n_m);
+  fmt::print(
+      "\n| hole | work by walls (J) | work by field (J) | kinetic (J) | elastic (J) | "
+      "collisions (J) | friction (J) | rolling (J) | residual (J) |\n"
+      "|---|---|---|---|---|---|---|---|---|\n");
   const auto row = [](const std::string& name, const model::DemEnergy& e) {
     fmt::print("| {} | {:.6g} | {:.6g} | {:.6g} | {:.4g} | {:.6g} | {:.6g} | {:.4g} | {:.3g} |\n",
                name, e.work_walls, e.work_field, e.kinetic, e.elastic, e.dissipated_normal,

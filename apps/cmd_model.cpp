@@ -94,20 +94,23 @@ void run_damper(const ConvergenceOptions& o, const GlobalOptions& global) {
     fmt::print("{}\n", j.dump());
     return;
   }
-  fmt::print("scene {} with {} ({} beads) at {:.0f} rpm of the damper's body: {:g} s recorded "
-             "after {:g} s settle, mesh frequency {:.2f} Hz\n",
-             rep.scene, rep.damper_file, rep.beads, rep.gear_rpm, rep.duration_s, rep.settle_s,
-             rep.mesh_frequency_hz);
-  fmt::print("{}: dt {:.3g} us ({:.0f} steps/contact), radial RMS {:.5g} m/s^2, dissipated "
-             "{:.4g} mW (collisions {:.4g}, friction {:.4g}), wall {:.3g} s/s, cpu {:.3g} s/s\n",
-             rep.reference.label, ref.dt_s * 1e6, ref.steps_per_contact, ref.radial_rms,
-             ref.dissipated_power_w * 1e3, ref.collision_power_w * 1e3,
-             ref.friction_power_w * 1e3, ref.wall_per_simulated_s, ref.cpu_per_simulated_s);
+  fmt::print(
+      "scene {} with {} ({} beads) at {:.0f} rpm of the damper's body: {:g} s recorded "
+      "after {:g} s settle, mesh frequency {:.2f} Hz\n",
+      rep.scene, rep.damper_file, rep.beads, rep.gear_rpm, rep.duration_s, rep.settle_s,
+      rep.mesh_frequency_hz);
+  fmt::print(
+      "{}: dt {:.3g} us ({:.0f} steps/contact), radial RMS {:.5g} m/s^2, dissipated "
+      "{:.4g} mW (collisions {:.4g}, friction {:.4g}), wall {:.3g} s/s, cpu {:.3g} s/s\n",
+      rep.reference.label, ref.dt_s * 1e6, ref.steps_per_contact, ref.radial_rms,
+      ref.dissipated_power_w * 1e3, ref.collision_power_w * 1e3, ref.friction_power_w * 1e3,
+      ref.wall_per_simulated_s, ref.cpu_per_simulated_s);
   fmt::print("mesh harmonics (m/s^2):");
   for (std::size_t k = 0; k < nh; ++k) fmt::print(" {}x={:.4g}", k + 1, ref.harmonics[k]);
   fmt::print("\n\n");
   std::string head =
-      "| case | dt (us) | wall s/s | cpu s/s | cost vs ref | power (mW) | power err % | RMS err % |";
+      "| case | dt (us) | wall s/s | cpu s/s | cost vs ref | power (mW) | power err % | RMS err % "
+      "|";
   std::string rule = "|---|---|---|---|---|---|---|---|";
   for (std::size_t k = 0; k < nh; ++k) {
     head += fmt::format(" {}x err % |", k + 1);
@@ -125,10 +128,10 @@ void run_damper(const ConvergenceOptions& o, const GlobalOptions& global) {
     }
     std::string line = fmt::format(
         "| {} | {} | {:.3g} | {:.3g} | {:.3g} | {:.4g} | {} | {} |", r.config.label,
-        r.run.dt_s > 0 ? fmt::format("{:.3g}", r.run.dt_s * 1e6) : "-",
-        r.run.wall_per_simulated_s, r.run.cpu_per_simulated_s,
-        r.run.cpu_per_simulated_s / ref.cpu_per_simulated_s, r.run.dissipated_power_w * 1e3,
-        ref.dissipated_power_w > 0 ? pct(r.power_error) : "-", pct(r.rms_error));
+        r.run.dt_s > 0 ? fmt::format("{:.3g}", r.run.dt_s * 1e6) : "-", r.run.wall_per_simulated_s,
+        r.run.cpu_per_simulated_s, r.run.cpu_per_simulated_s / ref.cpu_per_simulated_s,
+        r.run.dissipated_power_w * 1e3, ref.dissipated_power_w > 0 ? pct(r.power_error) : "-",
+        pct(r.rms_error));
     for (double h : r.harmonic_errors) line += fmt::format(" {} |", pct(h));
     line += fmt::format(" {:.2e} |", r.run.energy_residual_ratio);
     fmt::print("{}\n", line);
@@ -165,8 +168,7 @@ void run_selector_check(const ConvergenceOptions& o, const GlobalOptions& global
   for (double rpm : rpms) {
     for (const auto& [mat, fill] : beds) scenes.push_back({rpm, mat, fill});
   }
-  const model::SelectorCheckReport rep =
-      model::run_selector_check(spec, scenes, o.reference_steps);
+  const model::SelectorCheckReport rep = model::run_selector_check(spec, scenes, o.reference_steps);
   if (global.json) {
     nlohmann::json rows = nlohmann::json::array();
     for (const auto& r : rep.rows) {
@@ -196,32 +198,34 @@ void run_selector_check(const ConvergenceOptions& o, const GlobalOptions& global
                            .dump());
     return;
   }
-  fmt::print("scene {} with {}: {:g} s recorded after {:g} s settle; reference dem3d, real E, "
-             "{:g} steps/contact\n\n",
-             rep.scene, rep.damper_file, rep.duration_s, rep.settle_s,
-             rep.reference_steps_per_contact);
-  fmt::print("| rpm | beads | fill | n | S | L | pick | RMS ref (m/s^2) | beads vs locked % | "
-             "pick err % | tolerance % | within | power ref (mW) | power pick (mW) | cpu ref s/s | "
-             "cpu pick s/s | faster |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
-             "---|---|\n");
+  fmt::print(
+      "scene {} with {}: {:g} s recorded after {:g} s settle; reference dem3d, real E, "
+      "{:g} steps/contact\n\n",
+      rep.scene, rep.damper_file, rep.duration_s, rep.settle_s, rep.reference_steps_per_contact);
+  fmt::print(
+      "| rpm | beads | fill | n | S | L | pick | RMS ref (m/s^2) | beads vs locked % | "
+      "pick err % | tolerance % | within | power ref (mW) | power pick (mW) | cpu ref s/s | "
+      "cpu pick s/s | faster |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+      "---|---|\n");
   for (const auto& r : rep.rows) {
     const auto cell = [](const model::DamperRunMeasures& m, double v, const char* f) {
       return m.ok ? fmt::format(fmt::runtime(f), v) : "stopped";
     };
-    fmt::print("| {:.0f} | {} | {:.2f} | {} | {:.3g} | {:.3g} | {} | {} | {} | {} | {:.0f} | {} | {} "
-               "| {} | {} | {} | {} |\n",
-               r.scene.rpm, r.scene.material, r.scene.fill_ratio, r.beads, r.slip_number,
-               r.lift_number, model::damper_level_name(r.pick),
-               cell(r.reference, r.reference.radial_rms, "{:.5g}"),
-               r.reference.ok && r.locked.ok
-                   ? fmt::format("{:+.2f}", 100.0 * (r.reference.radial_rms / r.locked.radial_rms - 1))
-                   : "-",
-               r.reference.ok && r.picked.ok ? pct(r.rms_error) : "-", 100.0 * r.tolerance,
-               r.within() ? "yes" : "NO", cell(r.reference, r.reference.dissipated_power_w * 1e3, "{:.4g}"),
-               cell(r.picked, r.picked.dissipated_power_w * 1e3, "{:.4g}"),
-               cell(r.reference, r.reference.cpu_per_simulated_s, "{:.3g}"),
-               cell(r.picked, r.picked.cpu_per_simulated_s, "{:.3g}"),
-               r.reference.ok && r.picked.ok ? fmt::format("{:.0f}x", r.speedup()) : "-");
+    fmt::print(
+        "| {:.0f} | {} | {:.2f} | {} | {:.3g} | {:.3g} | {} | {} | {} | {} | {:.0f} | {} | {} "
+        "| {} | {} | {} | {} |\n",
+        r.scene.rpm, r.scene.material, r.scene.fill_ratio, r.beads, r.slip_number, r.lift_number,
+        model::damper_level_name(r.pick), cell(r.reference, r.reference.radial_rms, "{:.5g}"),
+        r.reference.ok && r.locked.ok
+            ? fmt::format("{:+.2f}", 100.0 * (r.reference.radial_rms / r.locked.radial_rms - 1))
+            : "-",
+        r.reference.ok && r.picked.ok ? pct(r.rms_error) : "-", 100.0 * r.tolerance,
+        r.within() ? "yes" : "NO",
+        cell(r.reference, r.reference.dissipated_power_w * 1e3, "{:.4g}"),
+        cell(r.picked, r.picked.dissipated_power_w * 1e3, "{:.4g}"),
+        cell(r.reference, r.reference.cpu_per_simulated_s, "{:.3g}"),
+        cell(r.picked, r.picked.cpu_per_simulated_s, "{:.3g}"),
+        r.reference.ok && r.picked.ok ? fmt::format("{:.0f}x", r.speedup()) : "-");
   }
   for (const auto& r : rep.rows) {
     for (const auto* m : {&r.picked, &r.reference, &r.locked}) {
@@ -307,7 +311,9 @@ void run(const ConvergenceOptions& o, const GlobalOptions& global) {
 }
 
 void add_model_command(CLI::App& app, GlobalOptions& global) {
-  auto* cmd = app.add_subcommand("model", "Model numerics: convergence sweeps of the gear model and the particle damper, the damper selector's check");
+  auto* cmd = app.add_subcommand("model",
+                                 "Model numerics: convergence sweeps of the gear model and the "
+                                 "particle damper, the damper selector's check");
   cmd->require_subcommand(1);
   auto o = std::make_shared<ConvergenceOptions>();
   auto* conv = cmd->add_subcommand(

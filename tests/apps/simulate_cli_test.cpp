@@ -40,8 +40,7 @@ TEST_CASE("cli simulate: writes a recording with the scene as provenance", "[cli
   CHECK(dump.find("rpm = 700") != std::string::npos);
 }
 
-TEST_CASE("cli simulate: a particle-damper scene runs coupled at the chosen level",
-          "[cli][io]") {
+TEST_CASE("cli simulate: a particle-damper scene runs coupled at the chosen level", "[cli][io]") {
   TempDir dir("simulate-particles");
   const auto out = dir / "beads.h5";
   auto r = run_process({cli_path().string(), "--json", "simulate", scene("chung2023.toml"),
@@ -56,10 +55,10 @@ TEST_CASE("cli simulate: a particle-damper scene runs coupled at the chosen leve
   CHECK(j["damper"]["beads"] == 2250);
   CHECK(j["damper"]["level"] == "pendulum");
   CHECK(j["damper"]["reasons"].dump().find("locked-bed probe") != std::string::npos);
-  auto forced = run_process({cli_path().string(), "--json", "simulate", scene("chung2023.toml"),
-                             "--duration", "0.1", "--rpm", "600", "--set",
-                             "damper.kind=\"particles\"", "--level", "locked_bed", "-o",
-                             (dir / "p.h5").string()});
+  auto forced =
+      run_process({cli_path().string(), "--json", "simulate", scene("chung2023.toml"), "--duration",
+                   "0.1", "--rpm", "600", "--set", "damper.kind=\"particles\"", "--level",
+                   "locked_bed", "-o", (dir / "p.h5").string()});
   INFO(forced.err);
   REQUIRE(forced.exit_code == 0);
   const auto f = nlohmann::json::parse(forced.out);
@@ -74,9 +73,8 @@ TEST_CASE("cli simulate: a particle-damper scene runs coupled at the chosen leve
   // The escalation check runs the next level once on the same seed and reports the gap:
   // locked bed -> pendulum here, whose beds slip intermittently at 600 rpm.
   auto esc = run_process({cli_path().string(), "--json", "simulate", scene("chung2023.toml"),
-                          "--duration", "0.1", "--rpm", "600", "--set",
-                          "damper.kind=\"particles\"", "--level", "locked_bed", "--escalate",
-                          "-o", (dir / "e.h5").string()});
+                          "--duration", "0.1", "--rpm", "600", "--set", "damper.kind=\"particles\"",
+                          "--level", "locked_bed", "--escalate", "-o", (dir / "e.h5").string()});
   INFO(esc.err);
   REQUIRE(esc.exit_code == 0);
   const auto e = nlohmann::json::parse(esc.out)["escalation"];
@@ -92,9 +90,9 @@ TEST_CASE("cli simulate: a particle-damper scene runs coupled at the chosen leve
                             "-o", (dir / "m.h5").string()});
   CHECK(plain.exit_code == 3);
   // An unknown level is a config error (exit code 3) naming the option and the choices.
-  auto bad = run_process({cli_path().string(), "simulate", scene("chung2023.toml"), "--set",
-                          "damper.kind=\"particles\"", "--level", "dem4d", "-o",
-                          (dir / "x.h5").string()});
+  auto bad =
+      run_process({cli_path().string(), "simulate", scene("chung2023.toml"), "--set",
+                   "damper.kind=\"particles\"", "--level", "dem4d", "-o", (dir / "x.h5").string()});
   CHECK(bad.exit_code == 3);
   CHECK(bad.err.find("--level") != std::string::npos);
 }
@@ -131,12 +129,14 @@ TEST_CASE("cli model selector-check and convergence --damper: bad beds and scene
           "[cli]") {
   const std::string particles = "damper.kind=\"particles\"";
   const std::string set_file = "damper.dem=\"../dampers/chung_gear_set.toml\"";
-  auto unknown = run_process({cli_path().string(), "model", "selector-check", scene("chung2023.toml"),
-                              "--set", particles, "--set", set_file, "--bed", "glass:0.2"});
+  auto unknown =
+      run_process({cli_path().string(), "model", "selector-check", scene("chung2023.toml"), "--set",
+                   particles, "--set", set_file, "--bed", "glass:0.2"});
   CHECK(unknown.exit_code == 3);
   CHECK(unknown.err.find("no material 'glass'") != std::string::npos);
-  auto malformed = run_process({cli_path().string(), "model", "selector-check",
-                                scene("chung2023.toml"), "--set", particles, "--bed", "steel_bead"});
+  auto malformed =
+      run_process({cli_path().string(), "model", "selector-check", scene("chung2023.toml"), "--set",
+                   particles, "--bed", "steel_bead"});
   CHECK(malformed.exit_code == 3);
   CHECK(malformed.err.find("MATERIAL:FILL") != std::string::npos);
   auto full = run_process({cli_path().string(), "model", "selector-check", scene("chung2023.toml"),
@@ -161,7 +161,8 @@ TEST_CASE("cli dem: a damper file on its own drive, with the selector's verdict 
   CHECK(j["beads"].get<int>() > 50);
   CHECK(j["holes"].size() == 1);
   CHECK_FALSE(j["selector"]["reasons"].empty());
-  CHECK(j["steps"].get<long>() == static_cast<long>(std::ceil(0.0005 / j["dt_s"].get<double>() - 1e-9)));
+  CHECK(j["steps"].get<long>() ==
+        static_cast<long>(std::ceil(0.0005 / j["dt_s"].get<double>() - 1e-9)));
   const auto& e = j["energy"];
   // The audit closes: residual far below the work and dissipation scale.
   const double scale = std::abs(e["work_walls_j"].get<double>()) +

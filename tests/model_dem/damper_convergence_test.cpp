@@ -38,9 +38,10 @@ SceneSpec light_scene(const test::TempDir& dir, double rpm = 600.0) {
 
 }  // namespace
 
-TEST_CASE("damper sweep: the reference's own settings reproduce it; bead-free levels dissipate "
-          "nothing",
-          "[model_dem][convergence]") {
+TEST_CASE(
+    "damper sweep: the reference's own settings reproduce it; bead-free levels dissipate "
+    "nothing",
+    "[model_dem][convergence]") {
   test::TempDir dir;
   DamperConvergenceCase same = damper_reference_case();
   same.label = "reference again";
@@ -97,9 +98,9 @@ TEST_CASE("selector check: pick, locked bed and 3D reference per scene, refused 
   REQUIRE(r.locked.ok);
   CHECK_FALSE(r.reasons.empty());
   CHECK(r.steps_per_contact == Approx(30.0).epsilon(1e-9));
-  CHECK(r.rms_error == Approx(std::abs(r.picked.radial_rms - r.reference.radial_rms) /
-                              r.reference.radial_rms)
-                           .epsilon(1e-12));
+  CHECK(r.rms_error ==
+        Approx(std::abs(r.picked.radial_rms - r.reference.radial_rms) / r.reference.radial_rms)
+            .epsilon(1e-12));
   CHECK(r.tolerance == Approx(0.05));
   if (r.pick != DamperLevel::kDem3d) CHECK(r.speedup() > 1.0);
 

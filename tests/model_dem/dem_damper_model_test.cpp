@@ -143,13 +143,14 @@ TEST_CASE("Thornton correction is refused for the linear law", "[model_dem][conf
   CHECK_THROWS_WITH(compile(s), Contains("damper.contact_end"));
 }
 
-TEST_CASE("Initial layout: a hole a few beads wide takes a shifted lattice when the centred one "
-          "is too small",
-          "[model_dem][config]") {
+TEST_CASE(
+    "Initial layout: a hole a few beads wide takes a shifted lattice when the centred one "
+    "is too small",
+    "[model_dem][config]") {
   // Chung's best bed: 5 mm beads at 48 % in a 25 x 30 mm hole, 108 beads. The centred FCC
   // lattice holds 75 (fill 0.33); the best shift of it holds 112.
-  auto spec = load_damper_scene(damprig::test::source_dir() / "configs/dampers/chung_gear_set.toml")
-                  .damper;
+  auto spec =
+      load_damper_scene(damprig::test::source_dir() / "configs/dampers/chung_gear_set.toml").damper;
   for (auto& c : spec.cavities) c.fill_ratio = 0.48;
   const DamperModel m = compile(spec);
   const auto& c = m.cavities()[0];
@@ -164,7 +165,8 @@ TEST_CASE("Initial layout: a hole a few beads wide takes a shifted lattice when 
     deepest = std::max(deepest, std::abs(p[a + 2]) + c.bead_radius);
     for (int j = i + 1; j < c.bead_count; ++j) {
       const auto b = static_cast<std::size_t>(3 * j);
-      closest = std::min(closest, std::hypot(p[a] - p[b], p[a + 1] - p[b + 1], p[a + 2] - p[b + 2]));
+      closest =
+          std::min(closest, std::hypot(p[a] - p[b], p[a + 1] - p[b + 1], p[a + 2] - p[b + 2]));
     }
   }
   CHECK(closest >= 2.0 * c.bead_radius);
@@ -175,10 +177,11 @@ TEST_CASE("Initial layout: a hole a few beads wide takes a shifted lattice when 
   CHECK_THROWS_WITH(compile(spec), Contains("holds at most 112"));
 }
 
-TEST_CASE("Overlap bound: the file's ratio, or twice a design-speed impact's overlap for soft beads",
-          "[model_dem][config]") {
-  auto spec = load_damper_scene(damprig::test::source_dir() / "configs/dampers/chung_gear_set.toml")
-                  .damper;
+TEST_CASE(
+    "Overlap bound: the file's ratio, or twice a design-speed impact's overlap for soft beads",
+    "[model_dem][config]") {
+  auto spec =
+      load_damper_scene(damprig::test::source_dir() / "configs/dampers/chung_gear_set.toml").damper;
   // Steel at 1 m/s overlaps 0.1-0.2 % of the radius: the file's 2 % holds.
   const DamperModel steel = compile(spec);
   CHECK(steel.cavities()[0].max_overlap == Approx(0.02 * 0.0025).epsilon(1e-12));

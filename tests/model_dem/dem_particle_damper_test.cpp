@@ -256,8 +256,7 @@ TEST_CASE("The 2D level of a 3D damper carries the 3D bed's mass in every hole",
   // 5 mm beads at 36 % in a 25 x 30 mm hole: 81 spheres in 3D, a handful of discs in 2D. The
   // discs are made heavier so the hole's bed mass, and so its inertial load, is the same.
   const auto spec =
-      load_damper_scene(damprig::test::source_dir() / "configs/dampers/chung_gear_set.toml")
-          .damper;
+      load_damper_scene(damprig::test::source_dir() / "configs/dampers/chung_gear_set.toml").damper;
   const DamperModel m3 = compile(spec);
   auto p = make_particle_damper(m3, DamperLevel::kDem2d);
   const auto* d2 = dynamic_cast<const DemDamper<2>*>(p.get());

@@ -89,8 +89,8 @@ void check_holes(const SceneSpec& spec, const DamperSpec& d) {
           "{}: damper.cavities[{}] ({} holes of radius {:.2f} mm at {:.2f} mm, {:.2f} mm long) "
           "is not a [[damper.cavities]] set on the {} of scene '{}' (damper.dem = {}); the "
           "holes the beads fill must be holes of the scene",
-          d.source, i, c.count, c.hole_radius_m * 1e3, c.radius_position_m * 1e3,
-          c.length_m * 1e3, spec.damper.body, spec.name, spec.damper.dem_file.string()));
+          d.source, i, c.count, c.hole_radius_m * 1e3, c.radius_position_m * 1e3, c.length_m * 1e3,
+          spec.damper.body, spec.name, spec.damper.dem_file.string()));
     }
   }
 }
@@ -114,8 +114,8 @@ CompiledScene::CompiledScene(const SceneSpec& spec, const CoupledSceneOptions& o
     return;
   }
   body_ = spec_.damper.body == "pinion" ? Body::kPinion : Body::kGear;
-  DamperSpec ds = options.damper ? *options.damper
-                                 : load_damper_scene(spec_.damper.dem_file).damper;
+  DamperSpec ds =
+      options.damper ? *options.damper : load_damper_scene(spec_.damper.dem_file).damper;
   if (!options.damper) {
     for (const auto& [name, value] : spec_.damper.contact_overrides) {
       set_contact_parameter(ds, name, value);
@@ -162,23 +162,33 @@ CompiledScene::CompiledScene(const SceneSpec& spec, const CoupledSceneOptions& o
   DamperSelection sel = select_damper_level(*damper_, in);
   if (!forced && sel.level == DamperLevel::kFrictionPendulum) {
     // The pendulum holds while the bed's motion barely reaches the housing. Where the pendulum
-    // itself moves the housing RMS by half the tolerance against the locked bed, the bed's
-    // motion is an output and the rigid one-DOF bed is not enough (measured: at 1200 rpm, 48 %
-    // steel, the pendulum was 8 % off 3D DEM while moving 2.9 % from the locked bed; 2D DEM
-    // was 0.13 % off). The check costs one more probe of the cheap level.
+    // itself moves the housing RMS by a quarter of the tolerance against the locked bed, the
+    // bed's motion is an output and the rigid one-DOF bed is not enough: measured at 1200 rpm,
+    // the 3D beds moved the RMS by +3.5 % (12 % steel) and -4.8 % (48 %) where the pendulum
+    // probes moved it by 1.7 % and 1.8 %, and the pendulum ended 2.0 % and 8.1 % off 3D DEM
+    // (2D DEM: 0.13 % at 48 %); at 600 rpm the pendulum moved it by about 0.1 % and was within
+    // 0.1 % of 3D. The check costs two probes of the cheap levels.
+    // An RMS needs some mesh cycles: both probes run the full probe length here, even for a
+    // shorter record.
+    const double cmp_s = options.probe_duration_s;
+    if (cmp_s != probe_s) {
+      SceneRun locked(*this, DamperLevel::kLockedBed);
+      locked_rms = radial_rms(spec_, locked.run(cmp_s).acceleration);
+    }
     SceneRun probe(*this, DamperLevel::kFrictionPendulum);
-    const double pendulum_rms = radial_rms(spec_, probe.run(probe_s).acceleration);
+    const double pendulum_rms = radial_rms(spec_, probe.run(cmp_s).acceleration);
     const double moved = locked_rms > 0 ? std::abs(pendulum_rms - locked_rms) / locked_rms : 0.0;
-    if (moved > 0.5 * in.tolerance) {
+    if (moved > 0.25 * in.tolerance) {
       sel.level = in.tolerance < 0.05 ? DamperLevel::kDem3d : DamperLevel::kDem2d;
       sel.reasons.push_back(fmt::format(
           "the pendulum probe moved the housing's radial RMS by {:.2f} % against the locked bed "
-          "(more than half the {:.3g} % tolerance): the bed's motion reaches the housing, {}",
+          "(more than a quarter of the {:.3g} % tolerance): the bed's motion reaches the housing, "
+          "{}",
           100.0 * moved, 100.0 * in.tolerance, damper_level_name(sel.level)));
     } else {
       sel.reasons.push_back(fmt::format(
           "the pendulum probe moved the housing's radial RMS by {:.2f} % against the locked bed "
-          "(within half the {:.3g} % tolerance): pendulum kept",
+          "(within a quarter of the {:.3g} % tolerance): pendulum kept",
           100.0 * moved, 100.0 * in.tolerance));
     }
   }
@@ -195,9 +205,8 @@ CompiledScene::CompiledScene(const SceneSpec& spec, const CoupledSceneOptions& o
     reasons_.push_back(fmt::format(
         "from a {:.3g} s locked-bed probe at {:.0f} rpm of the {}: peak angular acceleration "
         "{:.4g} rad/s^2, centre acceleration {:.4g} m/s^2 (S = {:.3g}, L = {:.3g})",
-        std::min(options.probe_duration_s, spec_.run.duration_s), in.speed_rpm,
-        spec_.damper.body, in.peak_angular_accel_rad_s2, in.peak_centre_accel_m_s2, slip_,
-        lift_));
+        std::min(options.probe_duration_s, spec_.run.duration_s), in.speed_rpm, spec_.damper.body,
+        in.peak_angular_accel_rad_s2, in.peak_centre_accel_m_s2, slip_, lift_));
   }
 }
 
@@ -280,13 +289,12 @@ EscalationCheck escalation_check(const CompiledScene& scene, const SimulationRes
     return e;
   }
   SceneRun run(scene, e.next);
-  const SimulationResult r =
-      run.run(static_cast<double>(done.acceleration.n_samples()) / done.acceleration.sample_rate_hz());
+  const SimulationResult r = run.run(static_cast<double>(done.acceleration.n_samples()) /
+                                     done.acceleration.sample_rate_hz());
   e.radial_rms_next = radial_rms(scene.spec(), r.acceleration);
   e.cpu_s_next = r.diagnostics.cpu_time_s;
-  e.relative_difference = e.radial_rms_next > 0
-                              ? std::abs(e.radial_rms_next - e.radial_rms) / e.radial_rms_next
-                              : 0.0;
+  e.relative_difference =
+      e.radial_rms_next > 0 ? std::abs(e.radial_rms_next - e.radial_rms) / e.radial_rms_next : 0.0;
   return e;
 }
 

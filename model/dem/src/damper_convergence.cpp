@@ -30,7 +30,8 @@ SceneSpec steady(SceneSpec spec) {
 // The scene's DEM damper as a run would see it: the file with the scene's coefficient overrides.
 DamperSpec scene_damper(const SceneSpec& spec) {
   DamperSpec d = load_damper_scene(spec.damper.dem_file).damper;
-  for (const auto& [name, value] : spec.damper.contact_overrides) set_contact_parameter(d, name, value);
+  for (const auto& [name, value] : spec.damper.contact_overrides)
+    set_contact_parameter(d, name, value);
   return d;
 }
 
@@ -120,8 +121,8 @@ std::vector<DamperConvergenceCase> default_damper_convergence_cases(double file_
   }
   if (std::abs(file_spc - 10) > 1e-9 && std::abs(file_spc - 20) > 1e-9 &&
       std::abs(file_spc - 50) > 1e-9 && std::abs(file_spc - 100) > 1e-9) {
-    v.push_back({fmt::format("dem3d {:g} steps/contact (file)", file_spc), L::kDem3d, file_spc,
-                 1.0, false});
+    v.push_back({fmt::format("dem3d {:g} steps/contact (file)", file_spc), L::kDem3d, file_spc, 1.0,
+                 false});
   }
   v.push_back({"dem3d E x 0.1", L::kDem3d, file_spc, 0.1, false});
   v.push_back({"dem3d E x 0.01", L::kDem3d, file_spc, 0.01, false});
@@ -170,7 +171,8 @@ DamperConvergenceReport run_damper_convergence(SceneSpec spec,
   return rep;
 }
 
-SelectorCheckReport run_selector_check(SceneSpec spec, const std::vector<SelectorCheckScene>& scenes,
+SelectorCheckReport run_selector_check(SceneSpec spec,
+                                       const std::vector<SelectorCheckScene>& scenes,
                                        double reference_spc) {
   spec = steady(std::move(spec));
   const DamperSpec file = scene_damper(spec);
@@ -184,8 +186,9 @@ SelectorCheckReport run_selector_check(SceneSpec spec, const std::vector<Selecto
     const bool known = std::any_of(file.materials.begin(), file.materials.end(),
                                    [&](const DemMaterialSpec& m) { return m.name == s.material; });
     if (!known) {
-      throw ConfigError(fmt::format("{}: no material '{}' in damper.materials to fill the holes with",
-                                    file.source, s.material));
+      throw ConfigError(
+          fmt::format("{}: no material '{}' in damper.materials to fill the holes with",
+                      file.source, s.material));
     }
     DamperSpec d = file;
     for (auto& c : d.cavities) {
@@ -209,13 +212,14 @@ SelectorCheckReport run_selector_check(SceneSpec spec, const std::vector<Selecto
     row.beads = picked.damper().bead_count();
     row.picked = measure_run(picked, row.pick);
 
-    const DamperConvergenceCase ref_case{"reference", DamperLevel::kDem3d, reference_spc, 1.0, false};
+    const DamperConvergenceCase ref_case{"reference", DamperLevel::kDem3d, reference_spc, 1.0,
+                                         false};
     const CompiledScene ref_scene = compile_case(sp, d, ref_case);
     row.steps_per_contact = ref_scene.damper().steps_per_contact();
-    const bool pick_is_reference =
-        row.pick == DamperLevel::kDem3d && !d.time_step.dt_s &&
-        std::abs(d.time_step.steps_per_contact - reference_spc) < 1e-9 &&
-        d.time_step.stiffness_scale == 1.0 && std::holds_alternative<HertzMindlinParams>(d.law);
+    const bool pick_is_reference = row.pick == DamperLevel::kDem3d && !d.time_step.dt_s &&
+                                   std::abs(d.time_step.steps_per_contact - reference_spc) < 1e-9 &&
+                                   d.time_step.stiffness_scale == 1.0 &&
+                                   std::holds_alternative<HertzMindlinParams>(d.law);
     row.reference = pick_is_reference ? row.picked : measure_run(ref_scene, DamperLevel::kDem3d);
     DamperConvergenceCase locked_case = ref_case;
     locked_case.level = DamperLevel::kLockedBed;

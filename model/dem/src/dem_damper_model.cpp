@@ -295,10 +295,10 @@ DamperModel compile(const DamperSpec& spec) {
       const auto& q = m.pairs_[static_cast<std::size_t>(p)];
       // Undamped head-on peak overlap: Hertz (15 m* v^2 / (16 E* sqrt(R*)))^(2/5), linear
       // v sqrt(m*/k_n).
-      design = std::max(design, q.hertz ? std::pow(15.0 * q.m_eff * v * v /
-                                                       (16.0 * q.e_star * std::sqrt(q.r_eff)),
-                                                   0.4)
-                                        : v * std::sqrt(q.m_eff / q.k_n));
+      design = std::max(
+          design,
+          q.hertz ? std::pow(15.0 * q.m_eff * v * v / (16.0 * q.e_star * std::sqrt(q.r_eff)), 0.4)
+                  : v * std::sqrt(q.m_eff / q.k_n));
     }
     c.max_overlap = std::max(spec.anomalies.max_overlap_ratio * c.bead_radius, 2.0 * design);
   }

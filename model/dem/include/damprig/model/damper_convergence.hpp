@@ -40,16 +40,16 @@ std::vector<DamperConvergenceCase> default_damper_convergence_cases(double file_
 /// What one coupled run gives.
 struct DamperRunMeasures {
   bool ok = false;
-  std::string failure;                ///< the SimulationError message when !ok
-  double dt_s = 0;                    ///< DEM step (largest sub-step of the level), s
-  double steps_per_contact = 0;       ///< shortest contact / dt (DEM levels), else 0
-  double wall_per_simulated_s = 0;    ///< settle included
-  double cpu_per_simulated_s = 0;     ///< thread CPU s per simulated s
-  double radial_rms = 0;              ///< housing sqrt(rms_h^2 + rms_v^2), m/s^2
-  std::vector<double> harmonics;      ///< radial amplitude per mesh harmonic, m/s^2
-  double dissipated_power_w = 0;      ///< damper dissipation over the recorded window / window
-  double collision_power_w = 0;       ///< of which normal damping
-  double friction_power_w = 0;        ///< of which tangential (and rolling)
+  std::string failure;              ///< the SimulationError message when !ok
+  double dt_s = 0;                  ///< DEM step (largest sub-step of the level), s
+  double steps_per_contact = 0;     ///< shortest contact / dt (DEM levels), else 0
+  double wall_per_simulated_s = 0;  ///< settle included
+  double cpu_per_simulated_s = 0;   ///< thread CPU s per simulated s
+  double radial_rms = 0;            ///< housing sqrt(rms_h^2 + rms_v^2), m/s^2
+  std::vector<double> harmonics;    ///< radial amplitude per mesh harmonic, m/s^2
+  double dissipated_power_w = 0;    ///< damper dissipation over the recorded window / window
+  double collision_power_w = 0;     ///< of which normal damping
+  double friction_power_w = 0;      ///< of which tangential (and rolling)
   /// |damper audit residual| / (bed kinetic energy + dissipation), whole run: the reduced
   /// levels dissipate little or nothing, so dissipation alone is no scale for them.
   double energy_residual_ratio = 0;
@@ -100,14 +100,15 @@ struct SelectorCheckRow {
   DamperLevel pick = DamperLevel::kNone;
   std::vector<std::string> reasons;
   DamperRunMeasures picked, reference, locked;  ///< locked: the beads locked (the baseline)
-  double rms_error = 0;    ///< |picked - reference| / reference, radial RMS
-  double power_error = 0;  ///< of the dissipated power (reference > 0)
-  double tolerance = 0;    ///< the scene's damper.tolerance
+  double rms_error = 0;                         ///< |picked - reference| / reference, radial RMS
+  double power_error = 0;                       ///< of the dissipated power (reference > 0)
+  double tolerance = 0;                         ///< the scene's damper.tolerance
   bool within() const noexcept { return reference.ok && picked.ok && rms_error <= tolerance; }
   /// CPU of the reference / CPU of the pick (1 when the pick is the reference's level).
   double speedup() const noexcept {
-    return picked.cpu_per_simulated_s > 0 ? reference.cpu_per_simulated_s / picked.cpu_per_simulated_s
-                                          : 0.0;
+    return picked.cpu_per_simulated_s > 0
+               ? reference.cpu_per_simulated_s / picked.cpu_per_simulated_s
+               : 0.0;
   }
 };
 
@@ -124,7 +125,8 @@ struct SelectorCheckReport {
 /// (real modulus, Hertz-Mindlin, `reference_steps_per_contact`) for the scene's duration with
 /// sensor noise off, and compares the housing's radial RMS. Throws ConfigError for a scene
 /// without particles or an unknown material; a run that stops is reported in its row.
-SelectorCheckReport run_selector_check(SceneSpec spec, const std::vector<SelectorCheckScene>& scenes,
+SelectorCheckReport run_selector_check(SceneSpec spec,
+                                       const std::vector<SelectorCheckScene>& scenes,
                                        double reference_steps_per_contact);
 
 }  // namespace damprig::model

@@ -15,20 +15,20 @@ namespace damprig::model {
 /// hole centre at (centre_x, centre_y) on the mid-plane z = 0), bead properties and the
 /// indices of its beads and contact pairs.
 struct DemCavity {
-  int spec_index = 0;           ///< index in DamperSpec::cavities (for messages)
-  double centre_x = 0.0;        ///< hole axis position in the gear frame, m
-  double centre_y = 0.0;        ///< m
-  double hole_radius = 0.0;     ///< R_h, m
-  double length = 0.0;          ///< axial length between end walls, m
-  double bead_radius = 0.0;     ///< R_b, m
-  double bead_mass = 0.0;       ///< kg (a full sphere, also in 2D)
-  double bead_inertia = 0.0;    ///< 2/5 m R_b^2, kg m^2
-  int bead_count = 0;           ///< beads in this hole
-  int first_bead = 0;           ///< index of its first bead in the state arrays
-  int pair_bead_bead = 0;       ///< index into DamperModel::pairs()
-  int pair_bead_wall = 0;       ///< cylinder wall (curvature per wall_curvature)
-  int pair_bead_end = 0;        ///< flat end walls
-  double fill_ratio = 0.0;      ///< achieved bead volume (area in 2D) / hole volume
+  int spec_index = 0;         ///< index in DamperSpec::cavities (for messages)
+  double centre_x = 0.0;      ///< hole axis position in the gear frame, m
+  double centre_y = 0.0;      ///< m
+  double hole_radius = 0.0;   ///< R_h, m
+  double length = 0.0;        ///< axial length between end walls, m
+  double bead_radius = 0.0;   ///< R_b, m
+  double bead_mass = 0.0;     ///< kg (a full sphere, also in 2D)
+  double bead_inertia = 0.0;  ///< 2/5 m R_b^2, kg m^2
+  int bead_count = 0;         ///< beads in this hole
+  int first_bead = 0;         ///< index of its first bead in the state arrays
+  int pair_bead_bead = 0;     ///< index into DamperModel::pairs()
+  int pair_bead_wall = 0;     ///< cylinder wall (curvature per wall_curvature)
+  int pair_bead_end = 0;      ///< flat end walls
+  double fill_ratio = 0.0;    ///< achieved bead volume (area in 2D) / hole volume
   /// Overlap beyond which a contact in this hole is an anomaly, m: the file's
   /// max_overlap_ratio x R_b, or twice the overlap of a head-on impact at the design speed on
   /// the hole's softest pair if that is larger (a rubber bead at 1 m/s overlaps 5 % of its

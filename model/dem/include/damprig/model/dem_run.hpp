@@ -16,19 +16,19 @@ struct DamperSceneRun {
   int dimension = 3;
   int beads = 0;
   double dt_s = 0;
-  double steps_per_contact = 0;    ///< shortest contact / dt
-  std::string shortest_pair;       ///< the pair that sets the step
-  double longest_contact_s = 0;    ///< of the softest pair, at the design impact speed
-  DamperSelection selection;       ///< the selector on the drive's peaks
+  double steps_per_contact = 0;  ///< shortest contact / dt
+  std::string shortest_pair;     ///< the pair that sets the step
+  double longest_contact_s = 0;  ///< of the softest pair, at the design impact speed
+  DamperSelection selection;     ///< the selector on the drive's peaks
   double simulated_s = 0;
   std::int64_t steps = 0;
   double cpu_s = 0, wall_s = 0;
   double particle_steps_per_cpu_s = 0;
   /// Mean load on the gear after the spin-up (the whole run without one), gear frame.
   double mean_force_x_n = 0, mean_force_y_n = 0, mean_torque_n_m = 0;
-  double averaged_from_s = 0;        ///< start of that window
+  double averaged_from_s = 0;          ///< start of that window
   std::vector<DemEnergy> hole_energy;  ///< the audit of each hole, J
-  DemEnergy total;                   ///< their sum, J
+  DemEnergy total;                     ///< their sum, J
   DemAnomalyCounters anomalies;
 };
 
