@@ -203,7 +203,7 @@ void run_selector_check(const ConvergenceOptions& o, const GlobalOptions& global
       "{:g} steps/contact\n\n",
       rep.scene, rep.damper_file, rep.duration_s, rep.settle_s, rep.reference_steps_per_contact);
   fmt::print(
-      "| rpm | beads | fill | n | S | L | pick | RMS ref (m/s^2) | beads vs locked % | "
+      "| rpm | material | fill | beads | S | L | pick | RMS ref (m/s^2) | beads vs locked % | "
       "pick err % | tolerance % | within | power ref (mW) | power pick (mW) | cpu ref s/s | "
       "cpu pick s/s | faster |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
       "---|---|\n");
