@@ -34,7 +34,8 @@ step "3. Analyse the campaign with the published procedure (Chung et al. 2023)"
 
 step "4. Calibrate bead-wall friction from the recordings alone (damper / baseline ratios)"
 # The pendulum level (P1b) is forced: at mu = 0.15 the selector asks for 2D DEM, which costs
-# about 50 s per simulated second here; the campaign was recorded at the same level.
+# about 16 CPU s per simulated second (40 calibration runs: several CPU minutes); the campaign
+# was recorded at the same level.
 "$damprig" calibrate --scene "$here/configs/calibrated/chung_pendulum.toml" \
   --measured "$out/bench/campaign.json" --fit friction_pw --bounds friction_pw=0.05:1.0 \
   --level pendulum --evaluations 40 --discrepancy 0.002 \
