@@ -11,6 +11,7 @@
 #include "damprig/common/config.hpp"
 #include "damprig/common/errors.hpp"
 #include "damprig/model/convergence.hpp"
+#include "damprig/model/coupled_scene.hpp"
 #include "damprig/model/damper_convergence.hpp"
 #include "damprig/model/scene_spec.hpp"
 
@@ -65,7 +66,7 @@ std::string short_failure(std::string why) {
 
 void run_damper(const ConvergenceOptions& o, const GlobalOptions& global) {
   const model::SceneSpec spec = load(o);
-  const model::DamperSpec file = model::load_damper_scene(spec.damper.dem_file).damper;
+  const model::DamperSpec file = model::scene_damper_spec(spec);
   const model::DamperConvergenceReport rep = model::run_damper_convergence(
       spec, model::default_damper_convergence_cases(file.time_step.steps_per_contact));
   const auto& ref = rep.reference_run;
@@ -159,7 +160,7 @@ void run_selector_check(const ConvergenceOptions& o, const GlobalOptions& global
     beds.emplace_back(b.substr(0, colon), fill);
   }
   if (beds.empty()) {
-    const auto file = model::load_damper_scene(spec.damper.dem_file).damper;
+    const auto file = model::scene_damper_spec(spec);
     if (file.cavities.empty() || !file.cavities.front().fill_ratio) {
       throw ConfigError("selector-check: give the beds with --bed MATERIAL:FILL");
     }

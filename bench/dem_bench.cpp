@@ -17,26 +17,17 @@
 #include <string>
 #include <vector>
 
-#include <time.h>
-
 #include <fmt/format.h>
 
 #include "damprig/common/errors.hpp"
 #include "damprig/model/dem_damper_model.hpp"
 #include "damprig/model/dem_simulation.hpp"
+#include "damprig/model/simulator.hpp"
 
 using namespace damprig;
 using namespace damprig::model;
 
 namespace {
-
-// CPU time of this thread: the machine is shared, so wall time alone would charge us for the
-// neighbours' load; both are reported.
-double thread_cpu_s() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
 
 struct Result {
   double cpu_s = 0.0;
@@ -56,7 +47,7 @@ Result run(const DamperModel& m, const DemDriveSpec& drive, double duration) {
   const double h = duration / static_cast<double>(steps);
   double fx = 0.0, fy = 0.0, tq = 0.0;
   const auto t0 = std::chrono::steady_clock::now();
-  const double c0 = thread_cpu_s();
+  const double c0 = thread_cpu_seconds();
   for (std::int64_t k = 1; k <= steps; ++k) {
     dem_step(m, s, drive_motion(drive, static_cast<double>(k) * h), h);
     const DamperLoad l = dem_instant_load(s);
@@ -66,7 +57,7 @@ Result run(const DamperModel& m, const DemDriveSpec& drive, double duration) {
     if ((k & 1023) == 0) enforce_dem_policy(m, s);
   }
   enforce_dem_policy(m, s);
-  r.cpu_s = thread_cpu_s() - c0;
+  r.cpu_s = thread_cpu_seconds() - c0;
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   r.sim_s = duration;
   r.steps = steps;

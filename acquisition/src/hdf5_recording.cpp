@@ -341,23 +341,41 @@ Hid open_samples(hid_t file, const std::string& where, hsize_t (&dims)[2]) {
   return samples;
 }
 
+// A recording opened for reading: the file, its sample dataset, the dataset's extent, the
+// counters and the rows that are committed (rows beyond the committed counter may be unflushed
+// fill: never read past them).
+struct OpenedRecording {
+  bool swmr_opened = false;
+  Hid file;
+  Hid samples;
+  hsize_t dims[2] = {0, 0};
+  std::array<std::int64_t, kCounterCount> counters{};
+  std::int64_t n_rows = 0;
+};
+
+OpenedRecording open_committed(const std::filesystem::path& path, const std::string& where) {
+  OpenedRecording o;
+  o.file = open_recording(path, o.swmr_opened);
+  o.samples = open_samples(o.file.get(), where, o.dims);
+  o.counters = read_counters(o.file.get(), static_cast<std::int64_t>(o.dims[0]), where);
+  o.n_rows = std::clamp<std::int64_t>(o.counters[kCounterCommitted], 0,
+                                      static_cast<std::int64_t>(o.dims[0]));
+  return o;
+}
+
 }  // namespace
 
 Recording read(const std::filesystem::path& path) {
   const std::string where = path.string();
   h5::QuietErrors quiet;
-  bool swmr_opened = false;
-  Hid file = open_recording(path, swmr_opened);
-  hsize_t dims[2] = {0, 0};
-  Hid samples = open_samples(file.get(), where, dims);
-  const std::size_t nc = dims[1];
+  const OpenedRecording o = open_committed(path, where);
+  const Hid& file = o.file;
+  const Hid& samples = o.samples;
+  const bool swmr_opened = o.swmr_opened;
+  const auto& counters = o.counters;
+  const std::int64_t n_rows = o.n_rows;
+  const std::size_t nc = o.dims[1];
   if (nc == 0) throw IoError(fmt::format("{}: /data/accel has no channel", where));
-
-  // Rows beyond the committed counter may be unflushed fill: never read past it.
-  const auto counters = read_counters(file.get(), static_cast<std::int64_t>(dims[0]), where);
-  const std::int64_t committed = counters[kCounterCommitted];
-  const std::int64_t n_rows =
-      std::clamp<std::int64_t>(committed, 0, static_cast<std::int64_t>(dims[0]));
   const bool clean = read_clean_close(file.get(), where);
   if (!clean) {
     log_warning(
@@ -402,8 +420,8 @@ Recording read(const std::filesystem::path& path) {
     std::int64_t n_gaps = static_cast<std::int64_t>(gdims[0]);
     if (!clean) n_gaps = std::min(n_gaps, counters[kCounterGaps]);
     if (n_gaps > 0) {
-      const auto rows = read_first_rows<GapRow>(gd.get(), gs.get(), n_gaps, gap_row_type(),
-                                                where, "cannot read /acq/gaps");
+      const auto rows = read_first_rows<GapRow>(gd.get(), gs.get(), n_gaps, gap_row_type(), where,
+                                                "cannot read /acq/gaps");
       const std::int64_t end_index = mr.first_sample_index + n_rows;
       for (const auto& g : rows) {
         // A crash can leave a gap listed whose NaN rows were not committed: clip it.
@@ -420,13 +438,11 @@ Recording read(const std::filesystem::path& path) {
 BlockTable read_blocks(const std::filesystem::path& path) {
   const std::string where = path.string();
   h5::QuietErrors quiet;
-  bool swmr_opened = false;
-  Hid file = open_recording(path, swmr_opened);
-  hsize_t dims[2] = {0, 0};
-  Hid samples = open_samples(file.get(), where, dims);
-  const auto counters = read_counters(file.get(), static_cast<std::int64_t>(dims[0]), where);
-  const std::int64_t n_rows =
-      std::clamp<std::int64_t>(counters[kCounterCommitted], 0, static_cast<std::int64_t>(dims[0]));
+  const OpenedRecording o = open_committed(path, where);
+  const Hid& file = o.file;
+  const Hid& samples = o.samples;
+  const auto& counters = o.counters;
+  const std::int64_t n_rows = o.n_rows;
   BlockTable table;
   const std::string sw = where + ": /data/accel";
   table.nominal_rate_hz = h5::read_f64(samples.get(), "sample_rate_hz", sw);
@@ -450,8 +466,8 @@ BlockTable read_blocks(const std::filesystem::path& path) {
   const std::int64_t n_blocks =
       std::clamp<std::int64_t>(counters[kCounterBlocks], 0, static_cast<std::int64_t>(bdims[0]));
   if (n_blocks == 0) return table;
-  const auto rows = read_first_rows<BlockRow>(bd.get(), bs.get(), n_blocks, block_row_type(),
-                                              where, "cannot read /acq/blocks");
+  const auto rows = read_first_rows<BlockRow>(bd.get(), bs.get(), n_blocks, block_row_type(), where,
+                                              "cannot read /acq/blocks");
   const std::int64_t end_index = first + n_rows;
   table.blocks.reserve(rows.size());
   for (const auto& r : rows) {

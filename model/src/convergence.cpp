@@ -52,11 +52,16 @@ std::vector<ConvergenceCase> default_convergence_cases() {
   };
 }
 
-ConvergenceReport run_convergence(SceneSpec spec, const std::vector<ConvergenceCase>& cases) {
+SceneSpec steady_operating_point(SceneSpec spec) {
   spec.sensor.noise_rms_m_per_s2 = 0.0;
   const double rpm = spec.operating.profile_rpm.front();
   spec.operating.profile_rpm = {rpm};
   spec.operating.profile_time_s = {0.0};
+  return spec;
+}
+
+ConvergenceReport run_convergence(SceneSpec spec, const std::vector<ConvergenceCase>& cases) {
+  spec = steady_operating_point(std::move(spec));
 
   ConvergenceReport rep;
   rep.scene = spec.name;

@@ -332,13 +332,13 @@ void step_dp45(const Model& m, State& s) noexcept {
   s.rhs_evaluations += 1;
 }
 
+}  // namespace
+
 double thread_cpu_seconds() noexcept {
   timespec ts{};
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
-
-}  // namespace
 
 double EnergyBalance::throughput() const noexcept {
   return std::abs(input_work) + std::abs(output_work) + std::abs(excitation_work) +
@@ -532,9 +532,9 @@ SimulationDiagnostics Simulation::diagnostics() const {
   d.back_contacts = s.back_contacts;
   d.stiffness_switches = s.stiffness_switches;
   const std::int64_t recorded_grid = recorded_ * m_.grid_decimation;
-  d.separated_fraction =
-      recorded_grid > 0 ? static_cast<double>(separated_) / static_cast<double>(recorded_grid)
-                        : 0.0;
+  d.separated_fraction = recorded_grid > 0
+                             ? static_cast<double>(separated_) / static_cast<double>(recorded_grid)
+                             : 0.0;
   d.simulated_s = static_cast<double>(g_) / (m_.output_rate_hz * m_.grid_decimation);
   d.dt_s = m_.integrator == Integrator::kDp45
                ? d.simulated_s / std::max<std::int64_t>(1, s.accepted_steps)

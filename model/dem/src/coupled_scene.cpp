@@ -69,6 +69,20 @@ void set_contact_parameter(DamperSpec& d, const std::string& name, double value)
   }
 }
 
+DamperSpec scene_damper_spec(const SceneSpec& spec) {
+  DamperSpec d = load_damper_scene(spec.damper.dem_file).damper;
+  for (const auto& [name, value] : spec.damper.contact_overrides) {
+    set_contact_parameter(d, name, value);
+  }
+  return d;
+}
+
+double damper_body_rpm(const SceneSpec& spec, double input_rpm) noexcept {
+  return spec.damper.body == "pinion" ? input_rpm
+                                      : input_rpm * static_cast<double>(spec.pinion.teeth) /
+                                            static_cast<double>(spec.gear.teeth);
+}
+
 namespace {
 
 // The DEM file describes the holes it fills; they must be holes the scene bores into the
@@ -114,13 +128,7 @@ CompiledScene::CompiledScene(const SceneSpec& spec, const CoupledSceneOptions& o
     return;
   }
   body_ = spec_.damper.body == "pinion" ? Body::kPinion : Body::kGear;
-  DamperSpec ds =
-      options.damper ? *options.damper : load_damper_scene(spec_.damper.dem_file).damper;
-  if (!options.damper) {
-    for (const auto& [name, value] : spec_.damper.contact_overrides) {
-      set_contact_parameter(ds, name, value);
-    }
-  }
+  DamperSpec ds = options.damper ? *options.damper : scene_damper_spec(spec_);
   ds.seed = spec_.sensor.noise_seed;
   check_holes(spec_, ds);
   damper_ = std::make_shared<const DamperModel>(compile(ds));
@@ -141,12 +149,8 @@ CompiledScene::CompiledScene(const SceneSpec& spec, const CoupledSceneOptions& o
   in.tolerance = spec_.damper.selector_tolerance;
   // The rate of the body the beads ride on, at the slowest point of the profile (the
   // regime numbers are worst there: S and L grow as Omega falls).
-  const double ratio = body_ == Body::kGear ? static_cast<double>(spec_.pinion.teeth) /
-                                                  static_cast<double>(spec_.gear.teeth)
-                                            : 1.0;
-  const double rpm_min =
-      *std::min_element(spec_.operating.profile_rpm.begin(), spec_.operating.profile_rpm.end());
-  in.speed_rpm = rpm_min * ratio;
+  in.speed_rpm = damper_body_rpm(spec_, *std::min_element(spec_.operating.profile_rpm.begin(),
+                                                          spec_.operating.profile_rpm.end()));
   const double f_mesh = model_->mesh_frequency_hz(0.0);
   in.mesh_period_s = f_mesh > 0 ? 1.0 / f_mesh : 0.0;
   const double probe_s = std::min(options.probe_duration_s, std::max(spec_.run.duration_s, 1e-3));

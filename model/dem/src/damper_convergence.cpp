@@ -12,7 +12,7 @@
 namespace damprig::model {
 namespace {
 
-// A comparison over one operating point needs the noise off and the speed held.
+// The damper sweeps compare runs of one operating point with beads in it.
 SceneSpec steady(SceneSpec spec) {
   if (spec.damper.kind != "particles") {
     throw ConfigError(fmt::format(
@@ -20,19 +20,7 @@ SceneSpec steady(SceneSpec spec) {
         "with --set 'damper.kind=\"particles\"'",
         spec.name, spec.damper.kind));
   }
-  spec.sensor.noise_rms_m_per_s2 = 0.0;
-  const double rpm = spec.operating.profile_rpm.front();
-  spec.operating.profile_rpm = {rpm};
-  spec.operating.profile_time_s = {0.0};
-  return spec;
-}
-
-// The scene's DEM damper as a run would see it: the file with the scene's coefficient overrides.
-DamperSpec scene_damper(const SceneSpec& spec) {
-  DamperSpec d = load_damper_scene(spec.damper.dem_file).damper;
-  for (const auto& [name, value] : spec.damper.contact_overrides)
-    set_contact_parameter(d, name, value);
-  return d;
+  return steady_operating_point(std::move(spec));
 }
 
 DamperSpec configure(DamperSpec d, const DamperConvergenceCase& c) {
@@ -100,13 +88,6 @@ CompiledScene compile_case(const SceneSpec& spec, const DamperSpec& file,
   return CompiledScene(spec, o);
 }
 
-double gear_rpm(const SceneSpec& spec) {
-  const double ratio = spec.damper.body == "pinion" ? 1.0
-                                                    : static_cast<double>(spec.pinion.teeth) /
-                                                          static_cast<double>(spec.gear.teeth);
-  return spec.operating.profile_rpm.front() * ratio;
-}
-
 }  // namespace
 
 DamperConvergenceCase damper_reference_case() {
@@ -137,11 +118,11 @@ std::vector<DamperConvergenceCase> default_damper_convergence_cases(double file_
 DamperConvergenceReport run_damper_convergence(SceneSpec spec,
                                                const std::vector<DamperConvergenceCase>& cases) {
   spec = steady(std::move(spec));
-  const DamperSpec file = scene_damper(spec);
+  const DamperSpec file = scene_damper_spec(spec);
   DamperConvergenceReport rep;
   rep.scene = spec.name;
   rep.damper_file = spec.damper.dem_file.filename().string();
-  rep.gear_rpm = gear_rpm(spec);
+  rep.gear_rpm = damper_body_rpm(spec, spec.operating.profile_rpm.front());
   rep.duration_s = spec.run.duration_s;
   rep.settle_s = spec.run.settle_s;
   rep.reference = damper_reference_case();
@@ -175,7 +156,7 @@ SelectorCheckReport run_selector_check(SceneSpec spec,
                                        const std::vector<SelectorCheckScene>& scenes,
                                        double reference_spc) {
   spec = steady(std::move(spec));
-  const DamperSpec file = scene_damper(spec);
+  const DamperSpec file = scene_damper_spec(spec);
   SelectorCheckReport rep;
   rep.scene = spec.name;
   rep.damper_file = spec.damper.dem_file.filename().string();

@@ -302,17 +302,15 @@ class PlasticSlug final : public ParticleDamper {
     force[0] -= jx / h;
     force[1] -= jy / h;
     torque -= (cx * jy - cy * jx) / h;
-    // A rebound slower than what the frame forces add in one step cannot leave the wall.
+    // A rebound slower than what the frame forces add in one step cannot leave the wall: it
+    // is absorbed into the ride, and its kinetic energy booked as collision loss.
     const auto a_end = frame_accel(s, f);
     const double a_n = a_end[0] * nx + a_end[1] * ny;
     if (s.restitution * vn <= h * std::max(a_n, 0.0)) {
-      s.vx += s.restitution * vn * nx;  // the rebound is absorbed into the ride (counted below)
-      s.vy += s.restitution * vn * ny;
-      const double ke3 = 0.5 * s.mass * (s.vx * s.vx + s.vy * s.vy);
-      const double vr = s.vx * nx + s.vy * ny;
+      const double vr = s.vx * nx + s.vy * ny;  // -e vn
       s.vx -= vr * nx;
       s.vy -= vr * ny;
-      energy_.dissipated_normal += ke3 - 0.5 * s.mass * (s.vx * s.vx + s.vy * s.vy);
+      energy_.dissipated_normal += 0.5 * s.mass * vr * vr;
       s.riding = true;
     }
   }

@@ -3,19 +3,12 @@
 #include <chrono>
 #include <cmath>
 
-#include <time.h>
-
 #include "damprig/model/dem_damper_model.hpp"
 #include "damprig/model/dem_simulation.hpp"
+#include "damprig/model/simulator.hpp"
 
 namespace damprig::model {
 namespace {
-
-double thread_cpu_s() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
 
 template <int D>
 void run(const DamperModel& m, const DemDriveSpec& drive, DamperSceneRun& out) {
@@ -28,7 +21,7 @@ void run(const DamperModel& m, const DemDriveSpec& drive, DamperSceneRun& out) {
   double fx = 0, fy = 0, tq = 0;
   std::int64_t n = 0;
   const auto w0 = std::chrono::steady_clock::now();
-  const double c0 = thread_cpu_s();
+  const double c0 = thread_cpu_seconds();
   for (std::int64_t k = 1; k <= steps; ++k) {
     const double t = static_cast<double>(k) * h;
     dem_step(m, s, drive_motion(drive, t), h);
@@ -43,7 +36,7 @@ void run(const DamperModel& m, const DemDriveSpec& drive, DamperSceneRun& out) {
     if ((k & 1023) == 0) enforce_dem_policy(m, s);
   }
   enforce_dem_policy(m, s);
-  out.cpu_s = thread_cpu_s() - c0;
+  out.cpu_s = thread_cpu_seconds() - c0;
   out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
   out.steps = steps;
   out.simulated_s = drive.duration_s;

@@ -22,6 +22,10 @@ struct HousingMeasures {
 };
 HousingMeasures housing_measures(const Model& m, const SignalBlock& accel);
 
+/// The scene at one operating point with nothing random: sensor noise off and the speed held
+/// at the profile's first value. The sweeps compare runs of it sample for sample.
+SceneSpec steady_operating_point(SceneSpec spec);
+
 /// One numerical configuration of the sweep.
 struct ConvergenceCase {
   std::string label;       ///< e.g. "rk4 T_mesh/50"

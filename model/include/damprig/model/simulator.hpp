@@ -44,6 +44,10 @@ EnergyBalance energy_balance(const Model& model, const State& state);
 /// the limit, step underflow) are recorded in state.anomaly and further steps are no-ops.
 void step(const Model& model, State& state) noexcept;
 
+/// CPU time of the calling thread, s: the figure for speed on a shared host, where wall time
+/// also charges the neighbours' load.
+double thread_cpu_seconds() noexcept;
+
 /// Options of a whole run.
 struct SimulationOptions {
   ExternalLoad* load = nullptr;  ///< not owned; must outlive the call
@@ -111,8 +115,8 @@ class Simulation {
   const Model& m_;
   std::unique_ptr<State> s_;
   std::array<double, 4> prev_{}, now_{};
-  std::int64_t g_ = 0;        ///< output-grid points done (internal rate)
-  int pending_ = 0;           ///< grid points of the last step not yet emitted
+  std::int64_t g_ = 0;  ///< output-grid points done (internal rate)
+  int pending_ = 0;     ///< grid points of the last step not yet emitted
   std::int64_t recorded_ = 0;
   std::int64_t separated_ = 0;
   std::int64_t out_first_ = 0;

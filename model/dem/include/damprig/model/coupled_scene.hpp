@@ -37,7 +37,8 @@ class DamperCoupling final : public ExternalLoad {
  public:
   /// `locked` is the locked-bed level of the same damper model, or null when the gear model
   /// carries no bead mass (then the whole load is passed).
-  DamperCoupling(ParticleDamper& damper, ParticleDamper* locked) : damper_(damper), locked_(locked) {}
+  DamperCoupling(ParticleDamper& damper, ParticleDamper* locked)
+      : damper_(damper), locked_(locked) {}
   BodyWrench wrench(double t, const BodyKinematics& k) const noexcept override;
   void commit(double t, const BodyKinematics& k) noexcept override;
   /// Why the damper stopped (its anomaly policy), empty while it runs. commit() must not
@@ -63,6 +64,14 @@ class DamperCoupling final : public ExternalLoad {
 /// friction_pp (every bead-bead interaction). Throws ConfigError naming the damper file when
 /// the name is unknown or no interaction of that kind exists.
 void set_contact_parameter(DamperSpec& damper, const std::string& name, double value);
+
+/// The scene's DEM damper as its runs see it: damper.dem loaded, with the scene's contact
+/// overrides (damper.friction_pw etc.) applied. Throws IoError / ConfigError naming the file.
+DamperSpec scene_damper_spec(const SceneSpec& spec);
+
+/// Speed (rpm) of the body the beads ride on (damper.body) when the input shaft turns at
+/// `input_rpm`.
+double damper_body_rpm(const SceneSpec& spec, double input_rpm) noexcept;
 
 /// How to build a scene's damper.
 struct CoupledSceneOptions {
