@@ -1,6 +1,7 @@
 // damprig analyze: run an analysis profile over recordings and report per file and per
 // condition (trimmed means over trials, reduction against the baseline). Wiring only: the
 // procedure and the report formats live in damprig::analysis.
+#include <filesystem>
 #include <fstream>
 #include <memory>
 #include <string>
@@ -9,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "cli_inputs.hpp"
+#include "cli_outputs.hpp"
 #include "cli_support.hpp"
 #include "damprig/acquisition/recording_io.hpp"
 #include "damprig/analysis/procedure.hpp"
@@ -24,8 +26,8 @@ struct AnalyzeOptions {
   std::vector<std::string> baseline;
   std::string profile;
   std::vector<std::string> overrides;
-  std::string json_out;
-  std::string csv_out;
+  std::vector<std::string> outputs;  ///< -o FILE, repeatable; format from the extension
+  bool force = false;
 };
 
 void write_text(const std::string& path, const std::string& text) {
@@ -38,7 +40,30 @@ void write_text(const std::string& path, const std::string& text) {
   if (!out) throw IoError(fmt::format("{}: cannot write", path));
 }
 
+enum class ReportFormat { kJson, kCsv };
+
+ReportFormat report_format(const std::string& path) {
+  if (path == "-") return ReportFormat::kJson;
+  const auto ext = std::filesystem::path(path).extension().string();
+  if (ext == ".json") return ReportFormat::kJson;
+  if (ext == ".csv") return ReportFormat::kCsv;
+  throw Error(fmt::format("-o {}: the report format comes from the extension: .json or .csv", path),
+              ExitCode::kUsage);
+}
+
 void run(const AnalyzeOptions& o, const GlobalOptions& global) {
+  // Every output is checked before any recording is read, so a wrong argument order fails
+  // at once and nothing is written over an input.
+  const auto inputs = expand_recordings(o.files);
+  const auto baselines = expand_recordings(o.baseline);
+  std::vector<std::filesystem::path> all_inputs = inputs;
+  all_inputs.insert(all_inputs.end(), baselines.begin(), baselines.end());
+  for (const auto& f : o.files) all_inputs.emplace_back(f);
+  for (const auto& f : o.baseline) all_inputs.emplace_back(f);
+  for (const auto& out : o.outputs) {
+    report_format(out);
+    guard_output(out, OutputKind::kDocument, all_inputs, o.force);
+  }
   ConfigDocument doc = o.profile.empty()
                            ? parse_config(analysis::builtin_chung2023_text(), "builtin:chung2023")
                            : load_config_file(o.profile);
@@ -53,15 +78,19 @@ void run(const AnalyzeOptions& o, const GlobalOptions& global) {
     results.push_back(runner.run(acquisition::read_recording(path), path));
     flags.push_back(is_baseline);
   };
-  for (const auto& f : expand_recordings(o.files)) add(f.string(), false);
-  for (const auto& f : expand_recordings(o.baseline)) add(f.string(), true);
+  for (const auto& f : inputs) add(f.string(), false);
+  for (const auto& f : baselines) add(f.string(), true);
   const auto report = analysis::summarize(profile, std::move(results), flags);
 
-  if (!o.json_out.empty()) write_text(o.json_out, analysis::report_to_json(report));
-  if (!o.csv_out.empty()) write_text(o.csv_out, analysis::report_to_csv(report));
+  bool to_stdout = false;
+  for (const auto& out : o.outputs) {
+    to_stdout = to_stdout || out == "-";
+    write_text(out, report_format(out) == ReportFormat::kJson ? analysis::report_to_json(report)
+                                                              : analysis::report_to_csv(report));
+  }
   if (global.json) {
     fmt::print("{}\n", analysis::report_to_json(report));
-  } else if (!global.quiet && o.json_out != "-" && o.csv_out != "-") {
+  } else if (!global.quiet && !to_stdout) {
     fmt::print("{}", analysis::report_to_table(report));
   }
 }
@@ -81,8 +110,19 @@ void add_analyze_command(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--profile", o->profile,
                   "Analysis profile (configs/analysis/*.toml); default: built-in chung2023");
   cmd->add_option("--set", o->overrides, "Override a profile key: key.path=value (repeatable)");
-  cmd->add_option("--json", o->json_out, "Write the JSON report to this file ('-' = stdout)");
-  cmd->add_option("--csv", o->csv_out, "Write the CSV report to this file ('-' = stdout)");
+  cmd->add_option("-o,--output", o->outputs,
+                  "Write the report to FILE, .json or .csv by extension (repeatable). An input, "
+                  "a recording or (without --force) any existing file is never written over");
+  cmd->add_flag("-f,--force", o->force, "Replace an existing report file of the same kind");
+  // The old file options now fail loudly: `--csv a.h5 b.h5` used to write over a.h5.
+  cmd->add_option_function<std::string>(
+         "--csv",
+         [](const std::string& p) {
+           throw Error(fmt::format("--csv {}: write the CSV report with -o FILE.csv", p),
+                       ExitCode::kUsage);
+         },
+         "Removed: use -o FILE.csv")
+      ->group("");
   cmd->callback([o, &global] { run(*o, global); });
 }
 

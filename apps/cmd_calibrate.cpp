@@ -16,6 +16,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "cli_outputs.hpp"
 #include "cli_support.hpp"
 #include "damprig/acquisition/recording_io.hpp"
 #include "damprig/calibration/calibrator.hpp"
@@ -56,6 +57,7 @@ struct CalibrateOptions {
   int stop_after = -1;
   std::string emit_truth;
   int trials = 5;
+  bool force = false;
 };
 
 cal::ParameterValues parse_truth(const std::string& text) {
@@ -152,6 +154,12 @@ void run(const CalibrateOptions& o, const GlobalOptions& global) {
       cal::mpi_finalize();
     }
   } finalize{session};
+  {
+    std::vector<fs::path> inputs{o.scene};
+    for (const auto& m : o.measured) inputs.emplace_back(m);
+    guard_output(o.output, OutputKind::kDocument, inputs, o.force || o.resume);
+    if (!o.scene_out.empty()) guard_output(o.scene_out, OutputKind::kDocument, inputs, true);
+  }
 
   const ConfigDocument scene = load_config_file(o.scene);
   cal::SceneSimulatorOptions so;
@@ -318,6 +326,8 @@ void add_calibrate_command(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("-o,--output", o->output,
                   "RESULT.json (or the features file with --emit-measured)")
       ->required();
+  cmd->add_flag("-f,--force", o->force,
+                "Replace an existing result (implied by --resume, which continues it)");
   cmd->add_option("--scene-out", o->scene_out,
                   "Calibrated scene file (default configs/calibrated/<scene>_calibrated.toml if "
                   "that folder exists here, else next to RESULT.json)");

@@ -3,6 +3,7 @@
 
 #include <fmt/format.h>
 
+#include "cli_outputs.hpp"
 #include "cli_support.hpp"
 #include "damprig/acquisition/recording_io.hpp"
 #include "damprig/common/errors.hpp"
@@ -22,13 +23,8 @@ struct ConvertOptions {
 
 void run(const ConvertOptions& o, const GlobalOptions& global) {
   const auto out_format = acquisition::format_from_path(o.output);
-  std::error_code ec;
-  if (!o.force && std::filesystem::exists(o.output, ec)) {
-    throw IoError(fmt::format("{}: exists; pass --force to replace it", o.output));
-  }
-  if (std::filesystem::exists(o.output, ec) && std::filesystem::equivalent(o.input, o.output, ec)) {
-    throw IoError(fmt::format("{}: input and output are the same file", o.output));
-  }
+  guard_output(o.output, OutputKind::kRecording,
+               {o.input, std::filesystem::path(o.input).string() + ".json"}, o.force);
   const Recording rec = acquisition::read_recording(o.input);
   acquisition::WriteOptions wo;
   const bool audio =

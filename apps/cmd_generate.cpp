@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "cli_outputs.hpp"
 #include "cli_support.hpp"
 #include "damprig/acquisition/recording_io.hpp"
 #include "damprig/acquisition/recording_writer.hpp"
@@ -18,6 +19,7 @@ namespace {
 
 struct GenerateOptions {
   std::string output;
+  bool force = false;
   double duration_s = 10.0;
   double rate_hz = 5120.0;
   double rpm = 1500.0;
@@ -78,6 +80,7 @@ void run(const GenerateOptions& o, const GlobalOptions& global) {
       o.noise, o.pink, o.seed);
   const auto n_total = static_cast<std::int64_t>(std::llround(o.duration_s * o.rate_hz));
   const auto format = acquisition::format_from_path(o.output);
+  guard_output(o.output, OutputKind::kRecording, {}, o.force);
 
   if (format == acquisition::FileFormat::kHdf5) {
     if (!o.pcm.empty() || o.full_scale != 0.0) {
@@ -140,6 +143,7 @@ void add_generate_command(CLI::App& app, GlobalOptions& global) {
   auto* cmd = app.add_subcommand(
       "generate", "Write a synthetic gear-vibration recording (.h5, .wav, .flac, .csv)");
   cmd->add_option("-o,--output", o->output, "Output file; format from the extension")->required();
+  cmd->add_flag("-f,--force", o->force, "Replace an existing recording");
   cmd->add_option("--duration", o->duration_s, "Length in s")->capture_default_str();
   cmd->add_option("--rate", o->rate_hz, "Sample rate in Hz")->capture_default_str();
   cmd->add_option("--rpm", o->rpm, "Input shaft speed in rev/min")->capture_default_str();

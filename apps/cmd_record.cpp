@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_drivers.hpp"
+#include "cli_outputs.hpp"
 #include "cli_progress.hpp"
 #include "cli_support.hpp"
 #include "damprig/acquisition/campaign.hpp"
@@ -85,9 +86,10 @@ void warn_losses(const acquisition::RecorderResult& r) {
 
 int run_single(const RecordArgs& a, const GlobalOptions& g) {
   if (a.output.empty()) throw ConfigError("record: -o OUT.h5 is required with a source URI");
-  if (!a.overwrite && std::filesystem::exists(a.output)) {
-    throw IoError(
-        fmt::format("{}: exists; recorded data is never overwritten (use --overwrite)", a.output));
+  {
+    std::vector<std::filesystem::path> inputs;
+    if (a.source.rfind("file://", 0) == 0) inputs.emplace_back(a.source.substr(7));
+    guard_output(a.output, OutputKind::kRecording, inputs, a.overwrite);
   }
   auto driver = driver_registry().open(a.source);
   const auto desc = driver->describe();
@@ -224,7 +226,8 @@ void add_record_command(CLI::App& app, GlobalOptions& global) {
                   "fdatasync after every N commits (power-loss safety; 0 = off)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--unattended", a->unattended, "Do not prompt between conditions");
-  cmd->add_flag("--overwrite", a->overwrite, "Replace existing output files");
+  cmd->add_flag("-f,--force,--overwrite", a->overwrite,
+                "Replace existing output files (--overwrite is the old spelling)");
   cmd->callback([a, &global] {
     install_signal_handlers();
     int rc;

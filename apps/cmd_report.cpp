@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_inputs.hpp"
+#include "cli_outputs.hpp"
 #include "cli_support.hpp"
 #include "damprig/acquisition/recording_io.hpp"
 #include "damprig/analysis/report_builder.hpp"
@@ -35,6 +36,7 @@ struct ReportCliOptions {
   int png_height = 320;
   double png_scale = 2.0;
   std::string output;
+  bool force = false;
   std::string title = "damprig vibration report";
   std::size_t trace_buckets = 2000;
   std::size_t spectrum_points = 6000;
@@ -63,6 +65,14 @@ void run(const ReportCliOptions& o, const GlobalOptions& global) {
     throw ConfigError(
         "report: give recordings, a campaign folder, --calibration or "
         "--speed-vs-error");
+  }
+  {
+    std::vector<fs::path> inputs(files.begin(), files.end());
+    inputs.insert(inputs.end(), base.begin(), base.end());
+    for (const auto* p : {&o.calibration, &o.speed_vs_error, &o.profile})
+      if (!p->empty()) inputs.emplace_back(*p);
+    for (const auto& p : o.inputs) inputs.emplace_back(p);
+    guard_output(o.output, OutputKind::kDocument, inputs, o.force);
   }
   // The profile is read exactly as `damprig analyze` reads it, so the tables equal its JSON.
   ConfigDocument doc = o.profile.empty()
@@ -161,6 +171,7 @@ void add_report_command(CLI::App& app, GlobalOptions& global) {
       ->check(CLI::Range(0.5, 4.0))
       ->capture_default_str();
   cmd->add_option("-o,--output", o->output, "HTML file to write")->required();
+  cmd->add_flag("-f,--force", o->force, "Replace an existing report of the same kind");
   cmd->add_option("--title", o->title, "Page title")->capture_default_str();
   cmd->add_option("--trace-buckets", o->trace_buckets, "Min/max buckets per time trace")
       ->check(CLI::Range(1, 1000000))

@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "cli_outputs.hpp"
 #include "cli_support.hpp"
 #include "damprig/acquisition/recording_io.hpp"
 #include "damprig/common/config.hpp"
@@ -33,9 +34,14 @@ struct SimulateOptions {
   std::int64_t seed = -1;
   std::string level;
   bool escalate = false;
+  bool force = false;
 };
 
 void run(const SimulateOptions& o, const GlobalOptions& global) {
+  guard_output(o.output, document_or_recording(o.output) == OutputKind::kDocument
+                             ? OutputKind::kDocument
+                             : OutputKind::kRecording,
+               {o.scene}, o.force);
   ConfigDocument doc = load_config_file(o.scene);
   model::SceneOverrides ov;
   ov.set = o.set;
@@ -170,6 +176,7 @@ void add_simulate_command(CLI::App& app, GlobalOptions& global) {
       ->check(CLI::ExistingFile);
   cmd->add_option("-o,--output", o->output, "Output recording; format from the extension")
       ->required();
+  cmd->add_flag("-f,--force", o->force, "Replace an existing recording");
   cmd->add_option("--duration", o->duration, "Recorded duration in s (run.duration_s)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--rpm", o->rpm, "Constant input speed in rpm (replaces the profile)")

@@ -30,7 +30,7 @@ step "2. The same recording as WAV and back (metadata travels in a sidecar)"
 "$damprig" convert "$out/trial01.wav" "$out/trial01_back.h5"
 
 step "3. Analyse the campaign with the published procedure (Chung et al. 2023)"
-"$damprig" analyze "$out/bench/campaign.json" "${profile[@]}" --json "$out/bench_analysis.json"
+"$damprig" analyze "$out/bench/campaign.json" "${profile[@]}" -o "$out/bench_analysis.json"
 
 step "4. Calibrate bead-wall friction from the recordings alone (damper / baseline ratios)"
 # The pendulum level (P1b) is forced: at mu = 0.15 the selector asks for 2D DEM, which costs

@@ -162,9 +162,26 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
   const double rpm = rec.meta.operating_point.rpm;
   r.gmf_hz = rec.meta.gears.mesh_frequency_hz(rpm);
   r.shaft_hz = rec.meta.gears.shaft_frequency_hz(rpm, profile.sideband_shaft);
-  if (!std::isfinite(r.gmf_hz)) {
+  r.nominal_gmf_hz = r.gmf_hz;
+  const double nominal_shaft_hz = r.shaft_hz;
+  const bool have_gmf = std::isfinite(r.gmf_hz) && r.gmf_hz > 0;
+  if (!have_gmf) {
     r.notes.push_back("gear-mesh frequency unknown (teeth or rpm missing): no GMF table");
   }
+  // The lines of the mesh table at the nominal speed, in harmonic_table's order; each channel
+  // keeps the bins around them (widened by the speed search) so that the table can be read
+  // once the record's own speed is known, without keeping whole spectra.
+  HarmonicSpec nominal_lines;
+  nominal_lines.gmf_hz = r.gmf_hz;
+  nominal_lines.harmonics = profile.gmf_harmonics;
+  nominal_lines.band_bins = profile.gmf_band_bins;
+  nominal_lines.shaft_hz = std::isfinite(r.shaft_hz) ? r.shaft_hz : 0.0;
+  nominal_lines.sidebands = profile.gmf_sidebands;
+  nominal_lines.window = profile.spectrum_window;
+  const bool search_speed = profile.gmf_speed_source == "signal";
+  const double search_fraction = search_speed ? profile.gmf_speed_search : 0.0;
+  std::vector<ChannelSlices> slices(data.n_channels());
+  std::vector<std::pair<std::size_t, double>> spectrum_shape(data.n_channels(), {0, 0.0});
 
   // Spectrum length: the whole segment, or its first 2-3-5-7-smooth length.
   const std::size_t spec_len = profile.spectrum_length == "fast" ? prev_fast_fft_size(m) : m;
@@ -302,21 +319,105 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
       whole->transform(seg.subspan(sb, sl));
       cr.spectrum_length = sl;
       r.spectrum_df_hz = whole->df_hz();
-      if (std::isfinite(r.gmf_hz)) {
-        HarmonicSpec hs;
-        hs.gmf_hz = r.gmf_hz;
-        hs.harmonics = profile.gmf_harmonics;
-        hs.band_bins = profile.gmf_band_bins;
-        hs.shaft_hz = std::isfinite(r.shaft_hz) ? r.shaft_hz : 0.0;
-        hs.sidebands = profile.gmf_sidebands;
-        SegmentSpectrum& w = *whole;
-        cr.gmf = harmonic_table(
-            hs, w.n_bins(), w.df_hz(), [&w](std::size_t k) { return w.amplitude(k); },
-            [&w](std::size_t k) { return w.density(k); });
+      if (have_gmf) {
+        const SegmentSpectrum& w = *whole;
+        spectrum_shape[c] = {w.n_bins(), w.df_hz()};
+        ChannelSlices& cs = slices[c];
+        cs.df_hz = w.df_hz();
+        cs.harmonics = profile.gmf_harmonics;
+        // Harmonic windows first (slices[h - 1]), then one per sideband.
+        std::vector<double> centres;
+        for (int h = 1; h <= profile.gmf_harmonics; ++h) centres.push_back(h * r.gmf_hz);
+        const int m_max = nominal_lines.shaft_hz > 0 ? profile.gmf_sidebands : 0;
+        for (int h = 1; h <= profile.gmf_harmonics; ++h) {
+          for (int mm = -m_max; mm <= m_max; ++mm) {
+            if (mm != 0) centres.push_back(h * r.gmf_hz + mm * nominal_lines.shaft_hz);
+          }
+        }
+        const auto margin = static_cast<std::size_t>(profile.gmf_band_bins) + 2;
+        for (const double f : centres) {
+          SpectrumSlice sl;
+          if (f > 0) {
+            const auto [b, e] = search_window_bins(f, search_fraction, w.df_hz(), margin, w.n_bins());
+            sl.first_bin = b;
+            for (std::size_t k = b; k < e; ++k) {
+              sl.amplitude.push_back(w.amplitude(k));
+              sl.density.push_back(w.density(k));
+            }
+          }
+          cs.slices.push_back(std::move(sl));
+        }
       }
       if (options.keep_amplitude_spectrum) {
         cr.amplitude.resize(whole->n_bins());
         whole->amplitudes(cr.amplitude);
+      }
+    }
+  }
+
+  // The record's own speed, then the mesh table at it (and at the nominal bin, for comparison).
+  if (have_gmf) {
+    r.speed.nominal_rpm = rpm;
+    r.speed.rpm = rpm;
+    r.speed.source = "nominal";
+    double df = 0.0;
+    for (const auto& [nb, d] : spectrum_shape) df = df > 0 ? df : d;
+    if (search_speed) {
+      MeshSpeedSearch ms;
+      ms.nominal_gmf_hz = r.gmf_hz;
+      ms.harmonics = profile.gmf_harmonics;
+      ms.search_fraction = profile.gmf_speed_search;
+      ms.min_snr_db = profile.gmf_min_snr_db;
+      ms.window = profile.spectrum_window;
+      std::vector<ChannelSlices> with_spectrum;
+      for (std::size_t c = 0; c < slices.size(); ++c) {
+        if (spectrum_shape[c].first > 0) with_spectrum.push_back(slices[c]);
+      }
+      const MeshSpeedEstimate est = estimate_mesh_speed(ms, with_spectrum);
+      if (est.found) {
+        r.speed.source = "signal";
+        r.speed.rpm = rpm * est.ratio;
+        r.speed.rpm_sigma = std::fabs(rpm) * est.ratio_sigma;
+        r.speed.lines = est.lines;
+        r.speed.best_snr_db = est.best_snr_db;
+        r.speed.offset_bins = df > 0 ? (est.ratio - 1.0) * r.nominal_gmf_hz / df : 0.0;
+        r.gmf_hz = r.nominal_gmf_hz * est.ratio;
+        r.shaft_hz = nominal_shaft_hz * est.ratio;
+        if (std::fabs(r.speed.offset_bins) > 1.0) {
+          r.notes.push_back(fmt::format(
+              "speed from the mesh lines: {:.3f} +- {:.3f} rpm against the nominal {:g} rpm "
+              "(GMF {:+.2f} bins off); mesh orders read at the found speed",
+              r.speed.rpm, r.speed.rpm_sigma, rpm, r.speed.offset_bins));
+        }
+      } else {
+        r.notes.push_back(fmt::format("speed: {}; mesh orders read at the nominal {:g} rpm",
+                                      est.reason, rpm));
+      }
+    }
+    HarmonicSpec found = nominal_lines;
+    found.gmf_hz = r.gmf_hz;
+    found.shaft_hz = std::isfinite(r.shaft_hz) ? r.shaft_hz : 0.0;
+    found.correct_scalloping = r.speed.source == "signal";
+    for (std::size_t c = 0; c < r.channels.size(); ++c) {
+      const auto [nb, d] = spectrum_shape[c];
+      if (nb == 0) continue;
+      const ChannelSlices& cs = slices[c];
+      auto amp = [&cs](std::size_t k) { return cs.amplitude(k); };
+      auto den = [&cs](std::size_t k) { return cs.density(k); };
+      auto& table = r.channels[c].gmf;
+      table = harmonic_table(found, nb, d, amp, den);
+      const auto nominal = harmonic_table(nominal_lines, nb, d, amp, den);
+      for (auto& l : table) {
+        const auto it = std::find_if(nominal.begin(), nominal.end(), [&](const HarmonicLine& n) {
+          return n.order == l.order && n.sideband == l.sideband;
+        });
+        if (it == nominal.end()) {
+          l.nominal_freq_hz = l.nominal_amplitude = l.nominal_band_rms = kNaN;
+        } else {
+          l.nominal_freq_hz = it->freq_hz;
+          l.nominal_amplitude = it->bin_amplitude;
+          l.nominal_band_rms = it->band_rms;
+        }
       }
     }
   }
@@ -338,6 +439,9 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
       l.freq_hz = h.gmf[i].freq_hz;
       l.amplitude = radial(h.gmf[i].amplitude, v.gmf[i].amplitude);
       l.band_rms = std::sqrt(h.gmf[i].band_mean_square + v.gmf[i].band_mean_square);
+      l.nominal_freq_hz = h.gmf[i].nominal_freq_hz;
+      l.nominal_amplitude = radial(h.gmf[i].nominal_amplitude, v.gmf[i].nominal_amplitude);
+      l.nominal_band_rms = std::hypot(h.gmf[i].nominal_band_rms, v.gmf[i].nominal_band_rms);
       r.radial_gmf.push_back(l);
     }
   } else {

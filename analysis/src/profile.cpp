@@ -106,6 +106,9 @@ AnalysisProfile load_profile(const ConfigDocument& doc) {
     p.gmf_band_bins = static_cast<int>(r->integer_or("band_bins", 2, Range::closed(0, 1000)));
     p.gmf_sidebands = static_cast<int>(r->integer_or("sidebands", 1, Range::closed(0, 50)));
     p.sideband_shaft = r->choice_or("sideband_shaft", {"input", "output"}, "input");
+    p.gmf_speed_source = r->choice_or("speed_source", {"signal", "nominal"}, "signal");
+    p.gmf_speed_search = r->number_or("speed_search", 0.01, Range::closed(1e-6, 0.2));
+    p.gmf_min_snr_db = r->number_or("min_snr_db", 10.0, Range::closed(0.0, 100.0));
     r->finish();
   }
   if (auto r = root.optional_table("velocity")) {

@@ -43,7 +43,15 @@ json recording_json(const RecordingResult& r) {
   j["segment_s"] = {r.segment_start_s, r.segment_end_s};
   j["segment_samples"] = {r.segment_begin, r.segment_end};
   j["gmf_hz"] = num(r.gmf_hz);
+  j["nominal_gmf_hz"] = num(r.nominal_gmf_hz);
   j["shaft_hz"] = num(r.shaft_hz);
+  j["speed"] = {{"source", r.speed.source},
+                {"nominal_rpm", num(r.speed.nominal_rpm)},
+                {"rpm", num(r.speed.rpm)},
+                {"rpm_sigma", num(r.speed.rpm_sigma)},
+                {"offset_bins", num(r.speed.offset_bins)},
+                {"lines", r.speed.lines},
+                {"best_snr_db", num(r.speed.best_snr_db)}};
   j["spectrum_df_hz"] = r.spectrum_df_hz;
   j["welch_df_hz"] = r.welch_df_hz;
   json ch = json::object(), vel = json::object(), quality = json::object();
@@ -65,8 +73,12 @@ json recording_json(const RecordingResult& r) {
                      {"freq_hz", l.freq_hz},
                      {"bin_freq_hz", l.bin_freq_hz},
                      {"amplitude", num(l.amplitude)},
+                     {"bin_amplitude", num(l.bin_amplitude)},
                      {"band_rms", num(l.band_rms)},
-                     {"band_mean_square", num(l.band_mean_square)}});
+                     {"band_mean_square", num(l.band_mean_square)},
+                     {"nominal_freq_hz", num(l.nominal_freq_hz)},
+                     {"nominal_amplitude", num(l.nominal_amplitude)},
+                     {"nominal_band_rms", num(l.nominal_band_rms)}});
     }
     ch[key_of(c)] = {{"name", c.name},
                      {"unit", c.unit},
@@ -101,7 +113,10 @@ json recording_json(const RecordingResult& r) {
               {"sideband", l.sideband},
               {"freq_hz", l.freq_hz},
               {"amplitude", num(l.amplitude)},
-              {"band_rms", num(l.band_rms)}};
+              {"band_rms", num(l.band_rms)},
+              {"nominal_freq_hz", num(l.nominal_freq_hz)},
+              {"nominal_amplitude", num(l.nominal_amplitude)},
+              {"nominal_band_rms", num(l.nominal_band_rms)}};
     (l.sideband == 0 ? harm : side).push_back(e);
   }
   j["gmf_harmonics"] = harm;
@@ -124,7 +139,7 @@ json recording_json(const RecordingResult& r) {
 
 std::string report_to_json(const AnalysisReport& rep, int indent) {
   json j;
-  j["schema"] = "damprig.analysis/1";
+  j["schema"] = "damprig.analysis/2";
   j["profile"] = {{"name", rep.profile_name}, {"source", rep.profile_source}};
   j["conventions"] = {
       {"amplitude",
@@ -173,6 +188,10 @@ std::string report_to_table(const AnalysisReport& rep) {
         "\n{}  condition {}  trial {}  {:g} Hz  segment [{:g}, {:g}) s  GMF {:.3f} Hz\n", r.label,
         condition_key(r.meta), r.meta.trial, r.sample_rate_hz, r.segment_start_s, r.segment_end_s,
         r.gmf_hz);
+    if (r.speed.source == "signal") {
+      out += fmt::format("  speed {:.3f} +- {:.3f} rpm from {} mesh line(s) (nominal {:g} rpm)\n",
+                         r.speed.rpm, r.speed.rpm_sigma, r.speed.lines, r.speed.nominal_rpm);
+    }
     out += fmt::format("  {:<8} {:>12} {:>12} {:>8} {:>9} {:>12} {:>12}\n", "channel", "rms m/s^2",
                        "peak m/s^2", "crest", "kurtosis", "vel mm/s", "raw mean");
     for (const auto& c : r.channels) {

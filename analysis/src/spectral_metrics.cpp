@@ -83,7 +83,12 @@ std::vector<HarmonicLine> harmonic_table(const HarmonicSpec& spec, std::size_t n
       const auto k0 = static_cast<std::size_t>(std::llround(line.freq_hz / df_hz));
       if (k0 >= n_bins) continue;
       line.bin_freq_hz = static_cast<double>(k0) * df_hz;
-      line.amplitude = amplitude(k0);
+      line.bin_amplitude = amplitude(k0);
+      line.amplitude =
+          spec.correct_scalloping
+              ? line.bin_amplitude /
+                    window_kernel(spec.window, line.freq_hz / df_hz - static_cast<double>(k0))
+              : line.bin_amplitude;
       const std::size_t b = static_cast<std::size_t>(spec.band_bins);
       const std::size_t lo = k0 >= b ? k0 - b : 0;
       const std::size_t hi = std::min(n_bins - 1, k0 + b);
@@ -91,6 +96,9 @@ std::vector<HarmonicLine> harmonic_table(const HarmonicSpec& spec, std::size_t n
       for (std::size_t k = lo; k <= hi; ++k) s += density(k);
       line.band_mean_square = s * df_hz;
       line.band_rms = std::sqrt(line.band_mean_square);
+      line.nominal_freq_hz = line.freq_hz;
+      line.nominal_amplitude = line.bin_amplitude;
+      line.nominal_band_rms = line.band_rms;
       out.push_back(line);
     }
   }

@@ -43,29 +43,44 @@ const char* to_string(WindowKind kind) noexcept {
   return "?";
 }
 
+std::vector<double> cosine_sum_coefficients(WindowKind kind) {
+  switch (kind) {
+    case WindowKind::kRectangular:
+      return {1.0};
+    case WindowKind::kHann:
+      return {0.5, 0.5};
+    case WindowKind::kHamming:
+      return {0.54, 0.46};
+    case WindowKind::kBlackman:
+      return {0.42, 0.50, 0.08};
+    case WindowKind::kBlackmanHarris:
+      return {0.35875, 0.48829, 0.14128, 0.01168};
+    case WindowKind::kFlatTop:
+      return {0.21557895, 0.41663158, 0.277263158, 0.083578947, 0.006947368};
+  }
+  return {1.0};
+}
+
+double window_kernel(WindowKind kind, double x) noexcept {
+  // W(x) = sum_m a_m (sinc(x - m) + sinc(x + m)) / 2 over m >= 1, plus a_0 sinc(x): the DTFT
+  // of the cosine sum, each cosine a pair of shifted Dirichlet kernels (large-N limit).
+  const auto sinc = [](double u) {
+    return std::fabs(u) < 1e-12 ? 1.0 : std::sin(std::numbers::pi * u) / (std::numbers::pi * u);
+  };
+  const auto a = cosine_sum_coefficients(kind);
+  double w = a[0] * sinc(x);
+  for (std::size_t m = 1; m < a.size(); ++m) {
+    const double dm = static_cast<double>(m);
+    w += 0.5 * a[m] * (sinc(x - dm) + sinc(x + dm));
+  }
+  return std::fabs(w) / a[0];
+}
+
 std::vector<double> make_window(WindowKind kind, std::size_t n, bool periodic) {
   DAMPRIG_CHECK(n >= 1, "make_window: length must be >= 1");
   if (n == 1) return {1.0};
-  std::vector<double> a;
-  switch (kind) {
-    case WindowKind::kRectangular:
-      return std::vector<double>(n, 1.0);
-    case WindowKind::kHann:
-      a = {0.5, 0.5};
-      break;
-    case WindowKind::kHamming:
-      a = {0.54, 0.46};
-      break;
-    case WindowKind::kBlackman:
-      a = {0.42, 0.50, 0.08};
-      break;
-    case WindowKind::kBlackmanHarris:
-      a = {0.35875, 0.48829, 0.14128, 0.01168};
-      break;
-    case WindowKind::kFlatTop:
-      a = {0.21557895, 0.41663158, 0.277263158, 0.083578947, 0.006947368};
-      break;
-  }
+  if (kind == WindowKind::kRectangular) return std::vector<double>(n, 1.0);
+  const std::vector<double> a = cosine_sum_coefficients(kind);
   // scipy extends the periodic window by one point and truncates it.
   const std::size_t m = periodic ? n + 1 : n;
   // numpy.linspace(-pi, pi, m): start + i * step, the last point set exactly to stop.

@@ -51,7 +51,11 @@ TEST_CASE("procedure: chung2023 on a synthetic trial") {
   CHECK(r.segment_begin == 25600);
   CHECK(r.segment_end == 76800);
   CHECK(r.segment_start_s == 5.0);
-  CHECK(r.gmf_hz == 310.0);
+  CHECK(r.nominal_gmf_hz == 310.0);
+  // Read at the speed the mesh lines give: the tone is exactly at 310 Hz (observed 4e-6 Hz off,
+  // from the noise; the stated 1-sigma covers it).
+  CHECK(r.gmf_hz == Approx(310.0).margin(1e-4));
+  CHECK(std::fabs(r.speed.rpm - 600.0) <= 3 * r.speed.rpm_sigma + 1e-9);
   REQUIRE(r.channels.size() == 3);
   const double gain = std::norm(frequency_response(r.filters[0].sos, 310.0, 5120));
   const double noise_ms = 1e-4 * (2000.0 / 2560.0);  // noise variance passed by the 2 kHz LP
@@ -166,7 +170,9 @@ TEST_CASE("procedure: conditions, trimmed means and reduction against the baseli
   CHECK(r0["segment_s"][0] == 5.0);
   CHECK(r0["channels"]["x"]["rms"].is_number());
   CHECK(r0["radial_rms"].is_number());
-  CHECK(r0["gmf_hz"] == 310.0);
+  CHECK(r0["nominal_gmf_hz"] == 310.0);
+  CHECK(r0["gmf_hz"].get<double>() == Approx(310.0).margin(1e-4));
+  CHECK(r0["speed"]["source"] == "signal");
   CHECK(r0["gmf_harmonics"][0]["order"] == 1);
   CHECK(r0["velocity_rms_mm_s"]["y"].is_number());
   CHECK(j["conditions"].size() == 2);

@@ -1,6 +1,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
@@ -46,25 +47,25 @@ TEST_CASE("cli analyze: five trials against an equivalent-mass baseline", "[cli]
   }
   args.push_back("--baseline");
   args.insert(args.end(), base.begin(), base.end());
-  args.insert(args.end(),
-              {"--json", (dir / "out.json").string(), "--csv", (dir / "out.csv").string()});
+  args.insert(args.end(), {"-o", (dir / "out.json").string(), "-o", (dir / "out.csv").string()});
   auto r = run_process(args);
   INFO(r.err);
   REQUIRE(r.exit_code == 0);
   CHECK(r.out.find("radial rms") != std::string::npos);  // the terminal table
 
   const auto j = nlohmann::json::parse(slurp(dir / "out.json"));
-  CHECK(j["schema"] == "damprig.analysis/1");
+  CHECK(j["schema"] == "damprig.analysis/2");
   REQUIRE(j["recordings"].size() == 10);
   const auto& r0 = j["recordings"][0];
   CHECK(r0["sample_rate_hz"] == 5120.0);
   CHECK(r0["segment_s"][0] == 5.0);
   CHECK(r0["segment_s"][1] == 15.0);
-  CHECK(r0["gmf_hz"] == 310.0);
+  CHECK(r0["nominal_gmf_hz"] == 310.0);
+  CHECK(r0["gmf_hz"].get<double>() == Approx(310.0).margin(1e-4));
   CHECK(r0["channels"]["x"]["rms"].get<double>() > 0);
   CHECK(r0["velocity_rms_mm_s"]["z"].get<double>() > 0);
   CHECK(r0["gmf_harmonics"][0]["order"] == 1);
-  CHECK(r0["gmf_harmonics"][0]["freq_hz"] == 310.0);
+  CHECK(r0["gmf_harmonics"][0]["nominal_freq_hz"] == 310.0);
   REQUIRE(j["conditions"].size() == 2);
   const auto& c =
       j["conditions"][0]["is_baseline"] == false ? j["conditions"][0] : j["conditions"][1];
@@ -100,4 +101,76 @@ TEST_CASE("cli analyze: exit codes for bad data and bad profiles", "[cli][io]") 
   CHECK(bad.err.find("npersegg") != std::string::npos);
   auto missing = run_process({cli_path().string(), "analyze", (dir / "nope.h5").string()});
   CHECK(missing.exit_code == 2);  // CLI11 rejects a missing file at parse time
+}
+
+TEST_CASE("cli: no command writes over an input or a recording", "[cli][io]") {
+  TempDir dir("damprig-no-destroy");
+  const auto a = (dir / "a.h5").string(), b = (dir / "b.h5").string();
+  generate(dir / "a.h5", 20, "particles", 1.0, 1, 1);
+  generate(dir / "b.h5", 20, "particles", 1.0, 2, 2);
+  const std::string a_bytes = slurp(a), b_bytes = slurp(b);
+  const auto cli = cli_path().string();
+
+  // `--json` is the global flag: JSON on stdout, both files analysed, neither touched.
+  auto j = run_process({cli, "analyze", "--json", a, b});
+  INFO(j.err);
+  REQUIRE(j.exit_code == 0);
+  CHECK(nlohmann::json::parse(j.out)["recordings"].size() == 2);
+  // A report path after --json was meant as an output: refused, naming -o.
+  auto jp = run_process({cli, "analyze", a, "--json", (dir / "out.json").string()});
+  CHECK(jp.exit_code == 2);
+  CHECK(jp.err.find("-o") != std::string::npos);
+  CHECK(!std::filesystem::exists(dir / "out.json"));
+  // The removed --csv option fails loudly instead of taking the next path.
+  auto csv = run_process({cli, "analyze", "--csv", a, b});
+  CHECK(csv.exit_code == 2);
+  CHECK(csv.err.find("-o FILE.csv") != std::string::npos);
+  // An output that is an input, or a recording, is refused even with --force (exit 4, file);
+  // a recording named as a report is refused by its extension first (exit 2, usage).
+  for (const auto& [args, code] : std::vector<std::pair<std::vector<std::string>, int>>{
+           {{cli, "analyze", a, "-o", a}, 2},
+           {{cli, "analyze", a, "-o", b, "--force"}, 2},
+           {{cli, "report", a, "-o", b, "--force"}, 4},
+           {{cli, "report", a, "-o", a}, 4},
+           {{cli, "convert", a, a, "--force"}, 4},
+           {{cli, "generate", "-o", a, "--duration", "1"}, 4},
+       }) {
+    auto r = run_process(args);
+    std::string line;
+    for (const auto& w : args) line += w + " ";
+    INFO(line << "\n" << r.err);
+    CHECK(r.exit_code == code);
+  }
+  // A CSV report path that holds a recording's CSV is still caught by identity when it is an
+  // input.
+  REQUIRE(run_process({cli, "-q", "convert", a, (dir / "a.csv").string()}).exit_code == 0);
+  CHECK(run_process({cli, "analyze", (dir / "a.csv").string(), "-o", (dir / "a.csv").string(),
+                     "--force"})
+            .exit_code == 4);
+  CHECK(slurp(a) == a_bytes);
+  CHECK(slurp(b) == b_bytes);
+
+  // A report file of the same kind is replaced only with --force.
+  const auto out = (dir / "r.json").string();
+  REQUIRE(run_process({cli, "-q", "analyze", a, "-o", out}).exit_code == 0);
+  auto again = run_process({cli, "-q", "analyze", a, "-o", out});
+  CHECK(again.exit_code == 4);
+  CHECK(again.err.find("--force") != std::string::npos);
+  CHECK(run_process({cli, "-q", "analyze", a, "-o", out, "--force"}).exit_code == 0);
+}
+
+TEST_CASE("cli: --version, help, global flags anywhere, did you mean", "[cli]") {
+  const auto cli = cli_path().string();
+  auto v = run_process({cli, "--version"});
+  CHECK(v.exit_code == 0);
+  CHECK(v.out.find("damprig ") == 0);
+  auto h = run_process({cli, "help", "analyze"});
+  CHECK(h.exit_code == 0);
+  CHECK(h.out.find("--baseline") != std::string::npos);
+  auto typo = run_process({cli, "analyse", "x.h5"});
+  CHECK(typo.exit_code == 2);
+  CHECK(typo.err.find("did you mean 'analyze'") != std::string::npos);
+  auto late = run_process({cli, "version", "--json"});
+  CHECK(late.exit_code == 0);
+  CHECK(nlohmann::json::parse(late.out).contains("version"));
 }

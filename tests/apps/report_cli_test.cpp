@@ -53,24 +53,26 @@ TEST_CASE("cli report: a campaign folder to one self-contained page", "[cli][io]
 
   // Exit codes: usage, missing file, malformed calibration, bad profile key.
   CHECK(run_process({cli_path().string(), "report", rec.string()}).exit_code == 2);
-  CHECK(run_process({cli_path().string(), "report", (dir / "none.h5").string(), "-o", out.string()})
+  CHECK(run_process({cli_path().string(), "report", (dir / "none.h5").string(), "-o", out.string(),
+                     "--force"})
             .exit_code == 4);
   {
     std::ofstream bad(dir / "bad.json");
     bad << R"({"parameters": []})";
   }
   const auto c = run_process({cli_path().string(), "report", "--calibration",
-                              (dir / "bad.json").string(), "-o", out.string()});
+                              (dir / "bad.json").string(), "-o", out.string(), "--force"});
   CHECK(c.exit_code == 5);
   CHECK(c.err.find("needs at least one parameter") != std::string::npos);
   CHECK(run_process({cli_path().string(), "report", rec.string(), "--set", "segment.nope=1", "-o",
-                     out.string()})
+                     out.string(), "--force"})
             .exit_code == 3);
   // A record shorter than the profile's 10 s segment is refused as data, like analyze does.
   REQUIRE(run_process({cli_path().string(), "--quiet", "generate", "-o",
                        (dir / "short.h5").string(), "--duration", "2"})
               .exit_code == 0);
   CHECK(
-      run_process({cli_path().string(), "report", (dir / "short.h5").string(), "-o", out.string()})
+      run_process({cli_path().string(), "report", (dir / "short.h5").string(), "-o", out.string(),
+                   "--force"})
           .exit_code == 5);
 }

@@ -155,7 +155,9 @@ TEST_CASE("report builder: charts, markers and the self-contained page") {
   const auto& amp = *std::find_if(doc["plots"].begin(), doc["plots"].end(),
                                   [](const json& p) { return p["id"] == "c0-amplitude"; });
   // GMF of 31 teeth at 600 rpm is 310 Hz; the peak-decimated spectrum keeps its height.
-  CHECK(amp["markers"][0]["x"] == 310.0);
+  // The marker stands at the speed the record's mesh lines give (exact 310 Hz here, to the
+  // noise's 1e-4 Hz).
+  CHECK(amp["markers"][0]["x"].get<double>() == Approx(310.0).margin(1e-3));
   double top = 0;
   for (const auto& v : amp["series"][0]["values"])
     if (!v.is_null()) top = std::max(top, v.get<double>());

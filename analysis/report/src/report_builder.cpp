@@ -348,7 +348,10 @@ class DocumentBuilder {
     if (std::isfinite(r.gmf_hz) && r.gmf_hz > 0) {
       for (int h = 1; h <= rep_.profile.gmf_harmonics; ++h) {
         if (h * r.gmf_hz > sg.freq_hz.back()) break;
-        ym.push_back({{"y", h * r.gmf_hz}, {"label", fmt::format("{}×GMF at the nominal rpm", h)}});
+        ym.push_back({{"y", h * r.gmf_hz},
+                      {"label", fmt::format("{}×GMF at {} rpm", h,
+                                            r.speed.source == "signal" ? "the found"
+                                                                       : "the nominal")}});
       }
     }
     p["y_markers"] = ym;

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "damprig/analysis/data_quality.hpp"
+#include "damprig/analysis/mesh_speed.hpp"
 #include "damprig/analysis/profile.hpp"
 #include "damprig/analysis/spectral_metrics.hpp"
 #include "damprig/analysis/spectrum.hpp"
@@ -44,6 +45,20 @@ struct RadialLine {
   double freq_hz = 0.0;
   double amplitude = 0.0;  ///< sqrt(A_h^2 + A_v^2)
   double band_rms = 0.0;   ///< sqrt(ms_h + ms_v)
+  double nominal_freq_hz = 0.0;
+  double nominal_amplitude = 0.0;  ///< the same at the nominal bin (HarmonicLine::nominal_*)
+  double nominal_band_rms = 0.0;
+};
+
+/// The speed a record's mesh orders were read at, and where it came from.
+struct RecordingSpeed {
+  std::string source = "none";  ///< "signal" (its mesh lines), "nominal", or "none" (unknown)
+  double nominal_rpm = 0.0;     ///< OperatingPoint::rpm of the metadata
+  double rpm = 0.0;             ///< speed the orders were read at
+  double rpm_sigma = 0.0;       ///< one standard deviation of rpm (0 for "nominal")
+  double offset_bins = 0.0;     ///< (found - nominal) GMF in bins of the amplitude spectrum
+  int lines = 0;                ///< mesh lines that gave the estimate
+  double best_snr_db = 0.0;     ///< height of the strongest line above its noise
 };
 
 /// Everything the profile computes for one recording.
@@ -56,8 +71,10 @@ struct RecordingResult {
   std::size_t segment_end = 0;    ///< one past the last
   double segment_start_s = 0.0;   ///< segment_begin / fs
   double segment_end_s = 0.0;     ///< segment_end / fs
-  double gmf_hz = 0.0;            ///< NaN when teeth or rpm are unknown
-  double shaft_hz = 0.0;          ///< rotation frequency of the sideband shaft, Hz
+  double gmf_hz = 0.0;            ///< GMF the table was read at; NaN when teeth or rpm are unknown
+  double shaft_hz = 0.0;          ///< rotation frequency of the sideband shaft at that speed, Hz
+  double nominal_gmf_hz = 0.0;    ///< GMF at the metadata's nominal rpm
+  RecordingSpeed speed;
   double spectrum_df_hz = 0.0;    ///< whole-segment FFT resolution
   double welch_df_hz = 0.0;
   std::vector<ChannelResult> channels;

@@ -58,6 +58,12 @@ struct AnalysisProfile {
   int gmf_band_bins = 2;
   int gmf_sidebands = 1;
   std::string sideband_shaft = "input";  ///< shaft whose rotation spaces the sidebands
+  /// Where the mesh frequency comes from: "signal" (the record's own mesh lines, within
+  /// +-gmf_speed_search of the nominal speed; the nominal speed when no line is found) or
+  /// "nominal" (the nominal bin, as published procedures read it).
+  std::string gmf_speed_source = "signal";
+  double gmf_speed_search = 0.01;  ///< fraction of the nominal speed searched, (0, 0.2]
+  double gmf_min_snr_db = 10.0;    ///< a line's height above its window's median, dB
   double velocity_f_lo_hz = 10.0;
   double velocity_f_hi_hz = 1000.0;
   bool third_octave = true;

@@ -8,14 +8,19 @@
 //      f_m = 1000 * 10^(3x/10 / 3) Hz,  edges f_m * 10^(+-3/60)  (G = 10^(3/10)),
 //    each band's mean square is df * sum S[k] over f1 <= f_k < f2 (half-open, so a bin is
 //    counted in exactly one band); bands narrower than 2 bins are flagged as unresolved.
-//  * GMF harmonics: at f_h = h * f_GMF, the peak amplitude of the nearest bin of a peak
-//    amplitude spectrum, and the tone mean square df * sum_{|k - k_h| <= B} S[k] (+-B bins,
-//    default 2, which collects > 99.9 % of a Hann-windowed tone's energy wherever it falls
-//    in its bin); sidebands at f_h +- m f_shaft likewise.
+//  * GMF harmonics: at f_h = h * f_GMF, the peak amplitude of the nearest bin k_h of a peak
+//    amplitude spectrum, optionally divided by the window kernel W(f_h / df - k_h) to undo the
+//    scalloping loss of a tone that sits at f_h (window_kernel), and the tone mean square
+//    df * sum_{|k - k_h| <= B} S[k] (+-B bins, default 2, which collects > 99.9 % of a
+//    Hann-windowed tone's energy wherever it falls in its bin); sidebands at f_h +- m f_shaft
+//    likewise. f_GMF is the frequency the caller found (procedure.hpp: from the record's own
+//    mesh lines) or the nominal one.
 #include <cstddef>
 #include <functional>
 #include <span>
 #include <vector>
+
+#include "damprig/analysis/window.hpp"
 
 namespace damprig::analysis {
 
@@ -51,11 +56,17 @@ std::vector<OctaveBand> third_octave_bands(std::span<const double> psd, double d
 struct HarmonicLine {
   int order = 0;                  ///< GMF harmonic h (1 = fundamental)
   int sideband = 0;               ///< m in f_h + m f_shaft (0 = the harmonic itself)
-  double freq_hz = 0.0;           ///< nominal frequency h f_GMF + m f_shaft
+  double freq_hz = 0.0;           ///< frequency read: h f_GMF + m f_shaft of the spec
   double bin_freq_hz = 0.0;       ///< frequency of the nearest bin
-  double amplitude = 0.0;         ///< peak amplitude of the nearest bin, unit
+  double bin_amplitude = 0.0;     ///< peak amplitude of the nearest bin, unit
+  double amplitude = 0.0;         ///< bin_amplitude / W(offset) if correcting, else bin_amplitude
   double band_mean_square = 0.0;  ///< df * sum S over +-band_bins around the nearest bin, unit^2
   double band_rms = 0.0;          ///< sqrt(band_mean_square); equals a/sqrt(2) for a tone of peak a
+  // The published procedures' reading, at the bin of the nominal speed (procedure.hpp fills
+  // these; equal to the fields above when the speed source is the nominal one).
+  double nominal_freq_hz = 0.0;    ///< h f_GMF,nominal + m f_shaft,nominal
+  double nominal_amplitude = 0.0;  ///< nearest-bin peak amplitude there, uncorrected
+  double nominal_band_rms = 0.0;   ///< +-band_bins band RMS there
 };
 
 /// Inputs of the gear-mesh table.
@@ -65,6 +76,8 @@ struct HarmonicSpec {
   int band_bins = 2;      ///< +- bins summed for the band energy
   double shaft_hz = 0.0;  ///< shaft rotation frequency for sidebands; 0 = none
   int sidebands = 0;      ///< m = -sidebands..sidebands, m != 0
+  bool correct_scalloping = false;       ///< divide the bin amplitude by W(offset)
+  WindowKind window = WindowKind::kHann;  ///< window of the amplitude spectrum, for W
 };
 
 /// The table read from an amplitude accessor and a density accessor on the same bins

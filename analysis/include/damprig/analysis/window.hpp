@@ -24,6 +24,17 @@ WindowKind window_kind_from_string(const std::string& name);
 /// scipy's name of the window ("boxcar" for the rectangle).
 const char* to_string(WindowKind kind) noexcept;
 
+/// Coefficients a_m of the window as a cosine sum w = sum_m (-1)^m a_m cos(2 pi m n / N)
+/// (scipy's general_cosine; the rectangle is {1}).
+std::vector<double> cosine_sum_coefficients(WindowKind kind);
+
+/// Magnitude of the window's spectral kernel x bins from a tone, relative to x = 0, in the
+/// large-N limit: W(x) = [a_0 sinc(x) + sum_{m>=1} a_m (sinc(x-m) + sinc(x+m)) / 2] / a_0 with
+/// sinc(u) = sin(pi u) / (pi u). A tone of peak amplitude a, x bins from bin k, reads
+/// a W(x) in bin k (Hann: W(0.5) = 0.8488, the -1.42 dB scalloping loss). The finite-N error
+/// is O(1/N^2) for periodic windows.
+double window_kernel(WindowKind kind, double x) noexcept;
+
 /// Window values, length n >= 1. `periodic` = true matches scipy `get_window(name, n)`;
 /// false matches `scipy.signal.windows.<name>(n)` (sym=True). n = 1 gives [1].
 std::vector<double> make_window(WindowKind kind, std::size_t n, bool periodic = true);
