@@ -9,9 +9,8 @@
 #include "damprig/model/simulator.hpp"
 
 namespace damprig::model {
-namespace {
 
-SceneSpec configure(SceneSpec s, const ConvergenceCase& c) {
+SceneSpec configure_numerics(SceneSpec s, const ConvergenceCase& c) {
   s.numerics.integrator = c.integrator;
   s.numerics.steps_per_mesh_period = c.steps_per_mesh_period;
   s.numerics.steps_per_shortest_period = c.steps_per_shortest_period;
@@ -21,8 +20,6 @@ SceneSpec configure(SceneSpec s, const ConvergenceCase& c) {
   s.numerics.allow_unstable_step = true;
   return s;
 }
-
-}  // namespace
 
 HousingMeasures housing_measures(const Model& m, const SignalBlock& a) {
   int ih = -1, iv = -1;
@@ -58,51 +55,6 @@ SceneSpec steady_operating_point(SceneSpec spec) {
   spec.operating.profile_rpm = {rpm};
   spec.operating.profile_time_s = {0.0};
   return spec;
-}
-
-ConvergenceReport run_convergence(SceneSpec spec, const std::vector<ConvergenceCase>& cases) {
-  spec = steady_operating_point(std::move(spec));
-
-  ConvergenceReport rep;
-  rep.scene = spec.name;
-  rep.duration_s = spec.run.duration_s;
-  rep.reference = {"reference dp45 rtol 1e-11", "dp45", 1, 1, 1e-11};
-  const Model ref_model = compile(configure(spec, rep.reference));
-  rep.mesh_frequency_hz = ref_model.mesh_frequency_hz(0.0);
-  const SimulationResult ref = simulate(ref_model);
-  const HousingMeasures mref = housing_measures(ref_model, ref.acceleration);
-  rep.reference_rms = mref.radial_rms;
-  rep.reference_harmonics = mref.harmonics;
-  rep.reference_wall_per_simulated_s = ref.diagnostics.wall_per_simulated_s();
-  rep.reference_cpu_per_simulated_s = ref.diagnostics.cpu_per_simulated_s();
-
-  for (const ConvergenceCase& c : cases) {
-    ConvergenceRow row;
-    row.config = c;
-    const Model m = compile(configure(spec, c));
-    row.stability_product = m.stability_product;
-    try {
-      const SimulationResult r = simulate(m);
-      const HousingMeasures mm = housing_measures(m, r.acceleration);
-      row.ok = true;
-      row.dt_s = r.diagnostics.dt_s;
-      row.wall_per_simulated_s = r.diagnostics.wall_per_simulated_s();
-      row.cpu_per_simulated_s = r.diagnostics.cpu_per_simulated_s();
-      row.rms_error = std::abs(mm.radial_rms - mref.radial_rms) / mref.radial_rms;
-      for (std::size_t k = 0; k < mref.harmonics.size() && k < mm.harmonics.size(); ++k) {
-        row.harmonic_errors.push_back(std::abs(mm.harmonics[k] - mref.harmonics[k]) /
-                                      mref.harmonics[k]);
-      }
-      row.energy_residual = r.energy.relative_residual();
-    } catch (const SimulationError& e) {
-      row.ok = false;
-      row.failure = e.what();
-      row.dt_s = m.dt;
-    }
-    row.steps_per_mesh_period = 1.0 / (rep.mesh_frequency_hz * row.dt_s);
-    rep.rows.push_back(std::move(row));
-  }
-  return rep;
 }
 
 }  // namespace damprig::model

@@ -211,6 +211,11 @@ Model compile(const SceneSpec& s) {
     }
   }
   if (s.damper.kind == "particles") {
+    if (!s.damper.bed_compiled) {
+      fail("damper.kind",
+           "= \"particles\": a particle scene runs through the coupled scene (CompiledScene), "
+           "which compiles its beads; compiled alone its gear would run without them");
+    }
     AddedMass& add = s.damper.body == "pinion" ? m.added_pinion : m.added_gear;
     add.mass_kg += s.damper.carried_mass_kg;
     add.inertia_kg_m2 += s.damper.carried_inertia_kg_m2;

@@ -5,7 +5,9 @@
 #include <sstream>
 
 #include "damprig/common/errors.hpp"
+#include "damprig/model/coupled_scene.hpp"
 #include "damprig/model/damper_convergence.hpp"
+#include "damprig/model/model.hpp"
 #include "test_support.hpp"
 
 using namespace damprig;
@@ -109,4 +111,36 @@ TEST_CASE("selector check: pick, locked bed and 3D reference per scene, refused 
   bare.damper.kind = "equivalent_mass";
   CHECK_THROWS_AS(run_selector_check(bare, {{1200.0, "steel_bead", 0.12}}, 30.0), ConfigError);
   CHECK_THROWS_AS(run_damper_convergence(bare, {}), ConfigError);
+}
+
+TEST_CASE("gear sweep on a particle scene: every row keeps the beads, as simulate runs them",
+          "[model_dem][convergence]") {
+  test::TempDir dir;
+  SceneSpec spec = light_scene(dir);
+  spec.damper.level = "locked_bed";
+  const std::vector<ConvergenceCase> cases = {{"rk4 T_min/20", "rk4", 1, 20, 0}};
+  const auto with_beads = run_convergence(spec, cases);
+  CHECK(with_beads.damper_level == "locked_bed");
+  // The reference is the scene exactly as simulate runs it at the reference numerics.
+  const CompiledScene scene(configure_numerics(steady_operating_point(spec), with_beads.reference));
+  const auto sim = SceneRun(scene).run();
+  CHECK(housing_measures(scene.model(), sim.acceleration).radial_rms ==
+        with_beads.reference_rms);  // same runs, bit for bit
+  // Without the beads the housing moves differently: the 24 locked beads (37 g) change the
+  // gear's mass by 1.3 %; the sweep used to print the bead-free number for both.
+  spec.damper.kind = "none";
+  const auto without = run_convergence(spec, cases);
+  CHECK(without.damper_level == "none");
+  CHECK(with_beads.reference_rms != without.reference_rms);
+  REQUIRE(with_beads.rows.size() == 1);
+  CHECK(with_beads.rows[0].ok);
+  CHECK(with_beads.rows[0].rms_error < 1e-2);
+}
+
+TEST_CASE("a particle scene compiled without its beads is refused", "[model_dem]") {
+  test::TempDir dir;
+  const SceneSpec spec = light_scene(dir);
+  REQUIRE_THROWS_WITH(compile(spec), Catch::Contains("CompiledScene"));
+  const CompiledScene scene(spec);
+  CHECK(scene.spec().damper.bed_compiled);
 }

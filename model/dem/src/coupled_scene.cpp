@@ -136,6 +136,7 @@ CompiledScene::CompiledScene(const SceneSpec& spec, const CoupledSceneOptions& o
   const LockedBedMoments bed = locked_bed_moments(*damper_);
   spec_.damper.carried_mass_kg = bed.mass_kg;
   spec_.damper.carried_inertia_kg_m2 = bed.polar_inertia_kg_m2;
+  spec_.damper.bed_compiled = true;
   model_ = std::make_shared<const Model>(compile(spec_));
 
   std::optional<DamperLevel> forced = options.level;

@@ -214,4 +214,56 @@ SelectorCheckReport run_selector_check(SceneSpec spec,
   return rep;
 }
 
+ConvergenceReport run_convergence(SceneSpec spec, const std::vector<ConvergenceCase>& cases) {
+  spec = steady_operating_point(std::move(spec));
+
+  ConvergenceReport rep;
+  rep.scene = spec.name;
+  rep.duration_s = spec.run.duration_s;
+  rep.reference = {"reference dp45 rtol 1e-11", "dp45", 1, 1, 1e-11};
+  // Every case runs the scene as `simulate` does, beads included, at the level the reference
+  // picked (the selector runs once).
+  const CompiledScene ref_scene(configure_numerics(spec, rep.reference));
+  CoupledSceneOptions same_level;
+  if (ref_scene.has_particles()) same_level.level = ref_scene.level();
+  rep.damper_level = ref_scene.has_particles() ? damper_level_name(ref_scene.level()) : "none";
+  const Model& ref_model = ref_scene.model();
+  rep.mesh_frequency_hz = ref_model.mesh_frequency_hz(0.0);
+  const SimulationResult ref = SceneRun(ref_scene).run();
+  const HousingMeasures mref = housing_measures(ref_model, ref.acceleration);
+  rep.reference_rms = mref.radial_rms;
+  rep.reference_harmonics = mref.harmonics;
+  rep.reference_wall_per_simulated_s = ref.diagnostics.wall_per_simulated_s();
+  rep.reference_cpu_per_simulated_s = ref.diagnostics.cpu_per_simulated_s();
+
+  for (const ConvergenceCase& c : cases) {
+    ConvergenceRow row;
+    row.config = c;
+    const CompiledScene scene(configure_numerics(spec, c), same_level);
+    const Model& m = scene.model();
+    row.stability_product = m.stability_product;
+    try {
+      const SimulationResult r = SceneRun(scene).run();
+      const HousingMeasures mm = housing_measures(m, r.acceleration);
+      row.ok = true;
+      row.dt_s = r.diagnostics.dt_s;
+      row.wall_per_simulated_s = r.diagnostics.wall_per_simulated_s();
+      row.cpu_per_simulated_s = r.diagnostics.cpu_per_simulated_s();
+      row.rms_error = std::abs(mm.radial_rms - mref.radial_rms) / mref.radial_rms;
+      for (std::size_t k = 0; k < mref.harmonics.size() && k < mm.harmonics.size(); ++k) {
+        row.harmonic_errors.push_back(std::abs(mm.harmonics[k] - mref.harmonics[k]) /
+                                      mref.harmonics[k]);
+      }
+      row.energy_residual = r.energy.relative_residual();
+    } catch (const SimulationError& e) {
+      row.ok = false;
+      row.failure = e.what();
+      row.dt_s = m.dt;
+    }
+    row.steps_per_mesh_period = 1.0 / (rep.mesh_frequency_hz * row.dt_s);
+    rep.rows.push_back(std::move(row));
+  }
+  return rep;
+}
+
 }  // namespace damprig::model

@@ -64,13 +64,13 @@ struct ConvergenceReport {
   std::vector<double> reference_harmonics;  ///< m/s^2, radial amplitude per harmonic
   double reference_wall_per_simulated_s = 0;
   double reference_cpu_per_simulated_s = 0;
+  std::string damper_level = "none";  ///< level of the scene's beads in every run ("none": no beads)
   std::vector<ConvergenceRow> rows;
 };
 
-/// Runs the reference (DP45, rtol 1e-11) and every case on `spec` with sensor noise off and
-/// a constant speed (the profile's first value). Harmonics are the mesh orders below the
-/// anti-alias cutoff. Throws ConfigError for an invalid scene and SimulationError if the
-/// reference itself diverges; a diverging case is reported in its row.
-ConvergenceReport run_convergence(SceneSpec spec, const std::vector<ConvergenceCase>& cases);
+/// `s` with the numerics of case `c` (integrator, step, tolerances; an unstable step allowed so
+/// that the sweep can show it). The sweep itself runs whole scenes, beads included:
+/// run_convergence in damper_convergence.hpp.
+SceneSpec configure_numerics(SceneSpec s, const ConvergenceCase& c);
 
 }  // namespace damprig::model

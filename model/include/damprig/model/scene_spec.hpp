@@ -103,16 +103,20 @@ struct SceneDamperSpec {
   std::string level = "auto";          ///< particles: a ladder level, or auto = the selector
   double selector_tolerance = 0.05;    ///< particles: relative error the selector may accept
   std::string body = "gear";           ///< particles: pinion | gear, the body holding the beads
-  /// particles: the beads' mass (kg) and polar inertia about the gear axis (kg m^2) when
-  /// locked in place, carried by `body` in the gear model itself. Set by the coupled scene
-  /// from the bead layout, not read from a file: the coupling then passes only the load
-  /// beyond the locked bed, so the rigid part has no co-simulation lag.
   /// particles: contact coefficients replacing the DEM file's, by calibration name
   /// (restitution_pw, friction_pw: bead-wall; restitution_pp, friction_pp: bead-bead), so a
   /// calibrated value is one scene key (or one --set) away from a simulation.
   std::vector<std::pair<std::string, double>> contact_overrides;
+  /// particles: the beads' mass (kg) and polar inertia about the gear axis (kg m^2) when
+  /// locked in place, carried by `body` in the gear model itself. Set by the coupled scene
+  /// from the bead layout, not read from a file: the coupling then passes only the load
+  /// beyond the locked bed, so the rigid part has no co-simulation lag.
   double carried_mass_kg = 0.0;
   double carried_inertia_kg_m2 = 0.0;
+  /// particles: true once the coupled scene (CompiledScene) has set carried_* from the bed.
+  /// model::compile refuses a particle scene without it: compiled alone, the gear would run
+  /// without its beads and print the numbers of an empty gear.
+  bool bed_compiled = false;
   std::string material = "steel";
   double bead_density_kg_per_m3 = 7850.0;
   double bead_diameter_m = 0.003;

@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "damprig/model/convergence.hpp"
+
 #include "damprig/model/dem_damper_model.hpp"
 #include "damprig/model/dem_particle_damper.hpp"
 #include "damprig/model/scene_spec.hpp"
@@ -76,6 +78,15 @@ struct DamperConvergenceReport {
   DamperRunMeasures reference_run;
   std::vector<DamperConvergenceRow> rows;
 };
+
+/// The gear model's speed-vs-error sweep (model.md section 7) of a whole scene: the reference
+/// (DP45, rtol 1e-11) and every case on `spec` with sensor noise off and a constant speed (the
+/// profile's first value), each run through CompiledScene and SceneRun exactly as `damprig
+/// simulate` runs it, so a particle scene keeps its beads (at the level the reference's
+/// selector picked) in every row. Harmonics are the mesh orders below the anti-alias cutoff.
+/// Throws ConfigError for an invalid scene and SimulationError if the reference itself
+/// diverges; a diverging case is reported in its row.
+ConvergenceReport run_convergence(SceneSpec spec, const std::vector<ConvergenceCase>& cases);
 
 /// Runs the reference and every case on `spec` (damper.kind must be "particles") with sensor
 /// noise off and a constant speed (the profile's first value). For softened cases the overlap
