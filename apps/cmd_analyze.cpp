@@ -5,6 +5,8 @@
 #include <fstream>
 #include <memory>
 #include <string>
+#include <mutex>
+#include <thread>
 #include <vector>
 
 #include <fmt/format.h>
@@ -28,6 +30,7 @@ struct AnalyzeOptions {
   std::vector<std::string> overrides;
   std::vector<std::string> outputs;  ///< -o FILE, repeatable; format from the extension
   bool force = false;
+  int threads = 0;  ///< 0 = all cores
 };
 
 void write_text(const std::string& path, const std::string& text) {
@@ -70,16 +73,27 @@ void run(const AnalyzeOptions& o, const GlobalOptions& global) {
   for (const auto& s : o.overrides) apply_override(doc, s);
   analysis::AnalysisProfile profile = analysis::load_profile(doc);
 
-  std::vector<analysis::RecordingResult> results;
+  std::vector<std::string> paths;
   std::vector<bool> flags;
-  // One runner keeps windows, plans and buffers from file to file of equal length.
-  analysis::ProfileRunner runner(profile);
-  auto add = [&](const std::string& path, bool is_baseline) {
-    results.push_back(runner.run(acquisition::read_recording(path), path));
-    flags.push_back(is_baseline);
-  };
-  for (const auto& f : inputs) add(f.string(), false);
-  for (const auto& f : baselines) add(f.string(), true);
+  for (const auto& f : inputs) {
+    paths.push_back(f.string());
+    flags.push_back(false);
+  }
+  for (const auto& f : baselines) {
+    paths.push_back(f.string());
+    flags.push_back(true);
+  }
+  const int threads = o.threads > 0 ? o.threads
+                                    : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  // Reads are serialised (libhdf5 takes a global lock anyway); the analyses overlap.
+  std::mutex read_mutex;
+  auto results = analysis::analyze_recordings(
+      profile, {}, paths.size(),
+      [&](std::size_t i) {
+        const std::lock_guard<std::mutex> lock(read_mutex);
+        return acquisition::read_recording(paths[i]);
+      },
+      [&](std::size_t i) { return paths[i]; }, threads);
   const auto report = analysis::summarize(profile, std::move(results), flags);
 
   bool to_stdout = false;
@@ -114,6 +128,10 @@ void add_analyze_command(CLI::App& app, GlobalOptions& global) {
                   "Write the report to FILE, .json or .csv by extension (repeatable). An input, "
                   "a recording or (without --force) any existing file is never written over");
   cmd->add_flag("-f,--force", o->force, "Replace an existing report file of the same kind");
+  cmd->add_option("--threads", o->threads,
+                  "Threads: files in parallel, or one file's channels (default: all cores); "
+                  "the numbers do not depend on it")
+      ->check(CLI::Range(1, 1024));
   // The old file options now fail loudly: `--csv a.h5 b.h5` used to write over a.h5.
   cmd->add_option_function<std::string>(
          "--csv",

@@ -1,6 +1,9 @@
 #include "damprig/analysis/procedure.hpp"
 
 #include <algorithm>
+#include <atomic>
+#include <exception>
+#include <thread>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -65,6 +68,65 @@ std::pair<std::size_t, std::size_t> longest_good_run(const std::vector<BadInterv
   return {best_b, best_len};
 }
 
+std::vector<double> gather_unmasked(std::span<const double> s, const std::vector<std::uint8_t>& mk) {
+  std::vector<double> v;
+  v.reserve(s.size());
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (!mk[i]) v.push_back(s[i]);
+  }
+  return v;
+}
+
+// Runs f(begin, end) on `threads` contiguous groups of [0, n) (the calling thread takes the
+// first); the first exception thrown by any group is rethrown after all have finished.
+template <class F>
+void parallel_groups(int threads, std::size_t n, F&& f) {
+  const auto t = static_cast<std::size_t>(std::max(1, threads));
+  if (t <= 1 || n <= 1) {
+    f(std::size_t{0}, n);
+    return;
+  }
+  std::vector<std::exception_ptr> errors(t);
+  std::vector<std::thread> pool;
+  auto group = [&](std::size_t g) {
+    try {
+      f(g * n / t, (g + 1) * n / t);
+    } catch (...) {
+      errors[g] = std::current_exception();
+    }
+  };
+  for (std::size_t g = 1; g < t; ++g) pool.emplace_back(group, g);
+  group(0);
+  for (auto& th : pool) th.join();
+  for (auto& e : errors) {
+    if (e) std::rethrow_exception(e);
+  }
+}
+
+// f(worker, channel) for every channel, channels handed out one at a time to `threads`
+// workers; the first exception (in channel order) is rethrown after all have finished.
+template <class F>
+void parallel_channels(int threads, std::size_t n, F&& f) {
+  std::vector<std::exception_ptr> errors(n);
+  std::atomic<std::size_t> next{0};
+  auto work = [&](int worker) {
+    for (std::size_t c = next++; c < n; c = next++) {
+      try {
+        f(worker, c);
+      } catch (...) {
+        errors[c] = std::current_exception();
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int w = 1; w < threads; ++w) pool.emplace_back(work, w);
+  work(0);
+  for (auto& th : pool) th.join();
+  for (auto& e : errors) {
+    if (e) std::rethrow_exception(e);
+  }
+}
+
 }  // namespace
 
 std::vector<std::pair<std::string, double>> RecordingResult::scalar_metrics() const {
@@ -88,8 +150,8 @@ std::vector<std::pair<std::string, double>> RecordingResult::scalar_metrics() co
 struct ProfileRunner::Cache {
   double fs = 0.0;
   std::vector<DesignedFilter> filters;
-  std::unique_ptr<WelchEstimator> welch;
-  std::unique_ptr<SegmentSpectrum> whole;
+  std::vector<std::unique_ptr<WelchEstimator>> welch;   // one per worker thread
+  std::vector<std::unique_ptr<SegmentSpectrum>> whole;  // one per worker thread
 };
 
 ProfileRunner::ProfileRunner(AnalysisProfile profile, AnalyzeOptions options)
@@ -150,8 +212,8 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
 
   if (cache.fs != fs) {
     cache.filters = design_filters(profile, fs);
-    cache.welch = std::make_unique<WelchEstimator>(profile.welch, fs);
-    cache.whole.reset();
+    cache.welch.clear();
+    cache.whole.clear();
     cache.fs = fs;
   }
   r.filters = cache.filters;
@@ -190,12 +252,15 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
         fmt::format("amplitude spectrum over the first {} of {} segment samples (fast FFT length)",
                     spec_len, m));
   }
-  std::unique_ptr<SegmentSpectrum>& whole = cache.whole;
-  WelchEstimator& welch = *cache.welch;
   r.welch_df_hz = fs / static_cast<double>(profile.welch.nperseg);
+  const std::size_t nch = data.n_channels();
+  r.channels.resize(nch);
 
-  r.channels.resize(data.n_channels());
-  for (std::size_t c = 0; c < data.n_channels(); ++c) {
+  // Phase 1, per channel: quality scan, refusal, bridging of bad samples, segment masks and
+  // the raw segment's statistics.
+  std::vector<std::vector<BadInterval>> in_segs(nch);
+  std::vector<std::vector<std::uint8_t>> masks(nch);
+  for (std::size_t c = 0; c < nch; ++c) {
     ChannelResult& cr = r.channels[c];
     const ChannelInfo& info = data.info(c);
     cr.name = info.name;
@@ -227,58 +292,77 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
                              return k;
                            }())));
     }
-    std::vector<std::uint8_t> mask;
     std::vector<std::uint8_t> raw_mask;
     if (!in_seg.empty()) {
-      mask.assign(m, 0);
+      masks[c].assign(m, 0);
       for (const auto& b : in_seg)
-        std::fill(mask.begin() + static_cast<std::ptrdiff_t>(b.begin),
-                  mask.begin() + static_cast<std::ptrdiff_t>(b.end), 1);
+        std::fill(masks[c].begin() + static_cast<std::ptrdiff_t>(b.begin),
+                  masks[c].begin() + static_cast<std::ptrdiff_t>(b.end), 1);
       raw_mask.assign(m, 0);
       for (const auto& b : raw_in_seg)
         std::fill(raw_mask.begin() + static_cast<std::ptrdiff_t>(b.begin),
                   raw_mask.begin() + static_cast<std::ptrdiff_t>(b.end), 1);
     }
-    auto gather = [m](std::span<const double> s, const std::vector<std::uint8_t>& mk) {
-      std::vector<double> v;
-      v.reserve(m);
-      for (std::size_t i = 0; i < m; ++i) {
-        if (!mk[i]) v.push_back(s[i]);
-      }
-      return v;
-    };
-
     // Raw segment statistics (DC included), before any filtering.
-    {
-      auto raw = x.subspan(seg_b, m);
-      if (raw_mask.empty()) {
-        cr.raw_mean = mean(raw);
-        cr.raw_rms = rms(raw);
-      } else {
-        const auto v = gather(raw, raw_mask);
-        cr.raw_mean = mean(v);
-        cr.raw_rms = rms(v);
-      }
+    auto raw = x.subspan(seg_b, m);
+    if (raw_mask.empty()) {
+      std::tie(cr.raw_mean, cr.raw_rms) = mean_and_rms(raw);
+    } else {
+      const auto v = gather_unmasked(raw, raw_mask);
+      std::tie(cr.raw_mean, cr.raw_rms) = mean_and_rms(v);
     }
+    in_segs[c] = in_seg;
+  }
 
-    // Whole record through the filter chain, then trim.
+  // Phase 2: the whole record through the filter chain, all channels of a zero-phase stage in
+  // lockstep (sos_filter.hpp), then the segment.
+  const int threads = std::clamp(options.threads, 1, static_cast<int>(std::max<std::size_t>(nch, 1)));
+  {
+    std::vector<std::span<double>> all;
+    for (std::size_t c = 0; c < nch; ++c) all.push_back(data.channel(c));
     for (const auto& f : r.filters) {
       if (f.zero_phase) {
-        sosfiltfilt_inplace(f.sos, x);
+        // With several threads the channels split into contiguous groups, each in lockstep.
+        parallel_groups(threads, nch, [&](std::size_t b, std::size_t e) {
+          sosfiltfilt_inplace(f.sos, std::span<const std::span<double>>(all.data() + b, e - b));
+        });
       } else {
-        SosState st(f.sos);
-        st.set_steady_state(x[0]);
-        st.process(x, x);
+        parallel_groups(threads, nch, [&](std::size_t b, std::size_t e) {
+          for (std::size_t c = b; c < e; ++c) {
+            SosState st(f.sos);
+            st.set_steady_state(all[c][0]);
+            st.process(all[c], all[c]);
+          }
+        });
       }
     }
-    auto seg = x.subspan(seg_b, m);
+  }
+
+  // Phase 3, per channel and in parallel: time metrics, Welch, velocity, bands, the
+  // whole-segment spectrum and the bins the mesh table needs. Each worker has its own
+  // estimators; notes are kept per channel and joined in channel order, so the result does not
+  // depend on the thread count.
+  if (cache.welch.size() < static_cast<std::size_t>(threads)) cache.welch.resize(threads);
+  if (cache.whole.size() < static_cast<std::size_t>(threads)) cache.whole.resize(threads);
+  for (int t = 0; t < threads; ++t) {
+    if (!cache.welch[t]) cache.welch[t] = std::make_unique<WelchEstimator>(profile.welch, fs);
+  }
+  std::vector<std::vector<std::string>> channel_notes(nch);
+  const auto per_channel = [&](int worker, std::size_t c) {
+    ChannelResult& cr = r.channels[c];
+    auto& notes = channel_notes[c];
+    const auto& mask = masks[c];
+    const auto& in_seg = in_segs[c];
+    WelchEstimator& welch = *cache.welch[static_cast<std::size_t>(worker)];
+    std::unique_ptr<SegmentSpectrum>& whole = cache.whole[static_cast<std::size_t>(worker)];
+    auto seg = data.channel(c).subspan(seg_b, m);
     detrend_inplace(seg, profile.segment_detrend);
 
     if (mask.empty()) {
       cr.filtered = moments(seg);
       cr.n_used = m;
     } else {
-      const auto v = gather(seg, mask);
+      const auto v = gather_unmasked(seg, mask);
       if (v.empty()) {
         throw DataError(
             fmt::format("{}: channel {}: no valid sample left in the segment", r.label, cr.name));
@@ -289,7 +373,7 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
 
     cr.psd = welch.compute(seg, mask);
     if (cr.psd.n_segments_skipped) {
-      r.notes.push_back(
+      notes.push_back(
           fmt::format("channel {}: Welch used {} of {} segments (others hold bad data)", cr.name,
                       cr.psd.n_segments, cr.psd.n_segments + cr.psd.n_segments_skipped));
     }
@@ -306,19 +390,20 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
     if (!mask.empty()) {
       std::tie(sb, sl) = longest_good_run(in_seg, m);
       if (profile.spectrum_length == "fast") sl = prev_fast_fft_size(sl);
-      r.notes.push_back(
+      notes.push_back(
           fmt::format("channel {}: amplitude spectrum over the longest valid run, "
                       "{} samples from segment offset {}",
                       cr.name, sl, sb));
     }
     if (sl >= 2) {
       if (!whole || whole->size() != sl) {
+        // Planning is serialised inside RealFft; the buffer is this worker's.
+        whole.reset();
         whole = std::make_unique<SegmentSpectrum>(sl, profile.spectrum_window,
                                                   profile.spectrum_periodic, fs);
       }
       whole->transform(seg.subspan(sb, sl));
       cr.spectrum_length = sl;
-      r.spectrum_df_hz = whole->df_hz();
       if (have_gmf) {
         const SegmentSpectrum& w = *whole;
         spectrum_shape[c] = {w.n_bins(), w.df_hz()};
@@ -336,16 +421,17 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
         }
         const auto margin = static_cast<std::size_t>(profile.gmf_band_bins) + 2;
         for (const double f : centres) {
-          SpectrumSlice sl;
+          SpectrumSlice slc;
           if (f > 0) {
-            const auto [b, e] = search_window_bins(f, search_fraction, w.df_hz(), margin, w.n_bins());
-            sl.first_bin = b;
+            const auto [b, e] =
+                search_window_bins(f, search_fraction, w.df_hz(), margin, w.n_bins());
+            slc.first_bin = b;
             for (std::size_t k = b; k < e; ++k) {
-              sl.amplitude.push_back(w.amplitude(k));
-              sl.density.push_back(w.density(k));
+              slc.amplitude.push_back(w.amplitude(k));
+              slc.density.push_back(w.density(k));
             }
           }
-          cs.slices.push_back(std::move(sl));
+          cs.slices.push_back(std::move(slc));
         }
       }
       if (options.keep_amplitude_spectrum) {
@@ -353,6 +439,11 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
         whole->amplitudes(cr.amplitude);
       }
     }
+  };
+  parallel_channels(threads, nch, per_channel);
+  for (const auto& cn : channel_notes) r.notes.insert(r.notes.end(), cn.begin(), cn.end());
+  for (std::size_t c = 0; c < nch; ++c) {
+    if (spectrum_shape[c].second > 0) r.spectrum_df_hz = spectrum_shape[c].second;
   }
 
   // The record's own speed, then the mesh table at it (and at the nominal bin, for comparison).
@@ -451,6 +542,40 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
                                   rec.meta.axes.horizontal, rec.meta.axes.vertical));
   }
   return r;
+}
+
+std::vector<RecordingResult> analyze_recordings(const AnalysisProfile& profile,
+                                                AnalyzeOptions options, std::size_t n,
+                                                const std::function<Recording(std::size_t)>& load,
+                                                const std::function<std::string(std::size_t)>& label,
+                                                int threads) {
+  threads = std::max(1, threads);
+  const int file_threads = static_cast<int>(std::min<std::size_t>(n, static_cast<std::size_t>(threads)));
+  options.threads = n <= 1 ? threads : 1;
+  std::vector<RecordingResult> out(n);
+  std::vector<std::exception_ptr> errors(n);
+  std::atomic<std::size_t> next{0};
+  std::atomic<bool> failed{false};
+  auto work = [&] {
+    ProfileRunner runner(profile, options);
+    for (std::size_t i = next++; i < n; i = next++) {
+      if (failed) break;
+      try {
+        out[i] = runner.run(load(i), label(i));
+      } catch (...) {
+        errors[i] = std::current_exception();
+        failed = true;
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < file_threads; ++t) pool.emplace_back(work);
+  work();
+  for (auto& th : pool) th.join();
+  for (auto& e : errors) {
+    if (e) std::rethrow_exception(e);
+  }
+  return out;
 }
 
 std::string condition_key(const RecordingMeta& meta) {

@@ -79,6 +79,110 @@ void run(const SosCoefficients& sos, std::vector<SectionState>& z, const double*
   }
 }
 
+// K channels in lockstep through an N-section cascade (states in and out through zv[c]). The
+// recurrences run in L = 4 lanes (channels beyond K are zeros that are never stored) with the
+// lane index innermost, so the compiler keeps them in SIMD registers: the same operations per
+// lane and no contraction, so each channel is bit-identical to filtering it alone.
+template <std::size_t N, std::size_t K, bool kReverse>
+inline __attribute__((always_inline)) void lockstep_body(const std::vector<std::array<double, 6>>& s,
+                                                         std::vector<SectionState>* const* zv,
+                                                         double* const* x, std::size_t n) noexcept {
+  // GCC vector extension: one 4-lane value per state; elementwise IEEE operations.
+  typedef double v4 __attribute__((vector_size(32)));
+  v4 b0[N], b1[N], b2[N], a1[N], a2[N], z0[N], z1[N];
+  for (std::size_t k = 0; k < N; ++k) {
+    b0[k] = v4{} + s[k][0];
+    b1[k] = v4{} + s[k][1];
+    b2[k] = v4{} + s[k][2];
+    a1[k] = v4{} + s[k][4];
+    a2[k] = v4{} + s[k][5];
+    z0[k] = v4{};
+    z1[k] = v4{};
+    for (std::size_t c = 0; c < K; ++c) {
+      z0[k][c] = (*zv[c])[k][0];
+      z1[k][c] = (*zv[c])[k][1];
+    }
+  }
+  double* xc[K];
+  for (std::size_t c = 0; c < K; ++c) xc[c] = x[c];
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t j = kReverse ? n - 1 - i : i;
+    v4 v{};
+    for (std::size_t c = 0; c < K; ++c) v[c] = xc[c][j];
+    for (std::size_t k = 0; k < N; ++k) {
+      const v4 y = b0[k] * v + z0[k];
+      z0[k] = b1[k] * v - a1[k] * y + z1[k];
+      z1[k] = b2[k] * v - a2[k] * y;
+      v = y;
+    }
+    for (std::size_t c = 0; c < K; ++c) xc[c][j] = v[c];
+  }
+  for (std::size_t c = 0; c < K; ++c)
+    for (std::size_t k = 0; k < N; ++k) (*zv[c])[k] = {z0[k][c], z1[k][c]};
+}
+
+// The same body compiled twice: for AVX (4 lanes in one register; AVX2 without FMA, so the
+// arithmetic is unchanged) and for the baseline x86-64 (two SSE2 registers), chosen at run time.
+template <std::size_t N, std::size_t K, bool kReverse>
+__attribute__((target("avx2"))) void run_lockstep_avx2(const std::vector<std::array<double, 6>>& s,
+                                                       std::vector<SectionState>* const* zv,
+                                                       double* const* x, std::size_t n) noexcept {
+  lockstep_body<N, K, kReverse>(s, zv, x, n);
+}
+
+template <std::size_t N, std::size_t K, bool kReverse>
+void run_lockstep(const std::vector<std::array<double, 6>>& s,
+                  std::vector<SectionState>* const* zv, double* const* x, std::size_t n) noexcept {
+  static const bool avx2 = __builtin_cpu_supports("avx2");
+  if (avx2) {
+    run_lockstep_avx2<N, K, kReverse>(s, zv, x, n);
+    return;
+  }
+  lockstep_body<N, K, kReverse>(s, zv, x, n);
+}
+
+template <std::size_t K, bool kReverse>
+bool lockstep(const SosCoefficients& sos, std::vector<SectionState>* const* zv, double* const* x,
+              std::size_t n) noexcept {
+  switch (sos.n_sections()) {
+    case 1:
+      run_lockstep<1, K, kReverse>(sos.sections, zv, x, n);
+      return true;
+    case 2:
+      run_lockstep<2, K, kReverse>(sos.sections, zv, x, n);
+      return true;
+    case 3:
+      run_lockstep<3, K, kReverse>(sos.sections, zv, x, n);
+      return true;
+    case 4:
+      run_lockstep<4, K, kReverse>(sos.sections, zv, x, n);
+      return true;
+    case 6:
+      run_lockstep<6, K, kReverse>(sos.sections, zv, x, n);
+      return true;
+    case 8:
+      run_lockstep<8, K, kReverse>(sos.sections, zv, x, n);
+      return true;
+    default:
+      return false;
+  }
+}
+
+template <bool kReverse>
+bool lockstep_any(const SosCoefficients& sos, std::vector<SectionState>* const* zv,
+                  double* const* x, std::size_t k, std::size_t n) noexcept {
+  switch (k) {
+    case 2:
+      return lockstep<2, kReverse>(sos, zv, x, n);
+    case 3:
+      return lockstep<3, kReverse>(sos, zv, x, n);
+    case 4:
+      return lockstep<4, kReverse>(sos, zv, x, n);
+    default:
+      return false;
+  }
+}
+
 }  // namespace
 
 std::vector<SectionState> sosfilt_zi(const SosCoefficients& sos) {
@@ -161,6 +265,53 @@ void sosfiltfilt_inplace(const SosCoefficients& sos, std::span<double> x, std::s
 
 void sosfiltfilt_inplace(const SosCoefficients& sos, std::span<double> x) {
   sosfiltfilt_inplace(sos, x, sosfiltfilt_default_padlen(sos));
+}
+
+void sosfiltfilt_inplace(const SosCoefficients& sos, std::span<const std::span<double>> channels) {
+  const std::size_t padlen = sosfiltfilt_default_padlen(sos);
+  for (std::size_t g = 0; g < channels.size(); g += 4) {
+    const std::size_t k = std::min<std::size_t>(4, channels.size() - g);
+    const std::size_t n = channels[g].size();
+    bool same = k >= 2;
+    for (std::size_t c = g; c < g + k; ++c) same = same && channels[c].size() == n;
+    if (!same || n <= padlen) {
+      for (std::size_t c = g; c < g + k; ++c) sosfiltfilt_inplace(sos, channels[c], padlen);
+      continue;
+    }
+    // The per-channel steps of the single-channel routine, with the two long passes over the
+    // body in lockstep.
+    std::vector<SosState> st;
+    std::vector<std::vector<double>> left(k, std::vector<double>(padlen)),
+        right(k, std::vector<double>(padlen));
+    std::vector<std::vector<SectionState>*> zv(k);
+    std::vector<double*> x(k);
+    for (std::size_t c = 0; c < k; ++c) {
+      auto xs = channels[g + c];
+      for (std::size_t i = 0; i < padlen; ++i) {
+        left[c][i] = 2.0 * xs[0] - xs[padlen - i];
+        right[c][i] = 2.0 * xs[n - 1] - xs[n - 2 - i];
+      }
+      st.emplace_back(sos);
+    }
+    for (std::size_t c = 0; c < k; ++c) {
+      st[c].set_steady_state(padlen > 0 ? left[c][0] : channels[g + c][0]);
+      st[c].process(left[c], left[c]);
+      zv[c] = st[c].mutable_state();
+      x[c] = channels[g + c].data();
+    }
+    if (!lockstep_any<false>(sos, zv.data(), x.data(), k, n)) {
+      for (std::size_t c = 0; c < k; ++c) st[c].process(channels[g + c], channels[g + c]);
+    }
+    for (std::size_t c = 0; c < k; ++c) {
+      st[c].process(right[c], right[c]);
+      st[c].set_steady_state(padlen > 0 ? right[c][padlen - 1] : channels[g + c][n - 1]);
+      st[c].process_reversed(right[c], right[c]);
+    }
+    if (!lockstep_any<true>(sos, zv.data(), x.data(), k, n)) {
+      for (std::size_t c = 0; c < k; ++c)
+        st[c].process_reversed(channels[g + c], channels[g + c]);
+    }
+  }
 }
 
 }  // namespace damprig::analysis

@@ -226,11 +226,13 @@ PowerSpectrum periodogram(std::span<const double> x, double sample_rate_hz, Wind
 
 SegmentSpectrum::SegmentSpectrum(std::size_t n, WindowKind window, bool periodic,
                                  double sample_rate_hz)
-    : n_(n), fs_(sample_rate_hz), fft_(std::max<std::size_t>(n, 2)) {
+    : n_(n),
+      fs_(sample_rate_hz),
+      window_(window, std::max<std::size_t>(n, 1), periodic),
+      fft_(std::max<std::size_t>(n, 2)) {
   if (n < 2) throw ConfigError(fmt::format("spectrum: segment of {} samples is too short", n));
   if (!(sample_rate_hz > 0)) throw ConfigError("spectrum: sample rate must be > 0");
-  window_ = make_window(window, n, periodic);
-  factors_ = analysis::window_factors(window_);
+  factors_ = window_.factors();
 }
 
 SegmentSpectrum::~SegmentSpectrum() = default;
@@ -238,7 +240,13 @@ SegmentSpectrum::~SegmentSpectrum() = default;
 void SegmentSpectrum::transform(std::span<const double> x) noexcept {
   auto in = fft_.input();
   const std::size_t n = std::min(n_, x.size());
-  for (std::size_t i = 0; i < n; ++i) in[i] = x[i] * window_[i];
+  // The window in pieces of 4096 (32 kB, cache-resident) applied while copying.
+  double w[4096];
+  for (std::size_t i0 = 0; i0 < n; i0 += 4096) {
+    const std::size_t k = std::min<std::size_t>(4096, n - i0);
+    window_.fill(i0, std::span<double>(w, k));
+    for (std::size_t i = 0; i < k; ++i) in[i0 + i] = x[i0 + i] * w[i];
+  }
   fft_.execute();
 }
 

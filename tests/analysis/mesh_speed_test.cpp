@@ -8,6 +8,7 @@
 #include <catch2/catch.hpp>
 
 #include "damprig/analysis/procedure.hpp"
+#include "damprig/common/errors.hpp"
 #include "damprig/analysis/spectrum.hpp"
 #include "damprig/analysis/window.hpp"
 
@@ -204,4 +205,38 @@ TEST_CASE("estimate_mesh_speed: a sideband inside one harmonic's window does not
   // 1e-5: the 1e-3 floor added to each bin biases the three-point inversion by ~1e-3 bin,
   // 1e-6 in ratio at the fundamental; a captured sideband would give 0.98667.
   CHECK(est.ratio == Approx(rho).margin(1e-5));
+}
+
+TEST_CASE("procedure: the same numbers for every thread count, files in input order") {
+  const auto p = chung2023_profile();
+  std::vector<std::string> json;
+  for (const int threads : {1, 2, 3}) {
+    AnalyzeOptions o;
+    o.threads = threads;
+    const auto r = analyze_recording(p, gear_record(600.4, 600, 1.0, 0.02, 7), "t.h5", o);
+    AnalysisReport rep;
+    rep.recordings.push_back(r);
+    json.push_back(report_to_json(rep));
+  }
+  CHECK(json[0] == json[1]);
+  CHECK(json[0] == json[2]);
+  // Several files: each worker analyses whole files; the order is the input order.
+  const auto many = analyze_recordings(
+      p, {}, 3, [](std::size_t i) { return gear_record(600.0 + i, 600, 1.0, 0.02, 7 + i); },
+      [](std::size_t i) { return std::to_string(i); }, 2);
+  REQUIRE(many.size() == 3);
+  for (std::size_t i = 0; i < 3; ++i) {
+    CHECK(many[i].label == std::to_string(i));
+    CHECK(many[i].speed.rpm == Approx(600.0 + i).margin(1e-3));
+  }
+  // A failing file is reported; later ones need not run.
+  CHECK_THROWS_AS(analyze_recordings(
+                      p, {}, 2,
+                      [](std::size_t i) {
+                        auto r = gear_record(600, 600, 1.0, 0.02, 1);
+                        if (i == 0) r.data.resize(100);  // shorter than the 10 s segment
+                        return r;
+                      },
+                      [](std::size_t i) { return std::to_string(i); }, 2),
+                  DataError);
 }

@@ -147,3 +147,33 @@ TEST_CASE("sos_filter: one hour through the cascade has no drift") {
   CHECK(late == Approx(early).epsilon(1e-9));
   CHECK(late == Approx(10.0 / std::sqrt(2.0) * g).epsilon(1e-9));
 }
+
+TEST_CASE("sosfiltfilt_inplace on many channels is bit-identical to one at a time") {
+  const auto sos = design_butterworth(4, FilterBand::kHighPass, std::vector<double>{2.0}, 5120.0);
+  const auto lp = design_butterworth(4, FilterBand::kLowPass, std::vector<double>{2000.0}, 5120.0);
+  SosCoefficients both = sos;
+  both.sections.insert(both.sections.end(), lp.sections.begin(), lp.sections.end());
+  for (const std::size_t nch : {1u, 2u, 3u, 4u, 5u, 7u}) {
+    std::vector<std::vector<double>> x(nch, std::vector<double>(20000));
+    for (std::size_t c = 0; c < nch; ++c)
+      for (std::size_t i = 0; i < x[c].size(); ++i)
+        x[c][i] = std::sin(0.01 * static_cast<double>(i * (c + 1))) + 0.1 * static_cast<double>(c) +
+                  1e-3 * static_cast<double>(i % 13);
+    auto one = x;
+    for (auto& v : one) sosfiltfilt_inplace(both, std::span<double>(v));
+    std::vector<std::span<double>> spans;
+    for (auto& v : x) spans.emplace_back(v);
+    sosfiltfilt_inplace(both, std::span<const std::span<double>>(spans));
+    INFO(nch << " channels");
+    CHECK(x == one);  // exactly: the same operations per channel
+  }
+  // Unequal lengths fall back to one channel at a time.
+  std::vector<double> a(5000, 1.0), b(4000, 2.0);
+  auto a1 = a, b1 = b;
+  sosfiltfilt_inplace(both, std::span<double>(a1));
+  sosfiltfilt_inplace(both, std::span<double>(b1));
+  std::vector<std::span<double>> ab{a, b};
+  sosfiltfilt_inplace(both, std::span<const std::span<double>>(ab));
+  CHECK(a == a1);
+  CHECK(b == b1);
+}

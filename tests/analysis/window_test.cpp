@@ -1,5 +1,10 @@
 #include "damprig/analysis/window.hpp"
 
+#include <algorithm>
+#include <cmath>
+#include <span>
+#include <vector>
+
 #include <catch2/catch.hpp>
 
 #include "damprig/common/errors.hpp"
@@ -56,4 +61,31 @@ TEST_CASE("window: coherent gain, ACF, ECF and ENBW of the periodic Hann") {
   CHECK(window_factors(make_window(WindowKind::kFlatTop, 8192)).enbw_bins ==
         Approx(3.770).margin(1e-3));
   CHECK_THROWS_AS(window_kind_from_string("hanning"), ConfigError);
+}
+
+TEST_CASE("WindowGenerator: pieces equal make_window, every window, both symmetries") {
+  for (const auto kind : {WindowKind::kRectangular, WindowKind::kHann, WindowKind::kHamming,
+                          WindowKind::kBlackman, WindowKind::kBlackmanHarris, WindowKind::kFlatTop}) {
+    for (const bool periodic : {true, false}) {
+      for (const std::size_t n : {1u, 2u, 3u, 7u, 4096u, 4097u, 51200u}) {
+        const auto w = make_window(kind, n, periodic);
+        const WindowGenerator g(kind, n, periodic);
+        // Pieces of 1000 with an odd start: the generator's state restarts at every piece.
+        std::vector<double> v(n);
+        for (std::size_t i = 0; i < n; i += 1000) {
+          const std::size_t k = std::min<std::size_t>(1000, n - i);
+          g.fill(i, std::span<double>(v.data() + i, k));
+        }
+        double worst = 0;
+        for (std::size_t i = 0; i < n; ++i) worst = std::max(worst, std::fabs(v[i] - w[i]));
+        INFO(to_string(kind) << (periodic ? " periodic" : " symmetric") << " n = " << n);
+        // Both evaluate cosines of angles in [0, 2 pi] to within an ulp or two; the
+        // coefficients are O(1): 1e-15 absolute (observed <= 4.5e-16).
+        CHECK(worst <= 1e-15);
+        const auto f = window_factors(w), fg = g.factors();
+        CHECK(fg.sum == Approx(f.sum).epsilon(1e-14));
+        CHECK(fg.sum_squares == Approx(f.sum_squares).epsilon(1e-14));
+      }
+    }
+  }
 }

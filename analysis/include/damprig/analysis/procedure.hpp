@@ -4,6 +4,7 @@
 // reduction against a baseline, and the report as JSON (docs/analysis-json.md), a terminal
 // table and CSV. No file I/O happens here; callers read recordings and write the strings.
 #include <cstddef>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -93,6 +94,10 @@ struct RecordingResult {
 /// Options that do not change any number, only what is kept.
 struct AnalyzeOptions {
   bool keep_amplitude_spectrum = false;  ///< store ChannelResult::amplitude (n/2 + 1 doubles)
+  /// Threads over the channels of one record (filter groups, then metrics and spectra per
+  /// channel). Results are identical for every count; each extra thread holds its own
+  /// whole-segment FFT buffer (8 bytes per segment sample).
+  int threads = 1;
 };
 
 /// Runs `profile` on one recording. The recording is taken by value and filtered in place,
@@ -129,6 +134,19 @@ class ProfileRunner {
   AnalyzeOptions options_;
   std::unique_ptr<Cache> cache_;
 };
+
+/// Analyses `n` recordings, `threads` at a time, and returns the results in input order.
+/// `load(i)` reads recording i (called from the worker threads: it must be thread-safe) and
+/// `label(i)` names it. One ProfileRunner per worker keeps plans and buffers between files.
+/// With one recording, the threads go to its channels instead (AnalyzeOptions::threads), so
+/// the cores are never oversubscribed. Results are identical for every thread count. The
+/// first exception (in input order) is rethrown after the workers stop; files after a failed
+/// one are not started.
+std::vector<RecordingResult> analyze_recordings(const AnalysisProfile& profile,
+                                                AnalyzeOptions options, std::size_t n,
+                                                const std::function<Recording(std::size_t)>& load,
+                                                const std::function<std::string(std::size_t)>& label,
+                                                int threads);
 
 /// One metric summarised over the trials of a condition.
 struct MetricSummary {

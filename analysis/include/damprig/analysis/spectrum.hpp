@@ -134,7 +134,7 @@ class SegmentSpectrum {
   double one_sided(std::size_t k) const noexcept;
   std::size_t n_;
   double fs_;
-  std::vector<double> window_;
+  WindowGenerator window_;  // generated piecewise while copying: no stored full-length window
   WindowFactors factors_;
   RealFft fft_;
 };

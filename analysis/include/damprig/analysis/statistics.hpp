@@ -5,6 +5,7 @@
 // square of a 10 m/s^2 tone stays exact to ~1e-15 where a float32 running sum is 1.2 % low.
 #include <cstddef>
 #include <span>
+#include <utility>
 
 namespace damprig::analysis {
 
@@ -31,5 +32,8 @@ struct Moments {
 
 /// Two-pass moments (mean first, then central sums) of x. NaN fields for an empty span.
 Moments moments(std::span<const double> x) noexcept;
+
+/// mean(x) and rms(x) from one pass, each bit-identical to its own call; NaN for empty x.
+std::pair<double, double> mean_and_rms(std::span<const double> x) noexcept;
 
 }  // namespace damprig::analysis

@@ -12,6 +12,7 @@
 // "Flat top" names several windows; this one is scipy's (D'Antona & Ferrero), not ISO 18431-2's.
 #include <cstddef>
 #include <string>
+#include <span>
 #include <vector>
 
 namespace damprig::analysis {
@@ -51,5 +52,29 @@ struct WindowFactors {
 
 /// Factors of the given window, summed pairwise.
 WindowFactors window_factors(const std::vector<double>& w);
+
+/// The values of make_window(kind, n, periodic) produced in pieces, so that an hour-long
+/// segment (18.4 M points, 147 MB) can be windowed without a stored window. A cosine-sum
+/// window is w[i] = sum_k (-1)^k a_k cos(2 pi k i / D) with D = n (periodic) or n - 1
+/// (symmetric); k i is reduced mod D in integers and cos(2 pi j / D) is read from two tables of
+/// about sqrt(D) entries by angle addition, so each value is within a few ulp of make_window's
+/// (which evaluates cos(k phi) with a rounded phi) and costs two multiplies per term.
+class WindowGenerator {
+ public:
+  WindowGenerator(WindowKind kind, std::size_t n, bool periodic);
+  std::size_t size() const noexcept { return n_; }
+  /// out[j] = w[first + j] for j < out.size() (first + out.size() <= size()). Never throws.
+  void fill(std::size_t first, std::span<double> out) const noexcept;
+  /// Factors of the whole window, accumulated piecewise (pairwise within pieces of 8192,
+  /// compensated across them).
+  WindowFactors factors() const;
+
+ private:
+  std::size_t n_ = 0;
+  std::size_t d_ = 1;      // period of the cosines, in samples
+  unsigned shift_ = 0;     // j = (q << shift_) + r
+  std::vector<double> a_;  // signed coefficients (-1)^k a_k
+  std::vector<double> c_lo_, s_lo_, c_hi_, s_hi_;
+};
 
 }  // namespace damprig::analysis
