@@ -146,7 +146,9 @@ void add_generate_command(CLI::App& app, GlobalOptions& global) {
   cmd->add_flag("-f,--force", o->force, "Replace an existing recording");
   cmd->add_option("--duration", o->duration_s, "Length in s")->capture_default_str();
   cmd->add_option("--rate", o->rate_hz, "Sample rate in Hz")->capture_default_str();
-  cmd->add_option("--rpm", o->rpm, "Input shaft speed in rev/min")->capture_default_str();
+  cmd->add_option("--rpm", o->rpm, "Input shaft speed in rev/min")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   cmd->add_option("--teeth", o->teeth, "Teeth of the input (pinion) gear")->capture_default_str();
   cmd->add_option("--gear-teeth", o->gear_teeth, "Teeth of the output gear (metadata)");
   cmd->add_option("--mesh-amplitude", o->mesh_amplitude,

@@ -208,7 +208,7 @@ void add_record_command(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--set", a->overrides, "Override a campaign key: key.path=value");
   cmd->add_option("--duration", a->duration_s, "Trial length in s (0 = until stopped)")
       ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--rpm", a->rpm, "Operating speed, rev/min");
+  cmd->add_option("--rpm", a->rpm, "Operating speed, rev/min")->check(CLI::PositiveNumber);
   cmd->add_option("--load-nm", a->load_nm, "Load torque, N m");
   cmd->add_option("--condition", a->condition, "Condition id");
   cmd->add_option("--trial", a->trial, "Trial index within the condition");

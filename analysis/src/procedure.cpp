@@ -150,6 +150,7 @@ std::vector<std::pair<std::string, double>> RecordingResult::scalar_metrics() co
 struct ProfileRunner::Cache {
   double fs = 0.0;
   std::vector<DesignedFilter> filters;
+  WelchSpec welch_spec;                                 // the profile's, scaled to fs
   std::vector<std::unique_ptr<WelchEstimator>> welch;   // one per worker thread
   std::vector<std::unique_ptr<SegmentSpectrum>> whole;  // one per worker thread
 };
@@ -176,9 +177,29 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
   const std::size_t n = data.n_samples();
   r.sample_rate_hz = fs;
   r.n_samples = n;
+  // The analysis band is fixed in Hz; the rate only has to carry it (fs >= 2.56 f_max, the
+  // analyser convention), and sample counts written for another rate scale with it.
+  const double f_max = profile.f_max_hz > 0 ? profile.f_max_hz : fs / 2.56;
+  if (fs < 2.56 * f_max * (1.0 - 1e-12)) {
+    throw DataError(fmt::format(
+        "{}: sample rate {:g} Hz is below 2.56 x the {:g} Hz analysis band of profile '{}' "
+        "({:g} Hz); record at >= {:g} Hz or set record.f_max_hz <= {:g}",
+        r.label, fs, f_max, profile.name, 2.56 * f_max, 2.56 * f_max, fs / 2.56));
+  }
+  WelchSpec welch_spec = profile.welch;
   if (profile.sample_rate_hz > 0 && std::fabs(fs - profile.sample_rate_hz) > 1e-9 * fs) {
-    throw DataError(fmt::format("{}: sample rate {:g} Hz, but profile '{}' requires {:g} Hz",
-                                r.label, fs, profile.name, profile.sample_rate_hz));
+    const double scale = fs / profile.sample_rate_hz;
+    welch_spec.nperseg =
+        std::max<std::size_t>(2, static_cast<std::size_t>(std::llround(profile.welch.nperseg * scale)));
+    welch_spec.noverlap = std::min(
+        welch_spec.nperseg - 1,
+        static_cast<std::size_t>(std::llround(static_cast<double>(profile.welch.noverlap) * scale)));
+    r.notes.push_back(fmt::format(
+        "sample rate {:g} Hz: Welch segments of {} samples with {} overlap (the profile's {} / {} "
+        "at {:g} Hz), so the PSD keeps its {:.4g} Hz resolution",
+        fs, welch_spec.nperseg, welch_spec.noverlap, profile.welch.nperseg,
+        profile.welch.noverlap, profile.sample_rate_hz,
+        profile.sample_rate_hz / static_cast<double>(profile.welch.nperseg)));
   }
   if (data.n_channels() == 0 || n == 0) {
     throw DataError(fmt::format("{}: the recording holds no samples", r.label));
@@ -212,6 +233,7 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
 
   if (cache.fs != fs) {
     cache.filters = design_filters(profile, fs);
+    cache.welch_spec = welch_spec;
     cache.welch.clear();
     cache.whole.clear();
     cache.fs = fs;
@@ -219,9 +241,30 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
   r.filters = cache.filters;
   std::size_t settle = 0;
   for (const auto& f : r.filters) settle += settling_samples(f.sos, profile.settle_decay);
+  // The filters' start and end transients must have died out before the segment begins and
+  // after it ends, or the segment's RMS and crest carry them.
+  if (!r.filters.empty() && (seg_b < settle || n - seg_e < settle)) {
+    const std::string what = fmt::format(
+        "the segment [{:g}, {:g}) s of the {:g} s record leaves {:g} s before it and {:g} s after "
+        "it, but the filters take {:g} s to settle (to {:g} of a step)",
+        r.segment_start_s, r.segment_end_s, static_cast<double>(n) / fs,
+        static_cast<double>(seg_b) / fs, static_cast<double>(n - seg_e) / fs,
+        static_cast<double>(settle) / fs, profile.settle_decay);
+    if (profile.segment.short_record == "refuse") {
+      throw DataError(fmt::format("{}: {}; record at least {:g} s, or set segment.short_record = "
+                                  "\"note\" to analyse it anyway",
+                                  r.label, what, static_cast<double>(seg_e - seg_b + 2 * settle) / fs));
+    }
+    r.notes.push_back(what + ": the filters' edge transients reach into the segment");
+  }
 
   r.meta = rec.meta;
   const double rpm = rec.meta.operating_point.rpm;
+  if (std::isfinite(rpm) && rpm <= 0) {
+    throw DataError(fmt::format(
+        "{}: rpm = {:g}: a shaft speed must be > 0 (leave it unset when it is not known)", r.label,
+        rpm));
+  }
   r.gmf_hz = rec.meta.gears.mesh_frequency_hz(rpm);
   r.shaft_hz = rec.meta.gears.shaft_frequency_hz(rpm, profile.sideband_shaft);
   r.nominal_gmf_hz = r.gmf_hz;
@@ -234,6 +277,7 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
   // keeps the bins around them (widened by the speed search) so that the table can be read
   // once the record's own speed is known, without keeping whole spectra.
   HarmonicSpec nominal_lines;
+  nominal_lines.band_hi_hz = f_max;
   nominal_lines.gmf_hz = r.gmf_hz;
   nominal_lines.harmonics = profile.gmf_harmonics;
   nominal_lines.band_bins = profile.gmf_band_bins;
@@ -252,7 +296,7 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
         fmt::format("amplitude spectrum over the first {} of {} segment samples (fast FFT length)",
                     spec_len, m));
   }
-  r.welch_df_hz = fs / static_cast<double>(profile.welch.nperseg);
+  r.welch_df_hz = fs / static_cast<double>(welch_spec.nperseg);
   const std::size_t nch = data.n_channels();
   r.channels.resize(nch);
 
@@ -345,7 +389,7 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
   if (cache.welch.size() < static_cast<std::size_t>(threads)) cache.welch.resize(threads);
   if (cache.whole.size() < static_cast<std::size_t>(threads)) cache.whole.resize(threads);
   for (int t = 0; t < threads; ++t) {
-    if (!cache.welch[t]) cache.welch[t] = std::make_unique<WelchEstimator>(profile.welch, fs);
+    if (!cache.welch[t]) cache.welch[t] = std::make_unique<WelchEstimator>(cache.welch_spec, fs);
   }
   std::vector<std::vector<std::string>> channel_notes(nch);
   const auto per_channel = [&](int worker, std::size_t c) {
@@ -499,6 +543,7 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
       table = harmonic_table(found, nb, d, amp, den);
       const auto nominal = harmonic_table(nominal_lines, nb, d, amp, den);
       for (auto& l : table) {
+        if (l.outside_band) continue;
         const auto it = std::find_if(nominal.begin(), nominal.end(), [&](const HarmonicLine& n) {
           return n.order == l.order && n.sideband == l.sideband;
         });
@@ -510,6 +555,22 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
           l.nominal_band_rms = it->band_rms;
         }
       }
+    }
+  }
+
+  {
+    // Lines the band cannot carry are listed, flagged and empty; say which.
+    std::vector<std::string> out;
+    for (const auto& c : r.channels) {
+      for (const auto& l : c.gmf) {
+        if (l.outside_band && l.sideband == 0) out.push_back(fmt::format("x{} ({:.1f} Hz)", l.order, l.freq_hz));
+      }
+      if (!out.empty()) break;
+    }
+    if (!out.empty()) {
+      r.notes.push_back(fmt::format("mesh harmonics {} lie outside the {:g} Hz analysis band: listed "
+                                    "as outside band, no values",
+                                    fmt::join(out, ", "), f_max));
     }
   }
 
@@ -533,6 +594,7 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
       l.nominal_freq_hz = h.gmf[i].nominal_freq_hz;
       l.nominal_amplitude = radial(h.gmf[i].nominal_amplitude, v.gmf[i].nominal_amplitude);
       l.nominal_band_rms = std::hypot(h.gmf[i].nominal_band_rms, v.gmf[i].nominal_band_rms);
+      l.outside_band = h.gmf[i].outside_band || v.gmf[i].outside_band;
       r.radial_gmf.push_back(l);
     }
   } else {
@@ -641,14 +703,29 @@ AnalysisReport summarize(const AnalysisProfile& profile, std::vector<RecordingRe
     if (rep.conditions[i].is_baseline) bases.push_back(i);
   }
   for (auto& c : rep.conditions) {
-    if (c.is_baseline) continue;
+    if (c.is_baseline || bases.empty()) continue;
+    if (!std::isfinite(c.rpm)) {
+      c.notes.push_back("no reduction: the recordings give no rpm, so no baseline can be matched");
+      continue;
+    }
     const ConditionResult* b = nullptr;
     for (std::size_t i : bases) {
       const auto& cand = rep.conditions[i];
       if (std::fabs(cand.rpm - c.rpm) <= 1e-6 * std::max(1.0, std::fabs(c.rpm))) b = &cand;
     }
-    if (!b && bases.size() == 1) b = &rep.conditions[bases.front()];
-    if (!b) continue;
+    if (!b && bases.size() == 1 && std::isfinite(rep.conditions[bases.front()].rpm)) {
+      b = &rep.conditions[bases.front()];
+      const std::string note = fmt::format(
+          "reduction against baseline '{}' at {:g} rpm, not at this condition's {:g} rpm (no "
+          "baseline at the same speed): it mixes the damper's effect with the speed's",
+          b->id, b->rpm, c.rpm);
+      log_warning(fmt::format("condition '{}': {}", c.id, note));
+      c.notes.push_back(note);
+    }
+    if (!b) {
+      c.notes.push_back(fmt::format("no reduction: no baseline condition at {:g} rpm", c.rpm));
+      continue;
+    }
     c.baseline_id = b->id;
     for (auto& m : c.metrics) {
       const auto it = std::find_if(b->metrics.begin(), b->metrics.end(),

@@ -50,6 +50,7 @@ AnalysisProfile load_profile(const ConfigDocument& doc) {
 
   if (auto r = root.optional_table("record")) {
     p.sample_rate_hz = r->number_or("sample_rate_hz", 0.0, Range::non_negative());
+    p.f_max_hz = r->number_or("f_max_hz", 0.0, Range::non_negative());
     p.record_duration_s = r->number_or("duration_s", 0.0, Range::non_negative());
     r->finish();
   }
@@ -65,6 +66,7 @@ AnalysisProfile load_profile(const ConfigDocument& doc) {
     }
     p.segment_detrend =
         detrend_from_string(r.choice_or("detrend", {"none", "mean", "linear"}, "none"));
+    p.segment.short_record = r.choice_or("short_record", {"note", "refuse"}, "note");
     r.finish();
   }
   if (auto r = root.optional_table("filter")) {

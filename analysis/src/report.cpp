@@ -78,7 +78,8 @@ json recording_json(const RecordingResult& r) {
                      {"band_mean_square", num(l.band_mean_square)},
                      {"nominal_freq_hz", num(l.nominal_freq_hz)},
                      {"nominal_amplitude", num(l.nominal_amplitude)},
-                     {"nominal_band_rms", num(l.nominal_band_rms)}});
+                     {"nominal_band_rms", num(l.nominal_band_rms)},
+                     {"outside_band", l.outside_band}});
     }
     ch[key_of(c)] = {{"name", c.name},
                      {"unit", c.unit},
@@ -116,7 +117,8 @@ json recording_json(const RecordingResult& r) {
               {"band_rms", num(l.band_rms)},
               {"nominal_freq_hz", num(l.nominal_freq_hz)},
               {"nominal_amplitude", num(l.nominal_amplitude)},
-              {"nominal_band_rms", num(l.nominal_band_rms)}};
+              {"nominal_band_rms", num(l.nominal_band_rms)},
+              {"outside_band", l.outside_band}};
     (l.sideband == 0 ? harm : side).push_back(e);
   }
   j["gmf_harmonics"] = harm;
@@ -174,6 +176,7 @@ std::string report_to_json(const AnalysisReport& rep, int indent) {
                      {"rpm", num(c.rpm)},
                      {"damper", c.damper_kind},
                      {"n_trials", c.recordings.size()},
+                     {"notes", c.notes},
                      {"files", files},
                      {"metrics", metrics}});
   }
@@ -201,10 +204,24 @@ std::string report_to_table(const AnalysisReport& rep) {
     }
     out += fmt::format("  radial rms {:.6g} m/s^2, radial velocity {:.6g} mm/s\n", r.radial_rms,
                        r.radial_velocity_mm_s);
+    const auto line_text = [](int order, double f, bool outside, double a, double b,
+                              const std::string& what) {
+      if (outside) return fmt::format("  GMF x{} {:>10.3f} Hz  outside band ({})\n", order, f, what);
+      return fmt::format("  GMF x{} {:>10.3f} Hz  amplitude {:.6g}  band rms {:.6g} ({})\n", order, f,
+                         a, b, what);
+    };
     for (const auto& l : r.radial_gmf) {
       if (l.sideband != 0) continue;
-      out += fmt::format("  GMF x{} {:>10.3f} Hz  amplitude {:.6g}  band rms {:.6g} (radial)\n",
-                         l.order, l.freq_hz, l.amplitude, l.band_rms);
+      out += line_text(l.order, l.freq_hz, l.outside_band, l.amplitude, l.band_rms, "radial");
+    }
+    // Without both radial axes (a single-axis sensor) the table is per channel.
+    if (r.radial_gmf.empty()) {
+      for (const auto& c : r.channels) {
+        for (const auto& l : c.gmf) {
+          if (l.sideband != 0) continue;
+          out += line_text(l.order, l.freq_hz, l.outside_band, l.amplitude, l.band_rms, c.name);
+        }
+      }
     }
     for (const auto& n : r.notes) out += "  note: " + n + "\n";
   }
@@ -212,6 +229,7 @@ std::string report_to_table(const AnalysisReport& rep) {
     out += fmt::format("\ncondition {}{}: {} trial(s){}\n", c.id,
                        c.is_baseline ? " (baseline)" : "", c.recordings.size(),
                        c.baseline_id.empty() ? "" : fmt::format(", against {}", c.baseline_id));
+    for (const auto& n : c.notes) out += "  note: " + n + "\n";
     for (const auto& m : c.metrics) {
       if (m.name.rfind("peak.", 0) == 0 || m.name.rfind("crest.", 0) == 0 ||
           m.name.rfind("kurtosis.", 0) == 0) {

@@ -1,6 +1,7 @@
 #include "damprig/analysis/spectral_metrics.hpp"
 
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 namespace damprig::analysis {
@@ -80,8 +81,19 @@ std::vector<HarmonicLine> harmonic_table(const HarmonicSpec& spec, std::size_t n
       line.sideband = m;
       line.freq_hz = h * spec.gmf_hz + m * spec.shaft_hz;
       if (line.freq_hz <= 0) continue;
-      const auto k0 = static_cast<std::size_t>(std::llround(line.freq_hz / df_hz));
-      if (k0 >= n_bins) continue;
+      const double k_real = std::round(line.freq_hz / df_hz);
+      if (line.freq_hz > spec.band_hi_hz || k_real + static_cast<double>(spec.band_bins) >=
+                                                  static_cast<double>(n_bins)) {
+        const double nan = std::numeric_limits<double>::quiet_NaN();
+        line.outside_band = true;
+        line.bin_freq_hz = line.bin_amplitude = line.amplitude = nan;
+        line.band_mean_square = line.band_rms = nan;
+        line.nominal_freq_hz = line.freq_hz;
+        line.nominal_amplitude = line.nominal_band_rms = nan;
+        out.push_back(line);
+        continue;
+      }
+      const auto k0 = static_cast<std::size_t>(k_real);
       line.bin_freq_hz = static_cast<double>(k0) * df_hz;
       line.bin_amplitude = amplitude(k0);
       line.amplitude =

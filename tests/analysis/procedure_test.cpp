@@ -185,3 +185,131 @@ TEST_CASE("procedure: conditions, trimmed means and reduction against the baseli
   const auto rep4 = summarize(p, four, {});
   CHECK(!w.messages().empty());
 }
+
+namespace {
+// A 20 s gear tone record at `fs` with its own rpm and damper, for the semantics tests below.
+Recording tone_record(double fs, double rpm, const std::string& damper, double a, double seconds = 20) {
+  Recording r;
+  const auto n = static_cast<std::size_t>(std::llround(seconds * fs));
+  r.data = SignalBlock(triaxial_channels(), n, fs);
+  r.meta.operating_point.rpm = rpm;
+  r.meta.gears.pinion_teeth = 31;
+  r.meta.gears.gear_teeth = 37;
+  r.meta.damper.kind = damper;
+  const double gmf = std::isfinite(rpm) ? 31 * rpm / 60 : 310.0;
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> g(0.0, 0.01);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double t = static_cast<double>(i) / fs;
+    r.data.channel(0)[i] = a * std::sin(2 * kPi * gmf * t) + g(rng);
+    r.data.channel(1)[i] = 0.5 * a * std::sin(2 * kPi * gmf * t) + g(rng);
+    r.data.channel(2)[i] = g(rng);
+  }
+  return r;
+}
+}  // namespace
+
+TEST_CASE("procedure: baselines at another speed are noted, no rpm gets no reduction") {
+  const auto p = chung2023_profile();
+  std::vector<RecordingResult> rs;
+  rs.push_back(analyze_recording(p, tone_record(5120, 600, "equivalent_mass", 2.0), "b600"));
+  rs.push_back(analyze_recording(p, tone_record(5120, 400, "particles", 1.0), "p400"));
+  // One trial per condition (the profile expects 5) and the other-speed baseline both warn.
+  const test::ExpectWarnings warned;
+  auto none = tone_record(5120, std::numeric_limits<double>::quiet_NaN(), "particles", 1.0);
+  rs.push_back(analyze_recording(p, std::move(none), "p_unknown"));
+  const auto rep = summarize(p, rs, {});
+  const ConditionResult* p400 = nullptr;
+  const ConditionResult* unk = nullptr;
+  for (const auto& c : rep.conditions) {
+    if (c.recordings.front() == 1) p400 = &c;
+    if (c.recordings.front() == 2) unk = &c;
+  }
+  REQUIRE(p400);
+  REQUIRE(unk);
+  // The only baseline runs at 600 rpm: used, with a note naming both speeds.
+  CHECK(p400->baseline_id == rep.conditions[0].id);
+  REQUIRE(p400->notes.size() == 1);
+  CHECK(p400->notes[0].find("at 600 rpm, not at this condition's 400 rpm") != std::string::npos);
+  // No rpm: never a reduction (it printed -2860 % before).
+  CHECK(unk->baseline_id.empty());
+  for (const auto& m : unk->metrics) CHECK_FALSE(m.has_reduction);
+  REQUIRE(unk->notes.size() == 1);
+  CHECK(unk->notes[0].find("no rpm") != std::string::npos);
+  // Two baselines, neither at 400 rpm: no reduction, and a note.
+  rs.push_back(analyze_recording(p, tone_record(5120, 800, "equivalent_mass", 2.0), "b800"));
+
+  const auto rep2 = summarize(p, rs, {});
+  for (const auto& c : rep2.conditions) {
+    if (c.recordings.front() != 1) continue;
+    CHECK(c.baseline_id.empty());
+    REQUIRE(c.notes.size() == 1);
+    CHECK(c.notes[0].find("no baseline condition at 400 rpm") != std::string::npos);
+  }
+}
+
+TEST_CASE("procedure: rpm <= 0 is refused; harmonics outside the band are listed empty") {
+  const auto p = chung2023_profile();
+  CHECK_THROWS_AS(analyze_recording(p, tone_record(5120, 0.0, "particles", 1.0), "zero"), DataError);
+  CHECK_THROWS_WITH(analyze_recording(p, tone_record(5120, -600, "particles", 1.0), "neg"),
+                    Catch::Contains("must be > 0"));
+  // 3000 rpm: GMF 1550 Hz; 2x-4x (3100-6200 Hz) lie above the 2 kHz band.
+  const auto r = analyze_recording(p, tone_record(5120, 3000, "particles", 1.0), "fast");
+  int outside = 0;
+  for (const auto& l : r.radial_gmf) {
+    if (l.sideband != 0) continue;
+    if (l.order == 1) {
+      CHECK_FALSE(l.outside_band);
+      // The tone at 1550 Hz through the zero-phase 2 kHz low pass: |H|^2 = 0.9961.
+      const double gain = std::norm(frequency_response(r.filters[0].sos, 1550.0, 5120));
+      CHECK(l.amplitude == Approx(std::hypot(1.0, 0.5) * gain).epsilon(1e-3));
+    } else {
+      CHECK(l.outside_band);
+      CHECK(std::isnan(l.amplitude));
+      ++outside;
+    }
+  }
+  CHECK(outside == 3);
+  bool noted = false;
+  for (const auto& n : r.notes) noted = noted || n.find("outside the 2000 Hz analysis band") != std::string::npos;
+  CHECK(noted);
+}
+
+TEST_CASE("procedure: any rate carrying the band; Welch keeps its resolution") {
+  const auto p = chung2023_profile();
+  for (const double fs : {10240.0, 25600.0}) {
+    const auto r = analyze_recording(p, tone_record(fs, 600, "particles", 1.0), "fast.h5");
+    INFO(fs << " Hz");
+    // The profile's 8192 points at 5120 Hz: df = 0.625 Hz at every rate.
+    CHECK(r.welch_df_hz == Approx(0.625).epsilon(1e-12));
+    CHECK(r.channels[0].psd.df_hz == Approx(0.625).epsilon(1e-12));
+    // A tone of 1 at 310 Hz: RMS 1/sqrt(2) plus the noise passed by the 2 kHz band (variance
+    // 1e-4 x 2000 / (fs/2)); 1e-3 covers the noise's sampling scatter.
+    const double noise_ms = 1e-4 * 2000.0 / (fs / 2);
+    CHECK(r.channels[0].filtered.rms == Approx(std::sqrt(0.5 + noise_ms)).epsilon(1e-3));
+    CHECK(r.radial_gmf[0].order == 1);
+    for (const auto& l : r.radial_gmf) {
+      if (l.order == 1 && l.sideband == 0) {
+        CHECK(l.amplitude == Approx(std::hypot(1.0, 0.5)).epsilon(1e-3));
+      }
+    }
+  }
+  // Below 2.56 x 2000 Hz the band cannot be carried: refused with the numbers.
+  CHECK_THROWS_WITH(analyze_recording(p, tone_record(4096, 600, "particles", 1.0), "slow.h5"),
+                    Catch::Contains("below 2.56 x the 2000 Hz"));
+}
+
+TEST_CASE("procedure: a segment inside the filters' settling is noted, or refused by policy") {
+  auto p = chung2023_profile();
+  // 10 s record, 10 s segment: no room for the 2 Hz high pass to settle.
+  const auto r = analyze_recording(p, tone_record(5120, 600, "particles", 1.0, 10.0), "short.h5");
+  bool noted = false;
+  for (const auto& n : r.notes) noted = noted || n.find("take") != std::string::npos;
+  CHECK(noted);
+  p.segment.short_record = "refuse";
+  CHECK_THROWS_WITH(analyze_recording(p, tone_record(5120, 600, "particles", 1.0, 10.0), "short.h5"),
+                    Catch::Contains("to settle"));
+  // The published procedure's 20 s with the middle 10 s settles.
+  const auto ok = analyze_recording(p, tone_record(5120, 600, "particles", 1.0), "ok.h5");
+  CHECK(ok.segment_begin == 25600);
+}

@@ -163,6 +163,12 @@ TEST_CASE("rig driver: keeps the driver contract and streams exactly what simula
   const double actual = std::stod(meta->extra.at("model.actual_rpm"));
   CHECK(actual != 600.0);
   CHECK(std::abs(actual / 600.0 - 1.0) < 0.01);
+  // The load is a set point too (the scene's constant power: no torque set point), so trials of
+  // one condition group together; what the brake held is kept beside it.
+  CHECK(std::isnan(meta->operating_point.load_nm));
+  CHECK(meta->operating_point.power_w > 0);
+  const double held = std::stod(meta->extra.at("model.actual_load_nm"));
+  CHECK(held > 0);
 
   std::vector<double> streamed;
   d->start();

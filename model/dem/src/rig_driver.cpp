@@ -34,6 +34,7 @@ struct RigSetup {
   SceneSpec spec;
   double nominal_rpm = 0;        ///< set point before jitter (input shaft)
   double nominal_load_nm = kNaN;
+  double nominal_power_w = kNaN;
   std::optional<DamperLevel> level;
 };
 
@@ -83,6 +84,7 @@ RigSetup setup_from(const Uri& uri) {
   const SceneSpec plain = load_scene(r.doc);
   r.nominal_rpm = plain.operating.profile_rpm.front();
   if (plain.operating.load_torque_nm > 0) r.nominal_load_nm = plain.operating.load_torque_nm;
+  if (plain.operating.power_w > 0) r.nominal_power_w = plain.operating.power_w;
 
   // A bench never repeats its operating point exactly: the drive's speed regulation and the
   // brake's torque scatter from trial to trial. The seed makes the scatter reproducible.
@@ -140,8 +142,13 @@ class RigDriver final : public Driver {
     meta_.source = uri.text;
     // The recording names the set point, as a bench log does; what the drive actually ran
     // at this trial is kept beside it.
+    // Only set points go into the operating point (analysis groups trials by it); the torque
+    // or power the brake actually held this trial is kept beside it.
+    meta_.extra["model.actual_load_nm"] = fmt::format("{:.6g}", meta_.operating_point.load_nm);
+    meta_.extra["model.actual_power_w"] = fmt::format("{:.6g}", meta_.operating_point.power_w);
     meta_.operating_point.rpm = setup_.nominal_rpm;
-    if (std::isfinite(setup_.nominal_load_nm)) meta_.operating_point.load_nm = setup_.nominal_load_nm;
+    meta_.operating_point.load_nm = setup_.nominal_load_nm;
+    meta_.operating_point.power_w = setup_.nominal_power_w;
     meta_.extra["model.actual_rpm"] = fmt::format("{:.6g}", setup_.spec.operating.profile_rpm.front());
     if (scene_->has_particles()) {
       std::string why;

@@ -49,6 +49,7 @@ struct RadialLine {
   double nominal_freq_hz = 0.0;
   double nominal_amplitude = 0.0;  ///< the same at the nominal bin (HarmonicLine::nominal_*)
   double nominal_band_rms = 0.0;
+  bool outside_band = false;  ///< above the analysis band: values NaN
 };
 
 /// The speed a record's mesh orders were read at, and where it came from.
@@ -165,6 +166,7 @@ struct ConditionResult {
   double rpm = 0.0;
   std::string damper_kind;
   std::vector<MetricSummary> metrics;
+  std::vector<std::string> notes;  ///< baseline choices a reader must know (another speed, none)
 };
 
 /// Results of a whole analysis run.
@@ -182,9 +184,11 @@ std::string condition_key(const RecordingMeta& meta);
 /// Groups results into conditions and computes trial statistics and reductions.
 /// `baseline_flags[i]` marks recordings given as the baseline (e.g. --baseline files); if no
 /// recording is flagged, conditions whose damper kind is profile.baseline_damper are baselines.
-/// Each other condition is compared with the baseline condition at the same rpm (or the only
-/// baseline condition, if there is one). A condition with a trial count other than
-/// profile.expected_trials is summarised anyway and logged as a warning.
+/// Each other condition is compared with the baseline condition at the same rpm. Without one,
+/// the only baseline condition at another speed is used with a warning and a note naming both
+/// speeds; with several, or when the condition's rpm is unknown, it gets no reduction and a
+/// note says why. A condition with a trial count other than profile.expected_trials is
+/// summarised anyway and logged as a warning.
 AnalysisReport summarize(const AnalysisProfile& profile, std::vector<RecordingResult> results,
                          const std::vector<bool>& baseline_flags);
 

@@ -34,13 +34,21 @@ struct SegmentSpec {
   double duration_s = 10.0;     ///< middle: length kept, s
   double start_s = 0.0;         ///< range: first second kept
   double end_s = 0.0;           ///< range: end, s (exclusive)
+  /// A record whose segment leaves less than the filters' settling on either side: "note"
+  /// (analyse, say so with the numbers) or "refuse" (DataError with the numbers).
+  std::string short_record = "note";
 };
 
 /// The whole procedure. Field defaults are the chung2023 values.
 struct AnalysisProfile {
   std::string name = "chung2023";
   std::string description;
-  double sample_rate_hz = 0.0;     ///< required rate (DataError on mismatch); 0 = any
+  /// Rate the profile's sample counts (Welch nperseg, noverlap) are written for; at any other
+  /// rate they scale by fs / sample_rate_hz so that the frequency resolution stays. 0 = as given.
+  double sample_rate_hz = 0.0;
+  /// Upper edge of the analysis band, Hz: a record needs fs >= 2.56 f_max (the analyser
+  /// convention); mesh lines above it are listed as outside the band. 0 = fs / 2.56.
+  double f_max_hz = 0.0;
   double record_duration_s = 0.0;  ///< nominal record length (informational), s
   SegmentSpec segment;
   std::vector<FilterStage> filters;

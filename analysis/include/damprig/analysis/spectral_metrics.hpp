@@ -67,6 +67,9 @@ struct HarmonicLine {
   double nominal_freq_hz = 0.0;    ///< h f_GMF,nominal + m f_shaft,nominal
   double nominal_amplitude = 0.0;  ///< nearest-bin peak amplitude there, uncorrected
   double nominal_band_rms = 0.0;   ///< +-band_bins band RMS there
+  /// The line lies above the analysis band (HarmonicSpec::band_hi_hz) or the last bin: it is
+  /// listed so that a reader sees it was asked for, and its values are NaN.
+  bool outside_band = false;
 };
 
 /// Inputs of the gear-mesh table.
@@ -77,11 +80,13 @@ struct HarmonicSpec {
   double shaft_hz = 0.0;  ///< shaft rotation frequency for sidebands; 0 = none
   int sidebands = 0;      ///< m = -sidebands..sidebands, m != 0
   bool correct_scalloping = false;       ///< divide the bin amplitude by W(offset)
+  double band_hi_hz = 1e300;             ///< lines above it are outside the band
   WindowKind window = WindowKind::kHann;  ///< window of the amplitude spectrum, for W
 };
 
 /// The table read from an amplitude accessor and a density accessor on the same bins
-/// (n_bins bins of width df). Lines beyond the last bin are omitted.
+/// (n_bins bins of width df). Lines above band_hi_hz or beyond the last bin are listed with
+/// outside_band set and NaN values.
 std::vector<HarmonicLine> harmonic_table(const HarmonicSpec& spec, std::size_t n_bins, double df_hz,
                                          const std::function<double(std::size_t)>& amplitude,
                                          const std::function<double(std::size_t)>& density);
