@@ -80,7 +80,8 @@ void write_meta(hid_t file, hid_t samples, const RecordingMeta& m,
   h5::write_i64(samples, "start_time_unix_ns", m.start_time_unix_ns, where);
   h5::write_string(samples, "layout", "rows = samples, columns = channels", where);
   std::vector<std::string> names, axes, units, sensors;
-  std::vector<double> sens, scale, offset, full;
+  std::vector<double> sens, scale, offset, full, ppr;
+  bool any_tacho = false;
   for (const auto& c : channels) {
     names.push_back(c.name);
     axes.push_back(axis_string(c.axis));
@@ -90,6 +91,8 @@ void write_meta(hid_t file, hid_t samples, const RecordingMeta& m,
     scale.push_back(c.scale);
     offset.push_back(c.offset);
     full.push_back(c.full_scale);
+    ppr.push_back(c.pulses_per_rev);
+    any_tacho = any_tacho || c.pulses_per_rev > 0;
   }
   h5::write_strings(samples, "channel_names", names, where);
   h5::write_strings(samples, "axis_names", axes, where);
@@ -99,6 +102,8 @@ void write_meta(hid_t file, hid_t samples, const RecordingMeta& m,
   h5::write_f64s(samples, "scale", scale, where);
   h5::write_f64s(samples, "offset", offset, where);
   h5::write_f64s(samples, "full_scale", full, where);
+  // Written only when a tacho channel exists, so files without one stay as they were.
+  if (any_tacho) h5::write_f64s(samples, "pulses_per_rev", ppr, where);
 
   Hid g(h5::check(H5Gcreate2(file, "recording", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), where,
                   "cannot create /recording"));
@@ -148,8 +153,11 @@ MetaRead read_meta(hid_t file, hid_t samples, std::size_t n_channels, const std:
   const auto scale = h5::read_f64s(samples, "scale", sw);
   const auto offset = h5::read_f64s(samples, "offset", sw);
   const auto full = h5::read_f64s(samples, "full_scale", sw);
+  const auto ppr = h5::has_attr(samples, "pulses_per_rev")
+                       ? h5::read_f64s(samples, "pulses_per_rev", sw)
+                       : std::vector<double>(n_channels, 0.0);
   for (std::size_t n : {names.size(), axes.size(), units.size(), sensors.size(), sens.size(),
-                        scale.size(), offset.size(), full.size()}) {
+                        scale.size(), offset.size(), full.size(), ppr.size()}) {
     if (n != n_channels) {
       throw IoError(
           fmt::format("{}: channel attributes list {} entries for {} columns", sw, n, n_channels));
@@ -165,6 +173,7 @@ MetaRead read_meta(hid_t file, hid_t samples, std::size_t n_channels, const std:
     ci.scale = scale[c];
     ci.offset = offset[c];
     ci.full_scale = full[c];
+    ci.pulses_per_rev = ppr[c];
     out.channels.push_back(std::move(ci));
   }
 

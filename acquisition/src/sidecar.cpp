@@ -155,6 +155,7 @@ json channels_json(const std::vector<ChannelInfo>& channels, const std::vector<P
            {"unit", ci.unit},           {"sensitivity_mv_per_g", num(ci.sensitivity_mv_per_g)},
            {"scale", num(ci.scale)},    {"offset", num(ci.offset)},
            {"sensor_id", ci.sensor_id}, {"full_scale", num(ci.full_scale)}};
+    if (ci.pulses_per_rev > 0) j["pulses_per_rev"] = ci.pulses_per_rev;
     if (c < pcm.size()) {
       j["pcm_full_scale"] = pcm[c].full_scale;
       j["pcm_lsb"] = pcm[c].lsb;
@@ -236,6 +237,7 @@ Contents from_json(const json& j, const std::string& where) {
     ci.axis = cr.axis("axis", '-');
     ci.unit = cr.str("unit", "m/s^2");
     ci.sensitivity_mv_per_g = cr.number("sensitivity_mv_per_g", 0.0);
+    ci.pulses_per_rev = cr.number("pulses_per_rev", 0.0);
     ci.scale = cr.number("scale", 1.0);
     ci.offset = cr.number("offset", 0.0);
     ci.sensor_id = cr.str("sensor_id");

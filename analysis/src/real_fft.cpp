@@ -46,6 +46,38 @@ RealFft::RealFft(std::size_t n) : impl_(std::make_unique<Impl>()) {
   DAMPRIG_CHECK(impl_->plan != nullptr, "FFTW could not plan a real transform");
 }
 
+struct ComplexInverseFft::Impl {
+  std::size_t n = 0;
+  fftw_complex* buf = nullptr;
+  fftw_plan plan = nullptr;
+  ~Impl() {
+    std::lock_guard lock(planner_mutex());
+    if (plan) fftw_destroy_plan(plan);
+    if (buf) fftw_free(buf);
+  }
+};
+
+ComplexInverseFft::ComplexInverseFft(std::size_t n) : impl_(std::make_unique<Impl>()) {
+  DAMPRIG_CHECK(n >= 1, "ComplexInverseFft: length must be >= 1");
+  impl_->n = n;
+  std::lock_guard lock(planner_mutex());
+  impl_->buf = fftw_alloc_complex(n);
+  if (!impl_->buf) throw std::bad_alloc();
+  impl_->plan = fftw_plan_dft_1d(static_cast<int>(n), impl_->buf, impl_->buf, FFTW_BACKWARD,
+                                 FFTW_ESTIMATE);
+  DAMPRIG_CHECK(impl_->plan != nullptr, "FFTW could not plan a complex transform");
+}
+
+ComplexInverseFft::~ComplexInverseFft() = default;
+ComplexInverseFft::ComplexInverseFft(ComplexInverseFft&&) noexcept = default;
+ComplexInverseFft& ComplexInverseFft::operator=(ComplexInverseFft&&) noexcept = default;
+
+std::span<std::complex<double>> ComplexInverseFft::data() noexcept {
+  return {reinterpret_cast<std::complex<double>*>(impl_->buf), impl_->n};
+}
+
+void ComplexInverseFft::execute() noexcept { fftw_execute(impl_->plan); }
+
 RealFft::~RealFft() = default;
 RealFft::RealFft(RealFft&&) noexcept = default;
 RealFft& RealFft::operator=(RealFft&&) noexcept = default;

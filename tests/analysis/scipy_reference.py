@@ -62,6 +62,8 @@ def run(task, folder):
     if op == "detrend":
         x = load(folder, task["x"])
         return signal.detrend(x, type=task["type"])
+    if op == "hilbert_envelope":
+        return np.abs(signal.hilbert(load(folder, task["x"])))
     raise ValueError("unknown op " + op)
 
 

@@ -39,6 +39,25 @@ class RealFft {
   std::unique_ptr<Impl> impl_;
 };
 
+/// An FFTW in-place complex backward plan, x[n] = sum_k X[k] exp(+2 pi j k n / N),
+/// unnormalised (numpy.fft.ifft times N). Same planning rules as RealFft. Move-only.
+class ComplexInverseFft {
+ public:
+  explicit ComplexInverseFft(std::size_t n);
+  ~ComplexInverseFft();
+  ComplexInverseFft(ComplexInverseFft&&) noexcept;
+  ComplexInverseFft& operator=(ComplexInverseFft&&) noexcept;
+  ComplexInverseFft(const ComplexInverseFft&) = delete;
+  ComplexInverseFft& operator=(const ComplexInverseFft&) = delete;
+  /// The n bins in, the n samples out (same memory).
+  std::span<std::complex<double>> data() noexcept;
+  void execute() noexcept;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
 /// Smallest n' >= n whose prime factors are all in {2, 3, 5, 7} (fast FFTW sizes).
 std::size_t next_fast_fft_size(std::size_t n) noexcept;
 /// Largest n' <= n whose prime factors are all in {2, 3, 5, 7}; n itself if n < 1.

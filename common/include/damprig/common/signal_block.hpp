@@ -20,6 +20,9 @@ struct ChannelInfo {
   double offset = 0.0;                 ///< physical units added after scaling
   std::string sensor_id;               ///< sensor serial or node id
   double full_scale = 0.0;             ///< |physical| at which the chain clips; 0 = not known
+  /// Tacho / key-phasor channels (axis 't'): pulses per revolution of the shaft named by
+  /// GearTrain::rpm_shaft. 0 for every other channel.
+  double pulses_per_rev = 0.0;
 
   bool operator==(const ChannelInfo&) const = default;
 };
