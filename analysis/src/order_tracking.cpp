@@ -149,10 +149,20 @@ double ShaftAngle::revolutions(double t) const noexcept {
 }
 
 double ShaftAngle::time_at(double rev) const noexcept {
-  // The interval holding rev, then bisection on the monotone piece (60 halvings: exact to the
-  // last bit of a pulse interval).
+  // The interval holding rev, then the root of its quadratic in the stable form
+  // d = 2 (rev - c) / (b + sqrt(b^2 + 4 a (rev - c))); bisection if the piece is not monotone.
   const double k_real = std::clamp(rev * ppr_, 0.0, static_cast<double>(t_.size() - 1));
-  std::size_t k = std::min(static_cast<std::size_t>(k_real), t_.size() - 2);
+  const std::size_t k = std::min(static_cast<std::size_t>(k_real), t_.size() - 2);
+  const std::size_t b = std::min(k, t_.size() - 3);
+  const auto r = [&](std::size_t i) { return static_cast<double>(i) / ppr_; };
+  const Quadratic q = through(t_[b], r(b), t_[b + 1], r(b + 1), t_[b + 2], r(b + 2));
+  const double dr = rev - q.c;
+  const double disc = q.b * q.b + 4.0 * q.a * dr;
+  if (disc >= 0.0 && q.b + std::sqrt(disc) > 0.0) {
+    const double t = q.t0 + 2.0 * dr / (q.b + std::sqrt(disc));
+    if (t >= t_[k] - 1e-9 * (t_[k + 1] - t_[k]) && t <= t_[k + 1] + 1e-9 * (t_[k + 1] - t_[k]))
+      return t;
+  }
   double lo = t_[k], hi = t_[k + 1];
   for (int i = 0; i < 60; ++i) {
     const double mid = 0.5 * (lo + hi);

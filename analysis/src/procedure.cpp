@@ -7,9 +7,11 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <optional>
 
 #include <fmt/format.h>
 
+#include "damprig/analysis/order_tracking.hpp"
 #include "damprig/analysis/real_fft.hpp"
 #include "damprig/analysis/sos_filter.hpp"
 #include "damprig/common/errors.hpp"
@@ -259,12 +261,60 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
   }
 
   r.meta = rec.meta;
-  const double rpm = rec.meta.operating_point.rpm;
-  if (std::isfinite(rpm) && rpm <= 0) {
+  const double meta_rpm = rec.meta.operating_point.rpm;
+  if (std::isfinite(meta_rpm) && meta_rpm <= 0) {
     throw DataError(fmt::format(
         "{}: rpm = {:g}: a shaft speed must be > 0 (leave it unset when it is not known)", r.label,
-        rpm));
+        meta_rpm));
   }
+  // A tacho channel is the shaft's own clock: it gives the speed before anything else and the
+  // angle for order tracking. It is taken out of the vibration channels.
+  std::vector<double> tacho;
+  double tacho_ppr = 0.0;
+  for (std::size_t c = 0; c < data.n_channels(); ++c) {
+    const ChannelInfo& ci = data.info(c);
+    if (ci.axis != 't' && !(ci.pulses_per_rev > 0)) continue;
+    if (tacho.empty()) {
+      const auto x = data.channel(c);
+      tacho.assign(x.begin(), x.end());
+      tacho_ppr = ci.pulses_per_rev > 0 ? ci.pulses_per_rev : 1.0;
+      r.tacho_channel = ci.name;
+    }
+  }
+  if (!r.tacho_channel.empty()) {
+    std::vector<ChannelInfo> keep;
+    for (const auto& ci : data.channels()) {
+      if (ci.axis != 't' && !(ci.pulses_per_rev > 0)) keep.push_back(ci);
+    }
+    if (keep.empty()) throw DataError(fmt::format("{}: only tacho channels, no vibration", r.label));
+    SignalBlock vib(keep, n, fs, data.first_sample_index());
+    std::size_t o = 0;
+    for (std::size_t c = 0; c < data.n_channels(); ++c) {
+      const ChannelInfo& ci = data.info(c);
+      if (ci.axis == 't' || ci.pulses_per_rev > 0) continue;
+      const auto x = data.channel(c);
+      std::copy(x.begin(), x.end(), vib.channel(o++).begin());
+    }
+    data = std::move(vib);
+  }
+  std::optional<ShaftAngle> angle;
+  double tacho_rpm = kNaN;
+  if (!tacho.empty()) {
+    auto pulses = tacho_pulse_times(tacho, fs);
+    if (pulses.size() >= 3) {
+      angle.emplace(std::move(pulses), tacho_ppr);
+      const double t0 = std::max(r.segment_start_s, angle->first_time());
+      const double t1 = std::min(r.segment_end_s, angle->last_time());
+      if (t1 - t0 > 0.5 * (r.segment_end_s - r.segment_start_s)) tacho_rpm = angle->mean_rpm(t0, t1);
+    }
+    if (!std::isfinite(tacho_rpm)) {
+      r.notes.push_back(fmt::format(
+          "tacho channel {}: too few pulses over the segment for a speed; not used", r.tacho_channel));
+      angle.reset();
+    }
+  }
+  // The speed the mesh lines are centred on: the metadata's, else the tacho's.
+  const double rpm = std::isfinite(meta_rpm) ? meta_rpm : tacho_rpm;
   r.gmf_hz = rec.meta.gears.mesh_frequency_hz(rpm);
   r.shaft_hz = rec.meta.gears.shaft_frequency_hz(rpm, profile.sideband_shaft);
   r.nominal_gmf_hz = r.gmf_hz;
@@ -284,8 +334,12 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
   nominal_lines.shaft_hz = std::isfinite(r.shaft_hz) ? r.shaft_hz : 0.0;
   nominal_lines.sidebands = profile.gmf_sidebands;
   nominal_lines.window = profile.spectrum_window;
-  const bool search_speed = profile.gmf_speed_source == "signal";
-  const double search_fraction = search_speed ? profile.gmf_speed_search : 0.0;
+  const bool use_tacho = std::isfinite(tacho_rpm) && profile.gmf_speed_source != "nominal";
+  const bool search_speed = profile.gmf_speed_source == "signal" && !use_tacho;
+  // Slices must hold the lines at both the nominal and the tacho speed.
+  const double search_fraction =
+      search_speed ? profile.gmf_speed_search
+                   : (use_tacho ? std::fabs(tacho_rpm / rpm - 1.0) + 1e-3 : 0.0);
   std::vector<ChannelSlices> slices(data.n_channels());
   std::vector<std::pair<std::size_t, double>> spectrum_shape(data.n_channels(), {0, 0.0});
 
@@ -497,7 +551,24 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
     r.speed.source = "nominal";
     double df = 0.0;
     for (const auto& [nb, d] : spectrum_shape) df = df > 0 ? df : d;
-    if (search_speed) {
+    if (use_tacho) {
+      const double ratio = tacho_rpm / rpm;
+      r.speed.source = "tacho";
+      r.speed.rpm = tacho_rpm;
+      // The two end pulses' crossing times, each good to about 0.3 samples.
+      const double span = std::min(r.segment_end_s, angle->last_time()) -
+                          std::max(r.segment_start_s, angle->first_time());
+      r.speed.rpm_sigma = tacho_rpm * std::sqrt(2.0) * 0.3 / (fs * span);
+      r.speed.offset_bins = df > 0 ? (ratio - 1.0) * r.nominal_gmf_hz / df : 0.0;
+      r.gmf_hz = r.nominal_gmf_hz * ratio;
+      r.shaft_hz = nominal_shaft_hz * ratio;
+      if (std::fabs(r.speed.offset_bins) > 1.0) {
+        r.notes.push_back(fmt::format(
+            "speed from tacho {}: {:.3f} rpm against the nominal {:g} rpm (GMF {:+.2f} bins "
+            "off); mesh orders read at the tacho's speed",
+            r.tacho_channel, tacho_rpm, rpm, r.speed.offset_bins));
+      }
+    } else if (search_speed) {
       MeshSpeedSearch ms;
       ms.nominal_gmf_hz = r.gmf_hz;
       ms.harmonics = profile.gmf_harmonics;
@@ -532,7 +603,7 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
     HarmonicSpec found = nominal_lines;
     found.gmf_hz = r.gmf_hz;
     found.shaft_hz = std::isfinite(r.shaft_hz) ? r.shaft_hz : 0.0;
-    found.correct_scalloping = r.speed.source == "signal";
+    found.correct_scalloping = r.speed.source == "signal" || r.speed.source == "tacho";
     for (std::size_t c = 0; c < r.channels.size(); ++c) {
       const auto [nb, d] = spectrum_shape[c];
       if (nb == 0) continue;
@@ -574,6 +645,54 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
     }
   }
 
+  // Computed order tracking against the tacho, over the whole revolutions of the segment.
+  if (angle) {
+    OrderResult o;
+    o.shaft = rec.meta.gears.rpm_shaft;
+    o.teeth = o.shaft == "output" ? rec.meta.gears.gear_teeth : rec.meta.gears.pinion_teeth;
+    o.rpm_min = 1e300;
+    o.rpm_max = 0.0;
+    for (const auto& [t, v] : angle->speed_track()) {
+      if (t < r.segment_start_s || t > r.segment_end_s) continue;
+      o.rpm_min = std::min(o.rpm_min, v);
+      o.rpm_max = std::max(o.rpm_max, v);
+    }
+    if (o.rpm_max > 0) {
+      // Enough samples per revolution to carry f_max at the slowest speed (2.56 f_max / f_shaft).
+      const double need = 2.56 * f_max / (o.rpm_min / 60.0);
+      o.samples_per_rev = 64;
+      while (o.samples_per_rev < need && o.samples_per_rev < 16384) o.samples_per_rev *= 2;
+      for (std::size_t c = 0; c < r.channels.size(); ++c) {
+        ChannelOrders co;
+        co.name = r.channels[c].name;
+        co.axis = r.channels[c].axis;
+        const AngleSignal as =
+            resample_to_angle(data.channel(c), fs, *angle, r.segment_start_s, r.segment_end_s,
+                              o.samples_per_rev);
+        o.revolutions = as.revolutions;
+        if (as.revolutions < 1) continue;
+        const auto amp = order_amplitude_spectrum(as);
+        for (int h = 1; h <= profile.gmf_harmonics && o.teeth > 0; ++h) {
+          const auto k = static_cast<std::size_t>(h) * static_cast<std::size_t>(o.teeth) *
+                         static_cast<std::size_t>(as.revolutions);
+          const double order_hz = h * o.teeth * o.rpm_max / 60.0;
+          co.mesh_amplitude.push_back(k < amp.size() && order_hz <= f_max ? amp[k] : kNaN);
+        }
+        const auto tsa = synchronous_average(as);
+        double st = 0.0, sr = 0.0;
+        for (std::size_t i = 0; i < as.values.size(); ++i) {
+          const double v = tsa[i % tsa.size()];
+          st += v * v;
+          sr += (as.values[i] - v) * (as.values[i] - v);
+        }
+        co.tsa_rms = std::sqrt(st / static_cast<double>(as.values.size()));
+        co.residual_rms = std::sqrt(sr / static_cast<double>(as.values.size()));
+        o.channels.push_back(std::move(co));
+      }
+      r.orders = std::move(o);
+    }
+  }
+
   // Radial combination from the mounting's axis roles.
   auto find = [&](char a) { return a == '-' ? -1 : data.find_axis(a); };
   r.horizontal = find(rec.meta.axes.horizontal);
@@ -602,6 +721,18 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
     r.radial_velocity_mm_s = kNaN;
     r.notes.push_back(fmt::format("no radial values: axes h = '{}', v = '{}' not both present",
                                   rec.meta.axes.horizontal, rec.meta.axes.vertical));
+  }
+  if (r.orders) {
+    const ChannelOrders* h = nullptr;
+    const ChannelOrders* v = nullptr;
+    for (const auto& c : r.orders->channels) {
+      if (c.axis == rec.meta.axes.horizontal) h = &c;
+      if (c.axis == rec.meta.axes.vertical) v = &c;
+    }
+    if (h && v) {
+      for (std::size_t k = 0; k < std::min(h->mesh_amplitude.size(), v->mesh_amplitude.size()); ++k)
+        r.orders->radial_mesh_amplitude.push_back(radial(h->mesh_amplitude[k], v->mesh_amplitude[k]));
+    }
   }
   return r;
 }

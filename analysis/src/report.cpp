@@ -45,6 +45,29 @@ json recording_json(const RecordingResult& r) {
   j["gmf_hz"] = num(r.gmf_hz);
   j["nominal_gmf_hz"] = num(r.nominal_gmf_hz);
   j["shaft_hz"] = num(r.shaft_hz);
+  j["tacho_channel"] = r.tacho_channel.empty() ? json(nullptr) : json(r.tacho_channel);
+  if (r.orders) {
+    const auto& o = *r.orders;
+    json ch = json::object();
+    for (const auto& c : o.channels) {
+      json amps = json::array();
+      for (const double a : c.mesh_amplitude) amps.push_back(num(a));
+      ch[c.axis != '-' ? std::string(1, c.axis) : c.name] = {
+          {"mesh_amplitude", amps}, {"tsa_rms", num(c.tsa_rms)}, {"residual_rms", num(c.residual_rms)}};
+    }
+    json rad = json::array();
+    for (const double a : o.radial_mesh_amplitude) rad.push_back(num(a));
+    j["orders"] = {{"shaft", o.shaft},
+                   {"teeth", o.teeth},
+                   {"samples_per_rev", o.samples_per_rev},
+                   {"revolutions", o.revolutions},
+                   {"rpm_min", num(o.rpm_min)},
+                   {"rpm_max", num(o.rpm_max)},
+                   {"channels", ch},
+                   {"radial_mesh_amplitude", rad}};
+  } else {
+    j["orders"] = nullptr;
+  }
   j["speed"] = {{"source", r.speed.source},
                 {"nominal_rpm", num(r.speed.nominal_rpm)},
                 {"rpm", num(r.speed.rpm)},

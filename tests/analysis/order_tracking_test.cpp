@@ -1,4 +1,5 @@
 #include "damprig/analysis/order_tracking.hpp"
+#include "damprig/analysis/procedure.hpp"
 
 #include <cmath>
 #include <numbers>
@@ -131,4 +132,79 @@ TEST_CASE("envelope equals scipy.signal.hilbert's magnitude; an AM tone's envelo
   // The 10 Hz modulation of depth 0.5 reads 0.5 at bin 10 Hz / 0.5 Hz = 20.
   const auto es = envelope_spectrum(x, kFs);
   CHECK(es[20] == Approx(0.5).epsilon(1e-9));
+}
+
+namespace {
+// 20 s at 5120 Hz: x, y vibration at orders 31 and 62 of the input shaft, z noise, and a
+// key-phasor channel (axis 't', 1 pulse per revolution); the shaft turns `revs(t)`.
+template <class Revs>
+Recording tacho_record(Revs revs, double meta_rpm) {
+  Recording r;
+  auto ch = triaxial_channels();
+  ChannelInfo t = ch[0];  // copied strings: assigning a literal trips GCC 12's false -Wrestrict
+  t.name.replace(0, t.name.size(), "tacho");
+  t.unit.replace(0, t.unit.size(), "V");
+  t.axis = 't';
+  t.pulses_per_rev = 1;
+  ch.push_back(t);
+  const std::size_t n = static_cast<std::size_t>(20 * kFs);
+  r.data = SignalBlock(ch, n, kFs);
+  r.meta.operating_point.rpm = meta_rpm;
+  r.meta.gears.pinion_teeth = 31;
+  r.meta.gears.gear_teeth = 37;
+  r.meta.damper.kind = "particles";
+  std::mt19937_64 rng(9);
+  std::normal_distribution<double> g(0.0, 0.01);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double rv = revs(static_cast<double>(i) / kFs);
+    const double s = std::sin(2 * kPi * 31 * rv) + 0.5 * std::sin(2 * kPi * 62 * rv + 0.7);
+    r.data.channel(0)[i] = s + g(rng);
+    r.data.channel(1)[i] = 0.5 * s + g(rng);
+    r.data.channel(2)[i] = g(rng);
+    r.data.channel(3)[i] = 5.0 * key_phasor(rv);
+  }
+  return r;
+}
+}  // namespace
+
+TEST_CASE("procedure with a tacho: speed from the tacho, orders tracked through a run-up") {
+  const auto p = chung2023_profile();
+  // Constant 600.4 rpm stamped 600: the tacho gives the speed, the table is read there.
+  const auto r = analyze_recording(
+      p, tacho_record([](double t) { return 600.4 / 60 * t; }, 600.0), "tacho.h5");
+  CHECK(r.tacho_channel == "tacho");
+  CHECK(r.channels.size() == 3);  // the tacho is no vibration channel
+  CHECK(r.speed.source == "tacho");
+  CHECK(r.speed.rpm == Approx(600.4).margin(1e-3));
+  // The stated sigma is the bound of two end pulses good to 0.3 samples each (5e-3 rpm over
+  // 10 s); the smooth pulse does far better, and the error stays inside it.
+  CHECK(r.speed.rpm_sigma < 1e-2);
+  CHECK(std::fabs(r.speed.rpm - 600.4) <= r.speed.rpm_sigma);
+  for (const auto& l : r.channels[0].gmf) {
+    if (l.sideband == 0 && l.order == 1) CHECK(l.amplitude == Approx(1.0).epsilon(1e-3));
+  }
+  REQUIRE(r.orders);
+  CHECK(r.orders->teeth == 31);
+  REQUIRE(r.orders->radial_mesh_amplitude.size() >= 2);
+  CHECK(r.orders->radial_mesh_amplitude[0] == Approx(std::hypot(1.0, 0.5)).epsilon(1e-3));
+
+  // A run-up 300 -> 900 rpm: the mean speed over the middle 10 s is 600 rpm, and the tracked
+  // orders hold their amplitudes where the plain spectrum smears them over 150 Hz.
+  const auto up = analyze_recording(
+      p, tacho_record([](double t) { return run_up_revs(t, 300, 900, 20); }, 600.0), "up.h5");
+  CHECK(up.speed.source == "tacho");
+  CHECK(up.speed.rpm == Approx(600.0).margin(1e-3));
+  REQUIRE(up.orders);
+  CHECK(up.orders->rpm_min == Approx(450).margin(2));
+  CHECK(up.orders->rpm_max == Approx(750).margin(2));
+  const auto& x = up.orders->channels[0];
+  CHECK(x.mesh_amplitude[0] == Approx(1.0).epsilon(1e-3));
+  CHECK(x.mesh_amplitude[1] == Approx(0.5).epsilon(1e-3));
+  // Orders 31 and 62 are the shaft's own: the TSA holds them (RMS sqrt(0.625)), the noise is
+  // what is left (0.01, barely reduced by the 2 kHz band).
+  CHECK(x.tsa_rms == Approx(std::sqrt(0.625)).epsilon(2e-3));
+  CHECK(x.residual_rms == Approx(0.01 * std::sqrt(2000.0 / 2560.0)).epsilon(0.1));
+  for (const auto& l : up.radial_gmf) {
+    if (l.sideband == 0 && l.order == 1) CHECK(l.amplitude < 0.3);  // the smeared plain reading
+  }
 }

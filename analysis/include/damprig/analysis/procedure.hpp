@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -63,6 +64,26 @@ struct RecordingSpeed {
   double best_snr_db = 0.0;     ///< height of the strongest line above its noise
 };
 
+/// Order tracking of one vibration channel against the tacho (order_tracking.hpp).
+struct ChannelOrders {
+  std::string name;
+  char axis = '-';
+  std::vector<double> mesh_amplitude;  ///< peak amplitude at orders h x teeth, h = 1..H, unit
+  double tsa_rms = 0.0;       ///< RMS of the time-synchronous average (the shaft's own part)
+  double residual_rms = 0.0;  ///< RMS of the resampled segment minus its TSA
+};
+
+/// Computed order tracking over the segment, when the recording has a tacho.
+struct OrderResult {
+  std::string shaft;            ///< the tacho's shaft: GearTrain::rpm_shaft
+  int teeth = 0;                ///< teeth of the gear on that shaft (mesh order = h x teeth)
+  int samples_per_rev = 0;
+  int revolutions = 0;          ///< whole revolutions in the segment
+  double rpm_min = 0.0, rpm_max = 0.0;  ///< speed track over the segment
+  std::vector<ChannelOrders> channels;
+  std::vector<double> radial_mesh_amplitude;  ///< sqrt(A_h^2 + A_v^2) per harmonic
+};
+
 /// Everything the profile computes for one recording.
 struct RecordingResult {
   std::string label;  ///< file name or other identifier
@@ -77,6 +98,8 @@ struct RecordingResult {
   double shaft_hz = 0.0;          ///< rotation frequency of the sideband shaft at that speed, Hz
   double nominal_gmf_hz = 0.0;    ///< GMF at the metadata's nominal rpm
   RecordingSpeed speed;
+  std::string tacho_channel;          ///< name of the tacho channel used, empty if none
+  std::optional<OrderResult> orders;  ///< with a tacho
   double spectrum_df_hz = 0.0;    ///< whole-segment FFT resolution
   double welch_df_hz = 0.0;
   std::vector<ChannelResult> channels;
