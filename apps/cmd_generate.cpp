@@ -19,6 +19,7 @@ namespace {
 
 struct GenerateOptions {
   std::string output;
+  double tacho = 0.0;  ///< key-phasor pulses per revolution; 0 = no tacho channel
   bool force = false;
   double duration_s = 10.0;
   double rate_hz = 5120.0;
@@ -56,7 +57,11 @@ void run(const GenerateOptions& o, const GlobalOptions& global) {
   for (auto& ax : spec.axes) {
     ax.white_noise_rms_m_s2 = o.noise;
     ax.pink_noise_rms_m_s2 = o.pink;
+  }  if (o.tacho > 0) {
+    spec.tacho_pulses_per_rev = o.tacho;
+    spec.axes.push_back({'t', {}, 0.0});
   }
+
   acquisition::SignalGenerator gen(spec);
 
   RecordingMeta meta;
@@ -151,6 +156,9 @@ void add_generate_command(CLI::App& app, GlobalOptions& global) {
       ->capture_default_str();
   cmd->add_option("--teeth", o->teeth, "Teeth of the input (pinion) gear")->capture_default_str();
   cmd->add_option("--gear-teeth", o->gear_teeth, "Teeth of the output gear (metadata)");
+  cmd->add_option("--tacho", o->tacho,
+                  "Add a key-phasor channel with this many pulses per input-shaft revolution")
+      ->check(CLI::Range(1.0, 1000.0));
   cmd->add_option("--mesh-amplitude", o->mesh_amplitude,
                   "Amplitude of the first mesh harmonic on x, m/s^2 (y 0.6x, z 0.3x)")
       ->capture_default_str();

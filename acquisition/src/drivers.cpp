@@ -55,7 +55,7 @@ class SiggenDriver final : public Driver {
 
   static SignalSpec make_spec(const Uri& uri) {
     uri.check_keys({"rpm", "teeth", "noise_m_s2", "seed", "block", "paced", "duration_s",
-                    "drop_every", "drop_frames", "rate_hz", "h1_m_s2", "dc_m_s2"});
+                    "drop_every", "drop_frames", "rate_hz", "h1_m_s2", "dc_m_s2", "tacho"});
     SignalSpec s;
     s.sample_rate_hz = uri.number("rate_hz", 5120.0);
     s.mesh.rpm = uri.number("rpm", 600.0);
@@ -67,7 +67,22 @@ class SiggenDriver final : public Driver {
       a.white_noise_rms_m_s2 = uri.number("noise_m_s2", 0.05);
       a.dc_m_s2 = uri.number("dc_m_s2", 0.0);
     }
+    // tacho=N adds a key-phasor channel of N pulses per revolution of the mesh shaft.
+    if (const double ppr = uri.number("tacho", 0); ppr > 0) {
+      s.tacho_pulses_per_rev = ppr;
+      s.axes.push_back({'t', {}, 0.0});
+    }
     return s;
+  }
+
+  // The generator knows its speed and teeth: a recording of it carries them, so its mesh
+  // orders are found without --rpm / --pinion-teeth.
+  std::optional<RecordingMeta> source_metadata() const override {
+    RecordingMeta m;
+    m.operating_point.rpm = gen_.spec().mesh.rpm;
+    m.gears.pinion_teeth = gen_.spec().mesh.teeth;
+    m.source = desc_.uri;
+    return m;
   }
 
   StreamDescriptor describe() const override { return desc_; }

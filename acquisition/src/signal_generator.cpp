@@ -9,6 +9,9 @@
 #include "damprig/common/errors.hpp"
 
 namespace damprig::acquisition {
+
+// Half-width of a tacho pulse, in pulse periods.
+constexpr double kTachoHalfWidth = 0.05;
 namespace {
 
 constexpr int kPinkRows = 16;
@@ -65,6 +68,16 @@ SignalGenerator::SignalGenerator(SignalSpec spec, std::int64_t first_sample_inde
     }
     if (!std::isfinite(ax.dc_m_s2)) bad(k + "dc_m_s2", ax.dc_m_s2, "must be finite");
     std::vector<Tone> lines;
+    if (ax.axis == 't') {
+      if (!(spec_.tacho_pulses_per_rev >= 1) || !(m.rpm > 0)) {
+        bad("tacho_pulses_per_rev", spec_.tacho_pulses_per_rev,
+            "must be >= 1, with mesh.rpm > 0 for a 't' channel");
+      }
+      lines_.emplace_back();
+      cycles_per_sample_.emplace_back();
+      noise_.push_back(Noise{});
+      continue;
+    }
     for (std::size_t t = 0; t < ax.tones.size(); ++t) {
       const auto& tone = ax.tones[t];
       if (!(tone.freq_hz >= 0 && tone.freq_hz < nyquist)) {
@@ -110,9 +123,15 @@ std::vector<ChannelInfo> SignalGenerator::channels() const {
   std::vector<ChannelInfo> out;
   for (const auto& ax : spec_.axes) {
     ChannelInfo c;
-    c.name = ax.axis == '-' ? fmt::format("ch{}", out.size()) : fmt::format("acc_{}", ax.axis);
+    c.name = ax.axis == '-' ? fmt::format("ch{}", out.size())
+             : ax.axis == 't' ? std::string("tacho")
+                              : fmt::format("acc_{}", ax.axis);
     c.axis = ax.axis;
     c.sensor_id = spec_.sensor_id;
+    if (ax.axis == 't') {
+      c.unit.assign(1, 'V');  // assigning a literal trips GCC 12's false -Wrestrict
+      c.pulses_per_rev = spec_.tacho_pulses_per_rev;
+    }
     out.push_back(c);
   }
   return out;
@@ -120,6 +139,8 @@ std::vector<ChannelInfo> SignalGenerator::channels() const {
 
 double SignalGenerator::expected_rms(std::size_t c) const {
   const auto& ax = spec_.axes.at(c);
+  // A raised-cosine pulse of half-width w periods: mean square 25 x 0.75 x 2w / 2... = 18.75 w.
+  if (ax.axis == 't') return std::sqrt(18.75 * kTachoHalfWidth);
   double ms = ax.dc_m_s2 * ax.dc_m_s2 + ax.white_noise_rms_m_s2 * ax.white_noise_rms_m_s2 +
               ax.pink_noise_rms_m_s2 * ax.pink_noise_rms_m_s2;
   for (const auto& l : lines_.at(c)) {
@@ -157,6 +178,20 @@ void SignalGenerator::fill(SignalBlock& block) noexcept {
     const auto& lines = lines_[c];
     const auto& cps = cycles_per_sample_[c];
     auto x = block.channel(c);
+    if (ax.axis == 't') {
+      // Pulse phase from the integer index, like the tones: no drift over hours.
+      const double pulses_per_sample =
+          spec_.tacho_pulses_per_rev * spec_.mesh.rpm / 60.0 / spec_.sample_rate_hz;
+      for (std::size_t i = 0; i < n; ++i) {
+        const double cyc = pulses_per_sample * static_cast<double>(next_ + static_cast<std::int64_t>(i));
+        double d = cyc - std::floor(cyc);
+        if (d > 0.5) d -= 1.0;
+        x[i] = std::fabs(d) < kTachoHalfWidth
+                   ? 2.5 * (1.0 + std::cos(std::numbers::pi * d / kTachoHalfWidth))
+                   : 0.0;
+      }
+      continue;
+    }
     Noise& nz = noise_[c];
     for (std::size_t i = 0; i < n; ++i) {
       const std::int64_t idx = next_ + static_cast<std::int64_t>(i);

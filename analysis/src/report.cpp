@@ -217,6 +217,16 @@ std::string report_to_table(const AnalysisReport& rep) {
     if (r.speed.source == "signal") {
       out += fmt::format("  speed {:.3f} +- {:.3f} rpm from {} mesh line(s) (nominal {:g} rpm)\n",
                          r.speed.rpm, r.speed.rpm_sigma, r.speed.lines, r.speed.nominal_rpm);
+    } else if (r.speed.source == "tacho") {
+      out += fmt::format("  speed {:.3f} +- {:.3f} rpm from tacho {} (nominal {:g} rpm)\n",
+                         r.speed.rpm, r.speed.rpm_sigma, r.tacho_channel, r.speed.nominal_rpm);
+    }
+    if (r.orders && !r.orders->radial_mesh_amplitude.empty()) {
+      std::string amps;
+      for (std::size_t k = 0; k < r.orders->radial_mesh_amplitude.size(); ++k)
+        amps += fmt::format("  x{} {:.6g}", k + 1, r.orders->radial_mesh_amplitude[k]);
+      out += fmt::format("  tracked mesh orders ({} revolutions, {:.1f}-{:.1f} rpm, radial):{}\n",
+                         r.orders->revolutions, r.orders->rpm_min, r.orders->rpm_max, amps);
     }
     out += fmt::format("  {:<8} {:>12} {:>12} {:>8} {:>9} {:>12} {:>12}\n", "channel", "rms m/s^2",
                        "peak m/s^2", "crest", "kurtosis", "vel mm/s", "raw mean");

@@ -33,7 +33,10 @@ struct GearMeshSignal {
 
 /// What one output channel carries.
 struct AxisSignal {
-  char axis = 'x';                    ///< sensor axis 'x', 'y', 'z' (or '-')
+  /// Sensor axis 'x', 'y', 'z' (or '-'); 't' makes the channel a key-phasor instead: a 5 V
+  /// raised-cosine pulse, 10 % of a pulse period wide, centred where the mesh shaft's angle
+  /// crosses k / SignalSpec::tacho_pulses_per_rev revolutions (tones, gains and noise unused).
+  char axis = 'x';
   std::vector<Tone> tones;            ///< extra tones, m/s^2
   double mesh_gain = 1.0;             ///< multiplies every gear-mesh amplitude on this axis
   double dc_m_s2 = 0.0;               ///< constant offset, m/s^2
@@ -51,6 +54,7 @@ struct SignalSpec {
   GearMeshSignal mesh;
   std::uint64_t seed = 1;  ///< noise seed; same seed, same samples
   std::string sensor_id = "siggen";
+  double tacho_pulses_per_rev = 1.0;  ///< pulses per revolution of 't' channels, >= 1
 };
 
 /// Stateful generator: fills block after block with sample n at t = n / sample_rate.
