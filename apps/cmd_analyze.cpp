@@ -15,6 +15,8 @@
 #include "cli_outputs.hpp"
 #include "cli_support.hpp"
 #include "damprig/acquisition/recording_io.hpp"
+#include "damprig/acquisition/table_io.hpp"
+#include "damprig/analysis/export.hpp"
 #include "damprig/analysis/procedure.hpp"
 #include "damprig/analysis/profile.hpp"
 #include "damprig/common/config.hpp"
@@ -31,6 +33,7 @@ struct AnalyzeOptions {
   std::vector<std::string> outputs;  ///< -o FILE, repeatable; format from the extension
   bool force = false;
   int threads = 0;  ///< 0 = all cores
+  std::string export_dir;
 };
 
 void write_text(const std::string& path, const std::string& text) {
@@ -67,6 +70,11 @@ void run(const AnalyzeOptions& o, const GlobalOptions& global) {
     report_format(out);
     guard_output(out, OutputKind::kDocument, all_inputs, o.force);
   }
+  if (!o.export_dir.empty() && std::filesystem::exists(o.export_dir) &&
+      !std::filesystem::is_directory(o.export_dir)) {
+    throw Error(fmt::format("--export {}: exists and is not a folder", o.export_dir),
+                ExitCode::kUsage);
+  }
   ConfigDocument doc = o.profile.empty()
                            ? parse_config(analysis::builtin_chung2023_text(), "builtin:chung2023")
                            : load_config_file(o.profile);
@@ -87,8 +95,10 @@ void run(const AnalyzeOptions& o, const GlobalOptions& global) {
                                     : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   // Reads are serialised (libhdf5 takes a global lock anyway); the analyses overlap.
   std::mutex read_mutex;
+  analysis::AnalyzeOptions ao;
+  ao.keep_amplitude_spectrum = ao.keep_order_spectrum = !o.export_dir.empty();
   auto results = analysis::analyze_recordings(
-      profile, {}, paths.size(),
+      profile, ao, paths.size(),
       [&](std::size_t i) {
         const std::lock_guard<std::mutex> lock(read_mutex);
         return acquisition::read_recording(paths[i]);
@@ -96,6 +106,24 @@ void run(const AnalyzeOptions& o, const GlobalOptions& global) {
       [&](std::size_t i) { return paths[i]; }, threads);
   const auto report = analysis::summarize(profile, std::move(results), flags);
 
+  if (!o.export_dir.empty()) {
+    const auto tables = analysis::export_tables(report);
+    const std::filesystem::path dir(o.export_dir);
+    std::filesystem::create_directories(dir);
+    std::vector<std::filesystem::path> outs;
+    for (const auto& t : tables) outs.push_back(dir / (analysis::export_stem(t) + ".csv"));
+    outs.push_back(dir / "spectra.h5");
+    for (std::size_t i = 0; i + 1 < outs.size(); ++i)
+      guard_output(outs[i].string(), OutputKind::kDocument, all_inputs, o.force);
+    // An HDF5 file: replaced with --force, never when it is an input.
+    guard_output(outs.back().string(), OutputKind::kRecording, all_inputs, o.force);
+    for (std::size_t i = 0; i < tables.size(); ++i) write_text(outs[i].string(), analysis::export_csv(tables[i]));
+    acquisition::write_tables_h5(outs.back(), tables);
+    if (!global.quiet && !global.json) {
+      fmt::print(stderr, "damprig: exported {} tables to {} (CSV and spectra.h5)\n", tables.size(),
+                 o.export_dir);
+    }
+  }
   bool to_stdout = false;
   for (const auto& out : o.outputs) {
     to_stdout = to_stdout || out == "-";
@@ -128,6 +156,9 @@ void add_analyze_command(CLI::App& app, GlobalOptions& global) {
                   "Write the report to FILE, .json or .csv by extension (repeatable). An input, "
                   "a recording or (without --force) any existing file is never written over");
   cmd->add_flag("-f,--force", o->force, "Replace an existing report file of the same kind");
+  cmd->add_option("--export", o->export_dir,
+                  "Write spectra to this folder: amplitude, PSD, 1/3-octave and order spectra per "
+                  "recording and per condition (trimmed mean), as CSV and one spectra.h5");
   cmd->add_option("--threads", o->threads,
                   "Threads: files in parallel, or one file's channels (default: all cores); "
                   "the numbers do not depend on it")

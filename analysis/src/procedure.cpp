@@ -671,7 +671,7 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
                               o.samples_per_rev);
         o.revolutions = as.revolutions;
         if (as.revolutions < 1) continue;
-        const auto amp = order_amplitude_spectrum(as);
+        auto amp = order_amplitude_spectrum(as);
         for (int h = 1; h <= profile.gmf_harmonics && o.teeth > 0; ++h) {
           const auto k = static_cast<std::size_t>(h) * static_cast<std::size_t>(o.teeth) *
                          static_cast<std::size_t>(as.revolutions);
@@ -687,6 +687,7 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
         }
         co.tsa_rms = std::sqrt(st / static_cast<double>(as.values.size()));
         co.residual_rms = std::sqrt(sr / static_cast<double>(as.values.size()));
+        if (options.keep_order_spectrum) co.order_spectrum = std::move(amp);
         o.channels.push_back(std::move(co));
       }
       r.orders = std::move(o);

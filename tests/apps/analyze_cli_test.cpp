@@ -174,3 +174,44 @@ TEST_CASE("cli: --version, help, global flags anywhere, did you mean", "[cli]") 
   CHECK(late.exit_code == 0);
   CHECK(nlohmann::json::parse(late.out).contains("version"));
 }
+
+TEST_CASE("cli analyze --export: spectra per recording and condition, CSV with units and HDF5",
+          "[cli][io]") {
+  TempDir dir("damprig-export");
+  const auto cli = cli_path().string();
+  for (int t = 1; t <= 3; ++t) {
+    auto g = run_process({cli, "-q", "generate", "-o", (dir / name("p", t)).string(), "--duration",
+                          "20", "--rpm", "600", "--teeth", "31", "--tacho", "1", "--seed",
+                          std::to_string(t), "--condition", "c1", "--trial", std::to_string(t)});
+    REQUIRE(g.exit_code == 0);
+  }
+  const auto out = dir / "exp";
+  auto r = run_process({cli, "-q", "analyze", (dir / "p1.h5").string(), (dir / "p2.h5").string(),
+                        (dir / "p3.h5").string(), "--set", "trials.expected=3", "--export",
+                        out.string()});
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  const auto psd = slurp(out / "conditions_c1_psd.csv");
+  CHECK(psd.rfind("frequency [Hz],x [(m/s^2)^2/Hz]", 0) == 0);
+  CHECK(std::filesystem::exists(out / "recordings_p1_amplitude.csv"));
+  CHECK(std::filesystem::exists(out / "recordings_p2_orders.csv"));
+  CHECK(std::filesystem::exists(out / "conditions_c1_third_octave.csv"));
+  // The condition's PSD is the bin-by-bin trimmed mean of three trials: their median here.
+  const char* check = R"(
+import h5py, numpy as np, sys
+f = h5py.File(sys.argv[1], "r")
+trials = np.stack([f["recordings/p%d/psd" % t][:, 1] for t in (1, 2, 3)])
+cond = f["conditions/c1/psd"][:, 1]
+assert np.array_equal(np.median(trials, axis=0), cond), "trimmed mean of 3 is the median"
+assert list(f["conditions/c1/orders"].attrs["units"])[0] == "1/rev"
+print("ok")
+)";
+  std::ofstream(dir / "check.py") << check;
+  auto py = run_process({system_python(), (dir / "check.py").string(), (out / "spectra.h5").string()});
+  INFO(py.err);
+  CHECK(py.exit_code == 0);
+  CHECK(py.out.find("ok") != std::string::npos);
+  // Exported files are outputs like any other: not replaced without --force.
+  auto again = run_process({cli, "-q", "analyze", (dir / "p1.h5").string(), "--export", out.string()});
+  CHECK(again.exit_code == 4);
+}

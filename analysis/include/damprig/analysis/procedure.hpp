@@ -71,6 +71,7 @@ struct ChannelOrders {
   std::vector<double> mesh_amplitude;  ///< peak amplitude at orders h x teeth, h = 1..H, unit
   double tsa_rms = 0.0;       ///< RMS of the time-synchronous average (the shaft's own part)
   double residual_rms = 0.0;  ///< RMS of the resampled segment minus its TSA
+  std::vector<double> order_spectrum;  ///< peak amplitude at order k / revolutions (if kept)
 };
 
 /// Computed order tracking over the segment, when the recording has a tacho.
@@ -118,6 +119,7 @@ struct RecordingResult {
 /// Options that do not change any number, only what is kept.
 struct AnalyzeOptions {
   bool keep_amplitude_spectrum = false;  ///< store ChannelResult::amplitude (n/2 + 1 doubles)
+  bool keep_order_spectrum = false;      ///< store ChannelOrders::order_spectrum
   /// Threads over the channels of one record (filter groups, then metrics and spectra per
   /// channel). Results are identical for every count; each extra thread holds its own
   /// whole-segment FFT buffer (8 bytes per segment sample).

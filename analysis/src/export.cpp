@@ -1,0 +1,188 @@
+#include "damprig/analysis/export.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <fmt/format.h>
+
+#include "damprig/analysis/trial_stats.hpp"
+
+namespace damprig::analysis {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+std::string key_of(const ChannelResult& c) {
+  return c.axis != '-' ? std::string(1, c.axis) : c.name;
+}
+
+std::string power_unit(const std::string& u, bool density) {
+  return fmt::format("({})^2{}", u, density ? "/Hz" : "");
+}
+
+// The tables of one recording.
+std::vector<ExportTable> recording_tables(const RecordingResult& r, const std::string& group) {
+  std::vector<ExportTable> out;
+  if (r.channels.empty()) return out;
+  // Amplitude spectrum, when kept for every channel with the same length.
+  const auto& c0 = r.channels.front();
+  bool amp = !c0.amplitude.empty();
+  for (const auto& c : r.channels) amp = amp && c.amplitude.size() == c0.amplitude.size();
+  if (amp) {
+    ExportTable t{group, "amplitude", {"frequency"}, {"Hz"}, {}, ""};
+    const double df = r.sample_rate_hz / static_cast<double>(c0.spectrum_length);
+    std::vector<double> f(c0.amplitude.size());
+    for (std::size_t k = 0; k < f.size(); ++k) f[k] = static_cast<double>(k) * df;
+    t.data.push_back(std::move(f));
+    for (const auto& c : r.channels) {
+      t.columns.push_back(key_of(c));
+      t.units.push_back(c.unit);
+      t.data.push_back(c.amplitude);
+    }
+    t.description = fmt::format(
+        "peak amplitude spectrum of the segment [{:g}, {:g}) s, periodic window, {} points",
+        r.segment_start_s, r.segment_end_s, c0.spectrum_length);
+    out.push_back(std::move(t));
+  }
+  {
+    ExportTable t{group, "psd", {"frequency"}, {"Hz"}, {}, ""};
+    std::vector<double> f(c0.psd.values.size());
+    for (std::size_t k = 0; k < f.size(); ++k) f[k] = static_cast<double>(k) * c0.psd.df_hz;
+    t.data.push_back(std::move(f));
+    for (const auto& c : r.channels) {
+      t.columns.push_back(key_of(c));
+      t.units.push_back(power_unit(c.unit, true));
+      auto v = c.psd.values;
+      v.resize(c0.psd.values.size(), kNaN);
+      t.data.push_back(std::move(v));
+    }
+    t.description = fmt::format("Welch PSD, {} segments, df = {:g} Hz", c0.psd.n_segments,
+                                c0.psd.df_hz);
+    out.push_back(std::move(t));
+  }
+  if (!c0.bands.empty()) {
+    ExportTable t{group, "third_octave", {"center", "lower", "upper"}, {"Hz", "Hz", "Hz"}, {}, ""};
+    std::vector<double> fc, lo, hi;
+    for (const auto& b : c0.bands) {
+      fc.push_back(b.center_hz);
+      lo.push_back(b.lower_hz);
+      hi.push_back(b.upper_hz);
+    }
+    t.data = {fc, lo, hi};
+    for (const auto& c : r.channels) {
+      std::vector<double> rms, db;
+      for (std::size_t i = 0; i < c0.bands.size(); ++i) {
+        rms.push_back(i < c.bands.size() ? c.bands[i].rms : kNaN);
+        db.push_back(i < c.bands.size() ? c.bands[i].level_db : kNaN);
+      }
+      t.columns.push_back(key_of(c) + "_rms");
+      t.units.push_back(c.unit);
+      t.data.push_back(std::move(rms));
+      t.columns.push_back(key_of(c) + "_level");
+      t.units.push_back("dB re 1e-6 m/s^2");
+      t.data.push_back(std::move(db));
+    }
+    t.description = "IEC 61260-1 base-10 1/3-octave bands of the Welch PSD";
+    out.push_back(std::move(t));
+  }
+  if (r.orders && !r.orders->channels.empty() &&
+      !r.orders->channels.front().order_spectrum.empty()) {
+    const auto& o = *r.orders;
+    ExportTable t{group, "orders", {"order"}, {"1/rev"}, {}, ""};
+    const std::size_t n = o.channels.front().order_spectrum.size();
+    std::vector<double> ord(n);
+    for (std::size_t k = 0; k < n; ++k) ord[k] = static_cast<double>(k) / o.revolutions;
+    t.data.push_back(std::move(ord));
+    for (const auto& c : o.channels) {
+      t.columns.push_back(c.axis != '-' ? std::string(1, c.axis) : c.name);
+      t.units.push_back(r.channels.front().unit);
+      auto v = c.order_spectrum;
+      v.resize(n, kNaN);
+      t.data.push_back(std::move(v));
+    }
+    t.description = fmt::format(
+        "order spectrum of the {} shaft over {} revolutions ({:.1f}-{:.1f} rpm), {} samples per "
+        "revolution, peak amplitude",
+        o.shaft, o.revolutions, o.rpm_min, o.rpm_max, o.samples_per_rev);
+    out.push_back(std::move(t));
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<ExportTable> export_tables(const AnalysisReport& report) {
+  std::vector<ExportTable> out;
+  std::vector<std::vector<ExportTable>> per(report.recordings.size());
+  for (std::size_t i = 0; i < report.recordings.size(); ++i) {
+    const auto& r = report.recordings[i];
+    std::string stem = r.label;
+    const auto slash = stem.find_last_of('/');
+    if (slash != std::string::npos) stem = stem.substr(slash + 1);
+    const auto dot = stem.find_last_of('.');
+    if (dot != std::string::npos && dot > 0) stem = stem.substr(0, dot);
+    per[i] = recording_tables(r, "recordings/" + stem);
+    out.insert(out.end(), per[i].begin(), per[i].end());
+  }
+  // Conditions: the trimmed mean, bin by bin, of the trials whose table has the first
+  // trial's shape.
+  for (const auto& c : report.conditions) {
+    if (c.recordings.empty()) continue;
+    for (const auto& first : per[c.recordings.front()]) {
+      ExportTable t = first;
+      t.group = "conditions/" + c.id;
+      std::vector<const ExportTable*> trials;
+      for (std::size_t i : c.recordings) {
+        for (const auto& x : per[i]) {
+          if (x.name == first.name && x.columns == first.columns &&
+              x.data.front().size() == first.data.front().size())
+            trials.push_back(&x);
+        }
+      }
+      // Axis columns (frequency, band edges, order) stay as they are.
+      const std::size_t axes = first.name == "third_octave" ? 3 : 1;
+      std::vector<double> v(trials.size());
+      for (std::size_t col = axes; col < t.data.size(); ++col) {
+        for (std::size_t row = 0; row < t.data[col].size(); ++row) {
+          for (std::size_t k = 0; k < trials.size(); ++k) v[k] = trials[k]->data[col][row];
+          t.data[col][row] = trial_stats(v).trimmed_mean;
+        }
+      }
+      t.description = fmt::format("trimmed mean over {} of {} trials, bin by bin, of: {}",
+                                  trials.size(), c.recordings.size(), first.description);
+      out.push_back(std::move(t));
+    }
+  }
+  return out;
+}
+
+std::string export_csv(const ExportTable& t) {
+  std::string s;
+  for (std::size_t c = 0; c < t.columns.size(); ++c) {
+    s += fmt::format("{}{} [{}]", c ? "," : "", t.columns[c], t.units[c]);
+  }
+  s += '\n';
+  const std::size_t rows = t.data.empty() ? 0 : t.data.front().size();
+  for (std::size_t r = 0; r < rows; ++r) {
+    for (std::size_t c = 0; c < t.data.size(); ++c) {
+      const double v = r < t.data[c].size() ? t.data[c][r] : kNaN;
+      if (c) s += ',';
+      if (std::isfinite(v)) s += fmt::format("{:.17g}", v);
+    }
+    s += '\n';
+  }
+  return s;
+}
+
+std::string export_stem(const ExportTable& t) {
+  std::string s = t.group + "_" + t.name;
+  for (char& ch : s) {
+    const bool ok = (ch >= 'A' && ch <= 'Z') || (ch >= 'a' && ch <= 'z') || (ch >= '0' && ch <= '9') ||
+                    ch == '.' || ch == '-' || ch == '_';
+    if (!ok) ch = '_';
+  }
+  return s;
+}
+
+}  // namespace damprig::analysis
