@@ -1,7 +1,7 @@
 // Renders every chart of a damprig HTML report to PNG (called by `damprig report --png DIR`).
 // Each figure (title, chart, legend, caption) is drawn at --width CSS px with a plotting area of
 // --height CSS px, at --scale device pixels per CSS px (2 = 192 DPI at 96 CSS px per inch), and
-// written as DIR/<chart id>.png. Prints "wrote <file>" per PNG; exits non-zero with a message
+// written as DIR/<chart id>-<what it shows>.png, without the page's buttons and hover read-outs. Prints "wrote <file>" per PNG; exits non-zero with a message
 // on any page error.
 import fs from 'node:fs';
 import path from 'node:path';
@@ -28,6 +28,7 @@ const { context, close } = await launch({ executablePath: arg('chromium', '/usr/
 try {
   const { page, problems } = await openReport(context, html, { timeoutMs });
   await page.evaluate(([w, h]) => {
+    document.body.classList.add('export');
     document.querySelectorAll('figure.chart').forEach((f) => { f.style.width = w + 'px'; });
     window.damprigReport.resize(w, h);
   }, [width, height]);
@@ -35,9 +36,14 @@ try {
   const errs = await page.evaluate(() => window.damprigReport.errors);
   if (bad.length || errs.length) throw new Error('the report has errors: ' + bad.concat(errs).join('; '));
   fs.mkdirSync(out, { recursive: true });
-  const ids = await page.evaluate(() => Array.from(document.querySelectorAll('.plot[data-plot]')).map((e) => e.dataset.plot));
-  for (const id of ids) {
-    const file = path.join(out, id + '.png');
+  const ids = await page.evaluate(() => Array.from(document.querySelectorAll('.plot[data-plot]')).map((e) => {
+    const cap = document.querySelector('#fig-' + e.dataset.plot + ' figcaption');
+    return [e.dataset.plot, cap ? cap.textContent : ''];
+  }));
+  for (const [id, caption] of ids) {
+    // The caption names what the chart shows ("Amplitude spectrum: trial01.h5").
+    const what = caption.toLowerCase().replace(/\.h5|\.wav|\.flac|\.csv/g, '').replace(/[^a-z0-9]+/g, '-').replace(/^-+|-+$/g, '').slice(0, 80);
+    const file = path.join(out, id + (what ? '-' + what : '') + '.png');
     await page.locator('#fig-' + id).screenshot({ path: file, animations: 'disabled' });
     console.log('wrote ' + file);
   }

@@ -118,9 +118,11 @@
     (p.markers || []).forEach((m) => {
       const x = u.valToPos(m.x, 'x', true);
       if (!(x >= b.left && x <= b.left + b.width)) return;
-      ctx.strokeStyle = m.kind === 'gmf' ? 'rgba(230,120,0,0.85)' : 'rgba(120,120,120,0.7)';
-      ctx.setLineDash(m.kind === 'gmf' ? [] : [4 * devicePixelRatio, 3 * devicePixelRatio]);
-      ctx.lineWidth = devicePixelRatio;
+      // Thin, dashed and translucent, so that a marker never hides the peak it marks.
+      ctx.strokeStyle = m.kind === 'gmf' ? 'rgba(230,120,0,0.45)' : 'rgba(120,120,120,0.35)';
+      ctx.setLineDash(m.kind === 'gmf' ? [6 * devicePixelRatio, 4 * devicePixelRatio]
+                                       : [2 * devicePixelRatio, 4 * devicePixelRatio]);
+      ctx.lineWidth = 0.75 * devicePixelRatio;
       ctx.beginPath();
       ctx.moveTo(x, b.top);
       ctx.lineTo(x, b.top + b.height);

@@ -157,7 +157,14 @@ class DocumentBuilder {
 
     out["plots"].push_back(trial_scatter(pre, c));
     out["plots"].push_back(trace(pre, r, pl, warnings));
-    if (const auto id = amplitude(pre, r); !id.empty()) out["plots"].push_back(id);
+    // The damper condition's spectrum over its baseline's (the baseline's representative trial).
+    const RecordingResult* base = nullptr;
+    for (const auto& b : rep_.analysis.conditions) {
+      if (!c.baseline_id.empty() && b.is_baseline && b.id == c.baseline_id)
+        base = &rep_.analysis.recordings[detail::representative(rep_, b)];
+    }
+    if (const auto id = amplitude(pre, r, base, c.baseline_id); !id.empty())
+      out["plots"].push_back(id);
     if (const auto id = psd(pre, r); !id.empty()) out["plots"].push_back(id);
     if (pl.has_spectrogram) out["plots"].push_back(spectrogram(pre, r, pl));
     return out;
@@ -254,7 +261,8 @@ class DocumentBuilder {
                                             : nyquist;
   }
 
-  std::string amplitude(const std::string& pre, const RecordingResult& r) {
+  std::string amplitude(const std::string& pre, const RecordingResult& r,
+                        const RecordingResult* base = nullptr, const std::string& base_id = {}) {
     std::vector<std::span<const double>> s;
     std::vector<std::string> labels;
     std::vector<std::string> omitted;
@@ -268,13 +276,30 @@ class DocumentBuilder {
       labels.push_back(ch.name);
     }
     if (s.empty()) return {};
+    const std::size_t own = s.size();
+    bool overlaid = false;
+    if (base != nullptr && base != &r) {
+      // Same bins only: the overlay is drawn on this spectrum's frequency grid.
+      for (const auto& ch : base->channels) {
+        if (ch.amplitude.size() != s.front().size() || base->spectrum_df_hz != r.spectrum_df_hz)
+          continue;
+        s.emplace_back(ch.amplitude);
+        labels.push_back(fmt::format("{} baseline", ch.name));
+        overlaid = true;
+      }
+    }
     const double fm = f_max(r.sample_rate_hz / 2);
     const auto d = peak_decimate(s, r.spectrum_df_hz, fm, rep_.options.spectrum_points);
     json p = new_plot(pre + "-amplitude", "xy",
                       fmt::format("Amplitude spectrum: {}", detail::display_name(r.label)));
     p["x"] = arr6(d.freq_hz);
     for (std::size_t i = 0; i < labels.size(); ++i)
-      p["series"].push_back(series(labels[i], d.values[i], "line"));
+      p["series"].push_back(series(labels[i], d.values[i], i < own ? "line" : "dash"));
+    if (overlaid) {
+      p["title"] = fmt::format("Amplitude spectrum: {} over baseline {} ({}, dashed)",
+                               detail::display_name(r.label), base_id,
+                               detail::display_name(base->label));
+    }
     p["x_label"] = "frequency (Hz)";
     p["y_label"] = fmt::format("peak amplitude ({})", r.channels[0].unit);
     p["log_toggle"] = true;

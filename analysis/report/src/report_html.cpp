@@ -47,10 +47,15 @@ std::string esc(std::string_view s) {
 std::string show(double x) { return std::isfinite(x) ? fmt::format("{:.5g}", x) : "–"; }
 std::string exact_attr(double x) { return std::isfinite(x) ? json(x).dump() : "null"; }
 
-// A numeric cell the browser test can check against `damprig analyze --json`.
-std::string num_cell(double x, const std::string& attrs, const std::string& cls = "num") {
+// Percentages of trial statistics carry no more than a tenth of a percent of meaning.
+std::string show_percent(double x) { return std::isfinite(x) ? fmt::format("{:.1f}", x) : "–"; }
+
+// A numeric cell the browser test can check against `damprig analyze --json` (data-value is
+// the exact double; the text is rounded for reading).
+std::string num_cell(double x, const std::string& attrs, const std::string& cls = "num",
+                     std::string (*text)(double) = show) {
   return fmt::format("<td class=\"{}\" {} data-value=\"{}\">{}</td>", cls, attrs, exact_attr(x),
-                     show(x));
+                     text(x));
 }
 
 std::string text_or_dash(const std::string& s) { return s.empty() ? "–" : esc(s); }
@@ -331,8 +336,8 @@ class Page {
             "<tr><td>{}</td><td>{}</td><td>{}</td><td class=\"num\">{}</td>"
             "<td class=\"num\">{}</td><td class=\"num\">{}</td></tr>",
             esc(d.material), esc(c.id), show(c.rpm), show(m->stats.trimmed_mean),
-            m->has_reduction ? show(m->reduction.percent) : "–",
-            m->has_reduction ? show(m->reduction.uncertainty_percent) : "–");
+            m->has_reduction ? show_percent(m->reduction.percent) : "–",
+            m->has_reduction ? show_percent(m->reduction.uncertainty_percent) : "–");
       }
       o += "</tbody></table>";
     }
@@ -374,9 +379,10 @@ class Page {
       o += num_cell(m.stats.std, base + " data-field=\"std\"");
       if (m.has_reduction) {
         o +=
-            num_cell(m.reduction.percent, base + " data-field=\"reduction_percent\"", "num strong");
+            num_cell(m.reduction.percent, base + " data-field=\"reduction_percent\"", "num strong",
+                     show_percent);
         o += num_cell(m.reduction.uncertainty_percent,
-                      base + " data-field=\"reduction_uncertainty_percent\"");
+                      base + " data-field=\"reduction_uncertainty_percent\"", "num", show_percent);
       } else {
         o += "<td class=\"num\">–</td><td class=\"num\">–</td>";
       }
