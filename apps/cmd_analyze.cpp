@@ -66,14 +66,28 @@ void run(const AnalyzeOptions& o, const GlobalOptions& global) {
   all_inputs.insert(all_inputs.end(), baselines.begin(), baselines.end());
   for (const auto& f : o.files) all_inputs.emplace_back(f);
   for (const auto& f : o.baseline) all_inputs.emplace_back(f);
+  // A recording's sidecar is part of it.
+  for (std::size_t i = 0, n = all_inputs.size(); i < n; ++i)
+    all_inputs.emplace_back(all_inputs[i].string() + ".json");
   for (const auto& out : o.outputs) {
     report_format(out);
     guard_output(out, OutputKind::kDocument, all_inputs, o.force);
   }
-  if (!o.export_dir.empty() && std::filesystem::exists(o.export_dir) &&
-      !std::filesystem::is_directory(o.export_dir)) {
-    throw Error(fmt::format("--export {}: exists and is not a folder", o.export_dir),
-                ExitCode::kUsage);
+  if (!o.export_dir.empty() && std::filesystem::exists(o.export_dir)) {
+    if (!std::filesystem::is_directory(o.export_dir)) {
+      throw Error(fmt::format("--export {}: exists and is not a folder", o.export_dir),
+                  ExitCode::kUsage);
+    }
+    // Its spectra.h5 would be read as a recording by the next analysis of that folder.
+    for (const auto& in : all_inputs) {
+      std::error_code ec;
+      if (std::filesystem::exists(in, ec) &&
+          std::filesystem::equivalent(std::filesystem::absolute(in).parent_path(), o.export_dir, ec)) {
+        throw Error(fmt::format("--export {}: holds the input {}; export to a folder of its own",
+                                o.export_dir, in.string()),
+                    ExitCode::kUsage);
+      }
+    }
   }
   ConfigDocument doc = o.profile.empty()
                            ? parse_config(analysis::builtin_chung2023_text(), "builtin:chung2023")

@@ -45,10 +45,14 @@ int precheck(const CLI::App& app, int argc, char** argv) {
   for (const auto* sub : app.get_subcommands([](const CLI::App*) { return true; }))
     names.push_back(sub->get_name());
   bool seen_command = false;
+  // Commands whose positional arguments are all inputs: a report path there is never meant as
+  // one when it does not exist (convert's second positional is its output).
+  bool inputs_only = true;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (!seen_command && !a.empty() && a[0] != '-') {
       seen_command = true;
+      inputs_only = a == "analyze" || a == "report" || a == "info";
       if (std::find(names.begin(), names.end(), a) != names.end()) continue;
       std::vector<std::string> near;
       for (const auto& n : names) {
@@ -59,7 +63,7 @@ int precheck(const CLI::App& app, int argc, char** argv) {
                    near.empty() ? "" : fmt::format("'{}'", fmt::join(near, "' or '")).c_str());
       return static_cast<int>(damprig::ExitCode::kUsage);
     }
-    if (a == "--json" && i + 1 < argc && is_report_path(argv[i + 1])) {
+    if (inputs_only && a == "--json" && i + 1 < argc && is_report_path(argv[i + 1])) {
       std::error_code ec;
       if (!std::filesystem::exists(argv[i + 1], ec)) {
         std::fprintf(stderr,

@@ -79,8 +79,10 @@ class SiggenDriver final : public Driver {
   // orders are found without --rpm / --pinion-teeth.
   std::optional<RecordingMeta> source_metadata() const override {
     RecordingMeta m;
-    m.operating_point.rpm = gen_.spec().mesh.rpm;
-    m.gears.pinion_teeth = gen_.spec().mesh.teeth;
+    if (gen_.spec().mesh.rpm > 0) {  // rpm = 0: noise only, no shaft to name
+      m.operating_point.rpm = gen_.spec().mesh.rpm;
+      m.gears.pinion_teeth = gen_.spec().mesh.teeth;
+    }
     m.source = desc_.uri;
     return m;
   }

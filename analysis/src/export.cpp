@@ -115,6 +115,16 @@ std::vector<ExportTable> recording_tables(const RecordingResult& r, const std::s
 std::vector<ExportTable> export_tables(const AnalysisReport& report) {
   std::vector<ExportTable> out;
   std::vector<std::vector<ExportTable>> per(report.recordings.size());
+  std::vector<std::string> used;
+  // Names must be unique: two folders can both hold a trial01.h5, and a baseline condition can
+  // share its key with a test condition.
+  const auto unique = [&used](std::string name) {
+    std::string u = name;
+    for (int k = 2; std::find(used.begin(), used.end(), u) != used.end(); ++k)
+      u = fmt::format("{}_{}", name, k);
+    used.push_back(u);
+    return u;
+  };
   for (std::size_t i = 0; i < report.recordings.size(); ++i) {
     const auto& r = report.recordings[i];
     std::string stem = r.label;
@@ -122,16 +132,17 @@ std::vector<ExportTable> export_tables(const AnalysisReport& report) {
     if (slash != std::string::npos) stem = stem.substr(slash + 1);
     const auto dot = stem.find_last_of('.');
     if (dot != std::string::npos && dot > 0) stem = stem.substr(0, dot);
-    per[i] = recording_tables(r, "recordings/" + stem);
+    per[i] = recording_tables(r, unique("recordings/" + stem));
     out.insert(out.end(), per[i].begin(), per[i].end());
   }
   // Conditions: the trimmed mean, bin by bin, of the trials whose table has the first
   // trial's shape.
   for (const auto& c : report.conditions) {
     if (c.recordings.empty()) continue;
+    const std::string group = unique("conditions/" + c.id + (c.is_baseline ? "_baseline" : ""));
     for (const auto& first : per[c.recordings.front()]) {
       ExportTable t = first;
-      t.group = "conditions/" + c.id;
+      t.group = group;
       std::vector<const ExportTable*> trials;
       for (std::size_t i : c.recordings) {
         for (const auto& x : per[i]) {

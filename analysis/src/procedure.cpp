@@ -97,7 +97,12 @@ void parallel_groups(int threads, std::size_t n, F&& f) {
       errors[g] = std::current_exception();
     }
   };
-  for (std::size_t g = 1; g < t; ++g) pool.emplace_back(group, g);
+  try {
+    for (std::size_t g = 1; g < t; ++g) pool.emplace_back(group, g);
+  } catch (...) {
+    for (auto& th : pool) th.join();  // a thread that could not start: finish the others
+    throw;
+  }
   group(0);
   for (auto& th : pool) th.join();
   for (auto& e : errors) {
@@ -121,7 +126,12 @@ void parallel_channels(int threads, std::size_t n, F&& f) {
     }
   };
   std::vector<std::thread> pool;
-  for (int w = 1; w < threads; ++w) pool.emplace_back(work, w);
+  try {
+    for (int w = 1; w < threads; ++w) pool.emplace_back(work, w);
+  } catch (...) {
+    for (auto& th : pool) th.join();
+    throw;
+  }
   work(0);
   for (auto& th : pool) th.join();
   for (auto& e : errors) {
@@ -300,18 +310,48 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
   std::optional<ShaftAngle> angle;
   double tacho_rpm = kNaN;
   if (!tacho.empty()) {
-    auto pulses = tacho_pulse_times(tacho, fs);
+    // A tacho with gaps or bad samples would miss pulses, and every angle after a missed pulse
+    // would be a pulse off: such a tacho is not used.
+    std::size_t bad = 0;
+    for (const double v : tacho) bad += !std::isfinite(v);
+    std::vector<double> pulses;
+    bool refused = false;
+    if (bad == 0 && rec.gaps.empty()) pulses = tacho_pulse_times(tacho, fs);
+    if (bad > 0 || !rec.gaps.empty()) {
+      refused = true;
+      r.notes.push_back(fmt::format(
+          "tacho channel {}: {} bad samples and {} recorded gaps; a missed pulse would shift every "
+          "later angle, so the tacho is not used",
+          r.tacho_channel, bad, rec.gaps.size()));
+    } else if (pulses.size() >= 4) {
+      // A missed pulse doubles one interval against its neighbours; a run-up changes
+      // neighbouring intervals by a few percent only.
+      for (std::size_t i = 1; i + 1 < pulses.size(); ++i) {
+        const double here = pulses[i] - pulses[i - 1];
+        const double before = i >= 2 ? pulses[i - 1] - pulses[i - 2] : pulses[i + 1] - pulses[i];
+        const double after = pulses[i + 1] - pulses[i];
+        if (here > 1.6 * std::min(before, after)) {
+          refused = true;
+          r.notes.push_back(fmt::format(
+              "tacho channel {}: the pulse interval at {:.4f} s is {:.3g} s against {:.3g} s "
+              "around it (a missed pulse or a stop); the tacho is not used",
+              r.tacho_channel, pulses[i], here, std::min(before, after)));
+          pulses.clear();
+          break;
+        }
+      }
+    }
     if (pulses.size() >= 3) {
       angle.emplace(std::move(pulses), tacho_ppr);
       const double t0 = std::max(r.segment_start_s, angle->first_time());
       const double t1 = std::min(r.segment_end_s, angle->last_time());
       if (t1 - t0 > 0.5 * (r.segment_end_s - r.segment_start_s)) tacho_rpm = angle->mean_rpm(t0, t1);
     }
-    if (!std::isfinite(tacho_rpm)) {
+    if (!std::isfinite(tacho_rpm) && !refused) {
       r.notes.push_back(fmt::format(
           "tacho channel {}: too few pulses over the segment for a speed; not used", r.tacho_channel));
-      angle.reset();
     }
+    if (!std::isfinite(tacho_rpm)) angle.reset();
   }
   // The speed the mesh lines are centred on: the metadata's, else the tacho's.
   const double rpm = std::isfinite(meta_rpm) ? meta_rpm : tacho_rpm;
@@ -603,7 +643,10 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
     HarmonicSpec found = nominal_lines;
     found.gmf_hz = r.gmf_hz;
     found.shaft_hz = std::isfinite(r.shaft_hz) ? r.shaft_hz : 0.0;
-    found.correct_scalloping = r.speed.source == "signal" || r.speed.source == "tacho";
+    // One definition for every trial of a profile: with speed_source = "signal" the line is
+    // read kernel-corrected at the frequency read, found or nominal, so trials whose search
+    // failed do not mix an uncorrected reading into the trimmed mean.
+    found.correct_scalloping = profile.gmf_speed_source != "nominal";
     for (std::size_t c = 0; c < r.channels.size(); ++c) {
       const auto [nb, d] = spectrum_shape[c];
       if (nb == 0) continue;
@@ -663,6 +706,12 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
       o.samples_per_rev = 64;
       while (o.samples_per_rev < need && o.samples_per_rev < 16384) o.samples_per_rev *= 2;
       for (std::size_t c = 0; c < r.channels.size(); ++c) {
+        if (!masks[c].empty()) {
+          // Bridged samples would enter the order spectrum and the TSA unmarked.
+          r.notes.push_back(fmt::format(
+              "channel {}: bad samples in the segment, no order tracking", r.channels[c].name));
+          continue;
+        }
         ChannelOrders co;
         co.name = r.channels[c].name;
         co.axis = r.channels[c].axis;
@@ -751,11 +800,12 @@ std::vector<RecordingResult> analyze_recordings(const AnalysisProfile& profile,
   std::atomic<std::size_t> next{0};
   std::atomic<bool> failed{false};
   auto work = [&] {
-    ProfileRunner runner(profile, options);
+    std::unique_ptr<ProfileRunner> runner;
     for (std::size_t i = next++; i < n; i = next++) {
       if (failed) break;
       try {
-        out[i] = runner.run(load(i), label(i));
+        if (!runner) runner = std::make_unique<ProfileRunner>(profile, options);
+        out[i] = runner->run(load(i), label(i));
       } catch (...) {
         errors[i] = std::current_exception();
         failed = true;
@@ -763,7 +813,12 @@ std::vector<RecordingResult> analyze_recordings(const AnalysisProfile& profile,
     }
   };
   std::vector<std::thread> pool;
-  for (int t = 1; t < file_threads; ++t) pool.emplace_back(work);
+  try {
+    for (int t = 1; t < file_threads; ++t) pool.emplace_back(work);
+  } catch (...) {
+    for (auto& th : pool) th.join();
+    throw;
+  }
   work();
   for (auto& th : pool) th.join();
   for (auto& e : errors) {
@@ -777,6 +832,8 @@ std::string condition_key(const RecordingMeta& meta) {
   std::string k = fmt::format("rpm{:g}", meta.operating_point.rpm);
   if (std::isfinite(meta.operating_point.load_nm))
     k += fmt::format("_load{:g}", meta.operating_point.load_nm);
+  else if (std::isfinite(meta.operating_point.power_w))
+    k += fmt::format("_power{:g}", meta.operating_point.power_w);
   k += "_" + meta.damper.kind;
   if (!meta.damper.material.empty()) k += "_" + meta.damper.material;
   if (std::isfinite(meta.damper.fill_ratio)) k += fmt::format("_fill{:g}", meta.damper.fill_ratio);

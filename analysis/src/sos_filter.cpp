@@ -123,21 +123,25 @@ inline __attribute__((always_inline)) void lockstep_body(const std::vector<std::
 
 // The same body compiled twice: for AVX (4 lanes in one register; AVX2 without FMA, so the
 // arithmetic is unchanged) and for the baseline x86-64 (two SSE2 registers), chosen at run time.
+#if defined(__x86_64__) || defined(__i386__)
 template <std::size_t N, std::size_t K, bool kReverse>
 __attribute__((target("avx2"))) void run_lockstep_avx2(const std::vector<std::array<double, 6>>& s,
                                                        std::vector<SectionState>* const* zv,
                                                        double* const* x, std::size_t n) noexcept {
   lockstep_body<N, K, kReverse>(s, zv, x, n);
 }
+#endif
 
 template <std::size_t N, std::size_t K, bool kReverse>
 void run_lockstep(const std::vector<std::array<double, 6>>& s,
                   std::vector<SectionState>* const* zv, double* const* x, std::size_t n) noexcept {
+#if defined(__x86_64__) || defined(__i386__)
   static const bool avx2 = __builtin_cpu_supports("avx2");
   if (avx2) {
     run_lockstep_avx2<N, K, kReverse>(s, zv, x, n);
     return;
   }
+#endif
   lockstep_body<N, K, kReverse>(s, zv, x, n);
 }
 

@@ -208,3 +208,19 @@ TEST_CASE("procedure with a tacho: speed from the tacho, orders tracked through 
     if (l.sideband == 0 && l.order == 1) CHECK(l.amplitude < 0.3);  // the smeared plain reading
   }
 }
+
+TEST_CASE("procedure: a tacho that missed a pulse is not used") {
+  const auto p = chung2023_profile();
+  auto rec = tacho_record([](double t) { return 600.4 / 60 * t; }, 600.0);
+  // Blank the pulse nearest 10 s: every later angle would be a revolution short.
+  auto t = rec.data.channel(3);
+  const auto mid = static_cast<std::size_t>(10.0 * kFs);
+  for (std::size_t i = mid - 300; i < mid + 300; ++i) t[i] = 0.0;
+  const auto r = analyze_recording(p, std::move(rec), "missed.h5");
+  CHECK(r.speed.source == "signal");  // the mesh lines still give the speed
+  CHECK(r.speed.rpm == Approx(600.4).margin(1e-3));
+  CHECK_FALSE(r.orders);
+  bool noted = false;
+  for (const auto& n : r.notes) noted = noted || n.find("missed pulse") != std::string::npos;
+  CHECK(noted);
+}

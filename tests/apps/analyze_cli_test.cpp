@@ -211,6 +211,13 @@ print("ok")
   INFO(py.err);
   CHECK(py.exit_code == 0);
   CHECK(py.out.find("ok") != std::string::npos);
+  // Not into a folder that holds inputs: its spectra.h5 would be read as a recording next time.
+  auto inside = run_process({cli, "-q", "analyze", (dir / "p1.h5").string(), "--export", dir.path().string()});
+  CHECK(inside.exit_code == 2);
+  // The global --json before a command's own output path is no report file name.
+  auto conv = run_process({cli, "-q", "convert", (dir / "p1.h5").string(), "--json",
+                           (dir / "p1.csv").string()});
+  CHECK(conv.exit_code == 0);
   // Exported files are outputs like any other: not replaced without --force.
   auto again = run_process({cli, "-q", "analyze", (dir / "p1.h5").string(), "--export", out.string()});
   CHECK(again.exit_code == 4);

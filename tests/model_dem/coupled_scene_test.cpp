@@ -252,3 +252,35 @@ TEST_CASE("rig driver: bad URIs name the problem", "[model_dem][rig][driver][con
     CHECK(std::string(e.what()).find("module_mm") != std::string::npos);
   }
 }
+
+TEST_CASE("rig driver: tacho=1 adds a key-phasor at the drive's angle", "[model_dem][rig][driver]") {
+  DriverRegistry reg;
+  register_rig_driver(reg);
+  auto d = reg.open(uri_of("rpm=600&trial=2&seed=5&duration_s=1&tacho=1"));
+  const StreamDescriptor desc = d->describe();
+  REQUIRE(desc.channels.size() == 4);
+  CHECK(desc.channels[3].axis == 't');
+  CHECK(desc.channels[3].pulses_per_rev == 1.0);
+  const double actual = std::stod(d->source_metadata()->extra.at("model.actual_rpm"));
+  std::vector<double> tacho;
+  d->start();
+  test::drain(*d, 1 << 20, [&](const SignalBlock& b) {
+    tacho.insert(tacho.end(), b.channel(3).begin(), b.channel(3).end());
+  });
+  d->stop();
+  // Rising crossings of 2.5 V, interpolated: the pulse rate is the drive's speed.
+  std::vector<double> t;
+  for (std::size_t i = 1; i < tacho.size(); ++i) {
+    if (tacho[i - 1] < 2.5 && tacho[i] >= 2.5) {
+      t.push_back((static_cast<double>(i - 1) + (2.5 - tacho[i - 1]) / (tacho[i] - tacho[i - 1])) /
+                  desc.sample_rate_hz);
+    }
+  }
+  REQUIRE(t.size() >= 9);
+  const double rpm = 60.0 * static_cast<double>(t.size() - 1) / (t.back() - t.front());
+  // Linear interpolation on a 50-sample-wide pulse: 1e-4 relative over 9 revolutions
+  // (the recorded actual_rpm has 6 digits).
+  CHECK(rpm == Approx(actual).epsilon(1e-4));
+  // A torque-driven scene has no exact input angle: refused.
+  CHECK_THROWS_AS(reg.open(uri_of("rpm=600&tacho=1&set=drive.kind=\"torque\"")), ConfigError);
+}

@@ -375,8 +375,9 @@ class DocumentBuilder {
         if (h * r.gmf_hz > sg.freq_hz.back()) break;
         ym.push_back({{"y", h * r.gmf_hz},
                       {"label", fmt::format("{}×GMF at {} rpm", h,
-                                            r.speed.source == "signal" ? "the found"
-                                                                       : "the nominal")}});
+                                            r.speed.source == "signal" || r.speed.source == "tacho"
+                                                ? "the found"
+                                                : "the nominal")}});
       }
     }
     p["y_markers"] = ym;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <numbers>
 #include <random>
 #include <thread>
 
@@ -42,7 +43,7 @@ struct RigSetup {
 // written into it, so the recording's config_toml is exactly what ran.
 RigSetup setup_from(const Uri& uri) {
   uri.check_keys({"rpm", "load_nm", "damper", "level", "trial", "seed", "jitter", "load_jitter",
-                  "duration_s", "paced", "block", "set"});
+                  "duration_s", "paced", "block", "set", "tacho"});
   if (uri.target.empty()) {
     throw ConfigError(fmt::format("'{}': expected rig://SCENE.toml", uri.text));
   }
@@ -129,6 +130,26 @@ class RigDriver final : public Driver {
     const Model& m = scene_->model();
     end_ = dur > 0 ? std::llround(dur * m.output_rate_hz) : -1;
     desc_.channels = m.channels;
+    // tacho=N: a key-phasor of N pulses per input-shaft revolution, from the drive's angle.
+    tacho_ppr_ = uri.number("tacho", 0);
+    if (tacho_ppr_ != 0) {
+      if (!(tacho_ppr_ >= 1 && tacho_ppr_ <= 1000)) {
+        throw ConfigError(fmt::format("'{}': tacho must be in [1, 1000] pulses per revolution",
+                                      uri.text));
+      }
+      if (m.drive != DriveKind::kSpeed) {
+        throw ConfigError(fmt::format(
+            "'{}': tacho needs a speed-driven scene (its input angle is then known exactly)",
+            uri.text));
+      }
+      ChannelInfo t = m.channels.front();
+      t.name.replace(0, t.name.size(), "tacho");  // not an assignment: GCC 12 -Wrestrict
+      t.unit.replace(0, t.unit.size(), "V");
+      t.axis = 't';
+      t.pulses_per_rev = tacho_ppr_;
+      t.full_scale = 0.0;
+      desc_.channels.push_back(t);
+    }
     desc_.sample_rate_hz = m.output_rate_hz;
     desc_.uri = uri.text;
     desc_.driver = "rig";
@@ -144,8 +165,10 @@ class RigDriver final : public Driver {
     // at this trial is kept beside it.
     // Only set points go into the operating point (analysis groups trials by it); the torque
     // or power the brake actually held this trial is kept beside it.
-    meta_.extra["model.actual_load_nm"] = fmt::format("{:.6g}", meta_.operating_point.load_nm);
-    meta_.extra["model.actual_power_w"] = fmt::format("{:.6g}", meta_.operating_point.power_w);
+    if (std::isfinite(meta_.operating_point.load_nm))
+      meta_.extra["model.actual_load_nm"] = fmt::format("{:.6g}", meta_.operating_point.load_nm);
+    if (std::isfinite(meta_.operating_point.power_w))
+      meta_.extra["model.actual_power_w"] = fmt::format("{:.6g}", meta_.operating_point.power_w);
     meta_.operating_point.rpm = setup_.nominal_rpm;
     meta_.operating_point.load_nm = setup_.nominal_load_nm;
     meta_.operating_point.power_w = setup_.nominal_power_w;
@@ -202,7 +225,8 @@ class RigDriver final : public Driver {
     }
     const auto c0 = std::chrono::steady_clock::now();
     try {
-      run_->advance(n, block);
+      run_->advance(n, tacho_ppr_ > 0 ? vib_ : block);
+      if (tacho_ppr_ > 0) add_key_phasor(vib_, block);
     } catch (const std::exception& e) {
       // read() must not throw: the run's cause goes to the log and the stream ends, the
       // samples already delivered stay recorded.
@@ -233,7 +257,34 @@ class RigDriver final : public Driver {
   }
 
  private:
+  // The vibration channels and a key-phasor: a 5 V raised-cosine pulse, a tenth of a pulse
+  // period wide, where the input shaft's angle (the speed profile's closed-form integral at
+  // each recorded sample's time on the model clock) crosses k / ppr revolutions.
+  void add_key_phasor(const SignalBlock& vib, SignalBlock& block) const {
+    const Model& m = scene_->model();
+    const std::size_t n = vib.n_samples();
+    if (block.n_samples() != n || block.n_channels() != desc_.channels.size())
+      block = SignalBlock(desc_.channels, n, vib.sample_rate_hz(), vib.first_sample_index());
+    block.set_first_sample_index(vib.first_sample_index());
+    for (std::size_t c = 0; c < vib.n_channels(); ++c) {
+      const auto src = vib.channel(c);
+      std::copy(src.begin(), src.end(), block.channel(c).begin());
+    }
+    auto t = block.channel(vib.n_channels());
+    for (std::size_t i = 0; i < n; ++i) {
+      const double time = static_cast<double>(m.settle_samples + vib.first_sample_index() +
+                                              static_cast<std::int64_t>(i) + 1) /
+                          m.output_rate_hz;
+      const double pulses = tacho_ppr_ * m.profile.angle(time) / (2.0 * std::numbers::pi);
+      double d = pulses - std::floor(pulses);
+      if (d > 0.5) d -= 1.0;
+      t[i] = std::fabs(d) < 0.05 ? 2.5 * (1.0 + std::cos(std::numbers::pi * d / 0.05)) : 0.0;
+    }
+  }
+
   RigSetup setup_;
+  double tacho_ppr_ = 0.0;
+  SignalBlock vib_;
   std::unique_ptr<CompiledScene> scene_;
   std::unique_ptr<SceneRun> run_;
   StreamDescriptor desc_;
