@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include "damprig/analysis/mesh_speed.hpp"
 #include "damprig/analysis/real_fft.hpp"
 #include "damprig/analysis/window.hpp"
 #include "damprig/common/errors.hpp"
@@ -179,6 +180,97 @@ std::vector<std::pair<double, double>> ShaftAngle::speed_track() const {
   std::vector<std::pair<double, double>> out;
   for (std::size_t i = 1; i < t_.size(); ++i) {
     out.emplace_back(0.5 * (t_[i] + t_[i - 1]), 60.0 / (ppr_ * (t_[i] - t_[i - 1])));
+  }
+  return out;
+}
+
+std::vector<std::pair<double, double>> mesh_line_speed_track(std::span<const double> x, double fs,
+                                                             double f0, double rpm0,
+                                                             double window_s, double first_search) {
+  std::vector<std::pair<double, double>> track;
+  const auto len = static_cast<std::size_t>(std::llround(window_s * fs));
+  if (len < 16 || x.size() < len || !(f0 > 0)) return track;
+  const std::size_t hop = len / 2;
+  const WindowGenerator w(WindowKind::kHann, len, true);
+  std::vector<double> wv(len);
+  w.fill(0, wv);
+  RealFft fft(len);
+  const double df = fs / static_cast<double>(len);
+  double f = f0;
+  for (std::size_t b = 0; b + len <= x.size(); b += hop) {
+    auto in = fft.input();
+    for (std::size_t i = 0; i < len; ++i) in[i] = x[b + i] * wv[i];
+    fft.execute();
+    const auto X = fft.spectrum();
+    const double span = track.empty() ? first_search * f0 : std::max(3.0 * df, 0.05 * f);
+    const auto k_lo = static_cast<std::size_t>(std::max(1.0, std::floor((f - span) / df)));
+    const auto k_hi = std::min(X.size() - 2, static_cast<std::size_t>(std::ceil((f + span) / df)));
+    if (k_hi <= k_lo) return {};
+    std::size_t k = k_lo;
+    for (std::size_t j = k_lo; j <= k_hi; ++j) {
+      if (std::abs(X[j]) > std::abs(X[k])) k = j;
+    }
+    if (k == k_lo || k == k_hi) return {};  // no interior maximum: the line left the window
+    const double d = peak_offset_bins(WindowKind::kHann, std::abs(X[k - 1]), std::abs(X[k]),
+                                      std::abs(X[k + 1]));
+    f = (static_cast<double>(k) + d) * df;
+    track.emplace_back((static_cast<double>(b) + 0.5 * static_cast<double>(len)) / fs, rpm0 * f / f0);
+  }
+  return track;
+}
+
+std::vector<double> mesh_phase_pulses(std::span<const double> x, double fs, double t_offset,
+                                      const std::vector<std::pair<double, double>>& track,
+                                      double mesh_order, double smooth_s) {
+  std::vector<double> out;
+  const std::size_t n = x.size();
+  if (track.size() < 2 || n < 4 || !(mesh_order > 0)) return out;
+  // Speed (rev/s) at time t, linear between track points and beyond them.
+  const auto rps = [&](double t) {
+    auto it = std::upper_bound(track.begin(), track.end(), t,
+                               [](double v, const auto& p) { return v < p.first; });
+    if (it == track.begin()) ++it;
+    if (it == track.end()) --it;
+    const auto& a = *(it - 1);
+    const auto& b = *it;
+    return (a.second + (t - a.first) / (b.first - a.first) * (b.second - a.second)) / 60.0;
+  };
+  std::vector<double> rc(n), re(n), im(n);
+  double prev = rps(t_offset);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double now = rps(t_offset + static_cast<double>(i) / fs);
+    rc[i] = i == 0 ? 0.0 : rc[i - 1] + 0.5 * (prev + now) / fs;
+    prev = now;
+    const double ph = 2.0 * kPi * mesh_order * rc[i];
+    re[i] = x[i] * std::cos(ph);
+    im[i] = -x[i] * std::sin(ph);
+  }
+  // Centred moving average by prefix sums; the window shrinks at the ends.
+  const auto half = static_cast<std::size_t>(std::max(1.0, std::round(0.5 * smooth_s * fs)));
+  std::vector<double> cre(n + 1, 0.0), cim(n + 1, 0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    cre[i + 1] = cre[i] + re[i];
+    cim[i + 1] = cim[i] + im[i];
+  }
+  std::vector<double> rev(n);
+  double last = 0.0, unwrap = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t a = i >= half ? i - half : 0, b = std::min(n, i + half + 1);
+    double psi = std::atan2(cim[b] - cim[a], cre[b] - cre[a]);
+    if (i > 0) {
+      while (psi + unwrap - last > kPi) unwrap -= 2.0 * kPi;
+      while (psi + unwrap - last < -kPi) unwrap += 2.0 * kPi;
+    }
+    last = psi + unwrap;
+    rev[i] = rc[i] + last / (2.0 * kPi * mesh_order);
+  }
+  // The angle's origin is arbitrary: pulses where it crosses whole revolutions.
+  for (std::size_t i = 1; i < n; ++i) {
+    const double k = std::floor(rev[i]);
+    if (k > std::floor(rev[i - 1]) && rev[i] > rev[i - 1]) {
+      const double f = (k - rev[i - 1]) / (rev[i] - rev[i - 1]);
+      out.push_back(t_offset + (static_cast<double>(i - 1) + f) / fs);
+    }
   }
   return out;
 }

@@ -688,9 +688,42 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
     }
   }
 
-  // Computed order tracking against the tacho, over the whole revolutions of the segment.
+  // Without a tacho, a speed track from the first mesh line can stand in for it.
+  std::string order_source = "tacho";
+  if (!angle && have_gmf && profile.orders_speed_track == "mesh_lines") {
+    std::size_t best = 0;
+    for (std::size_t c = 1; c < r.channels.size(); ++c) {
+      if (r.channels[c].filtered.rms > r.channels[best].filtered.rms) best = c;
+    }
+    auto track = mesh_line_speed_track(data.channel(best).subspan(seg_b, m), fs, r.nominal_gmf_hz,
+                                       rpm, profile.orders_window_s, profile.orders_first_search);
+    for (auto& p : track) p.first += r.segment_start_s;
+    // The track finds the line; its phase gives the angle (the mesh order of the rpm shaft).
+    const int teeth = rec.meta.gears.rpm_shaft == "output" ? rec.meta.gears.gear_teeth
+                                                           : rec.meta.gears.pinion_teeth;
+    auto pulses = mesh_phase_pulses(data.channel(best).subspan(seg_b, m), fs, r.segment_start_s,
+                                    track, teeth, 0.2);
+    if (track.size() >= 2 && pulses.size() >= 3) {
+      angle.emplace(std::move(pulses), 1.0);
+      order_source = "mesh_lines";
+      r.notes.push_back(fmt::format(
+          "orders tracked on a speed track from the mesh line of channel {} ({} windows of {:g} s, "
+          "{:.1f}-{:.1f} rpm)",
+          r.channels[best].name, track.size(), profile.orders_window_s,
+          std::min_element(track.begin(), track.end(),
+                           [](const auto& a, const auto& b) { return a.second < b.second; })->second,
+          std::max_element(track.begin(), track.end(),
+                           [](const auto& a, const auto& b) { return a.second < b.second; })->second));
+    } else {
+      r.notes.push_back("orders: the mesh line could not be followed through the segment; no order "
+                        "tracking");
+    }
+  }
+
+  // Computed order tracking against the tacho (or the speed track), over whole revolutions.
   if (angle) {
     OrderResult o;
+    o.source = order_source;
     o.shaft = rec.meta.gears.rpm_shaft;
     o.teeth = o.shaft == "output" ? rec.meta.gears.gear_teeth : rec.meta.gears.pinion_teeth;
     o.rpm_min = 1e300;

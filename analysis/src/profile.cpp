@@ -113,6 +113,12 @@ AnalysisProfile load_profile(const ConfigDocument& doc) {
     p.gmf_min_snr_db = r->number_or("min_snr_db", 10.0, Range::closed(0.0, 100.0));
     r->finish();
   }
+  if (auto r = root.optional_table("orders")) {
+    p.orders_speed_track = r->choice_or("speed_track", {"tacho", "mesh_lines"}, "tacho");
+    p.orders_window_s = r->number_or("window_s", 1.0, Range::closed(0.05, 60.0));
+    p.orders_first_search = r->number_or("first_search", 0.3, Range::closed(0.001, 0.9));
+    r->finish();
+  }
   if (auto r = root.optional_table("velocity")) {
     p.velocity_f_lo_hz = r->number_or("f_lo_hz", 10.0, Range::positive());
     p.velocity_f_hi_hz = r->number_or("f_hi_hz", 1000.0, Range::positive());

@@ -57,7 +57,8 @@ json recording_json(const RecordingResult& r) {
     }
     json rad = json::array();
     for (const double a : o.radial_mesh_amplitude) rad.push_back(num(a));
-    j["orders"] = {{"shaft", o.shaft},
+    j["orders"] = {{"source", o.source},
+                   {"shaft", o.shaft},
                    {"teeth", o.teeth},
                    {"samples_per_rev", o.samples_per_rev},
                    {"revolutions", o.revolutions},

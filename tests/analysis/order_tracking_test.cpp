@@ -224,3 +224,29 @@ TEST_CASE("procedure: a tacho that missed a pulse is not used") {
   for (const auto& n : r.notes) noted = noted || n.find("missed pulse") != std::string::npos;
   CHECK(noted);
 }
+
+TEST_CASE("procedure: orders tracked through a run-up without a tacho, from the mesh line") {
+  auto p = chung2023_profile();
+  p.orders_speed_track = "mesh_lines";
+  auto rec = tacho_record([](double t) { return run_up_revs(t, 300, 900, 20); }, 600.0);
+  // The same run-up with its tacho channel removed.
+  std::vector<ChannelInfo> three(rec.data.channels().begin(), rec.data.channels().begin() + 3);
+  SignalBlock vib(three, rec.data.n_samples(), kFs);
+  for (std::size_t c = 0; c < 3; ++c) {
+    const auto x = rec.data.channel(c);
+    std::copy(x.begin(), x.end(), vib.channel(c).begin());
+  }
+  rec.data = std::move(vib);
+  const auto r = analyze_recording(p, std::move(rec), "up_no_tacho.h5");
+  REQUIRE(r.orders);
+  CHECK(r.orders->source == "mesh_lines");
+  // The speed track's first and last pulses sit within the phase smoothing (0.2 s) of the
+  // segment's ends: 10 rpm of the 450-750 rpm range.
+  CHECK(r.orders->rpm_min == Approx(450).margin(10));
+  CHECK(r.orders->rpm_max == Approx(750).margin(10));
+  const auto& x = r.orders->channels[0];
+  // The angle comes from the mesh line's phase, so the orders are as sharp as with a tacho
+  // (observed 3e-5 and 2e-4); 2e-3 leaves room for the phase noise of other seeds.
+  CHECK(x.mesh_amplitude[0] == Approx(1.0).epsilon(2e-3));
+  CHECK(x.mesh_amplitude[1] == Approx(0.5).epsilon(2e-3));
+}

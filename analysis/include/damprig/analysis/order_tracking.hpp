@@ -24,6 +24,7 @@
 //    pass; its spectrum shows the rate of repeated impacts.
 #include <cstddef>
 #include <span>
+#include <utility>
 #include <vector>
 
 namespace damprig::analysis {
@@ -53,6 +54,27 @@ class ShaftAngle {
   std::vector<double> t_;                           // pulse times
   double ppr_ = 1.0;
 };
+
+/// Speed track of a record without a tacho, from one mesh line: windows of `window_s` (Hann,
+/// half overlap) over x; in each, the line's local maximum near its frequency in the previous
+/// window (the first within +-first_search of the nominal f_line0, the others within 5 % or 3
+/// bins) refined by peak_offset_bins. Returns (window centre s from x[0], rpm = rpm0 f / f0),
+/// empty when a window finds no maximum.
+std::vector<std::pair<double, double>> mesh_line_speed_track(std::span<const double> x,
+                                                             double sample_rate_hz, double f_line0_hz,
+                                                             double rpm0, double window_s,
+                                                             double first_search);
+
+/// Pulse times of a virtual once-per-revolution tacho from the phase of a mesh line: the
+/// coarse angle R_c(t) of a speed track (trapezoid, extrapolated linearly beyond its ends)
+/// demodulates x at order `mesh_order` (z = x exp(-j 2 pi o R_c)), a centred moving average of
+/// smooth_s keeps the line's slow residual phase psi, and R = R_c + unwrap(psi) / (2 pi o).
+/// Pulse k is where R crosses k, interpolated between samples; times are t_offset + i / fs.
+/// The phase makes the angle exact to the line's phase noise, where the track alone drifts.
+std::vector<double> mesh_phase_pulses(std::span<const double> x, double sample_rate_hz,
+                                      double t_offset_s,
+                                      const std::vector<std::pair<double, double>>& track,
+                                      double mesh_order, double smooth_s);
 
 /// A signal resampled to equal shaft-angle steps.
 struct AngleSignal {

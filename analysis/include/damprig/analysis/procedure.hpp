@@ -76,6 +76,7 @@ struct ChannelOrders {
 
 /// Computed order tracking over the segment, when the recording has a tacho.
 struct OrderResult {
+  std::string source = "tacho";  ///< "tacho", or "mesh_lines" (a speed track from the signal)
   std::string shaft;            ///< the tacho's shaft: GearTrain::rpm_shaft
   int teeth = 0;                ///< teeth of the gear on that shaft (mesh order = h x teeth)
   int samples_per_rev = 0;
@@ -100,7 +101,7 @@ struct RecordingResult {
   double nominal_gmf_hz = 0.0;    ///< GMF at the metadata's nominal rpm
   RecordingSpeed speed;
   std::string tacho_channel;          ///< name of the tacho channel used, empty if none
-  std::optional<OrderResult> orders;  ///< with a tacho
+  std::optional<OrderResult> orders;  ///< with a tacho, or orders.speed_track = "mesh_lines"
   double spectrum_df_hz = 0.0;    ///< whole-segment FFT resolution
   double welch_df_hz = 0.0;
   std::vector<ChannelResult> channels;

@@ -72,6 +72,12 @@ struct AnalysisProfile {
   std::string gmf_speed_source = "signal";
   double gmf_speed_search = 0.01;  ///< fraction of the nominal speed searched, (0, 0.2]
   double gmf_min_snr_db = 10.0;    ///< a line's height above its window's median, dB
+  /// Order tracking without a tacho: "tacho" (only with one) or "mesh_lines" (a speed track
+  /// from the first mesh harmonic in windows of orders_window_s, the first searched within
+  /// +-orders_first_search of the nominal speed).
+  std::string orders_speed_track = "tacho";
+  double orders_window_s = 1.0;
+  double orders_first_search = 0.3;
   double velocity_f_lo_hz = 10.0;
   double velocity_f_hi_hz = 1000.0;
   bool third_octave = true;
