@@ -19,25 +19,16 @@ include(DamprigWarnings)
 include(DamprigDependencies)
 include(DamprigVersion)
 
-# Libraries in dependency order: common <- {acquisition, analysis, model} <- apps.
+# Libraries in dependency order (the graph: README.md "Layout"):
+#   common <- acquisition, analysis <- report
+#   common <- gear, damper <- scene <- simulated_rig
+#   scene, analysis <- calibration
+#   all of them <- apps (the damprig CLI)
 add_subdirectory(common)
-foreach(lib acquisition analysis model)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${lib}/CMakeLists.txt)
-    add_subdirectory(${lib})
-  endif()
-endforeach()
-# The particle-damper DEM is developed beside the gear model and linked into it.
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/model/dem/CMakeLists.txt)
-  add_subdirectory(model/dem)
-endif()
-# Calibration sits on top of the model and the analysis (common <- model, analysis <- calibration).
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/model/calibration/CMakeLists.txt)
-  add_subdirectory(model/calibration)
-endif()
-# The HTML report is developed beside the analysis it presents.
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/analysis/report/CMakeLists.txt)
-  add_subdirectory(analysis/report)
-endif()
+add_subdirectory(acquisition)
+add_subdirectory(analysis)
+add_subdirectory(analysis/report)
+add_subdirectory(model)
 add_subdirectory(apps)
 
 if(DAMPRIG_BUILD_TESTS)

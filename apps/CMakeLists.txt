@@ -5,8 +5,5 @@ add_executable(damprig main.cpp cli_support.cpp cli_progress.cpp cli_drivers.cpp
   ${DAMPRIG_CLI_COMMANDS})
 target_link_libraries(damprig PRIVATE damprig::common CLI11::CLI11 nlohmann_json::nlohmann_json
   fmt::fmt Threads::Threads damprig::warnings)
-foreach(lib acquisition analysis model model_dem calibration report)
-  if(TARGET damprig_${lib})
-    target_link_libraries(damprig PRIVATE damprig::${lib})
-  endif()
-endforeach()
+target_link_libraries(damprig PRIVATE damprig::acquisition damprig::analysis damprig::report
+  damprig::gear damprig::damper damprig::scene damprig::simulated_rig damprig::calibration)

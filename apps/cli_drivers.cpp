@@ -1,7 +1,7 @@
 #include "cli_drivers.hpp"
 
 #include "damprig/acquisition/drivers.hpp"
-#include "damprig/model/rig_driver.hpp"
+#include "damprig/simulated_rig/rig_driver.hpp"
 
 namespace damprig::cli {
 
@@ -9,7 +9,7 @@ const DriverRegistry& driver_registry() {
   static const DriverRegistry registry = [] {
     DriverRegistry r;
     acquisition::register_acquisition_drivers(r);
-    model::register_rig_driver(r);
+    simulated_rig::register_rig_driver(r);
     return r;
   }();
   return registry;

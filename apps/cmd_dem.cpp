@@ -8,8 +8,8 @@
 
 #include "cli_support.hpp"
 #include "damprig/common/config.hpp"
-#include "damprig/model/dem_particle_damper.hpp"
-#include "damprig/model/dem_run.hpp"
+#include "damprig/damper/dem_particle_damper.hpp"
+#include "damprig/scene/dem_run.hpp"
 
 namespace damprig::cli {
 namespace {
@@ -22,7 +22,7 @@ struct DemOptions {
   int dim = 0;
 };
 
-nlohmann::json energy_json(const model::DemEnergy& e) {
+nlohmann::json energy_json(const damper::DemEnergy& e) {
   return {{"kinetic_j", e.kinetic},
           {"elastic_j", e.elastic},
           {"initial_j", e.initial},
@@ -37,11 +37,11 @@ nlohmann::json energy_json(const model::DemEnergy& e) {
 void run(const DemOptions& o, const GlobalOptions& global) {
   ConfigDocument doc = load_config_file(o.file);
   for (const auto& s : o.set) apply_override(doc, s);
-  model::DamperScene scene = model::read_damper_scene(doc);
+  damper::DamperScene scene = damper::read_damper_scene(doc);
   if (o.duration > 0) scene.drive.duration_s = o.duration;
   if (o.rpm >= 0) scene.drive.speed_rpm = o.rpm;
   if (o.dim != 0) scene.damper.dimension = o.dim;
-  const model::DamperSceneRun r = model::run_damper_scene(scene);
+  const scene::DamperSceneRun r = scene::run_damper_scene(scene);
   const auto& sel = r.selection;
   if (global.json) {
     nlohmann::json holes = nlohmann::json::array();
@@ -54,7 +54,7 @@ void run(const DemOptions& o, const GlobalOptions& global) {
                                       {"shortest_contact_pair", r.shortest_pair},
                                       {"longest_contact_s", r.longest_contact_s},
                                       {"selector",
-                                       {{"level", model::damper_level_name(sel.level)},
+                                       {{"level", damper::damper_level_name(sel.level)},
                                         {"slip_number", sel.slip_number},
                                         {"lift_number", sel.lift_number},
                                         {"reasons", sel.reasons}}},
@@ -81,7 +81,7 @@ void run(const DemOptions& o, const GlobalOptions& global) {
       o.file, r.dimension, r.beads, r.dt_s * 1e6, r.steps_per_contact, r.shortest_pair,
       r.longest_contact_s * 1e6);
   fmt::print("selector for this drive: {} (S = {:.3g}, L = {:.3g})\n",
-             model::damper_level_name(sel.level), sel.slip_number, sel.lift_number);
+             damper::damper_level_name(sel.level), sel.slip_number, sel.lift_number);
   for (const auto& why : sel.reasons) fmt::print("  {}\n", why);
   fmt::print(
       "ran {:g} s in {} steps: {:.3g} s CPU ({:.3g} s wall), {:.3g} particle-steps per "
@@ -96,7 +96,7 @@ void run(const DemOptions& o, const GlobalOptions& global) {
       "\n| hole | work by walls (J) | work by field (J) | kinetic (J) | elastic (J) | "
       "collisions (J) | friction (J) | rolling (J) | residual (J) |\n"
       "|---|---|---|---|---|---|---|---|---|\n");
-  const auto row = [](const std::string& name, const model::DemEnergy& e) {
+  const auto row = [](const std::string& name, const damper::DemEnergy& e) {
     fmt::print("| {} | {:.6g} | {:.6g} | {:.6g} | {:.4g} | {:.6g} | {:.6g} | {:.4g} | {:.3g} |\n",
                name, e.work_walls, e.work_field, e.kinetic, e.elastic, e.dissipated_normal,
                e.dissipated_tangential, e.dissipated_rolling, e.residual());

@@ -10,10 +10,10 @@
 #include "cli_support.hpp"
 #include "damprig/common/config.hpp"
 #include "damprig/common/errors.hpp"
-#include "damprig/model/convergence.hpp"
-#include "damprig/model/coupled_scene.hpp"
-#include "damprig/model/damper_convergence.hpp"
-#include "damprig/model/scene_spec.hpp"
+#include "damprig/gear/convergence.hpp"
+#include "damprig/scene/coupled_scene.hpp"
+#include "damprig/scene/damper_convergence.hpp"
+#include "damprig/gear/scene_spec.hpp"
 
 namespace damprig::cli {
 namespace {
@@ -32,17 +32,17 @@ struct ConvergenceOptions {
 
 std::string pct(double x) { return fmt::format("{:.3f}", 100.0 * x); }
 
-model::SceneSpec load(const ConvergenceOptions& o) {
+gear::SceneSpec load(const ConvergenceOptions& o) {
   ConfigDocument doc = load_config_file(o.scene);
-  model::SceneOverrides ov;
+  gear::SceneOverrides ov;
   ov.set = o.set;
   if (o.rpm >= 0) ov.rpm = o.rpm;
   if (o.duration > 0) ov.duration_s = o.duration;
-  model::apply_scene_overrides(doc, ov);
-  return model::load_scene(doc);
+  gear::apply_scene_overrides(doc, ov);
+  return gear::load_scene(doc);
 }
 
-nlohmann::json to_json(const model::DamperRunMeasures& m) {
+nlohmann::json to_json(const scene::DamperRunMeasures& m) {
   return {{"ok", m.ok},
           {"failure", m.failure},
           {"dt_s", m.dt_s},
@@ -65,17 +65,17 @@ std::string short_failure(std::string why) {
 }
 
 void run_damper(const ConvergenceOptions& o, const GlobalOptions& global) {
-  const model::SceneSpec spec = load(o);
-  const model::DamperSpec file = model::scene_damper_spec(spec);
-  const model::DamperConvergenceReport rep = model::run_damper_convergence(
-      spec, model::default_damper_convergence_cases(file.time_step.steps_per_contact));
+  const gear::SceneSpec spec = load(o);
+  const damper::DamperSpec file = scene::scene_damper_spec(spec);
+  const scene::DamperConvergenceReport rep = scene::run_damper_convergence(
+      spec, scene::default_damper_convergence_cases(file.time_step.steps_per_contact));
   const auto& ref = rep.reference_run;
   const std::size_t nh = ref.harmonics.size();
   if (global.json) {
     nlohmann::json rows = nlohmann::json::array();
     for (const auto& r : rep.rows) {
       rows.push_back({{"label", r.config.label},
-                      {"level", model::damper_level_name(r.config.level)},
+                      {"level", damper::damper_level_name(r.config.level)},
                       {"stiffness_scale", r.config.stiffness_scale},
                       {"linear_law", r.config.linear_law},
                       {"run", to_json(r.run)},
@@ -140,8 +140,8 @@ void run_damper(const ConvergenceOptions& o, const GlobalOptions& global) {
 }
 
 void run_selector_check(const ConvergenceOptions& o, const GlobalOptions& global) {
-  const model::SceneSpec spec = load(o);
-  std::vector<model::SelectorCheckScene> scenes;
+  const gear::SceneSpec spec = load(o);
+  std::vector<scene::SelectorCheckScene> scenes;
   const std::vector<double> rpms =
       o.rpms.empty() ? std::vector<double>{spec.operating.profile_rpm.front()} : o.rpms;
   std::vector<std::pair<std::string, double>> beds;
@@ -160,7 +160,7 @@ void run_selector_check(const ConvergenceOptions& o, const GlobalOptions& global
     beds.emplace_back(b.substr(0, colon), fill);
   }
   if (beds.empty()) {
-    const auto file = model::scene_damper_spec(spec);
+    const auto file = scene::scene_damper_spec(spec);
     if (file.cavities.empty() || !file.cavities.front().fill_ratio) {
       throw ConfigError("selector-check: give the beds with --bed MATERIAL:FILL");
     }
@@ -169,7 +169,7 @@ void run_selector_check(const ConvergenceOptions& o, const GlobalOptions& global
   for (double rpm : rpms) {
     for (const auto& [mat, fill] : beds) scenes.push_back({rpm, mat, fill});
   }
-  const model::SelectorCheckReport rep = model::run_selector_check(spec, scenes, o.reference_steps);
+  const scene::SelectorCheckReport rep = scene::run_selector_check(spec, scenes, o.reference_steps);
   if (global.json) {
     nlohmann::json rows = nlohmann::json::array();
     for (const auto& r : rep.rows) {
@@ -180,7 +180,7 @@ void run_selector_check(const ConvergenceOptions& o, const GlobalOptions& global
                       {"slip_number", r.slip_number},
                       {"lift_number", r.lift_number},
                       {"reference_steps_per_contact", r.steps_per_contact},
-                      {"pick", model::damper_level_name(r.pick)},
+                      {"pick", damper::damper_level_name(r.pick)},
                       {"reasons", r.reasons},
                       {"picked", to_json(r.picked)},
                       {"reference", to_json(r.reference)},
@@ -209,14 +209,14 @@ void run_selector_check(const ConvergenceOptions& o, const GlobalOptions& global
       "cpu pick s/s | faster |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
       "---|---|\n");
   for (const auto& r : rep.rows) {
-    const auto cell = [](const model::DamperRunMeasures& m, double v, const char* f) {
+    const auto cell = [](const scene::DamperRunMeasures& m, double v, const char* f) {
       return m.ok ? fmt::format(fmt::runtime(f), v) : "stopped";
     };
     fmt::print(
         "| {:.0f} | {} | {:.2f} | {} | {:.3g} | {:.3g} | {} | {} | {} | {} | {:.0f} | {} | {} "
         "| {} | {} | {} | {} |\n",
         r.scene.rpm, r.scene.material, r.scene.fill_ratio, r.beads, r.slip_number, r.lift_number,
-        model::damper_level_name(r.pick), cell(r.reference, r.reference.radial_rms, "{:.5g}"),
+        damper::damper_level_name(r.pick), cell(r.reference, r.reference.radial_rms, "{:.5g}"),
         r.reference.ok && r.locked.ok
             ? fmt::format("{:+.2f}", 100.0 * (r.reference.radial_rms / r.locked.radial_rms - 1))
             : "-",
@@ -243,9 +243,9 @@ void run(const ConvergenceOptions& o, const GlobalOptions& global) {
     run_damper(o, global);
     return;
   }
-  const model::SceneSpec spec = load(o);
-  const model::ConvergenceReport rep =
-      model::run_convergence(spec, model::default_convergence_cases());
+  const gear::SceneSpec spec = load(o);
+  const gear::ConvergenceReport rep =
+      scene::run_convergence(spec, gear::default_convergence_cases());
   const std::size_t nh = rep.reference_harmonics.size();
 
   if (global.json) {

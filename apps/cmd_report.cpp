@@ -14,8 +14,8 @@
 #include "cli_outputs.hpp"
 #include "cli_support.hpp"
 #include "damprig/acquisition/recording_io.hpp"
-#include "damprig/analysis/report_builder.hpp"
-#include "damprig/analysis/report_png.hpp"
+#include "damprig/report/report_builder.hpp"
+#include "damprig/report/report_png.hpp"
 #include "damprig/common/config.hpp"
 #include "damprig/common/errors.hpp"
 
@@ -80,13 +80,13 @@ void run(const ReportCliOptions& o, const GlobalOptions& global) {
                            : load_config_file(o.profile);
   for (const auto& s : o.overrides) apply_override(doc, s);
   analysis::AnalysisProfile profile = analysis::load_profile(doc);
-  analysis::ReportOptions ro;
+  report::ReportOptions ro;
   ro.title = o.title;
   ro.trace_buckets = o.trace_buckets;
   ro.spectrum_points = o.spectrum_points;
   ro.spectrum_max_hz = o.spectrum_max_hz;
   ro.spectrograms = !o.no_spectrogram;
-  analysis::ReportBuilder builder(std::move(profile), ro);
+  report::ReportBuilder builder(std::move(profile), ro);
 
   const bool progress = !global.quiet && !global.json && stderr_is_terminal();
   const std::size_t total = files.size() + base.size();
@@ -107,24 +107,24 @@ void run(const ReportCliOptions& o, const GlobalOptions& global) {
     std::fprintf(stderr, "\rdamprig report: %zu recordings analysed\033[K\n", total);
 
   if (!o.calibration.empty())
-    builder.set_calibration(analysis::load_calibration_result(o.calibration));
+    builder.set_calibration(report::load_calibration_result(o.calibration));
   if (!o.speed_vs_error.empty())
-    builder.set_speed_vs_error(analysis::load_speed_error_table(o.speed_vs_error));
+    builder.set_speed_vs_error(report::load_speed_error_table(o.speed_vs_error));
   const auto report = std::move(builder).finish();
-  const std::string html = analysis::render_report_html(report);
+  const std::string html = report::render_report_html(report);
   const fs::path out(o.output);
   write_atomically(out, html);
-  const auto plots = analysis::report_plots(report);
+  const auto plots = report::report_plots(report);
 
   std::vector<fs::path> pngs;
   if (!o.png_dir.empty()) {
     if (progress)
       std::fprintf(stderr, "damprig report: rendering %zu charts to PNG\n", plots.size());
-    analysis::PngOptions po;
+    report::PngOptions po;
     po.width_px = o.png_width;
     po.height_px = o.png_height;
     po.device_scale = o.png_scale;
-    pngs = analysis::render_report_pngs(out, o.png_dir, po);
+    pngs = report::render_report_pngs(out, o.png_dir, po);
   }
   if (global.json) {
     nlohmann::json j = {{"report", out.string()},

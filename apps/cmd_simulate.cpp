@@ -17,10 +17,10 @@
 #include "damprig/common/log.hpp"
 #include "damprig/common/recording.hpp"
 #include "damprig/common/version.hpp"
-#include "damprig/model/coupled_scene.hpp"
-#include "damprig/model/harmonics.hpp"
-#include "damprig/model/model.hpp"
-#include "damprig/model/simulator.hpp"
+#include "damprig/scene/coupled_scene.hpp"
+#include "damprig/gear/harmonics.hpp"
+#include "damprig/gear/model.hpp"
+#include "damprig/gear/simulator.hpp"
 
 namespace damprig::cli {
 namespace {
@@ -43,47 +43,47 @@ void run(const SimulateOptions& o, const GlobalOptions& global) {
                              : OutputKind::kRecording,
                {o.scene}, o.force);
   ConfigDocument doc = load_config_file(o.scene);
-  model::SceneOverrides ov;
+  gear::SceneOverrides ov;
   ov.set = o.set;
   if (o.rpm >= 0) ov.rpm = o.rpm;
   if (o.duration > 0) ov.duration_s = o.duration;
   if (o.seed >= 0) ov.seed = static_cast<std::uint64_t>(o.seed);
-  model::apply_scene_overrides(doc, ov);
-  const model::SceneSpec spec = model::load_scene(doc);
-  model::CoupledSceneOptions copt;
-  if (!o.level.empty()) copt.level = model::parse_damper_level(o.level, "--level");
-  const model::CompiledScene scene(spec, copt);
-  const model::Model& m = scene.model();
+  gear::apply_scene_overrides(doc, ov);
+  const gear::SceneSpec spec = gear::load_scene(doc);
+  scene::CoupledSceneOptions copt;
+  if (!o.level.empty()) copt.level = damper::parse_damper_level(o.level, "--level");
+  const scene::CompiledScene scene(spec, copt);
+  const gear::Model& m = scene.model();
   log_info(fmt::format("simulating '{}': {} s after {} s settle, {} step {:.3g} s, grid {:.0f} Hz",
                        spec.name, spec.run.duration_s, spec.run.settle_s, spec.numerics.integrator,
                        m.dt, m.grid_rate_hz));
   if (scene.has_particles()) {
     log_info(fmt::format("particle damper ({} beads) at level {}:", scene.damper().bead_count(),
-                         model::damper_level_name(scene.level())));
+                         damper::damper_level_name(scene.level())));
     for (const auto& reason : scene.level_reasons()) log_info("  " + reason);
   }
-  model::SceneRun run(scene);
-  model::SimulationResult r = run.run();
+  scene::SceneRun run(scene);
+  gear::SimulationResult r = run.run();
 
   Recording rec;
-  rec.meta = model::scene_recording_meta(scene, doc);
+  rec.meta = scene::scene_recording_meta(scene, doc);
   auto& meta = rec.meta;
   std::tie(meta.start_time_utc, meta.start_time_unix_ns) = utc_now();
   meta.extra["model.dt_s"] = fmt::format("{:.6g}", r.diagnostics.dt_s);
   meta.extra["model.energy_residual"] = fmt::format("{:.3g}", r.energy.relative_residual());
   meta.extra["model.separated_fraction"] = fmt::format("{:.4f}", r.diagnostics.separated_fraction);
-  const model::DemEnergy de = run.damper_energy();
+  const damper::DemEnergy de = run.damper_energy();
   if (scene.has_particles()) {
     meta.extra["model.damper_dissipated_j"] = fmt::format("{:.6g}", de.dissipated());
   }
-  std::optional<model::EscalationCheck> esc;
+  std::optional<scene::EscalationCheck> esc;
   if (o.escalate) {
     if (!scene.has_particles()) {
       throw ConfigError("--escalate: the scene has no particles (damper.kind = \"particles\")");
     }
     log_info(fmt::format("escalation check: running level {} once to compare",
-                         model::damper_level_name(model::escalation_level(scene.level()))));
-    esc = model::escalation_check(scene, r);
+                         damper::damper_level_name(scene::escalation_level(scene.level()))));
+    esc = scene::escalation_check(scene, r);
   }
 
   rec.data = std::move(r.acceleration);
@@ -91,7 +91,7 @@ void run(const SimulateOptions& o, const GlobalOptions& global) {
 
   const auto rms_of = [&](char axis) {
     const int c = rec.data.find_axis(axis);
-    return c < 0 ? 0.0 : model::rms(rec.data.channel(static_cast<std::size_t>(c)));
+    return c < 0 ? 0.0 : gear::rms(rec.data.channel(static_cast<std::size_t>(c)));
   };
   const auto& e = r.energy;
   if (global.json) {
@@ -112,7 +112,7 @@ void run(const SimulateOptions& o, const GlobalOptions& global) {
                        {"relative_residual", e.relative_residual()}}},
                      {"wall_time_s", r.diagnostics.wall_time_s}};
     if (scene.has_particles()) {
-      j["damper"] = {{"level", model::damper_level_name(scene.level())},
+      j["damper"] = {{"level", damper::damper_level_name(scene.level())},
                      {"reasons", scene.level_reasons()},
                      {"beads", scene.damper().bead_count()},
                      {"dissipated_j", de.dissipated()},
@@ -122,8 +122,8 @@ void run(const SimulateOptions& o, const GlobalOptions& global) {
                      {"residual_j", de.residual()}};
     }
     if (esc) {
-      j["escalation"] = {{"level", model::damper_level_name(esc->level)},
-                         {"next", model::damper_level_name(esc->next)},
+      j["escalation"] = {{"level", damper::damper_level_name(esc->level)},
+                         {"next", damper::damper_level_name(esc->next)},
                          {"radial_rms_m_s2", esc->radial_rms},
                          {"radial_rms_next_m_s2", esc->radial_rms_next},
                          {"relative_difference", esc->relative_difference},
@@ -151,15 +151,15 @@ void run(const SimulateOptions& o, const GlobalOptions& global) {
       fmt::print(
           "particle damper at level {}: dissipated {:.4g} J (collisions {:.4g}, friction "
           "{:.4g}, rolling {:.4g}), audit residual {:.3g} J\n",
-          model::damper_level_name(scene.level()), de.dissipated(), de.dissipated_normal,
+          damper::damper_level_name(scene.level()), de.dissipated(), de.dissipated_normal,
           de.dissipated_tangential, de.dissipated_rolling, de.residual());
     }
     if (esc) {
       fmt::print(
           "escalation check: {} gives radial RMS {:.5g} m/s^2, {} gives {:.5g} ({:.2f} % apart, "
           "tolerance {:.2f} %): {}; CPU {:.3g} s against {:.3g} s\n",
-          model::damper_level_name(esc->level), esc->radial_rms,
-          model::damper_level_name(esc->next), esc->radial_rms_next,
+          damper::damper_level_name(esc->level), esc->radial_rms,
+          damper::damper_level_name(esc->next), esc->radial_rms_next,
           100.0 * esc->relative_difference, 100.0 * esc->tolerance,
           esc->within() ? "the cheaper level holds" : "the cheaper level is outside the tolerance",
           esc->cpu_s, esc->cpu_s_next);

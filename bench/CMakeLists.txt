@@ -1,40 +1,28 @@
 # Benchmarks: each target prints its figures; bench/RESULTS.md records them.
 
 # Recording files: chunk size, compression, fdatasync cadence, per-format read/write.
-if(TARGET damprig_acquisition)
-  add_executable(recording_bench recording_bench.cpp)
-  target_link_libraries(recording_bench PRIVATE damprig::acquisition fmt::fmt damprig::warnings)
-endif()
+add_executable(recording_bench recording_bench.cpp)
+target_link_libraries(recording_bench PRIVATE damprig::acquisition fmt::fmt damprig::warnings)
 
 # Analysis: the whole chung2023 procedure on a 20 s trial and on one hour (bench/analysis_bench.sh).
-if(TARGET damprig_analysis)
-  add_executable(analysis_bench analysis_bench.cpp)
-  target_link_libraries(analysis_bench PRIVATE damprig::analysis damprig::warnings)
-endif()
+add_executable(analysis_bench analysis_bench.cpp)
+target_link_libraries(analysis_bench PRIVATE damprig::analysis damprig::warnings)
 
 # Particle-damper DEM: particle-steps/s and observables on a damper scene (bench/liggghts/ runs
 # the LIGGGHTS peer on the same file).
-if(TARGET damprig_model_dem)
-  add_executable(dem_bench dem_bench.cpp)
-  target_link_libraries(dem_bench PRIVATE damprig::model_dem fmt::fmt damprig::warnings)
-endif()
+add_executable(dem_bench dem_bench.cpp)
+target_link_libraries(dem_bench PRIVATE damprig::damper damprig::scene fmt::fmt damprig::warnings)
 
 # Gear model: CPU/wall time per simulated second per integrator setting, with the housing-RMS
 # error against a DP45 reference from the same run.
-if(TARGET damprig_model)
-  add_executable(model_bench model_bench.cpp)
-  target_link_libraries(model_bench PRIVATE damprig::model damprig::warnings)
-endif()
+add_executable(model_bench model_bench.cpp)
+target_link_libraries(model_bench PRIVATE damprig::gear damprig::warnings)
 
 # Recorder: pool driver -> ring -> HDF5 as fast as possible, against RecordingWriter alone and
 # a bare HDF5 append of the same blocks; loss at 1000x real time; CPU use at the real rate.
-if(TARGET damprig_acquisition)
-  add_executable(recorder_bench recorder_bench.cpp)
-  target_link_libraries(recorder_bench PRIVATE damprig::acquisition damprig_hdf5 damprig::warnings)
-endif()
+add_executable(recorder_bench recorder_bench.cpp)
+target_link_libraries(recorder_bench PRIVATE damprig::acquisition damprig_hdf5 damprig::warnings)
 
 # Calibration: the GP-emulator search against a brute-force simulator grid on the analytic rig.
-if(TARGET damprig_calibration)
-  add_executable(calib_bench calib_bench.cpp)
-  target_link_libraries(calib_bench PRIVATE damprig::calibration damprig::warnings)
-endif()
+add_executable(calib_bench calib_bench.cpp)
+target_link_libraries(calib_bench PRIVATE damprig::calibration damprig::warnings)

@@ -20,12 +20,13 @@
 #include <fmt/format.h>
 
 #include "damprig/common/errors.hpp"
-#include "damprig/model/dem_damper_model.hpp"
-#include "damprig/model/dem_simulation.hpp"
-#include "damprig/model/simulator.hpp"
+#include "damprig/damper/dem_damper_model.hpp"
+#include "damprig/damper/dem_simulation.hpp"
+#include "damprig/gear/simulator.hpp"
 
 using namespace damprig;
-using namespace damprig::model;
+using namespace damprig::gear;
+using namespace damprig::damper;
 
 namespace {
 

@@ -10,13 +10,13 @@
 #include <vector>
 
 #include "damprig/common/config.hpp"
-#include "damprig/model/harmonics.hpp"
-#include "damprig/model/model.hpp"
-#include "damprig/model/scene_spec.hpp"
-#include "damprig/model/simulator.hpp"
+#include "damprig/gear/harmonics.hpp"
+#include "damprig/gear/model.hpp"
+#include "damprig/gear/scene_spec.hpp"
+#include "damprig/gear/simulator.hpp"
 
 using namespace damprig;
-using namespace damprig::model;
+using namespace damprig::gear;
 
 namespace {
 

@@ -1,14 +1,7 @@
-# damprig::model — scene spec -> compiled gear-pair model -> state, integrators, outputs.
-damprig_library(model
-  SOURCES
-    src/scene_spec.cpp
-    src/gear_geometry.cpp
-    src/mesh_stiffness.cpp
-    src/anti_alias_filter.cpp
-    src/model.cpp
-    src/state.cpp
-    src/simulator.cpp
-    src/harmonics.cpp
-    src/convergence.cpp
-  DEPS damprig::common
-  PRIVATE_DEPS Eigen3::Eigen fmt::fmt)
+# The model, in dependency order: gear and damper stand alone, scene couples them, the
+# simulated rig and calibration run scenes.
+add_subdirectory(gear)
+add_subdirectory(damper)
+add_subdirectory(scene)
+add_subdirectory(simulated_rig)
+add_subdirectory(calibration)

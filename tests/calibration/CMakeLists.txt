@@ -19,9 +19,7 @@ if(MPI_CXX_FOUND)
   endif()
 endif()
 # Known truth through the whole chain: rig:// campaign -> campaign.json -> calibrate.
-if(TARGET damprig_model_dem AND TARGET damprig_analysis)
-  add_test(NAME calibration_rig_known_truth
-    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/rig_truth_check.sh $<TARGET_FILE:damprig> ${PROJECT_SOURCE_DIR}
-            ${CMAKE_CURRENT_BINARY_DIR}/rig_truth /usr/bin/python3)
-  set_tests_properties(calibration_rig_known_truth PROPERTIES LABELS slow TIMEOUT 900)
-endif()
+add_test(NAME calibration_rig_known_truth
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/rig_truth_check.sh $<TARGET_FILE:damprig> ${PROJECT_SOURCE_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/rig_truth /usr/bin/python3)
+set_tests_properties(calibration_rig_known_truth PROPERTIES LABELS slow TIMEOUT 900)

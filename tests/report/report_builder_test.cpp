@@ -1,4 +1,4 @@
-#include "damprig/analysis/report_builder.hpp"
+#include "damprig/report/report_builder.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -18,6 +18,7 @@
 
 using namespace damprig;
 using namespace damprig::analysis;
+using namespace damprig::report;
 using nlohmann::json;
 
 namespace {

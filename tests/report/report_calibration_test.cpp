@@ -1,4 +1,4 @@
-#include "damprig/analysis/report_calibration.hpp"
+#include "damprig/report/report_calibration.hpp"
 
 #include <cmath>
 #include <string>
@@ -9,7 +9,8 @@
 #include "test_support.hpp"
 
 using namespace damprig;
-using namespace damprig::analysis;
+
+using namespace damprig::report;
 
 TEST_CASE("report calibration: the hand-made result is read field by field", "[io]") {
   const auto c =

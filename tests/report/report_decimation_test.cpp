@@ -1,4 +1,4 @@
-#include "damprig/analysis/report_decimation.hpp"
+#include "damprig/report/report_decimation.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -10,6 +10,7 @@
 #include "damprig/analysis/trial_stats.hpp"
 
 using namespace damprig::analysis;
+using namespace damprig::report;
 
 namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();

@@ -1,4 +1,4 @@
-#include "damprig/analysis/report_spectrogram.hpp"
+#include "damprig/report/report_spectrogram.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -10,7 +10,8 @@
 #include "damprig/common/errors.hpp"
 
 using namespace damprig;
-using namespace damprig::analysis;
+
+using namespace damprig::report;
 
 namespace {
 constexpr double kPi = std::numbers::pi;

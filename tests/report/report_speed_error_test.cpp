@@ -1,4 +1,4 @@
-#include "damprig/analysis/report_speed_error.hpp"
+#include "damprig/report/report_speed_error.hpp"
 
 #include <catch2/catch.hpp>
 
@@ -6,7 +6,8 @@
 #include "test_support.hpp"
 
 using namespace damprig;
-using namespace damprig::analysis;
+
+using namespace damprig::report;
 
 TEST_CASE("report speed-vs-error: JSON with columns and a chart", "[io]") {
   const auto t =

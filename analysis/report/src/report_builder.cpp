@@ -1,4 +1,4 @@
-#include "damprig/analysis/report_builder.hpp"
+#include "damprig/report/report_builder.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -13,7 +13,9 @@
 #include "damprig/common/errors.hpp"
 #include "report_internal.hpp"
 
-namespace damprig::analysis {
+namespace damprig::report {
+
+using namespace damprig::analysis;
 namespace {
 
 using nlohmann::json;
@@ -757,4 +759,4 @@ std::vector<ReportPlotInfo> report_plots(const Report& report) {
   return out;
 }
 
-}  // namespace damprig::analysis
+}  // namespace damprig::report

@@ -1,4 +1,4 @@
-#include "damprig/analysis/report_calibration.hpp"
+#include "damprig/report/report_calibration.hpp"
 
 #include <cmath>
 #include <fstream>
@@ -10,7 +10,8 @@
 
 #include "damprig/common/errors.hpp"
 
-namespace damprig::analysis {
+namespace damprig::report {
+
 namespace {
 
 using nlohmann::json;
@@ -196,4 +197,4 @@ CalibrationResult load_calibration_result(const std::filesystem::path& path) {
   return parse_calibration_result(ss.str(), path.string());
 }
 
-}  // namespace damprig::analysis
+}  // namespace damprig::report

@@ -1,4 +1,4 @@
-#include "damprig/analysis/report_decimation.hpp"
+#include "damprig/report/report_decimation.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +7,8 @@
 
 #include "damprig/common/errors.hpp"
 
-namespace damprig::analysis {
+namespace damprig::report {
+
 namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 }  // namespace
@@ -132,4 +133,4 @@ std::vector<std::size_t> trimmed_indices(std::span<const double> values) {
   return {idx.front(), idx.back()};
 }
 
-}  // namespace damprig::analysis
+}  // namespace damprig::report

@@ -7,11 +7,13 @@
 
 #include <fmt/format.h>
 
-#include "damprig/analysis/report_builder.hpp"
+#include "damprig/report/report_builder.hpp"
 #include "damprig/common/version.hpp"
 #include "report_internal.hpp"
 
-namespace damprig::analysis {
+namespace damprig::report {
+
+using namespace damprig::analysis;
 namespace {
 
 using nlohmann::json;
@@ -497,4 +499,4 @@ class Page {
 
 std::string render_report_html(const Report& report) { return Page(report).render(); }
 
-}  // namespace damprig::analysis
+}  // namespace damprig::report

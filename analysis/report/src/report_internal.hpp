@@ -6,9 +6,9 @@
 
 #include <nlohmann/json.hpp>
 
-#include "damprig/analysis/report_builder.hpp"
+#include "damprig/report/report_builder.hpp"
 
-namespace damprig::analysis::detail {
+namespace damprig::report::detail {
 
 std::string_view asset_uplot_js() noexcept;
 std::string_view asset_uplot_css() noexcept;
@@ -43,4 +43,4 @@ std::vector<std::string> quality_findings(const RecordingResult& r);
 /// The data document (see report_data_json).
 nlohmann::json build_document(const Report& report);
 
-}  // namespace damprig::analysis::detail
+}  // namespace damprig::report::detail

@@ -1,4 +1,4 @@
-#include "damprig/analysis/report_png.hpp"
+#include "damprig/report/report_png.hpp"
 
 #include <fcntl.h>
 #include <spawn.h>
@@ -20,7 +20,8 @@
 
 extern char** environ;
 
-namespace damprig::analysis {
+namespace damprig::report {
+
 namespace {
 
 std::string slurp(const std::filesystem::path& p) {
@@ -119,4 +120,4 @@ std::vector<std::filesystem::path> render_report_pngs(const std::filesystem::pat
   return files;
 }
 
-}  // namespace damprig::analysis
+}  // namespace damprig::report

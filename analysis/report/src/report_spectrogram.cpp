@@ -1,4 +1,4 @@
-#include "damprig/analysis/report_spectrogram.hpp"
+#include "damprig/report/report_spectrogram.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -9,7 +9,9 @@
 #include "damprig/analysis/spectrum.hpp"
 #include "damprig/common/errors.hpp"
 
-namespace damprig::analysis {
+namespace damprig::report {
+
+using namespace damprig::analysis;
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -102,4 +104,4 @@ Spectrogram compute_spectrogram(std::span<const double> a, std::span<const doubl
   return sg;
 }
 
-}  // namespace damprig::analysis
+}  // namespace damprig::report

@@ -1,4 +1,4 @@
-#include "damprig/analysis/report_speed_error.hpp"
+#include "damprig/report/report_speed_error.hpp"
 
 #include <algorithm>
 #include <cctype>
@@ -12,7 +12,8 @@
 
 #include "damprig/common/errors.hpp"
 
-namespace damprig::analysis {
+namespace damprig::report {
+
 namespace {
 
 // Insertion order matters here: columns derived from a row keep the order they were written.
@@ -198,4 +199,4 @@ SpeedErrorTable load_speed_error_table(const std::filesystem::path& path) {
                         : parse_speed_error_markdown(ss.str(), path.string());
 }
 
-}  // namespace damprig::analysis
+}  // namespace damprig::report

@@ -18,12 +18,12 @@
 #include "damprig/calibration/parameter.hpp"
 #include "damprig/calibration/recording_features.hpp"
 #include "damprig/common/errors.hpp"
-#include "damprig/model/dem_damper_model.hpp"
-#include "damprig/model/coupled_scene.hpp"
-#include "damprig/model/dem_particle_damper.hpp"
-#include "damprig/model/model.hpp"
-#include "damprig/model/scene_spec.hpp"
-#include "damprig/model/simulator.hpp"
+#include "damprig/damper/dem_damper_model.hpp"
+#include "damprig/scene/coupled_scene.hpp"
+#include "damprig/damper/dem_particle_damper.hpp"
+#include "damprig/gear/model.hpp"
+#include "damprig/gear/scene_spec.hpp"
+#include "damprig/gear/simulator.hpp"
 
 namespace damprig::calibration::detail {
 namespace {
@@ -37,7 +37,7 @@ struct Condition {
 
 class RigSimulator final : public Simulator, public RecordingFeatureSource {
  public:
-  RigSimulator(ConfigDocument gear, model::DamperSpec damper, analysis::AnalysisProfile profile,
+  RigSimulator(ConfigDocument gear, damper::DamperSpec damper, analysis::AnalysisProfile profile,
                std::vector<Condition> conditions, std::vector<std::string> features,
                std::vector<std::string> scene_set, double duration_s, bool on_pinion,
                std::string name, bool ratio, double tolerance)
@@ -53,7 +53,7 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
         ratio_(ratio),
         tolerance_(tolerance) {}
 
-  void set_level(model::DamperLevel level) { level_ = level; }
+  void set_level(damper::DamperLevel level) { level_ = level; }
 
   std::vector<FeatureKey> features() const override {
     std::vector<FeatureKey> keys;
@@ -62,7 +62,7 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
     }
     return keys;
   }
-  std::string level() const override { return model::damper_level_name(level_); }
+  std::string level() const override { return damper::damper_level_name(level_); }
   std::string description() const override {
     return fmt::format("rig '{}': gear model + particle damper ({}), {} conditions", name_, level(),
                        conditions_.size());
@@ -70,11 +70,11 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
 
   // The coupled scene of condition c with the candidate's contact values; `level` empty lets
   // the selector pick (from its locked-bed probe), as `damprig simulate` does.
-  model::CompiledScene scene(const Condition& c, const ParameterValues& values,
-                             std::uint64_t seed, std::optional<model::DamperLevel> level,
+  scene::CompiledScene scene(const Condition& c, const ParameterValues& values,
+                             std::uint64_t seed, std::optional<damper::DamperLevel> level,
                              bool needs_restitution = false) const {
     ConfigDocument doc = gear_;
-    model::SceneOverrides ov;
+    gear::SceneOverrides ov;
     ov.set = scene_set_;
     // The beads' mass reaches the gear through the damper load, not as added mass.
     ov.set.push_back("damper.kind=\"particles\"");
@@ -83,21 +83,21 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
     ov.rpm = c.rpm;
     ov.duration_s = duration_s_;
     ov.seed = seed & 0x7fffffffffffffffull;  // TOML integers are signed 64-bit
-    model::apply_scene_overrides(doc, ov);
-    model::DamperSpec ds = damper_;
-    for (const auto& [n, v] : values) model::set_contact_parameter(ds, n, v);
-    model::CoupledSceneOptions opt;
+    gear::apply_scene_overrides(doc, ov);
+    damper::DamperSpec ds = damper_;
+    for (const auto& [n, v] : values) scene::set_contact_parameter(ds, n, v);
+    scene::CoupledSceneOptions opt;
     opt.level = level;
     opt.damper = std::move(ds);
     opt.needs_restitution = needs_restitution;
-    return model::CompiledScene(model::load_scene(doc), opt);
+    return scene::CompiledScene(gear::load_scene(doc), opt);
   }
 
   // One gear-model run of condition c with the damper at `level`.
-  model::SimulationResult run(const Condition& c, const ParameterValues& values, std::uint64_t seed,
-                              model::DamperLevel level) const {
-    const model::CompiledScene s = scene(c, values, seed, level);
-    model::SceneRun run(s);
+  gear::SimulationResult run(const Condition& c, const ParameterValues& values, std::uint64_t seed,
+                              damper::DamperLevel level) const {
+    const scene::CompiledScene s = scene(c, values, seed, level);
+    scene::SceneRun run(s);
     return run.run();
   }
 
@@ -119,11 +119,11 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
     return out;
   }
 
-  Recording as_recording(const model::SimulationResult& r, double rpm) const {
+  Recording as_recording(const gear::SimulationResult& r, double rpm) const {
     Recording rec;
     rec.data = r.acceleration;
     rec.meta.operating_point.rpm = rpm;
-    const auto spec = model::load_scene(gear_);
+    const auto spec = gear::load_scene(gear_);
     rec.meta.gears.pinion_teeth = spec.pinion.teeth;
     rec.meta.gears.gear_teeth = spec.gear.teeth;
     rec.meta.axes.horizontal = spec.sensor.horizontal_axis;
@@ -142,7 +142,7 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
       if (ratio_) {
         // The baseline of the same seed (sensor noise, speed): the equivalent mass is the
         // locked bed of the same beads, which no fitted parameter changes.
-        const auto rb = run(c, values, seed + i, model::DamperLevel::kLockedBed);
+        const auto rb = run(c, values, seed + i, damper::DamperLevel::kLockedBed);
         const auto b = metrics(as_recording(rb, c.rpm), c.id);
         for (std::size_t k = 0; k < m.size(); ++k) m[k] /= b[k];
       }
@@ -176,11 +176,11 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
   bool ratio_to_baseline() const override { return ratio_; }
 
   const std::vector<Condition>& conditions() const { return conditions_; }
-  const model::DamperSpec& damper() const { return damper_; }
+  const damper::DamperSpec& damper() const { return damper_; }
 
  private:
   ConfigDocument gear_;
-  model::DamperSpec damper_;
+  damper::DamperSpec damper_;
   analysis::AnalysisProfile profile_;
   std::vector<Condition> conditions_;
   std::vector<std::string> features_;
@@ -190,7 +190,7 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
   std::string name_;
   bool ratio_ = false;
   double tolerance_ = 0.05;  ///< the selector's tolerance (damper.tolerance of each scene)
-  model::DamperLevel level_ = model::DamperLevel::kLockedBed;
+  damper::DamperLevel level_ = damper::DamperLevel::kLockedBed;
 };
 
 fs::path relative_to(const fs::path& base_file, const std::string& p) {
@@ -228,36 +228,36 @@ SceneSimulator make_rig_simulator(const ConfigDocument& scene, const SceneSimula
   if (rpms.empty()) c.fail("rpm", "must list at least one speed");
 
   ConfigDocument gear = load_config_file(gear_path);
-  (void)model::load_scene(gear);  // validate now, not in the first run
+  (void)gear::load_scene(gear);  // validate now, not in the first run
   ConfigDocument profile_doc = profile_name == "builtin:chung2023"
                                    ? parse_config(analysis::builtin_chung2023_text(), profile_name)
                                    : load_config_file(relative_to(o.scene_path, profile_name));
   for (const auto& s : profile_set) apply_override(profile_doc, s);
   auto profile = analysis::load_profile(profile_doc);
-  auto damper_scene = model::load_damper_scene(damper_path);
+  auto damper_scene = damper::load_damper_scene(damper_path);
 
   std::vector<Condition> conds;
   for (double r : rpms) conds.push_back({fmt::format("rpm{:g}", r), r});
-  for (const auto& [n, v] : fixed) model::set_contact_parameter(damper_scene.damper, n, v);
+  for (const auto& [n, v] : fixed) scene::set_contact_parameter(damper_scene.damper, n, v);
   auto sim =
       std::make_unique<RigSimulator>(std::move(gear), damper_scene.damper, std::move(profile),
                                      conds, features, scene_set, duration, body == "pinion", name,
                                      ratio, tolerance);
   SceneSimulator out;
-  model::DamperLevel level = model::DamperLevel::kNone;
+  damper::DamperLevel level = damper::DamperLevel::kNone;
   bool needs_e = false;
   for (const auto& n : o.fitted) needs_e = needs_e || n.starts_with("restitution");
-  std::optional<model::DamperLevel> forced;
-  if (o.level) forced = model::parse_damper_level(*o.level, "--level");
+  std::optional<damper::DamperLevel> forced;
+  if (o.level) forced = damper::parse_damper_level(*o.level, "--level");
   // Each speed's coupled scene runs the selector (a locked-bed probe for its slip and lift
   // numbers); the highest level any speed needs is used for all.
   for (const auto& cond : sim->conditions()) {
-    const model::CompiledScene s = sim->scene(cond, {}, 1, forced, needs_e);
+    const scene::CompiledScene s = sim->scene(cond, {}, 1, forced, needs_e);
     level = std::max(level, s.level());
     for (const auto& r : s.level_reasons()) out.reasons.push_back(cond.id + ": " + r);
   }
   sim->set_level(level);
-  out.level = model::damper_level_name(level);
+  out.level = damper::damper_level_name(level);
   out.simulator = std::move(sim);
   return out;
 }

@@ -1,6 +1,6 @@
 #pragma once
-// The real rig behind a calibration scene: gear-pair model (damprig::model) + particle damper
-// at one fidelity level (damprig::model_dem) coupled as an ExternalLoad + the analysis profile
+// The real rig behind a calibration scene: gear-pair model (damprig::gear) + particle damper
+// at one fidelity level (damprig::damper, run through damprig::scene) coupled as an ExternalLoad + the analysis profile
 // (damprig::analysis) on the simulated accelerometer block. Internal to the library.
 #include <string>
 

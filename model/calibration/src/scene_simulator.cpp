@@ -8,9 +8,7 @@
 #include "damprig/calibration/synthetic_simulator.hpp"
 #include "damprig/common/errors.hpp"
 
-#if defined(DAMPRIG_HAVE_RIG)
 #include "rig_scene.hpp"
-#endif
 
 namespace damprig::calibration {
 
@@ -33,24 +31,15 @@ SceneSimulator make_scene_simulator(const ConfigDocument& scene, const SceneSimu
     s.reasons = {"the scene has a [synthetic] table: analytic rig with known structure"};
     return s;
   }
-#if defined(DAMPRIG_HAVE_RIG)
   return detail::make_rig_simulator(scene, o);
-#else
-  throw ConfigError(fmt::format(
-      "{}: this build of damprig has no gear model / particle damper / analysis to simulate a "
-      "rig scene; only [synthetic] scenes can be calibrated",
-      scene.source));
-#endif
 }
 
 void write_calibrated_scene(const ConfigDocument& scene, const CalibrationResult& result,
                             const std::filesystem::path& out, const std::string& provenance) {
-#if defined(DAMPRIG_HAVE_RIG)
   if (scene.root.contains("calibration")) {
     detail::write_calibrated_gear_scene(scene, result, out, provenance);
     return;
   }
-#endif
   toml::table root = scene.root;
   std::ostringstream head;
   head << "# Calibrated scene written by `damprig calibrate`.\n# " << provenance << "\n";
@@ -62,9 +51,7 @@ void write_calibrated_scene(const ConfigDocument& scene, const CalibrationResult
     if (synthetic) {
       root["synthetic"].as_table()->insert_or_assign(p.name, p.estimate);
     } else {
-#if defined(DAMPRIG_HAVE_RIG)
       detail::set_rig_parameter(root, p.name, p.estimate);
-#endif
     }
   }
   for (const auto& p : result.parameters) {

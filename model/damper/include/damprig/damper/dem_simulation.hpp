@@ -1,0 +1,47 @@
+#pragma once
+// Time integration of the particle-damper DEM in the rotating gear frame.
+//
+// Each bead obeys, in gear-frame components relative to the gear,
+//   m dv/dt = F_contact + m [Omega^2 r_perp - dOmega/dt z x r - 2 Omega z x v + Rz(-theta)(g -
+//   a_O)] I dw/dt = M_contact - I dOmega/dt z - I Omega z x w            (w = spin relative to the
+//   gear)
+// with r the position from the gear axis. The walls are at rest in this frame, and contact
+// kinematics use relative spins, which makes every contact law (and rolling resistance)
+// objective. Integration is velocity Verlet (LIGGGHTS nve/sphere: kick, drift, forces with the
+// half-step velocity, kick); the Coriolis term is applied as an exact rotation of v by
+// -2 Omega dt, split around the drift, so it does no work.
+#include "damprig/damper/dem_damper_model.hpp"
+#include "damprig/damper/dem_gear_body_motion.hpp"
+#include "damprig/damper/dem_state.hpp"
+
+namespace damprig::damper {
+
+/// Computes the forces, load and energies at the current positions for the gear motion
+/// `motion` and starts the energy audit. Call once before the first dem_step(). Never throws.
+template <int D>
+void dem_initialize(const DamperModel& model, DemState<D>& state,
+                    const GearBodyMotion& motion) noexcept;
+
+/// Advances the beads by h seconds; `end_motion` is the gear motion at the end of the step
+/// (the start is the motion of the previous call). Counts anomalies in the state and never
+/// throws; h should not exceed model.dt(). Allocates nothing.
+template <int D>
+void dem_step(const DamperModel& model, DemState<D>& state, const GearBodyMotion& end_motion,
+              double h) noexcept;
+
+/// Load on the gear at the last force evaluation, summed over the holes (not averaged).
+template <int D>
+DamperLoad dem_instant_load(const DemState<D>& state) noexcept;
+
+/// Applies the damper's anomaly policy: with policy "stop" and any anomaly counted, throws
+/// SimulationError naming the cause, the hole and the simulated time. Otherwise returns.
+template <int D>
+void enforce_dem_policy(const DamperModel& model, const DemState<D>& state);
+
+/// Runs the stand-alone drive from the state's time to t_end (s) with the model's step,
+/// initialising first if needed and enforcing the policy after every step. Throws
+/// SimulationError per the policy.
+template <int D>
+void dem_run(const DamperModel& model, DemState<D>& state, const DemDriveSpec& drive, double t_end);
+
+}  // namespace damprig::damper

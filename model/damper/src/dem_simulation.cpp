@@ -1,0 +1,667 @@
+#include "damprig/damper/dem_simulation.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "damprig/common/errors.hpp"
+
+namespace damprig::damper {
+namespace {
+
+// Gear frame at one instant: rotation, rate, acceleration, and the uniform field g - a_O in
+// gear-frame components.
+struct Frame {
+  double theta = 0.0, omega = 0.0, alpha = 0.0;
+  double field[3] = {0.0, 0.0, 0.0};
+};
+
+Frame make_frame(const GearBodyMotion& m) {
+  Frame f;
+  f.theta = m.angle_rad;
+  f.omega = m.rate_rad_s;
+  f.alpha = m.accel_rad_s2;
+  const std::array<double, 3> gi = {m.gravity_m_s2[0] - m.centre_accel_m_s2[0],
+                                    m.gravity_m_s2[1] - m.centre_accel_m_s2[1],
+                                    m.gravity_m_s2[2] - m.centre_accel_m_s2[2]};
+  const auto g = inertial_to_gear(gi, m.angle_rad);
+  for (int k = 0; k < 3; ++k) f.field[k] = g[static_cast<std::size_t>(k)];
+  return f;
+}
+
+template <int D>
+void note(DemState<D>& s, DemAnomaly a) noexcept {
+  if (s.anomalies.first == DemAnomaly::kNone) {
+    s.anomalies.first = a;
+    s.anomalies.first_time_s = s.time_s;
+  }
+}
+
+// Position from the gear axis of a bead at p in hole c (gear frame).
+template <int D>
+inline DemVec<D> from_axis(const DemCavity& c, const DemVec<D>& p) noexcept {
+  DemVec<D> r = p;
+  r[0] += c.centre_x;
+  r[1] += c.centre_y;
+  return r;
+}
+
+// Frame acceleration without Coriolis: Omega^2 r_perp - alpha z x r + (g - a_O).
+template <int D>
+inline DemVec<D> frame_accel(const Frame& f, const DemVec<D>& r) noexcept {
+  DemVec<D> a;
+  a[0] = f.omega * f.omega * r[0] + f.alpha * r[1] + f.field[0];
+  a[1] = f.omega * f.omega * r[1] - f.alpha * r[0] + f.field[1];
+  if constexpr (D == 3) a[2] = f.field[2];
+  return a;
+}
+
+template <int D>
+inline double spin_z(const DemSpin<D>& w) noexcept {
+  if constexpr (D == 2) {
+    return w[0];
+  } else {
+    return w[2];
+  }
+}
+
+// Rotates the in-plane part of v by angle a about z.
+template <int K>
+inline void rotate_z(DemVec<K>& v, double c, double s) noexcept {
+  if constexpr (K >= 2) {
+    const double x = v[0], y = v[1];
+    v[0] = c * x - s * y;
+    v[1] = s * x + c * y;
+  }
+}
+
+// Per-hole accumulators filled during one force evaluation.
+struct HoleSums {
+  double elastic_normal = 0.0;
+  double elastic_tangential = 0.0;
+  double elastic_rolling = 0.0;
+};
+
+template <int D>
+class ForceKernel {
+ public:
+  ForceKernel(const DamperModel& model, DemState<D>& s, const Frame& f, double h)
+      : model_(model), s_(s), f_(f), h_(h), rolling_(model.rolling() == RollingModel::kEpsd2) {}
+
+  // Contact forces and torques on every bead, the load on the gear, elastic energy and
+  // dissipation increments per hole. Writes accel/ang_accel as forces first, then converts.
+  void run(HoleSums* sums) noexcept {
+    const auto n = s_.position.size();
+    for (std::size_t i = 0; i < n; ++i) {
+      s_.accel[i] = DemVec<D>{};
+      s_.ang_accel[i] = DemSpin<D>{};
+      s_.contact_count_next[i] = 0;
+    }
+    std::fill(s_.hole_force.begin(), s_.hole_force.end(), 0.0);
+    std::fill(s_.hole_torque.begin(), s_.hole_torque.end(), 0.0);
+    const auto& cavities = model_.cavities();
+    for (std::size_t hi = 0; hi < cavities.size(); ++hi) {
+      hole(static_cast<int>(hi), cavities[hi], sums[hi]);
+    }
+    std::swap(s_.contacts, s_.contacts_next);
+    std::swap(s_.contact_partner, s_.contact_partner_next);
+    std::swap(s_.contact_count, s_.contact_count_next);
+  }
+
+ private:
+  void hole(int hi, const DemCavity& c, HoleSums& sum) noexcept {
+    const int first = c.first_bead, last = c.first_bead + c.bead_count;
+    const auto& pbb = model_.pairs()[static_cast<std::size_t>(c.pair_bead_bead)];
+    const auto& pbw = model_.pairs()[static_cast<std::size_t>(c.pair_bead_wall)];
+    const auto& pbe = model_.pairs()[static_cast<std::size_t>(c.pair_bead_end)];
+    const double rb = c.bead_radius;
+    const double max_overlap = c.max_overlap;
+
+    // Cell lists for this hole.
+    const int off = s_.cell_offset[static_cast<std::size_t>(hi)];
+    const int nx = s_.cell_dims[static_cast<std::size_t>(3 * hi)];
+    const int ny = s_.cell_dims[static_cast<std::size_t>(3 * hi + 1)];
+    const int nz = s_.cell_dims[static_cast<std::size_t>(3 * hi + 2)];
+    const double csxy = s_.cell_size[static_cast<std::size_t>(2 * hi)];
+    const double csz = s_.cell_size[static_cast<std::size_t>(2 * hi + 1)];
+    const int ncell = nx * ny * nz;
+    // This hole's cells run [off, off + ncell); the entry at off + ncell is the end sentinel
+    // (the next hole's first start, rewritten when that hole is binned).
+    int* start = s_.cell_start.data() + off;
+    int* fill = s_.cell_fill.data() + off;
+    std::fill(start, start + ncell + 1, 0);
+    const double rh = c.hole_radius, half_len = 0.5 * c.length;
+    for (int i = first; i < last; ++i) {
+      const auto& p = s_.position[static_cast<std::size_t>(i)];
+      const int ix = std::clamp(static_cast<int>((p[0] + rh) / csxy), 0, nx - 1);
+      const int iy = std::clamp(static_cast<int>((p[1] + rh) / csxy), 0, ny - 1);
+      int iz = 0;
+      if constexpr (D == 3) iz = std::clamp(static_cast<int>((p[2] + half_len) / csz), 0, nz - 1);
+      const int cell = (iz * ny + iy) * nx + ix;
+      s_.bead_cell[static_cast<std::size_t>(i)] = cell;
+      ++start[cell + 1];
+      // NaN fails both comparisons, so a non-finite bead also counts here.
+      double rho2 = p[0] * p[0] + p[1] * p[1];
+      bool inside = rho2 <= rh * rh;
+      if constexpr (D == 3) inside = inside && std::abs(p[2]) <= half_len;
+      if (!inside) {
+        ++s_.anomalies.escaped;
+        note(s_, DemAnomaly::kEscaped);
+      }
+    }
+    start[0] = first;
+    for (int k = 0; k < ncell; ++k) {
+      start[k + 1] += start[k];
+      fill[k] = start[k + 1];
+    }
+    // Filled from each cell's end, so a cell lists its beads in descending index: the order
+    // in which contacts have always been met, which keeps the force sums' rounding unchanged.
+    for (int i = first; i < last; ++i) {
+      const int k = --fill[s_.bead_cell[static_cast<std::size_t>(i)]];
+      s_.cell_bead[static_cast<std::size_t>(k)] = i;
+      s_.cell_pos[static_cast<std::size_t>(k)] = s_.position[static_cast<std::size_t>(i)];
+    }
+
+    // Wall contacts. Most beads are clear of the curved wall by far more than rounding, which
+    // rho^2 alone shows; the margin keeps the exact test below the only one that decides.
+    worst_delta_ = 0.0;
+    const double clear = rh - rb, clear2 = clear > 0.0 ? clear * clear * (1.0 - 1e-9) : 0.0;
+    for (int i = first; i < last; ++i) {
+      const auto& p = s_.position[static_cast<std::size_t>(i)];
+      const double rho2 = p[0] * p[0] + p[1] * p[1];
+      if (rho2 >= clear2) {
+        const double rho = std::sqrt(rho2);
+        const double delta = rho + rb - rh;
+        if (delta > 0.0 && rho > 0.0) {
+          DemVec<D> nrm{};
+          nrm[0] = p[0] / rho;
+          nrm[1] = p[1] / rho;
+          wall(hi, c, i, -1, nrm, delta, pbw, max_overlap, sum);
+        }
+      }
+      if constexpr (D == 3) {
+        const double d_lo = -half_len - (p[2] - rb);
+        if (d_lo > 0.0)
+          wall(hi, c, i, -2, DemVec<D>{{0.0, 0.0, -1.0}}, d_lo, pbe, max_overlap, sum);
+        const double d_hi = p[2] + rb - half_len;
+        if (d_hi > 0.0) wall(hi, c, i, -3, DemVec<D>{{0.0, 0.0, 1.0}}, d_hi, pbe, max_overlap, sum);
+      }
+    }
+
+    // Bead-bead contacts: the rest of the own cell and a half stencil of neighbour cells,
+    // visited as (+x), (y+1: x-1..x+1), then in 3D (z+1, y-1..y+1: x-1..x+1). Cells adjacent
+    // in x are adjacent in cell_bead, so each stencil row is one contiguous run, and the own
+    // cell's tail joins the +x cell's run.
+    const double reach2 = 4.0 * rb * rb;
+    const int* cb = s_.cell_bead.data();
+    const DemVec<D>* cp = s_.cell_pos.data();
+    for (int cz = 0; cz < nz; ++cz) {
+      for (int cy = 0; cy < ny; ++cy) {
+        const int row = (cz * ny + cy) * nx;
+        for (int cx = 0; cx < nx; ++cx) {
+          const int cell = row + cx;
+          const int xlo = std::max(cx - 1, 0) - cx, xhi = std::min(cx + 1, nx - 1) - cx;
+          for (int k = start[cell]; k < start[cell + 1]; ++k) {
+            const int i = cb[k];
+            const DemVec<D> pi = cp[k];
+            auto scan = [&](int from, int to) {
+              for (int m = from; m < to; ++m) {
+                const DemVec<D> d = cp[m] - pi;
+                const double dist2 = dot(d, d);
+                if (dist2 < reach2 && dist2 > 0.0)
+                  pair(i, cb[m], d, dist2, c, pbb, max_overlap, sum);
+              }
+            };
+            scan(k + 1, start[cell + xhi + 1]);
+            if (cy + 1 < ny) scan(start[cell + nx + xlo], start[cell + nx + xhi + 1]);
+            if constexpr (D == 3) {
+              if (cz + 1 < nz) {
+                for (int dy = -1; dy <= 1; ++dy) {
+                  if (cy + dy < 0 || cy + dy >= ny) continue;
+                  const int other = cell + nx * ny + dy * nx;
+                  scan(start[other + xlo], start[other + xhi + 1]);
+                }
+              }
+            }
+          }
+        }
+      }
+    }
+
+    // max(delta) / rb equals the max of the ratios: division by rb > 0 rounds monotonically.
+    s_.anomalies.worst_overlap_ratio =
+        std::max(s_.anomalies.worst_overlap_ratio, worst_delta_ / rb);
+
+    // Convert forces to accelerations, or hold pinned beads with the gear.
+    const double m = c.bead_mass, inv_m = 1.0 / c.bead_mass, inv_i = 1.0 / c.bead_inertia;
+    double* hf = &s_.hole_force[static_cast<std::size_t>(3 * hi)];
+    for (int i = first; i < last; ++i) {
+      auto& a = s_.accel[static_cast<std::size_t>(i)];
+      auto& w = s_.ang_accel[static_cast<std::size_t>(i)];
+      const DemVec<D> r = from_axis(c, s_.position[static_cast<std::size_t>(i)]);
+      const DemVec<D> af = frame_accel(f_, r);
+      if (model_.pin_beads()) {
+        // The pin supplies whatever keeps the bead at rest relative to the gear.
+        const DemVec<D> f_pin = -(a + m * af);
+        DemSpin<D> t_pin = -w;
+        if constexpr (D == 2) {
+          t_pin[0] += c.bead_inertia * f_.alpha;
+        } else {
+          t_pin[2] += c.bead_inertia * f_.alpha;
+        }
+        for (int k = 0; k < D; ++k) hf[k] -= f_pin[k];
+        s_.hole_torque[static_cast<std::size_t>(hi)] -=
+            spin_z<D>(moment(r, f_pin)) + spin_z<D>(t_pin);
+        a = DemVec<D>{};
+        w = DemSpin<D>{};
+      } else {
+        a = a * inv_m + af;
+        w *= inv_i;
+        if constexpr (D == 2) {
+          w[0] -= f_.alpha;
+        } else {
+          w[2] -= f_.alpha;
+        }
+      }
+    }
+  }
+
+  // History slot of (owner, partner) from the previous step, or nullptr.
+  const DemContact<D>* find_history(int owner, int partner) const noexcept {
+    const int cnt = s_.contact_count[static_cast<std::size_t>(owner)];
+    const auto base = static_cast<std::size_t>(owner) * kMaxContactsPerBead;
+    const int* partners = &s_.contact_partner[base];
+    for (int k = 0; k < cnt; ++k) {
+      if (partners[k] == partner) return &s_.contacts[base + static_cast<std::size_t>(k)];
+    }
+    return nullptr;
+  }
+
+  DemContact<D>* new_slot(int owner, int partner) noexcept {
+    int& cnt = s_.contact_count_next[static_cast<std::size_t>(owner)];
+    if (cnt >= kMaxContactsPerBead) {
+      ++s_.anomalies.contact_overflow;
+      note(s_, DemAnomaly::kContactOverflow);
+      return nullptr;
+    }
+    const auto at =
+        static_cast<std::size_t>(owner) * kMaxContactsPerBead + static_cast<std::size_t>(cnt);
+    DemContact<D>* slot = &s_.contacts_next[at];
+    s_.contact_partner_next[at] = partner;
+    ++cnt;
+    // Only the springs carry over; contact() rewrites the force fields of every slot.
+    slot->partner = partner;
+    if (const DemContact<D>* old = find_history(owner, partner)) {
+      slot->xi = old->xi;
+      slot->m_roll = old->m_roll;
+    } else {
+      slot->xi = DemVec<D>{};
+      slot->m_roll = DemSpin<D>{};
+    }
+    return slot;
+  }
+
+  void check_overlap(double delta, double max_overlap) noexcept {
+    if (delta > max_overlap) {
+      ++s_.anomalies.overlap;
+      note(s_, DemAnomaly::kOverlap);
+    }
+    worst_delta_ = std::max(worst_delta_, delta);
+  }
+
+  // One contact with a relative contact-point velocity v_rel of bead i (minus partner),
+  // normal n from i towards the partner. Returns the force on i; sets its moment on i.
+  // Inlined into its two callers: as a call it was a sixth of the step, passing and
+  // returning small vectors through memory.
+  [[gnu::always_inline]] DemVec<D> contact(const ContactPairCoefficients& pc, DemContact<D>* slot,
+                                           const DemVec<D>& n, double delta, const DemVec<D>& v_rel,
+                                           const DemSpin<D>& w_rel, DemSpin<D>& moment_on_i,
+                                           HoleSums& sum) noexcept {
+    const double delta_dot = dot(v_rel, n);
+    const DemVec<D> v_t = v_rel - delta_dot * n;
+    const NormalForce nf = normal_force(pc, delta, delta_dot);
+    sum.elastic_normal += nf.energy;
+    DemVec<D> f = -nf.force * n;
+    moment_on_i = DemSpin<D>{};
+    const double fn_abs = std::abs(nf.force);
+    DemVec<D> xi_tmp{};
+    DemVec<D>& xi = slot ? slot->xi : xi_tmp;
+    bool sliding = false;
+    const DemVec<D> ft = tangential_force<D>(pc, n, v_t, nf.k_t, nf.c_t, fn_abs, h_, xi, sliding);
+    f += ft;
+    sum.elastic_tangential += 0.5 * nf.k_t * dot(xi, xi);
+    if (rolling_) {
+      DemSpin<D> mr_tmp{};
+      DemSpin<D>& mr = slot ? slot->m_roll : mr_tmp;
+      moment_on_i = rolling_moment<D>(pc, n, w_rel, nf.k_t, fn_abs, h_, mr);
+      const double k_r = nf.k_t * pc.r_eff * pc.r_eff;
+      if (k_r > 0.0) sum.elastic_rolling += 0.5 * dot(mr, mr) / k_r;
+    }
+    if (slot) {
+      slot->normal = n;
+      slot->damping = nf.force - nf.elastic;
+      slot->tangential = ft;
+      slot->rolling = moment_on_i;
+    }
+    return f;
+  }
+
+  void wall(int hi, const DemCavity& c, int i, int code, const DemVec<D>& n, double delta,
+            const ContactPairCoefficients& pc, double max_overlap, HoleSums& sum) noexcept {
+    check_overlap(delta, max_overlap);
+    const auto iu = static_cast<std::size_t>(i);
+    const DemVec<D> lever = c.bead_radius * n;
+    const DemVec<D> v_rel = s_.velocity[iu] + cross(s_.spin[iu], lever);
+    DemSpin<D> m_roll;
+    DemContact<D>* slot = new_slot(i, code);
+    const DemVec<D> f = contact(pc, slot, n, delta, v_rel, s_.spin[iu], m_roll, sum);
+    s_.accel[iu] += f;
+    s_.ang_accel[iu] += moment(lever, f) + m_roll;
+    // Reaction on the gear at the contact point.
+    const DemVec<D> cp = from_axis(c, s_.position[iu] + lever);
+    double* hf = &s_.hole_force[static_cast<std::size_t>(3 * hi)];
+    for (int k = 0; k < D; ++k) hf[k] -= f[k];
+    s_.hole_torque[static_cast<std::size_t>(hi)] -= spin_z<D>(moment(cp, f)) + spin_z<D>(m_roll);
+  }
+
+  // d = position[j] - position[i] and its square, from the candidate scan.
+  void pair(int i, int j, DemVec<D> d, double dist2, const DemCavity& c,
+            const ContactPairCoefficients& pc, double max_overlap, HoleSums& sum) noexcept {
+    // Orient the pair so that the owner (history holder) is the lower index.
+    int a = i, b = j;
+    if (a > b) {
+      std::swap(a, b);
+      d = -d;
+    }
+    const double dist = std::sqrt(dist2);
+    const double delta = 2.0 * c.bead_radius - dist;
+    check_overlap(delta, max_overlap);
+    const DemVec<D> n = d * (1.0 / dist);
+    const auto au = static_cast<std::size_t>(a), bu = static_cast<std::size_t>(b);
+    const DemVec<D> lever = c.bead_radius * n;
+    const DemVec<D> v_rel =
+        s_.velocity[au] - s_.velocity[bu] + cross(s_.spin[au] + s_.spin[bu], lever);
+    const DemSpin<D> w_rel = s_.spin[au] - s_.spin[bu];
+    DemSpin<D> m_roll;
+    DemContact<D>* slot = new_slot(a, b);
+    const DemVec<D> f = contact(pc, slot, n, delta, v_rel, w_rel, m_roll, sum);
+    s_.accel[au] += f;
+    s_.accel[bu] -= f;
+    // Equal radii: the tangential force gives the same moment on both beads.
+    const DemSpin<D> mt = moment(lever, f);
+    s_.ang_accel[au] += mt + m_roll;
+    s_.ang_accel[bu] += mt - m_roll;
+  }
+
+  const DamperModel& model_;
+  DemState<D>& s_;
+  const Frame& f_;
+  double h_;
+  bool rolling_;
+  double worst_delta_ = 0.0;  // largest overlap met in the current hole, m
+};
+
+// Kinetic energy and field power of each hole, in the frame translating with the gear centre.
+template <int D>
+void kinetic_and_field(const DamperModel& model, const DemState<D>& s, const Frame& f,
+                       double* kinetic, double* field_power) noexcept {
+  const auto& cavities = model.cavities();
+  for (std::size_t hi = 0; hi < cavities.size(); ++hi) {
+    const auto& c = cavities[hi];
+    double t = 0.0, p = 0.0;
+    for (int i = c.first_bead; i < c.first_bead + c.bead_count; ++i) {
+      const auto iu = static_cast<std::size_t>(i);
+      const DemVec<D> r = from_axis(c, s.position[iu]);
+      DemVec<D> v = s.velocity[iu];
+      v[0] -= f.omega * r[1];
+      v[1] += f.omega * r[0];
+      DemSpin<D> w = s.spin[iu];
+      if constexpr (D == 2) {
+        w[0] += f.omega;
+      } else {
+        w[2] += f.omega;
+      }
+      t += 0.5 * c.bead_mass * dot(v, v) + 0.5 * c.bead_inertia * dot(w, w);
+      double fv = 0.0;
+      for (int k = 0; k < D; ++k) fv += f.field[k] * v[k];
+      p += c.bead_mass * fv;
+    }
+    kinetic[hi] = t;
+    field_power[hi] = p;
+  }
+}
+
+// Scratch sized for the largest damper we expect on the stack; larger ones use the heap once.
+constexpr std::size_t kStackHoles = 64;
+
+template <int D>
+void evaluate(const DamperModel& model, DemState<D>& s, const Frame& f, double h,
+              bool first) noexcept {
+  const auto holes = model.cavities().size();
+  DAMPRIG_CHECK(holes <= kStackHoles, "at most 64 holes per damper");
+  HoleSums sums[kStackHoles];
+  ForceKernel<D>(model, s, f, h).run(sums);
+  s.frame_angle = f.theta;
+  s.frame_rate = f.omega;
+  s.frame_accel = f.alpha;
+  for (int k = 0; k < 3; ++k) s.field_gear[k] = f.field[k];
+  double kin[kStackHoles], pf[kStackHoles];
+  if (first) kinetic_and_field<D>(model, s, f, kin, pf);
+  for (std::size_t hi = 0; hi < holes; ++hi) {
+    auto& e = s.energy[hi];
+    const auto& sm = sums[hi];
+    const double p_walls = -f.omega * s.hole_torque[hi];
+    e.elastic = sm.elastic_normal + sm.elastic_tangential + sm.elastic_rolling;
+    if (first) {
+      e = DemEnergy{};
+      e.kinetic = kin[hi];
+      e.elastic = sm.elastic_normal + sm.elastic_tangential + sm.elastic_rolling;
+      e.initial = e.kinetic + e.elastic;
+      s.power_field_prev[hi] = pf[hi];
+    } else {
+      e.work_walls += 0.5 * h * (p_walls + s.power_walls_prev[hi]);
+    }
+    s.power_walls_prev[hi] = p_walls;
+    s.elastic_tangential_now[hi] = sm.elastic_tangential;
+    s.elastic_rolling_now[hi] = sm.elastic_rolling;
+  }
+}
+
+// Powers of the contact forces at the full-step velocities. Velocity Verlet applies each
+// force evaluation as one impulse h F at t_k, whose work is exactly h F . v(t_k); summing
+// these with trapezoid end weights books the dissipation the integrator actually produced.
+template <int D>
+void contact_powers(const DamperModel& model, const DemState<D>& s, double* p_d, double* p_t,
+                    double* p_r) noexcept {
+  const auto& cavities = model.cavities();
+  for (std::size_t hi = 0; hi < cavities.size(); ++hi) {
+    // A hole's beads are contiguous, so its sums run in bead order in registers.
+    const auto& cav = cavities[hi];
+    const double rb = cav.bead_radius;
+    double pd = 0.0, pt = 0.0, pr = 0.0;
+    const auto first = static_cast<std::size_t>(cav.first_bead);
+    const auto last = first + static_cast<std::size_t>(cav.bead_count);
+    for (std::size_t a = first; a < last; ++a) {
+      const int cnt = s.contact_count[a];
+      const DemContact<D>* base = &s.contacts[a * kMaxContactsPerBead];
+      for (int k = 0; k < cnt; ++k) {
+        const DemContact<D>& c = base[k];
+        const DemVec<D> lever = rb * c.normal;
+        DemVec<D> v_rel;
+        DemSpin<D> w_rel;
+        if (c.partner >= 0) {
+          const auto b = static_cast<std::size_t>(c.partner);
+          v_rel = s.velocity[a] - s.velocity[b] + cross(s.spin[a] + s.spin[b], lever);
+          w_rel = s.spin[a] - s.spin[b];
+        } else {
+          v_rel = s.velocity[a] + cross(s.spin[a], lever);
+          w_rel = s.spin[a];
+        }
+        const double delta_dot = dot(v_rel, c.normal);
+        const DemVec<D> v_t = v_rel - delta_dot * c.normal;
+        pd += c.damping * delta_dot;
+        pt -= dot(c.tangential, v_t);
+        pr -= dot(c.rolling, w_rel);
+      }
+    }
+    p_d[hi] = pd;
+    p_t[hi] = pt;
+    p_r[hi] = pr;
+  }
+}
+
+template <int D>
+void book_contact_powers(const DamperModel& model, DemState<D>& s, double h, bool first) noexcept {
+  double p_d[kStackHoles], p_t[kStackHoles], p_r[kStackHoles];
+  contact_powers<D>(model, s, p_d, p_t, p_r);
+  for (std::size_t hi = 0; hi < model.cavities().size(); ++hi) {
+    auto& e = s.energy[hi];
+    if (!first) {
+      e.dissipated_normal += 0.5 * h * (p_d[hi] + s.power_damping_prev[hi]);
+      e.dissipated_tangential += 0.5 * h * (p_t[hi] + s.power_tangential_prev[hi]) -
+                                 (s.elastic_tangential_now[hi] - s.tangential_energy_prev[hi]);
+      e.dissipated_rolling += 0.5 * h * (p_r[hi] + s.power_rolling_prev[hi]) -
+                              (s.elastic_rolling_now[hi] - s.rolling_energy_prev[hi]);
+    }
+    s.power_damping_prev[hi] = p_d[hi];
+    s.power_tangential_prev[hi] = p_t[hi];
+    s.power_rolling_prev[hi] = p_r[hi];
+    s.tangential_energy_prev[hi] = s.elastic_tangential_now[hi];
+    s.rolling_energy_prev[hi] = s.elastic_rolling_now[hi];
+  }
+}
+
+}  // namespace
+
+template <int D>
+void dem_initialize(const DamperModel& model, DemState<D>& state,
+                    const GearBodyMotion& motion) noexcept {
+  const Frame f = make_frame(motion);
+  evaluate<D>(model, state, f, 0.0, true);
+  book_contact_powers<D>(model, state, 0.0, true);
+  state.initialised = true;
+}
+
+template <int D>
+void dem_step(const DamperModel& model, DemState<D>& s, const GearBodyMotion& end_motion,
+              double h) noexcept {
+  const Frame f1 = make_frame(end_motion);
+  const auto n = s.position.size();
+  if (!model.pin_beads()) {
+    // Kick, half Coriolis rotation, drift, half rotation (velocity Verlet with the Coriolis
+    // term as an exact rotation by -2 Omega h; relative spin turns by -Omega h in 3D).
+    const double omega_mid = 0.5 * (s.frame_rate + f1.omega);
+    const double cv = std::cos(-omega_mid * h), sv = std::sin(-omega_mid * h);
+    const double cw = std::cos(-0.5 * omega_mid * h), sw = std::sin(-0.5 * omega_mid * h);
+    for (std::size_t i = 0; i < n; ++i) {
+      auto& v = s.velocity[i];
+      auto& w = s.spin[i];
+      v += (0.5 * h) * s.accel[i];
+      w += (0.5 * h) * s.ang_accel[i];
+      rotate_z(v, cv, sv);
+      if constexpr (D == 3) rotate_z(w, cw, sw);
+      s.position[i] += h * v;
+      rotate_z(v, cv, sv);
+      if constexpr (D == 3) rotate_z(w, cw, sw);
+    }
+  }
+  s.time_s += h;
+  ++s.steps;
+  evaluate<D>(model, s, f1, h, false);
+  if (!model.pin_beads()) {
+    for (std::size_t i = 0; i < n; ++i) {
+      s.velocity[i] += (0.5 * h) * s.accel[i];
+      s.spin[i] += (0.5 * h) * s.ang_accel[i];
+    }
+  }
+  book_contact_powers<D>(model, s, h, false);
+  // Kinetic energy and field power at the step end (trapezoid rule for the field work).
+  const auto holes = model.cavities().size();
+  double kin[kStackHoles], pf[kStackHoles];
+  kinetic_and_field<D>(model, s, f1, kin, pf);
+  for (std::size_t hi = 0; hi < holes; ++hi) {
+    auto& e = s.energy[hi];
+    e.work_field += 0.5 * h * (pf[hi] + s.power_field_prev[hi]);
+    s.power_field_prev[hi] = pf[hi];
+    e.kinetic = kin[hi];
+    if (!std::isfinite(e.kinetic)) {
+      ++s.anomalies.non_finite;
+      note(s, DemAnomaly::kNonFinite);
+    }
+  }
+  // Energy audit check, every 64 steps (the residual is cumulative, so none is missed).
+  if ((s.steps & 63) == 0) {
+    for (std::size_t hi = 0; hi < holes; ++hi) {
+      const auto& e = s.energy[hi];
+      const double scale =
+          std::max({std::abs(e.initial), e.kinetic + e.elastic,
+                    std::abs(e.work_walls) + std::abs(e.work_field) + e.dissipated(), 1e-300});
+      if (std::abs(e.residual()) > model.anomalies().max_energy_residual_ratio * scale) {
+        ++s.anomalies.energy_growth;
+        note(s, DemAnomaly::kEnergyGrowth);
+      }
+    }
+  }
+}
+
+template <int D>
+DamperLoad dem_instant_load(const DemState<D>& s) noexcept {
+  DamperLoad l;
+  for (std::size_t hi = 0; hi < s.hole_torque.size(); ++hi) {
+    for (std::size_t k = 0; k < 3; ++k) l.force_gear_frame_n[k] += s.hole_force[3 * hi + k];
+    l.torque_n_m += s.hole_torque[hi];
+  }
+  l.force_n = gear_to_inertial(l.force_gear_frame_n, s.frame_angle);
+  return l;
+}
+
+template <int D>
+void enforce_dem_policy(const DamperModel& model, const DemState<D>& s) {
+  if (!model.anomalies().stop || s.anomalies.total() == 0) return;
+  const auto& a = s.anomalies;
+  std::string extra;
+  if (a.first == DemAnomaly::kOverlap) {
+    double bound = 0.0;
+    for (const auto& c : model.cavities()) bound = std::max(bound, c.max_overlap / c.bead_radius);
+    extra = fmt::format(
+        " (worst overlap {:.3g} of the bead radius, bound {:.3g}: max_overlap_ratio or twice "
+        "the overlap of a design-speed impact; the step {:.3g} s is too coarse for the "
+        "contacts met, or impacts are faster than design_impact_speed_m_s)",
+        a.worst_overlap_ratio, bound, model.dt());
+  }
+  throw SimulationError(fmt::format(
+      "{}: particle-damper DEM stopped at t = {:.6g} s: {}{}; counts: non-finite {}, overlap {}, "
+      "energy growth {}, escaped {}, contact overflow {}",
+      model.spec().source, a.first_time_s, dem_anomaly_name(a.first), extra, a.non_finite,
+      a.overlap, a.energy_growth, a.escaped, a.contact_overflow));
+}
+
+template <int D>
+void dem_run(const DamperModel& model, DemState<D>& state, const DemDriveSpec& drive,
+             double t_end) {
+  if (!state.initialised) dem_initialize(model, state, drive_motion(drive, state.time_s));
+  // Step count from the span, so the end time is hit without accumulating a remainder.
+  const double span = t_end - state.time_s;
+  if (span <= 0.0) return;
+  const auto steps = static_cast<std::int64_t>(std::ceil(span / model.dt() - 1e-9));
+  const double h = span / static_cast<double>(steps);
+  const double t0 = state.time_s;
+  for (std::int64_t k = 1; k <= steps; ++k) {
+    dem_step(model, state, drive_motion(drive, t0 + static_cast<double>(k) * h), h);
+    enforce_dem_policy(model, state);
+  }
+}
+
+template void dem_initialize(const DamperModel&, DemState<2>&, const GearBodyMotion&) noexcept;
+template void dem_initialize(const DamperModel&, DemState<3>&, const GearBodyMotion&) noexcept;
+template void dem_step(const DamperModel&, DemState<2>&, const GearBodyMotion&, double) noexcept;
+template void dem_step(const DamperModel&, DemState<3>&, const GearBodyMotion&, double) noexcept;
+template DamperLoad dem_instant_load(const DemState<2>&) noexcept;
+template DamperLoad dem_instant_load(const DemState<3>&) noexcept;
+template void enforce_dem_policy(const DamperModel&, const DemState<2>&);
+template void enforce_dem_policy(const DamperModel&, const DemState<3>&);
+template void dem_run(const DamperModel&, DemState<2>&, const DemDriveSpec&, double);
+template void dem_run(const DamperModel&, DemState<3>&, const DemDriveSpec&, double);
+
+}  // namespace damprig::damper

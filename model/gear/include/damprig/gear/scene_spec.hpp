@@ -1,0 +1,200 @@
+#pragma once
+// SceneSpec: the editable description of one simulated test rig, one-to-one with a
+// configs/scenes/*.toml file. Plain aggregates with defaults and no invariants: compile()
+// (model.hpp) validates every field, converts to SI and derives the coefficients.
+// Config keys carry their unit (`module_mm`, `face_width_mm`, `rpm`); fields here are SI
+// except where the name says otherwise.
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "damprig/common/config.hpp"
+
+namespace damprig::gear {
+
+/// One gear body: tooth count, face, profile shift, bore and its bearing support.
+struct GearSpec {
+  int teeth = 31;
+  double face_width_m = 0.030;
+  double profile_shift = 0.0;              ///< x, in modules (dimensionless)
+  double bore_radius_m = 0.0125;           ///< hub/shaft radius, for inertia and fillet foundation
+  double mass_kg = 0.0;                    ///< 0 = solid disc to the pitch circle minus bore/holes
+  double inertia_kg_m2 = 0.0;              ///< polar inertia; 0 = from the same disc
+  double bearing_stiffness_n_per_m = 3e8;  ///< radial, isotropic (x and y)
+  double bearing_damping_n_s_per_m = 3e3;  ///< radial viscous damping
+};
+
+/// Tooth geometry shared by the pair, and the mesh stiffness / damping / backlash choices.
+struct MeshSpec {
+  double module_m = 0.005;
+  double pressure_angle_rad = 0.3490658503988659;  ///< 20 deg
+  double addendum_coefficient = 1.0;               ///< h_a / m
+  double dedendum_coefficient = 1.25;              ///< h_f / m (ISO basic rack)
+  /// potential_energy | iso_rectangular | rectangular | sinusoidal | constant
+  std::string stiffness_model = "potential_energy";
+  double single_pair_stiffness_n_per_m = 0.0;  ///< rectangular: k_s
+  double double_pair_stiffness_n_per_m = 0.0;  ///< rectangular: k_d
+  double double_pair_fraction = 0.0;           ///< rectangular: d; 0 = eps_alpha - 1
+  double mean_stiffness_n_per_m = 0.0;         ///< sinusoidal / constant: k_m
+  double stiffness_variation = 0.0;            ///< sinusoidal: eps in k_m (1 + eps cos)
+  double damping_ratio = 0.05;                 ///< zeta_m of the mesh mode (k_mean, m_e)
+  double backlash_m = 0.0;                     ///< total circumferential backlash 2b on the LOA
+  std::string phase = "pinion_angle";          ///< pinion_angle | nominal
+  int table_points = 64;                       ///< samples per contact zone (potential_energy)
+};
+
+/// Elastic properties shared by both gears.
+struct MaterialSpec {
+  double youngs_modulus_pa = 206e9;
+  double poisson_ratio = 0.3;
+  double density_kg_per_m3 = 7850.0;
+};
+
+/// Bearing housings of both shafts: each a lumped mass on an elastic mount.
+struct HousingSpec {
+  double mass_kg = 5.0;
+  double mount_stiffness_n_per_m = 5e7;
+  double mount_damping_n_s_per_m = 2e3;
+};
+
+/// How the pinion is driven.
+struct DriveSpec {
+  std::string kind = "speed";  ///< speed: motor angle prescribed through a coupling | torque
+  double coupling_stiffness_n_m_per_rad = 2e3;
+  double coupling_damping_n_m_s_per_rad = 2.0;
+};
+
+/// Operating point: input speed profile and load.
+struct OperatingSpec {
+  std::vector<double> profile_time_s = {0.0};  ///< breakpoints of the piecewise-linear profile
+  std::vector<double> profile_rpm = {800.0};   ///< input (pinion) speed at each breakpoint
+  double load_torque_nm = 0.0;                 ///< brake torque on the output shaft
+  double power_w = 0.0;                        ///< if > 0: load = P / omega_out(profile)
+};
+
+/// Manufacturing errors that excite the mesh, as displacement along the line of action.
+struct ErrorSpec {
+  std::vector<double> te_amplitudes_m;  ///< amplitude of mesh harmonic 1, 2, ...
+  std::vector<double> te_phases_rad;    ///< phase of each harmonic (same length or empty)
+  double pinion_eccentricity_m = 0.0;
+  double gear_eccentricity_m = 0.0;
+  double eccentricity_phase_rad = 0.0;
+};
+
+/// One set of equally spaced cavities bored axially through a gear body.
+struct CavitySetSpec {
+  std::string body = "gear";  ///< pinion | gear
+  int count = 6;
+  double pitch_radius_m = 0.05;  ///< radius of the circle the cavity centres lie on
+  double first_angle_rad = 0.0;
+  double hole_radius_m = 0.0075;
+  double hole_depth_m = 0.030;
+};
+
+/// The particle damper in the cavities.
+struct SceneDamperSpec {
+  /// none | equivalent_mass (beads locked rigidly, the seeds' control group) | particles
+  /// (the beads of the DEM damper file `dem_file`, coupled at the level `level`)
+  std::string kind = "none";
+  std::filesystem::path dem_file;      ///< particles: configs/dampers/*.toml, resolved
+  std::string level = "auto";          ///< particles: a ladder level, or auto = the selector
+  double selector_tolerance = 0.05;    ///< particles: relative error the selector may accept
+  std::string body = "gear";           ///< particles: pinion | gear, the body holding the beads
+  /// particles: contact coefficients replacing the DEM file's, by calibration name
+  /// (restitution_pw, friction_pw: bead-wall; restitution_pp, friction_pp: bead-bead), so a
+  /// calibrated value is one scene key (or one --set) away from a simulation.
+  std::vector<std::pair<std::string, double>> contact_overrides;
+  /// particles: the beads' mass (kg) and polar inertia about the gear axis (kg m^2) when
+  /// locked in place, carried by `body` in the gear model itself. Set by the coupled scene
+  /// from the bead layout, not read from a file: the coupling then passes only the load
+  /// beyond the locked bed, so the rigid part has no co-simulation lag.
+  double carried_mass_kg = 0.0;
+  double carried_inertia_kg_m2 = 0.0;
+  /// particles: true once the coupled scene (CompiledScene) has set carried_* from the bed.
+  /// gear::compile refuses a particle scene without it: compiled alone, the gear would run
+  /// without its beads and print the numbers of an empty gear.
+  bool bed_compiled = false;
+  std::string material = "steel";
+  double bead_density_kg_per_m3 = 7850.0;
+  double bead_diameter_m = 0.003;
+  double fill_ratio = 0.0;  ///< bead volume / cavity volume
+  std::vector<CavitySetSpec> cavities;
+};
+
+/// The accelerometer on a bearing housing and the acquisition chain in front of it.
+struct SensorSpec {
+  std::string housing = "output";  ///< output | input
+  char horizontal_axis = 'x';      ///< sensor axis along the housing horizontal
+  char vertical_axis = 'y';
+  char axial_axis = 'z';
+  double sensitivity_mv_per_g = 100.0;
+  double noise_rms_m_per_s2 = 0.0;  ///< white noise added per channel at the output rate
+  std::uint64_t noise_seed = 1;
+  double sample_rate_hz = 5120.0;
+  int anti_alias_order = 8;  ///< Butterworth order (even)
+  double anti_alias_cutoff_hz = 2200.0;
+  std::string sensor_id = "sim-acc-0";
+};
+
+/// Integrator choice, step selection and the divergence policy.
+struct NumericsSpec {
+  std::string integrator = "rk4";  ///< rk4 | verlet | dp45
+  double steps_per_mesh_period = 50.0;
+  double steps_per_shortest_period = 20.0;  ///< of the highest linearised mode
+  double relative_tolerance = 1e-8;         ///< dp45
+  double absolute_tolerance = 1e-12;        ///< dp45, on positions in m / rad
+  bool allow_unstable_step = false;         ///< run even past the explicit stability limit
+  /// Stop when |residual| exceeds this fraction of (dissipated + |excitation| + |external|).
+  double max_energy_residual = 0.25;
+  double max_deflection_m = 0.01;  ///< stop when |mesh deflection| exceeds this
+};
+
+/// Length of the run.
+struct RunSpec {
+  double duration_s = 1.0;  ///< recorded duration
+  double settle_s = 0.2;    ///< simulated before recording starts (transient discarded)
+  int trial = 1;
+};
+
+/// The whole scene.
+struct SceneSpec {
+  std::string name = "scene";
+  std::string description;
+  bool lateral = true;  ///< false: torsional DOFs only (bearings rigid, no housing)
+  GearSpec pinion;
+  GearSpec gear{37, 0.030};
+  MeshSpec mesh;
+  MaterialSpec material;
+  HousingSpec housing;
+  DriveSpec drive;
+  OperatingSpec operating;
+  ErrorSpec errors;
+  SceneDamperSpec damper;
+  SensorSpec sensor;
+  NumericsSpec numerics;
+  RunSpec run;
+};
+
+/// Reads a scene from a parsed document with the strict ConfigReader: every key is read,
+/// unknown keys are rejected, units are converted to SI. Throws ConfigError naming the key.
+SceneSpec load_scene(const ConfigDocument& doc);
+/// Parses and loads a scene file. Throws IoError or ConfigError.
+SceneSpec load_scene_file(const std::filesystem::path& path);
+
+/// Command-line changes to a scene document, applied before it is read.
+struct SceneOverrides {
+  std::vector<std::string> set;       ///< `key.path=value` (damprig::apply_override)
+  std::optional<double> rpm;          ///< constant input speed: replaces any profile
+  std::optional<double> duration_s;   ///< run.duration_s
+  std::optional<std::uint64_t> seed;  ///< sensor.noise_seed
+};
+/// Applies the overrides to the document (so the document's text records them). Throws
+/// ConfigError for a malformed assignment or a negative rpm / duration.
+void apply_scene_overrides(ConfigDocument& doc, const SceneOverrides& overrides);
+/// The document as TOML text (for RecordingMeta::config_toml).
+std::string to_toml_text(const ConfigDocument& doc);
+
+}  // namespace damprig::gear

@@ -1,0 +1,134 @@
+#pragma once
+// Running a compiled Model: one integrator step at a time (step) or a whole recording
+// (simulate). Fixed-step RK4 and velocity Verlet follow the state's mode at every
+// evaluation; Dormand-Prince 5(4) freezes the mode across a step and locates contact loss,
+// re-contact and the stiffness jumps as events, restarting the step at each one.
+// Output: housing acceleration on the internal grid (rate = output rate x grid_decimation)
+// -> Butterworth anti-alias model -> every grid_decimation-th sample, indexed by an integer.
+#include <array>
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "damprig/common/signal_block.hpp"
+#include "damprig/gear/external_load.hpp"
+#include "damprig/gear/model.hpp"
+#include "damprig/gear/state.hpp"
+
+namespace damprig::gear {
+
+/// Energy audit of a run from t = 0, J. residual = W_in - W_out + W_exc + W_ext - D - dE,
+/// zero for an exact solution; W_exc collects the parametric work of k(p) (smooth part
+/// 0.5 k' p' f^2 and 0.5 dk f^2 at each jump) and the work of the transmission error.
+struct EnergyBalance {
+  double input_work = 0;       ///< by the motor (speed drive) or input torque
+  double output_work = 0;      ///< taken by the load
+  double excitation_work = 0;  ///< parametric + transmission-error work on the bodies
+  double external_work = 0;    ///< by external loads (damper) on the bodies
+  double dissipated = 0;       ///< viscous: mesh, bearings, mounts, coupling
+  double stored_change = 0;    ///< kinetic + elastic, end minus start
+  double residual = 0;
+  /// |in| + |out| + |exc| + |ext| + D: the scale the divergence policy compares against.
+  double throughput() const noexcept;
+  /// |residual| / dissipated (the speed-vs-error protocol's figure), or / throughput when
+  /// nothing is dissipated.
+  double relative_residual() const noexcept;
+};
+
+/// The energy audit of a state.
+EnergyBalance energy_balance(const Model& model, const State& state);
+
+/// Advances the state by one fixed step (RK4, Verlet) or to the next output-grid point
+/// (DP45). Allocation-free and never throws: anomalies (non-finite state, deflection beyond
+/// the limit, step underflow) are recorded in state.anomaly and further steps are no-ops.
+void step(const Model& model, State& state) noexcept;
+
+/// CPU time of the calling thread, s: the figure for speed on a shared host, where wall time
+/// also charges the neighbours' load.
+double thread_cpu_seconds() noexcept;
+
+/// Options of a whole run.
+struct SimulationOptions {
+  ExternalLoad* load = nullptr;  ///< not owned; must outlive the call
+  Body load_body = Body::kGear;
+  double duration_s = -1;  ///< < 0: the scene's run.duration_s
+};
+
+/// Counters and timings of a run.
+struct SimulationDiagnostics {
+  std::int64_t accepted_steps = 0, rejected_steps = 0, rhs_evaluations = 0;
+  std::int64_t contact_events = 0, separations = 0, back_contacts = 0, stiffness_switches = 0;
+  double separated_fraction = 0;  ///< of recorded grid samples with the drive flank open
+  double dt_s = 0;                ///< fixed step, or mean accepted step for DP45
+  double wall_time_s = 0;
+  double cpu_time_s = 0;   ///< CPU time of the calling thread (robust on a shared host)
+  double simulated_s = 0;  ///< settle + recorded
+  double wall_per_simulated_s() const noexcept {
+    return simulated_s > 0 ? wall_time_s / simulated_s : 0.0;
+  }
+  double cpu_per_simulated_s() const noexcept {
+    return simulated_s > 0 ? cpu_time_s / simulated_s : 0.0;
+  }
+};
+
+/// What a run produces. All series share the output index base: sample i of every series
+/// is at (first_sample_index + i) / output_rate, first_sample_index = settle samples.
+struct SimulationResult {
+  SignalBlock acceleration;          ///< tri-axial housing acceleration, m/s^2
+  std::vector<double> mesh_force_n;  ///< W through the same anti-alias model
+  std::vector<double> dte_m;         ///< dynamic transmission error delta, same filter
+  EnergyBalance energy;
+  SimulationDiagnostics diagnostics;
+};
+
+/// A run that produces its recording in pieces, for sources that stream (the simulated rig
+/// driver) or runs longer than memory should hold. The settle is simulated before the first
+/// sample; advance(a) then advance(b) gives exactly the samples of advance(a + b). Holds the
+/// model by reference: it must outlive the Simulation.
+class Simulation {
+ public:
+  explicit Simulation(const Model& model, const SimulationOptions& options = {});
+  ~Simulation();
+  Simulation(const Simulation&) = delete;
+  Simulation& operator=(const Simulation&) = delete;
+
+  /// Simulates the next `n` recorded output samples into `accel` (replaced; its first
+  /// sample index continues the previous chunk) and, if given, the mesh force (N) and the
+  /// dynamic transmission error (m) through the same anti-alias model. Throws
+  /// SimulationError naming the cause and the simulated time when the divergence policy
+  /// stops the run; the Simulation is then finished.
+  void advance(std::int64_t n, SignalBlock& accel, std::vector<double>* mesh_force_n = nullptr,
+               std::vector<double>* dte_m = nullptr);
+  /// Recorded samples produced so far.
+  std::int64_t recorded_samples() const noexcept { return recorded_; }
+  EnergyBalance energy() const;
+  SimulationDiagnostics diagnostics() const;
+  const State& state() const noexcept;
+
+ private:
+  void sample_now(std::array<double, 4>& v) const noexcept;
+  void check_policy(std::int64_t g);
+  void emit(std::int64_t g, const std::array<double, 4>& v) noexcept;
+  void run_grid_until(std::int64_t g_end);
+
+  const Model& m_;
+  std::unique_ptr<State> s_;
+  std::array<double, 4> prev_{}, now_{};
+  std::int64_t g_ = 0;  ///< output-grid points done (internal rate)
+  int pending_ = 0;     ///< grid points of the last step not yet emitted
+  std::int64_t recorded_ = 0;
+  std::int64_t separated_ = 0;
+  std::int64_t out_first_ = 0;
+  std::array<double*, 3> out_{};
+  double* out_force_ = nullptr;
+  double* out_dte_ = nullptr;
+  std::chrono::steady_clock::time_point wall0_;
+  double cpu_s_ = 0;
+};
+
+/// Runs settle + duration and returns the recording. Throws SimulationError naming the
+/// cause and the simulated time when the divergence policy stops the run.
+SimulationResult simulate(const Model& model, const SimulationOptions& options = {});
+
+}  // namespace damprig::gear

@@ -1,4 +1,0 @@
-damprig_test(damprig_model_tests
-  SOURCES scene_spec_test.cpp gear_geometry_test.cpp mesh_stiffness_test.cpp
-          anti_alias_filter_test.cpp model_test.cpp simulator_test.cpp
-  DEPS damprig::model)
