@@ -41,7 +41,7 @@ void run(const DemOptions& o, const GlobalOptions& global) {
   if (o.duration > 0) scene.drive.duration_s = o.duration;
   if (o.rpm >= 0) scene.drive.speed_rpm = o.rpm;
   if (o.dim != 0) scene.damper.dimension = o.dim;
-  const scene::DamperSceneRun r = scene::run_damper_scene(scene);
+  const scene::DamperSceneResult r = scene::run_damper_scene(scene);
   const auto& sel = r.selection;
   if (global.json) {
     nlohmann::json holes = nlohmann::json::array();

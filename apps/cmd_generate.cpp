@@ -49,14 +49,14 @@ void run(const GenerateOptions& o, const GlobalOptions& global) {
   spec.sample_rate_hz = o.rate_hz;
   spec.mesh.rpm = o.rpm;
   spec.mesh.teeth = o.teeth;
-  spec.mesh.harmonic_amplitudes_m_s2 = {o.mesh_amplitude, 0.5 * o.mesh_amplitude,
+  spec.mesh.harmonic_amplitudes_m_per_s2 = {o.mesh_amplitude, 0.5 * o.mesh_amplitude,
                                         0.25 * o.mesh_amplitude};
   spec.mesh.sidebands = o.sidebands;
   spec.mesh.sideband_ratio = o.sideband_ratio;
   spec.seed = o.seed;
   for (auto& ax : spec.axes) {
-    ax.white_noise_rms_m_s2 = o.noise;
-    ax.pink_noise_rms_m_s2 = o.pink;
+    ax.white_noise_rms_m_per_s2 = o.noise;
+    ax.pink_noise_rms_m_per_s2 = o.pink;
   }  if (o.tacho > 0) {
     spec.tacho_pulses_per_rev = o.tacho;
     spec.axes.push_back({'t', {}, 0.0});
@@ -79,8 +79,8 @@ void run(const GenerateOptions& o, const GlobalOptions& global) {
   meta.git_hash = kGitHash;
   meta.config_toml = fmt::format(
       "# damprig generate\nsample_rate_hz = {}\nduration_s = {}\nrpm = {}\nteeth = {}\n"
-      "mesh_amplitude_m_s2 = {}\nsidebands = {}\nsideband_ratio = {}\n"
-      "white_noise_rms_m_s2 = {}\npink_noise_rms_m_s2 = {}\nseed = {}\n",
+      "mesh_amplitude_m_per_s2 = {}\nsidebands = {}\nsideband_ratio = {}\n"
+      "white_noise_rms_m_per_s2 = {}\npink_noise_rms_m_per_s2 = {}\nseed = {}\n",
       o.rate_hz, o.duration_s, o.rpm, o.teeth, o.mesh_amplitude, o.sidebands, o.sideband_ratio,
       o.noise, o.pink, o.seed);
   const auto n_total = static_cast<std::int64_t>(std::llround(o.duration_s * o.rate_hz));
@@ -134,7 +134,7 @@ void run(const GenerateOptions& o, const GlobalOptions& global) {
                               {"n_frames", n_total},
                               {"sample_rate_hz", o.rate_hz},
                               {"mesh_frequency_hz", f_mesh},
-                              {"expected_rms_m_s2",
+                              {"expected_rms_m_per_s2",
                                {gen.expected_rms(0), gen.expected_rms(1), gen.expected_rms(2)}}}
                    .dump());
   } else if (!global.quiet) {

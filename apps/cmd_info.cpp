@@ -123,7 +123,7 @@ void run(const std::string& path, const GlobalOptions& global) {
   fmt::print("rig        {}  campaign {}  condition {}  trial {}\n", text(m.rig_id),
              text(m.campaign), text(m.condition_id), m.trial);
   fmt::print("operating  rpm {}  load {}  power {}\n", num(m.operating_point.rpm),
-             num(m.operating_point.load_nm, " N m"), num(m.operating_point.power_w, " W"));
+             num(m.operating_point.load_n_m, " N m"), num(m.operating_point.power_w, " W"));
   fmt::print("gears      pinion {}  gear {}  rpm shaft {}  mesh {}\n", m.gears.pinion_teeth,
              m.gears.gear_teeth, m.gears.rpm_shaft,
              num(m.gears.mesh_frequency_hz(m.operating_point.rpm), " Hz"));

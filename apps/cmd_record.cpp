@@ -38,7 +38,7 @@ struct RecordArgs {
   std::string campaign;
   std::vector<std::string> overrides;
   double duration_s = 20.0;
-  double rpm = kNaN, load_nm = kNaN;
+  double rpm = kNaN, load_n_m = kNaN;
   std::string condition, operator_name, notes, rig_id;
   int trial = 0;
   std::string damper_kind = "none", material;
@@ -95,7 +95,7 @@ int run_single(const RecordArgs& a, const GlobalOptions& g) {
   const auto desc = driver->describe();
   RecordingMeta meta;
   meta.operating_point.rpm = a.rpm;
-  meta.operating_point.load_nm = a.load_nm;
+  meta.operating_point.load_n_m = a.load_n_m;
   meta.condition_id = a.condition;
   meta.trial = a.trial;
   meta.operator_name = a.operator_name;
@@ -209,7 +209,7 @@ void add_record_command(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--duration", a->duration_s, "Trial length in s (0 = until stopped)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--rpm", a->rpm, "Operating speed, rev/min")->check(CLI::PositiveNumber);
-  cmd->add_option("--load-nm", a->load_nm, "Load torque, N m");
+  cmd->add_option("--load-nm", a->load_n_m, "Load torque, N m");
   cmd->add_option("--condition", a->condition, "Condition id");
   cmd->add_option("--trial", a->trial, "Trial index within the condition");
   cmd->add_option("--operator", a->operator_name, "Operator name");

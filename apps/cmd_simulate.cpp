@@ -20,7 +20,7 @@
 #include "damprig/scene/coupled_scene.hpp"
 #include "damprig/gear/harmonics.hpp"
 #include "damprig/gear/model.hpp"
-#include "damprig/gear/simulator.hpp"
+#include "damprig/gear/simulation.hpp"
 
 namespace damprig::cli {
 namespace {
@@ -99,7 +99,7 @@ void run(const SimulateOptions& o, const GlobalOptions& global) {
                      {"scene", spec.name},
                      {"n_samples", rec.data.n_samples()},
                      {"sample_rate_hz", rec.data.sample_rate_hz()},
-                     {"rms_m_s2", {{"x", rms_of('x')}, {"y", rms_of('y')}, {"z", rms_of('z')}}},
+                     {"rms_m_per_s2", {{"x", rms_of('x')}, {"y", rms_of('y')}, {"z", rms_of('z')}}},
                      {"separated_fraction", r.diagnostics.separated_fraction},
                      {"energy",
                       {{"input_work_j", e.input_work},
@@ -124,8 +124,8 @@ void run(const SimulateOptions& o, const GlobalOptions& global) {
     if (esc) {
       j["escalation"] = {{"level", damper::damper_level_name(esc->level)},
                          {"next", damper::damper_level_name(esc->next)},
-                         {"radial_rms_m_s2", esc->radial_rms},
-                         {"radial_rms_next_m_s2", esc->radial_rms_next},
+                         {"radial_rms_m_per_s2", esc->radial_rms},
+                         {"radial_rms_next_m_per_s2", esc->radial_rms_next},
                          {"relative_difference", esc->relative_difference},
                          {"tolerance", esc->tolerance},
                          {"within_tolerance", esc->within()},

@@ -22,7 +22,7 @@
 #include "damprig/common/errors.hpp"
 #include "damprig/damper/dem_damper_model.hpp"
 #include "damprig/damper/dem_simulation.hpp"
-#include "damprig/gear/simulator.hpp"
+#include "damprig/gear/simulation.hpp"
 
 using namespace damprig;
 using namespace damprig::gear;

@@ -13,7 +13,7 @@
 #include "damprig/gear/harmonics.hpp"
 #include "damprig/gear/model.hpp"
 #include "damprig/gear/scene_spec.hpp"
-#include "damprig/gear/simulator.hpp"
+#include "damprig/gear/simulation.hpp"
 
 using namespace damprig;
 using namespace damprig::gear;

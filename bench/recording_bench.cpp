@@ -32,7 +32,7 @@ SignalSpec gear_spec() {
   SignalSpec s;
   s.mesh.rpm = 1500;
   s.mesh.teeth = 23;
-  for (auto& a : s.axes) a.white_noise_rms_m_s2 = 0.05;
+  for (auto& a : s.axes) a.white_noise_rms_m_per_s2 = 0.05;
   return s;
 }
 

@@ -10,16 +10,17 @@
 #include <nlohmann/json.hpp>
 
 #include "damprig/common/errors.hpp"
+#include "damprig/common/log.hpp"
 
 namespace damprig::acquisition {
 namespace {
 
 const std::vector<std::string> kPlaceholders = {
-    "rpm",         "load_nm",  "trial",           "seed",       "condition",
+    "rpm",         "load_n_m",  "trial",           "seed",       "condition",
     "damper_kind", "material", "bead_diameter_m", "fill_ratio", "holes"};
 // Placeholders that differ between conditions: their presence lets a driver set the condition.
 const std::vector<std::string> kConditionPlaceholders = {
-    "rpm",      "load_nm",         "condition",  "damper_kind",
+    "rpm",      "load_n_m",         "condition",  "damper_kind",
     "material", "bead_diameter_m", "fill_ratio", "holes"};
 
 char axis_of(ConfigReader& r, const char* key, const char* fallback) {
@@ -43,7 +44,7 @@ nlohmann::json condition_json(const CampaignCondition& c) {
   auto num = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); };
   return {{"id", c.id},
           {"rpm", num(c.operating_point.rpm)},
-          {"load_nm", num(c.operating_point.load_nm)},
+          {"load_n_m", num(c.operating_point.load_n_m)},
           {"power_w", num(c.operating_point.power_w)},
           {"baseline", c.baseline},
           {"damper",
@@ -131,8 +132,8 @@ CampaignSpec parse_campaign(const ConfigDocument& doc) {
     }
     if (!ids.insert(cond.id).second) c.fail("id", fmt::format("= \"{}\": used twice", cond.id));
     cond.operating_point.rpm = c.number("rpm", Range::closed(0, 100000));
-    cond.operating_point.load_nm = c.number_or("load_nm", kNaN, Range::non_negative());
-    if (!c.has("load_nm")) cond.operating_point.load_nm = kNaN;
+    cond.operating_point.load_n_m = c.number_or("load_n_m", kNaN, Range::non_negative());
+    if (!c.has("load_n_m")) cond.operating_point.load_n_m = kNaN;
     cond.operating_point.power_w =
         c.has("power_w") ? c.number("power_w", Range::non_negative()) : kNaN;
     cond.baseline = c.boolean_or("baseline", false);
@@ -166,6 +167,17 @@ CampaignSpec parse_campaign(const ConfigDocument& doc) {
   if (s.conditions.empty()) r.fail("conditions", "at least one [[conditions]] table is required");
   r.finish();
 
+  // Placeholders with an old unit spelling ({load_nm}) are read as the current one.
+  for (const auto& p : placeholders_in(s.source)) {
+    const std::string current = current_unit_spelling(p);
+    if (current == p) continue;
+    log_warning(fmt::format("{}: campaign.source: {{{}}} is the old spelling of {{{}}}: read as such",
+                            doc.source, p, current));
+    const std::string from = "{" + p + "}", to = "{" + current + "}";
+    for (auto pos = s.source.find(from); pos != std::string::npos; pos = s.source.find(from, pos)) {
+      s.source.replace(pos, from.size(), to);
+    }
+  }
   for (const auto& p : placeholders_in(s.source)) {
     const bool known =
         std::find(kPlaceholders.begin(), kPlaceholders.end(), p) != kPlaceholders.end();
@@ -201,7 +213,7 @@ std::string source_for(const CampaignSpec& spec, std::size_t ci, int trial) {
   const CampaignCondition& c = spec.conditions.at(ci);
   std::map<std::string, std::string> v = c.source_overrides;
   v["rpm"] = number_text(c.operating_point.rpm);
-  v["load_nm"] = number_text(c.operating_point.load_nm);
+  v["load_n_m"] = number_text(c.operating_point.load_n_m);
   v["trial"] = std::to_string(trial);
   v["seed"] = std::to_string(spec.seed + 1000 * ci + static_cast<std::uint64_t>(trial));
   v["condition"] = c.id;
@@ -328,7 +340,8 @@ Manifest read_manifest(const std::filesystem::path& path) {
     CampaignCondition cond;
     cond.id = c.value("id", "");
     cond.operating_point.rpm = json_num(c, "rpm");
-    cond.operating_point.load_nm = json_num(c, "load_nm");
+    cond.operating_point.load_n_m =
+        json_num(c, c.contains("load_n_m") || !c.contains("load_nm") ? "load_n_m" : "load_nm");
     cond.operating_point.power_w = json_num(c, "power_w");
     cond.baseline = c.value("baseline", false);
     if (c.contains("damper")) {

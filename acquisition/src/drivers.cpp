@@ -54,18 +54,18 @@ class SiggenDriver final : public Driver {
   }
 
   static SignalSpec make_spec(const Uri& uri) {
-    uri.check_keys({"rpm", "teeth", "noise_m_s2", "seed", "block", "paced", "duration_s",
-                    "drop_every", "drop_frames", "rate_hz", "h1_m_s2", "dc_m_s2", "tacho"});
+    uri.check_keys({"rpm", "teeth", "noise_m_per_s2", "seed", "block", "paced", "duration_s",
+                    "drop_every", "drop_frames", "rate_hz", "h1_m_per_s2", "dc_m_per_s2", "tacho"});
     SignalSpec s;
     s.sample_rate_hz = uri.number("rate_hz", 5120.0);
     s.mesh.rpm = uri.number("rpm", 600.0);
     s.mesh.teeth = static_cast<int>(uri.number("teeth", 31));
-    const double h1 = uri.number("h1_m_s2", 1.0);
-    s.mesh.harmonic_amplitudes_m_s2 = {h1, 0.5 * h1, 0.25 * h1};
+    const double h1 = uri.number("h1_m_per_s2", 1.0);
+    s.mesh.harmonic_amplitudes_m_per_s2 = {h1, 0.5 * h1, 0.25 * h1};
     s.seed = static_cast<std::uint64_t>(uri.number("seed", 1));
     for (auto& a : s.axes) {
-      a.white_noise_rms_m_s2 = uri.number("noise_m_s2", 0.05);
-      a.dc_m_s2 = uri.number("dc_m_s2", 0.0);
+      a.white_noise_rms_m_per_s2 = uri.number("noise_m_per_s2", 0.05);
+      a.dc_m_per_s2 = uri.number("dc_m_per_s2", 0.0);
     }
     // tacho=N adds a key-phasor channel of N pulses per revolution of the mesh shaft.
     if (const double ppr = uri.number("tacho", 0); ppr > 0) {

@@ -118,7 +118,7 @@ void write_meta(hid_t file, hid_t samples, const RecordingMeta& m,
   h5::write_string(r, "notes", m.notes, where);
   h5::write_string(r, "source", m.source, where);
   h5::write_f64(r, "rpm", m.operating_point.rpm, where);
-  h5::write_f64(r, "load_nm", m.operating_point.load_nm, where);
+  h5::write_f64(r, "load_n_m", m.operating_point.load_n_m, where);
   h5::write_f64(r, "power_w", m.operating_point.power_w, where);
   h5::write_string(r, "damper_kind", m.damper.kind, where);
   h5::write_string(r, "damper_material", m.damper.material, where);
@@ -194,7 +194,9 @@ MetaRead read_meta(hid_t file, hid_t samples, std::size_t n_channels, const std:
   m.notes = h5::read_string(r, "notes", rw);
   m.source = h5::read_string(r, "source", rw);
   m.operating_point.rpm = h5::read_f64(r, "rpm", rw);
-  m.operating_point.load_nm = h5::read_f64(r, "load_nm", rw);
+  // Recordings before the unit-suffix rename hold the load as `load_nm`; they stay readable.
+  const bool old_load = h5::has_attr(r, "load_nm") && !h5::has_attr(r, "load_n_m");
+  m.operating_point.load_n_m = h5::read_f64(r, old_load ? "load_nm" : "load_n_m", rw);
   m.operating_point.power_w = h5::read_f64(r, "power_w", rw);
   m.damper.kind = h5::read_string(r, "damper_kind", rw);
   m.damper.material = h5::read_string(r, "damper_material", rw);

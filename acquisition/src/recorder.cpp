@@ -79,7 +79,7 @@ RecordingMeta merge_meta(RecordingMeta b, const RecordingMeta& o) {
   take_string(b.notes, o.notes);
   take_string(b.source, o.source);
   take_number(b.operating_point.rpm, o.operating_point.rpm);
-  take_number(b.operating_point.load_nm, o.operating_point.load_nm);
+  take_number(b.operating_point.load_n_m, o.operating_point.load_n_m);
   take_number(b.operating_point.power_w, o.operating_point.power_w);
   if (o.damper.kind != "none" || b.damper.kind.empty()) b.damper.kind = o.damper.kind;
   take_string(b.damper.material, o.damper.material);

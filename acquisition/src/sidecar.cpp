@@ -83,7 +83,7 @@ json meta_json(const RecordingMeta& m) {
       {"source", m.source},
       {"operating_point",
        {{"rpm", num(m.operating_point.rpm)},
-        {"load_nm", num(m.operating_point.load_nm)},
+        {"load_n_m", num(m.operating_point.load_n_m)},
         {"power_w", num(m.operating_point.power_w)}}},
       {"damper",
        {{"kind", m.damper.kind},
@@ -119,7 +119,9 @@ RecordingMeta meta_from(const Reader& r) {
   m.source = r.str("source");
   const Reader op = r.sub("operating_point");
   m.operating_point.rpm = op.number("rpm");
-  m.operating_point.load_nm = op.number("load_nm");
+  // Sidecars before the unit-suffix rename hold the load as `load_nm`; they stay readable.
+  m.operating_point.load_n_m = op.find("load_n_m") || !op.find("load_nm") ? op.number("load_n_m")
+                                                                           : op.number("load_nm");
   m.operating_point.power_w = op.number("power_w");
   const Reader d = r.sub("damper");
   m.damper.kind = d.str("kind", "none");

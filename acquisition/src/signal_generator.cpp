@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "damprig/common/errors.hpp"
+#include "damprig/common/random.hpp"
 
 namespace damprig::acquisition {
 
@@ -15,26 +16,6 @@ constexpr double kTachoHalfWidth = 0.05;
 namespace {
 
 constexpr int kPinkRows = 16;
-
-std::uint64_t splitmix(std::uint64_t& x) noexcept {
-  std::uint64_t z = (x += 0x9E3779B97F4A7C15ull);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
-
-// xoshiro256**: fixed, portable sequence (std:: distributions differ between libraries).
-std::uint64_t next_u64(std::uint64_t* s) noexcept {
-  const std::uint64_t result = std::rotl(s[1] * 5, 7) * 9;
-  const std::uint64_t t = s[1] << 17;
-  s[2] ^= s[0];
-  s[3] ^= s[1];
-  s[1] ^= s[2];
-  s[0] ^= s[3];
-  s[2] ^= t;
-  s[3] = std::rotl(s[3], 45);
-  return result;
-}
 
 void bad(const std::string& key, double value, const char* range) {
   throw ConfigError(fmt::format("signal.{} = {}: {}", key, value, range));
@@ -60,13 +41,13 @@ SignalGenerator::SignalGenerator(SignalSpec spec, std::int64_t first_sample_inde
   for (std::size_t a = 0; a < spec_.axes.size(); ++a) {
     const auto& ax = spec_.axes[a];
     const std::string k = fmt::format("axes[{}].", a);
-    if (!(ax.white_noise_rms_m_s2 >= 0)) {
-      bad(k + "white_noise_rms_m_s2", ax.white_noise_rms_m_s2, "must be >= 0");
+    if (!(ax.white_noise_rms_m_per_s2 >= 0)) {
+      bad(k + "white_noise_rms_m_per_s2", ax.white_noise_rms_m_per_s2, "must be >= 0");
     }
-    if (!(ax.pink_noise_rms_m_s2 >= 0)) {
-      bad(k + "pink_noise_rms_m_s2", ax.pink_noise_rms_m_s2, "must be >= 0");
+    if (!(ax.pink_noise_rms_m_per_s2 >= 0)) {
+      bad(k + "pink_noise_rms_m_per_s2", ax.pink_noise_rms_m_per_s2, "must be >= 0");
     }
-    if (!std::isfinite(ax.dc_m_s2)) bad(k + "dc_m_s2", ax.dc_m_s2, "must be finite");
+    if (!std::isfinite(ax.dc_m_per_s2)) bad(k + "dc_m_per_s2", ax.dc_m_per_s2, "must be finite");
     std::vector<Tone> lines;
     if (ax.axis == 't') {
       if (!(spec_.tacho_pulses_per_rev >= 1) || !(m.rpm > 0)) {
@@ -84,15 +65,15 @@ SignalGenerator::SignalGenerator(SignalSpec spec, std::int64_t first_sample_inde
         bad(fmt::format("{}tones[{}].freq_hz", k, t), tone.freq_hz,
             fmt::format("must be in [0, {}) (below Nyquist)", nyquist).c_str());
       }
-      if (!std::isfinite(tone.amplitude_m_s2)) {
-        bad(fmt::format("{}tones[{}].amplitude_m_s2", k, t), tone.amplitude_m_s2, "must be finite");
+      if (!std::isfinite(tone.amplitude_m_per_s2)) {
+        bad(fmt::format("{}tones[{}].amplitude_m_per_s2", k, t), tone.amplitude_m_per_s2, "must be finite");
       }
       lines.push_back(tone);
     }
     if (m.rpm > 0) {
-      for (std::size_t h = 0; h < m.harmonic_amplitudes_m_s2.size(); ++h) {
+      for (std::size_t h = 0; h < m.harmonic_amplitudes_m_per_s2.size(); ++h) {
         const double fk = static_cast<double>(h + 1) * f_mesh;
-        const double ak = m.harmonic_amplitudes_m_s2[h] * ax.mesh_gain;
+        const double ak = m.harmonic_amplitudes_m_per_s2[h] * ax.mesh_gain;
         for (int j = -m.sidebands; j <= m.sidebands; ++j) {
           const double f = fk + j * f_shaft;
           const double amp = ak * std::pow(m.sideband_ratio, std::abs(j));
@@ -106,14 +87,13 @@ SignalGenerator::SignalGenerator(SignalSpec spec, std::int64_t first_sample_inde
     lines_.push_back(std::move(lines));
     cycles_per_sample_.push_back(std::move(cps));
     Noise n{};
-    std::uint64_t x = spec_.seed * 0x100000001B3ull + a;
-    for (auto& w : n.s) w = splitmix(x);
+    n.rng = Rng(spec_.seed * 0x100000001B3ull + a);
     noise_.push_back(n);
   }
   // Pink rows start drawn, so the first samples already have the full variance.
   for (auto& n : noise_) {
     for (double& r : n.rows) {
-      r = gaussian(n) / std::sqrt(static_cast<double>(kPinkRows));
+      r = n.rng.normal() / std::sqrt(static_cast<double>(kPinkRows));
       n.pink_sum += r;
     }
   }
@@ -141,29 +121,14 @@ double SignalGenerator::expected_rms(std::size_t c) const {
   const auto& ax = spec_.axes.at(c);
   // A raised-cosine pulse of half-width w periods: mean square 25 x 0.75 x 2w / 2... = 18.75 w.
   if (ax.axis == 't') return std::sqrt(18.75 * kTachoHalfWidth);
-  double ms = ax.dc_m_s2 * ax.dc_m_s2 + ax.white_noise_rms_m_s2 * ax.white_noise_rms_m_s2 +
-              ax.pink_noise_rms_m_s2 * ax.pink_noise_rms_m_s2;
+  double ms = ax.dc_m_per_s2 * ax.dc_m_per_s2 + ax.white_noise_rms_m_per_s2 * ax.white_noise_rms_m_per_s2 +
+              ax.pink_noise_rms_m_per_s2 * ax.pink_noise_rms_m_per_s2;
   for (const auto& l : lines_.at(c)) {
     // A 0 Hz "tone" is the constant a sin(phase).
-    ms += l.freq_hz == 0.0 ? std::pow(l.amplitude_m_s2 * std::sin(l.phase_rad), 2)
-                           : l.amplitude_m_s2 * l.amplitude_m_s2 / 2.0;
+    ms += l.freq_hz == 0.0 ? std::pow(l.amplitude_m_per_s2 * std::sin(l.phase_rad), 2)
+                           : l.amplitude_m_per_s2 * l.amplitude_m_per_s2 / 2.0;
   }
   return std::sqrt(ms);
-}
-
-double SignalGenerator::gaussian(Noise& n) noexcept {
-  if (n.has_spare) {
-    n.has_spare = false;
-    return n.spare;
-  }
-  // Box-Muller on two 53-bit uniforms; u1 in (0, 1] keeps log finite.
-  const double u1 = (static_cast<double>(next_u64(n.s) >> 11) + 1.0) * 0x1.0p-53;
-  const double u2 = static_cast<double>(next_u64(n.s) >> 11) * 0x1.0p-53;
-  const double r = std::sqrt(-2.0 * std::log(u1));
-  const double th = 2.0 * std::numbers::pi * u2;
-  n.spare = r * std::sin(th);
-  n.has_spare = true;
-  return r * std::cos(th);
 }
 
 void SignalGenerator::fill(SignalBlock& block) noexcept {
@@ -196,22 +161,22 @@ void SignalGenerator::fill(SignalBlock& block) noexcept {
     for (std::size_t i = 0; i < n; ++i) {
       const std::int64_t idx = next_ + static_cast<std::int64_t>(i);
       const double di = static_cast<double>(idx);
-      double v = ax.dc_m_s2;
+      double v = ax.dc_m_per_s2;
       for (std::size_t t = 0; t < lines.size(); ++t) {
         const double cyc = cps[t] * di;
-        v += lines[t].amplitude_m_s2 *
+        v += lines[t].amplitude_m_per_s2 *
              std::sin(two_pi * (cyc - std::floor(cyc)) + lines[t].phase_rad);
       }
-      if (ax.white_noise_rms_m_s2 > 0) v += ax.white_noise_rms_m_s2 * gaussian(nz);
-      if (ax.pink_noise_rms_m_s2 > 0) {
+      if (ax.white_noise_rms_m_per_s2 > 0) v += ax.white_noise_rms_m_per_s2 * nz.rng.normal();
+      if (ax.pink_noise_rms_m_per_s2 > 0) {
         // Voss-McCartney: row k is redrawn when bit k of the index flips to 1.
         const int row = std::countr_zero(static_cast<std::uint64_t>(idx + 1));
         if (row < kPinkRows) {
-          const double fresh = gaussian(nz) * pink_scale;
+          const double fresh = nz.rng.normal() * pink_scale;
           nz.pink_sum += fresh - nz.rows[row];
           nz.rows[row] = fresh;
         }
-        v += ax.pink_noise_rms_m_s2 * nz.pink_sum;
+        v += ax.pink_noise_rms_m_per_s2 * nz.pink_sum;
       }
       x[i] = v;
     }

@@ -13,7 +13,6 @@
 #include <cstring>
 #include <deque>
 #include <mutex>
-#include <random>
 #include <thread>
 
 #include <fmt/format.h>
@@ -21,6 +20,7 @@
 
 #include "damprig/acquisition/sequence_tracker.hpp"
 #include "damprig/common/errors.hpp"
+#include "damprig/common/random.hpp"
 #include "damprig/common/log.hpp"
 
 namespace damprig::acquisition {
@@ -312,8 +312,8 @@ EmulatorReport run_sensor_emulator(const EmulatorConfig& cfg, const BlockSource&
     }
   };
 
-  std::mt19937_64 rng(cfg.faults.seed);
-  std::uniform_real_distribution<double> u(0.0, 1.0);
+  Rng rng(cfg.faults.seed);
+  const auto u = [](Rng& g) { return g.uniform(); };
   EmulatorReport rep;
   const std::size_t nch = channels.size();
   const auto rate_mhz = static_cast<std::uint32_t>(std::llround(rate_hz * 1000.0));

@@ -863,8 +863,8 @@ std::vector<RecordingResult> analyze_recordings(const AnalysisProfile& profile,
 std::string condition_key(const RecordingMeta& meta) {
   if (!meta.condition_id.empty()) return meta.condition_id;
   std::string k = fmt::format("rpm{:g}", meta.operating_point.rpm);
-  if (std::isfinite(meta.operating_point.load_nm))
-    k += fmt::format("_load{:g}", meta.operating_point.load_nm);
+  if (std::isfinite(meta.operating_point.load_n_m))
+    k += fmt::format("_load{:g}", meta.operating_point.load_n_m);
   else if (std::isfinite(meta.operating_point.power_w))
     k += fmt::format("_power{:g}", meta.operating_point.power_w);
   k += "_" + meta.damper.kind;

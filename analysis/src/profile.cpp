@@ -130,7 +130,7 @@ AnalysisProfile load_profile(const ConfigDocument& doc) {
     p.bands_f_lo_hz = r->number_or("f_lo_hz", 10.0, Range::positive());
     p.bands_f_hi_hz = r->number_or("f_hi_hz", 2000.0, Range::positive());
     if (!(p.bands_f_hi_hz > p.bands_f_lo_hz)) r->fail("f_hi_hz", "must be > f_lo_hz");
-    p.band_reference = r->number_or("reference_m_s2", 1e-6, Range::positive());
+    p.band_reference = r->number_or("reference_m_per_s2", 1e-6, Range::positive());
     r->finish();
   }
   if (auto r = root.optional_table("trials")) {

@@ -50,9 +50,9 @@ def main():
     omega_f = drive.get("speed_rpm", 600.0) * 2 * math.pi / 60
     fv = drive.get("vibration_hz", 0.0)
     w = 2 * math.pi * fv
-    av = drive.get("vibration_accel_rad_s2", 0.0)
-    atr = drive.get("translational_accel_m_s2", 0.0)
-    g = drive.get("gravity_m_s2", [0.0, -9.81, 0.0])
+    av = drive.get("vibration_accel_rad_per_s2", 0.0)
+    atr = drive.get("translational_accel_m_per_s2", 0.0)
+    g = drive.get("gravity_m_per_s2", [0.0, -9.81, 0.0])
     steps = int(round(duration / dt))
     window = 100
     steps -= steps % window
@@ -93,7 +93,7 @@ def main():
     c, s = math.cos(ang), math.sin(ang)
     for (x, y, z) in layout:
         o(f"create_atoms 1 single {c*x + s*y:.9e} {-s*x + c*y:.9e} {z:.9e} units box")
-    o(f"set group all diameter {2*rb} density {bead['density_kg_m3']}")
+    o(f"set group all diameter {2*rb} density {bead['density_kg_per_m3']}")
     # Drive: Omega, alpha, theta of the gear, and the field g - a_O in the hole frame.
     o("variable t equal step*dt")
     tup = max(spin_up, 1e-30)

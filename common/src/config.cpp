@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "damprig/common/errors.hpp"
+#include "damprig/common/log.hpp"
 
 namespace damprig {
 namespace {
@@ -155,11 +156,49 @@ void ConfigReader::fail(std::string_view key, std::string_view message) const {
       fmt::format("{}: {}{}{}", where(node), key_path(key), is_value ? " " : ": ", message));
 }
 
-bool ConfigReader::has(std::string_view key) const { return table_->contains(key); }
+namespace {
+// (old suffix, current suffix); longest first where one ends another.
+constexpr std::pair<std::string_view, std::string_view> kUnitSuffixes[] = {
+    {"_rad_s2", "_rad_per_s2"}, {"_m_s2", "_m_per_s2"}, {"_kg_m3", "_kg_per_m3"},
+    {"_rad_s", "_rad_per_s"},   {"_m_s", "_m_per_s"},   {"_nm", "_n_m"}};
+}  // namespace
+
+std::string current_unit_spelling(std::string_view key) {
+  for (const auto& [old_s, new_s] : kUnitSuffixes) {
+    if (key.size() > old_s.size() && key.ends_with(old_s)) {
+      return std::string(key.substr(0, key.size() - old_s.size())) + std::string(new_s);
+    }
+  }
+  return std::string(key);
+}
+
+std::string old_unit_spelling(std::string_view key) {
+  for (const auto& [old_s, new_s] : kUnitSuffixes) {
+    if (key.size() > new_s.size() && key.ends_with(new_s)) {
+      return std::string(key.substr(0, key.size() - new_s.size())) + std::string(old_s);
+    }
+  }
+  return {};
+}
+
+bool ConfigReader::has(std::string_view key) const {
+  if (table_->contains(key)) return true;
+  const std::string old = old_unit_spelling(key);
+  return !old.empty() && table_->contains(old);
+}
 
 const toml::node* ConfigReader::get(std::string_view key) {
   seen_.insert(std::string(key));
-  return table_->get(key);
+  if (const toml::node* n = table_->get(key)) return n;
+  const std::string old = old_unit_spelling(key);
+  if (old.empty()) return nullptr;
+  const toml::node* n = table_->get(old);
+  if (n) {
+    seen_.insert(old);
+    log_warning(fmt::format("{}: {} is the old spelling of {}: read as such; rename it", where(n),
+                            key_path(old), key_path(key)));
+  }
+  return n;
 }
 
 double ConfigReader::number(std::string_view key, Range range) {

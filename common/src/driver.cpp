@@ -9,6 +9,7 @@
 
 #include "damprig/common/config.hpp"
 #include "damprig/common/errors.hpp"
+#include "damprig/common/log.hpp"
 
 namespace damprig {
 
@@ -59,7 +60,13 @@ Uri Uri::parse(const std::string& text) {
         if (eq == std::string::npos || eq == 0) {
           throw ConfigError(fmt::format("'{}': query item '{}' must be key=value", text, item));
         }
-        u.query[item.substr(0, eq)] = item.substr(eq + 1);
+        const std::string key = item.substr(0, eq);
+        const std::string current = current_unit_spelling(key);
+        if (current != key) {
+          log_warning(fmt::format("'{}': {} is the old spelling of {}: read as such", text, key,
+                                  current));
+        }
+        u.query[current] = item.substr(eq + 1);
       }
       if (amp == std::string::npos) break;
       pos = amp + 1;

@@ -14,8 +14,8 @@ set(DAMPRIG_CALIBRATION_SOURCES
   src/sha256.cpp
   src/synthetic_simulator.cpp
   src/scene_simulator.cpp
-  src/recording_features.cpp)
-list(APPEND DAMPRIG_CALIBRATION_SOURCES src/rig_scene.cpp)
+  src/recording_features.cpp
+  src/rig_simulator.cpp)
 
 # The MPI transport is a small optional source; MPI never appears in a public header.
 if(MPI_CXX_FOUND)

@@ -62,7 +62,7 @@ void check_same_meta(const RecordingMeta& a, const RecordingMeta& b) {
   CHECK(a.notes == b.notes);
   CHECK(a.source == b.source);
   CHECK(same(a.operating_point.rpm, b.operating_point.rpm));
-  CHECK(same(a.operating_point.load_nm, b.operating_point.load_nm));
+  CHECK(same(a.operating_point.load_n_m, b.operating_point.load_n_m));
   CHECK(same(a.operating_point.power_w, b.operating_point.power_w));
   CHECK(a.damper.kind == b.damper.kind);
   CHECK(a.damper.material == b.damper.material);

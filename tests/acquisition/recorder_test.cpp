@@ -32,9 +32,9 @@ SignalSpec siggen_spec(std::uint64_t seed) {
   SignalSpec s;
   s.mesh.rpm = 600;
   s.mesh.teeth = 31;
-  s.mesh.harmonic_amplitudes_m_s2 = {1.0, 0.5, 0.25};
+  s.mesh.harmonic_amplitudes_m_per_s2 = {1.0, 0.5, 0.25};
   s.seed = seed;
-  for (auto& a : s.axes) a.white_noise_rms_m_s2 = 0.05;
+  for (auto& a : s.axes) a.white_noise_rms_m_per_s2 = 0.05;
   return s;
 }
 

@@ -151,7 +151,7 @@ TEST_CASE("h5py and the documented loader read what damprig wrote", "[acquisitio
   CHECK(m["rig_id"] == in.meta.rig_id);
   CHECK(m["notes"] == in.meta.notes);
   CHECK(m["rpm"] == 1500.0);
-  CHECK(m["load_nm"] == 20.5);
+  CHECK(m["load_n_m"] == 20.5);
   CHECK(m["damper_kind"] == "particles");
   CHECK(m["damper_bead_diameter_m"] == 0.002);
   CHECK(m["pinion_teeth"] == 23);
@@ -162,6 +162,25 @@ TEST_CASE("h5py and the documented loader read what damprig wrote", "[acquisitio
   CHECK(j["gaps"][0]["start_index"] == 1100);
   CHECK(j["gaps"][0]["length"] == 50);
   CHECK(j["gaps"][0]["cause"] == "sequence_gap");
+}
+
+TEST_CASE("a recording that stores the load as load_nm (before the unit rename) still reads",
+          "[acquisition][io][scipy]") {
+  TempDir dir;
+  const auto path = dir / "old.h5";
+  const Recording in = damprig::test::sample_recording();
+  write_recording(path, in);
+  const auto r = damprig::test::run_process(
+      {damprig::test::system_python(), "-c",
+       "import h5py, sys\n"
+       "g = h5py.File(sys.argv[1], 'r+')['recording']\n"
+       "g.attrs['load_nm'] = g.attrs['load_n_m']\n"
+       "del g.attrs['load_n_m']\n",
+       path.string()});
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  const Recording out = read_recording(path);
+  CHECK(out.meta.operating_point.load_n_m == 20.5);
 }
 
 TEST_CASE("float WAV round trip is exact, with metadata from the sidecar", "[acquisition][io]") {

@@ -27,7 +27,7 @@ SignalSpec noisy_spec() {
   SignalSpec s;
   s.mesh.rpm = 1500;
   s.mesh.teeth = 23;
-  s.axes[0].white_noise_rms_m_s2 = 0.1;
+  s.axes[0].white_noise_rms_m_per_s2 = 0.1;
   s.seed = 7;
   return s;
 }

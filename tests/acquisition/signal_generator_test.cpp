@@ -35,7 +35,7 @@ TEST_CASE("gear-mesh lines: harmonics of z*rpm/60 with shaft-order sidebands", "
   SignalSpec s;
   s.mesh.rpm = 1200;  // f_s = 20 Hz
   s.mesh.teeth = 25;  // f_m = 500 Hz
-  s.mesh.harmonic_amplitudes_m_s2 = {2.0, 1.0, 0.5};
+  s.mesh.harmonic_amplitudes_m_per_s2 = {2.0, 1.0, 0.5};
   s.mesh.sidebands = 2;
   s.mesh.sideband_ratio = 0.5;
   SignalGenerator g(s);
@@ -43,16 +43,16 @@ TEST_CASE("gear-mesh lines: harmonics of z*rpm/60 with shaft-order sidebands", "
   REQUIRE(lines.size() == 15);
   CHECK(lines[0].freq_hz == 460.0);
   CHECK(lines[2].freq_hz == 500.0);
-  CHECK(lines[2].amplitude_m_s2 == 2.0);
-  CHECK(lines[3].amplitude_m_s2 == 1.0);  // 520 Hz: 2.0 * 0.5
+  CHECK(lines[2].amplitude_m_per_s2 == 2.0);
+  CHECK(lines[3].amplitude_m_per_s2 == 1.0);  // 520 Hz: 2.0 * 0.5
   CHECK(lines[14].freq_hz == 1540.0);
-  CHECK(g.tones(1)[2].amplitude_m_s2 == Approx(2.0 * 0.6));  // default y mesh gain
+  CHECK(g.tones(1)[2].amplitude_m_per_s2 == Approx(2.0 * 0.6));  // default y mesh gain
 
   // One second at 5120 Hz: every line falls on an exact DFT bin (1 Hz resolution).
   const SignalBlock b = g.next(5120);
   for (const auto& l : lines) {
     // Bin-centred lines leak nothing into each other: error is summation rounding only.
-    CHECK(tone_amplitude(b.channel(0), l.freq_hz, 5120.0) == Approx(l.amplitude_m_s2).margin(1e-9));
+    CHECK(tone_amplitude(b.channel(0), l.freq_hz, 5120.0) == Approx(l.amplitude_m_per_s2).margin(1e-9));
   }
   CHECK(tone_amplitude(b.channel(0), 470.0, 5120.0) < 1e-9);  // between lines: nothing
   CHECK(rms(b.channel(0)) == Approx(g.expected_rms(0)).epsilon(1e-12));
@@ -73,9 +73,9 @@ TEST_CASE("samples depend on the index only, not on block sizes", "[acquisition]
   SignalSpec s;
   s.mesh.rpm = 1500;
   s.mesh.teeth = 23;
-  s.axes[0].white_noise_rms_m_s2 = 0.3;
-  s.axes[1].pink_noise_rms_m_s2 = 0.2;
-  s.axes[2].dc_m_s2 = 9.81;
+  s.axes[0].white_noise_rms_m_per_s2 = 0.3;
+  s.axes[1].pink_noise_rms_m_per_s2 = 0.2;
+  s.axes[2].dc_m_per_s2 = 9.81;
   s.axes[2].tones = {{17.5, 0.4, 1.0}};
   SignalGenerator a(s);
   SignalGenerator b(s);
@@ -142,6 +142,6 @@ TEST_CASE("invalid signal specs are ConfigError naming the field", "[acquisition
   CHECK_THROWS_WITH(SignalGenerator(s), Catch::Contains("signal.axes[1].tones[0].freq_hz") &&
                                             Catch::Contains("below Nyquist"));
   s = {};
-  s.axes[0].white_noise_rms_m_s2 = -1;
+  s.axes[0].white_noise_rms_m_per_s2 = -1;
   CHECK_THROWS_AS(SignalGenerator(s), ConfigError);
 }

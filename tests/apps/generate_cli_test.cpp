@@ -36,7 +36,7 @@ TEST_CASE("cli: generate writes every format with metadata and the expected RMS"
       // 10240 noise samples of RMS 0.1 move the total RMS by ~1e-3 relative; PCM24 adds
       // far less. Lines fall on whole cycles over 2 s, so the tone part is exact.
       CHECK(j["channel_summary"][c]["rms"].get<double>() ==
-            Approx(g["expected_rms_m_s2"][c].get<double>()).epsilon(0.01));
+            Approx(g["expected_rms_m_per_s2"][c].get<double>()).epsilon(0.01));
       CHECK(j["channel_summary"][c]["nan_count"] == 0);
     }
   }

@@ -80,10 +80,10 @@ TEST_CASE("cli simulate: a particle-damper scene runs coupled at the chosen leve
   const auto e = nlohmann::json::parse(esc.out)["escalation"];
   CHECK(e["level"] == "locked_bed");
   CHECK(e["next"] == "pendulum");
-  const auto rms = nlohmann::json::parse(esc.out)["rms_m_s2"];
-  CHECK(e["radial_rms_m_s2"].get<double>() ==
+  const auto rms = nlohmann::json::parse(esc.out)["rms_m_per_s2"];
+  CHECK(e["radial_rms_m_per_s2"].get<double>() ==
         Approx(std::hypot(rms["x"].get<double>(), rms["y"].get<double>())).epsilon(1e-12));
-  CHECK(e["radial_rms_next_m_s2"].get<double>() != e["radial_rms_m_s2"].get<double>());
+  CHECK(e["radial_rms_next_m_per_s2"].get<double>() != e["radial_rms_m_per_s2"].get<double>());
   CHECK(e["relative_difference"].get<double>() > 0.0);
   CHECK(e["within_tolerance"] == (e["relative_difference"].get<double>() <= 0.05));
   auto plain = run_process({cli_path().string(), "simulate", scene("minimal.toml"), "--escalate",

@@ -52,8 +52,8 @@ TEST_CASE("maximin selection spreads points more than a single random hypercube"
   CHECK(best > 1.3 * one);
 }
 
-TEST_CASE("SplitMix64 normals have unit variance", "[calibration]") {
-  SplitMix64 rng(7);
+TEST_CASE("Rng normals have unit variance", "[calibration]") {
+  Rng rng(7);
   double s = 0, s2 = 0;
   const int n = 200000;
   for (int i = 0; i < n; ++i) {

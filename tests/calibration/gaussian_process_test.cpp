@@ -49,7 +49,7 @@ TEST_CASE("GP interpolates a smooth 2-D function from 40 points", "[calibration]
 }
 
 TEST_CASE("GP estimates the simulator noise from replicates", "[calibration]") {
-  SplitMix64 rng(11);
+  Rng rng(11);
   const double sigma = 0.1;
   std::vector<double> x, y;
   const auto base = latin_hypercube(30, 1, 5);

@@ -2,7 +2,9 @@
 
 #include <catch2/catch.hpp>
 
+#include "damprig/common/driver.hpp"
 #include "damprig/common/errors.hpp"
+#include "test_support.hpp"
 
 using namespace damprig;
 using Catch::Matchers::Contains;
@@ -11,7 +13,7 @@ namespace {
 const char* kScene = R"(# a scene
 [sensor]
 sample_rate_hz = 5120
-noise_floor_m_s2 = 0.002
+noise_floor_m_per_s2 = 0.002
 axes = ["x", "y", "z"]
 
 [gear]
@@ -30,7 +32,7 @@ TEST_CASE("strict reader returns typed values and accepts integers as numbers", 
   auto root = ConfigReader::root(doc, "scene");
   auto sensor = root.table("sensor");
   CHECK(sensor.number("sample_rate_hz", Range::positive()) == 5120.0);
-  CHECK(sensor.number("noise_floor_m_s2", Range::non_negative()) == 0.002);
+  CHECK(sensor.number("noise_floor_m_per_s2", Range::non_negative()) == 0.002);
   CHECK(sensor.strings_or("axes", {}) == std::vector<std::string>{"x", "y", "z"});
   CHECK(sensor.number_or("missing_hz", 7.0) == 7.0);
   sensor.finish();
@@ -99,4 +101,34 @@ TEST_CASE("range descriptions", "[config]") {
   CHECK(Range::at_least(2).describe() == "must be >= 2");
   CHECK_FALSE(Range::any().contains(std::numeric_limits<double>::infinity()));
   CHECK(edit_distance("kitten", "sitting") == 3);
+}
+
+TEST_CASE("old unit spellings are read as the current keys, with a warning naming both",
+          "[config]") {
+  CHECK(current_unit_spelling("load_torque_nm") == "load_torque_n_m");
+  CHECK(current_unit_spelling("density_kg_m3") == "density_kg_per_m3");
+  CHECK(current_unit_spelling("gravity_m_s2") == "gravity_m_per_s2");
+  CHECK(current_unit_spelling("design_impact_speed_m_s") == "design_impact_speed_m_per_s");
+  CHECK(current_unit_spelling("vibration_accel_rad_s2") == "vibration_accel_rad_per_s2");
+  CHECK(current_unit_spelling("rate_rad_s") == "rate_rad_per_s");
+  CHECK(current_unit_spelling("module_m") == "module_m");
+  CHECK(current_unit_spelling("gravity_m_per_s2") == "gravity_m_per_s2");
+  CHECK(old_unit_spelling("load_n_m") == "load_nm");
+  CHECK(old_unit_spelling("module_m").empty());
+
+  damprig::test::ExpectWarnings w;
+  auto doc = parse_config("[materials]\ndensity_kg_m3 = 7850\n", "d.toml");
+  auto m = ConfigReader::root(doc, "damper").table("materials");
+  CHECK(m.has("density_kg_per_m3"));
+  CHECK(m.number("density_kg_per_m3", Range::positive()) == 7850.0);
+  m.finish();  // the old key counts as read
+  REQUIRE(w.messages().size() == 1);
+  CHECK_THAT(w.messages()[0], Contains("d.toml:2") && Contains("damper.materials.density_kg_m3") &&
+                                  Contains("damper.materials.density_kg_per_m3"));
+
+  const Uri u = Uri::parse("siggen://?noise_m_s2=0.05&rpm=600");
+  CHECK(u.number("noise_m_per_s2", 0.0) == 0.05);
+  CHECK(u.query.count("noise_m_s2") == 0);
+  REQUIRE(w.messages().size() == 2);
+  CHECK_THAT(w.messages()[1], Contains("noise_m_per_s2"));
 }

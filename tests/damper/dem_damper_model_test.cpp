@@ -73,7 +73,7 @@ TEST_CASE("Strict config: unknown keys, ranges and missing pairs are refused wit
 gear_material = "steel"
 [[damper.materials]]
 name = "steel"
-density_kg_m3 = 7850
+density_kg_per_m3 = 7850
 youngs_modulus_gpa = 210
 poisson_ratio = 0.3
 [[damper.interactions]]

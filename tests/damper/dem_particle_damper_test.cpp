@@ -22,9 +22,9 @@ DemDriveSpec shaking(double rpm) {
   DemDriveSpec d;
   d.speed_rpm = rpm;
   d.vibration_hz = 310.0;
-  d.vibration_accel_rad_s2 = 600.0;
-  d.translational_accel_m_s2 = 10.0;
-  d.gravity_m_s2 = {0.0, -9.81, 0.0};
+  d.vibration_accel_rad_per_s2 = 600.0;
+  d.translational_accel_m_per_s2 = 10.0;
+  d.gravity_m_per_s2 = {0.0, -9.81, 0.0};
   return d;
 }
 
@@ -88,7 +88,7 @@ TEST_CASE(
   DemDamper<3> dem(m);
   DemDriveSpec d;
   d.speed_rpm = 1500.0;
-  d.gravity_m_s2 = {0.0, 0.0, 0.0};
+  d.gravity_m_per_s2 = {0.0, 0.0, 0.0};
   const double omega = 1500.0 * 2.0 * kPi / 60.0;
   const double dt_gear = 5e-5;
   DamperLoad l;
@@ -140,9 +140,9 @@ TEST_CASE(
     for (int k = 0; k < (settle + cycles) * spc; ++k) {
       if (k == settle * spc) d_before = slug->energy().dissipated();
       GearBodyMotion mo;
-      mo.gravity_m_s2 = {0.0, 0.0, 0.0};
+      mo.gravity_m_per_s2 = {0.0, 0.0, 0.0};
       // Container acceleration held over each gear step (midpoint sample).
-      mo.centre_accel_m_s2 = {-a * w * w * std::sin(w * (k + 0.5) * dt), 0.0, 0.0};
+      mo.centre_accel_m_per_s2 = {-a * w * w * std::sin(w * (k + 0.5) * dt), 0.0, 0.0};
       (void)slug->advance(mo, dt);
     }
     return (slug->energy().dissipated() - d_before) / cycles /
@@ -179,9 +179,9 @@ TEST_CASE("Friction pendulum (P1b): order sqrt(r_c/rho) sliding, sqrt(5 r_c/(7 r
     double prev_torque = 0.0;
     for (int k = 0; k < 8000; ++k) {
       GearBodyMotion mo;
-      mo.gravity_m_s2 = {0.0, 0.0, 0.0};
-      mo.rate_rad_s = omega;
-      mo.accel_rad_s2 = k < 50 ? 2000.0 : 0.0;
+      mo.gravity_m_per_s2 = {0.0, 0.0, 0.0};
+      mo.rate_rad_per_s = omega;
+      mo.accel_rad_per_s2 = k < 50 ? 2000.0 : 0.0;
       mo.angle_rad = omega * k * dt;
       const double tq = p->advance(mo, dt).torque_n_m;
       if (k > 100 && (tq < 0.0) != (prev_torque < 0.0)) t_zero.push_back(k * dt);
@@ -231,7 +231,7 @@ TEST_CASE(
   const double omega = 600.0 * 2.0 * kPi / 60.0;
   DemDriveSpec d;
   d.speed_rpm = 600.0;
-  d.gravity_m_s2 = {0.0, -9.81, 0.0};
+  d.gravity_m_per_s2 = {0.0, -9.81, 0.0};
   for (double dt_gear : {2e-5, 2e-6}) {
     CAPTURE(dt_gear);
     auto slug = make_particle_damper(m, DamperLevel::kPlasticSlug);

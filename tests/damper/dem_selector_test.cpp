@@ -29,7 +29,7 @@ std::string joined(const DamperSelection& s) {
 TEST_CASE("Selector: smooth mesh vibration at 1000 rpm locks the bed", "[damper][selector]") {
   DamperSelectorInput in;
   in.speed_rpm = 1000.0;
-  in.peak_angular_accel_rad_s2 = 150.0;  // 1 um DTE at 517 Hz: ~150 rad/s^2
+  in.peak_angular_accel_rad_per_s2 = 150.0;  // 1 um DTE at 517 Hz: ~150 rad/s^2
   const auto s = select_damper_level(chung(), in);
   CHECK(s.level == DamperLevel::kLockedBed);
   // S = 150/(0.44 * 104.7^2) = 0.031, L = 9.81/(104.7^2 * 0.06) = 0.0149.
@@ -44,9 +44,9 @@ TEST_CASE("Selector: intermittent slip -> pendulum; strong slip -> DEM; low spee
   DamperSelectorInput in;
   in.speed_rpm = 600.0;
   const double mu_w2 = 0.44 * 62.83 * 62.83;
-  in.peak_angular_accel_rad_s2 = 1.0 * mu_w2;  // S = 1
+  in.peak_angular_accel_rad_per_s2 = 1.0 * mu_w2;  // S = 1
   CHECK(select_damper_level(m, in).level == DamperLevel::kFrictionPendulum);
-  in.peak_angular_accel_rad_s2 = 3.0 * mu_w2;  // S = 3
+  in.peak_angular_accel_rad_per_s2 = 3.0 * mu_w2;  // S = 3
   CHECK(select_damper_level(m, in).level == DamperLevel::kDem2d);
   in.tolerance = 0.01;
   CHECK(select_damper_level(m, in).level == DamperLevel::kDem3d);

@@ -23,7 +23,7 @@ constexpr double kPi = std::numbers::pi;
 DemDriveSpec still(double rpm = 0.0, std::array<double, 3> g = {0.0, 0.0, 0.0}) {
   DemDriveSpec d;
   d.speed_rpm = rpm;
-  d.gravity_m_s2 = g;
+  d.gravity_m_per_s2 = g;
   return d;
 }
 
@@ -31,7 +31,7 @@ DemDriveSpec still(double rpm = 0.0, std::array<double, 3> g = {0.0, 0.0, 0.0}) 
 DamperSpec one_bead(double e, double mu, double steps = 300.0, double v_design = 0.5) {
   auto s = demtest::steel_spec(3, 0.0, 0.01, 0.02, 0.003, 1, e, mu);
   s.time_step.steps_per_contact = steps;
-  s.time_step.design_impact_speed_m_s = v_design;
+  s.time_step.design_impact_speed_m_per_s = v_design;
   return s;
 }
 

@@ -41,10 +41,10 @@ rpm = 600
   CHECK_NOTHROW(load_scene(parse_config(base, "t.toml")));
   // A misspelt key is rejected with the nearest valid one.
   try {
-    load_scene(parse_config(base + "load_torq_nm = 3\n", "t.toml"));
+    load_scene(parse_config(base + "load_torq_n_m = 3\n", "t.toml"));
     FAIL("expected ConfigError");
   } catch (const ConfigError& e) {
-    CHECK(std::string(e.what()).find("load_torque_nm") != std::string::npos);
+    CHECK(std::string(e.what()).find("load_torque_n_m") != std::string::npos);
   }
   // Out of range: negative face width names the key.
   ConfigDocument doc = parse_config(base, "t.toml");

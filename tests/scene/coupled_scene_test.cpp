@@ -167,9 +167,9 @@ TEST_CASE("rig driver: keeps the driver contract and streams exactly what simula
   CHECK(std::abs(actual / 600.0 - 1.0) < 0.01);
   // The load is a set point too (the scene's constant power: no torque set point), so trials of
   // one condition group together; what the brake held is kept beside it.
-  CHECK(std::isnan(meta->operating_point.load_nm));
+  CHECK(std::isnan(meta->operating_point.load_n_m));
   CHECK(meta->operating_point.power_w > 0);
-  const double held = std::stod(meta->extra.at("model.actual_load_nm"));
+  const double held = std::stod(meta->extra.at("model.actual_load_n_m"));
   CHECK(held > 0);
 
   std::vector<double> streamed;

@@ -36,7 +36,7 @@ SceneSpec light_scene(const test::TempDir& dir, double rpm = 600.0) {
   ov.set = {"damper.kind=\"particles\"", "run.settle_s=0.02"};
   apply_scene_overrides(doc, ov);
   SceneSpec spec = load_scene(doc);
-  spec.damper.dem_file = path;
+  spec.damper.dem = path;
   return spec;
 }
 

@@ -233,7 +233,7 @@ class Page {
             "<tr><td>{}{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>"
             "<td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
             esc(c.id), c.is_baseline ? " <span class=\"tag\">baseline</span>" : "", show(c.rpm),
-            show(r.meta.operating_point.load_nm), show(r.gmf_hz), esc(d.kind),
+            show(r.meta.operating_point.load_n_m), show(r.gmf_hz), esc(d.kind),
             text_or_dash(d.material), show(1e3 * d.bead_diameter_m), show(100 * d.fill_ratio),
             d.holes, c.recordings.size(), text_or_dash(c.baseline_id));
       }

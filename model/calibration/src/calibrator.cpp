@@ -297,7 +297,7 @@ CalibrationResult calibrate(const Simulator& sim, const MeasuredData& measured,
     // Next stage: posterior draws, greedily the most uncertain ones, kept apart.
     ++stage;
     progress.stage = stage;
-    SplitMix64 rng(derive_seed(options.seed, 0x5eedULL + static_cast<std::uint64_t>(stage)));
+    Rng rng(derive_seed(options.seed, 0x5eedULL + static_cast<std::uint64_t>(stage)));
     const std::size_t n_cand = 2000;
     std::vector<double> cand;
     std::vector<double> cdf(post.weights.size());

@@ -1,4 +1,5 @@
 #include "damprig/calibration/features.hpp"
+#include "damprig/calibration/simulator.hpp"
 
 #include <cmath>
 #include <fstream>

@@ -84,7 +84,7 @@ PosteriorSample mcmc_posterior(const Surrogate& s, int samples, std::vector<doub
   // proper Markov chain. Uniform prior: proposals outside the unit box are rejected.
   const int d = s.d;
   const int burn = std::max(2000, samples / 2);
-  SplitMix64 rng(seed);
+  Rng rng(seed);
   Eigen::MatrixXd cov = Eigen::MatrixXd::Identity(d, d) * (0.05 * 0.05);
   Eigen::LLT<Eigen::MatrixXd> chol(cov);
   Eigen::MatrixXd lmat = chol.matrixL();

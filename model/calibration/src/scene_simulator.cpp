@@ -8,11 +8,11 @@
 #include "damprig/calibration/synthetic_simulator.hpp"
 #include "damprig/common/errors.hpp"
 
-#include "rig_scene.hpp"
+#include "rig_simulator.hpp"
 
 namespace damprig::calibration {
 
-SceneSimulator make_scene_simulator(const ConfigDocument& scene, const SceneSimulatorOptions& o) {
+SimulatorChoice make_scene_simulator(const ConfigDocument& scene, const SceneSimulatorOptions& o) {
   if (scene.root.contains("synthetic")) {
     auto root = ConfigReader::root(scene, "scene");
     auto spec = read_synthetic_spec(root.table("synthetic"));
@@ -25,7 +25,7 @@ SceneSimulator make_scene_simulator(const ConfigDocument& scene, const SceneSimu
                       "'synthetic'",
                       scene.source, *o.level));
     }
-    SceneSimulator s;
+    SimulatorChoice s;
     s.simulator = std::make_unique<SyntheticSimulator>(std::move(spec));
     s.level = "synthetic";
     s.reasons = {"the scene has a [synthetic] table: analytic rig with known structure"};

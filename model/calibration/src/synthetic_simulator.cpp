@@ -62,7 +62,7 @@ std::vector<double> SyntheticSimulator::evaluate(const ParameterValues& values,
   const double mupp = value_or(values, "friction_pp", spec_.friction_pp);
   const double ke = spec_.restitution_effect;
   if (spec_.cost_s > 0) std::this_thread::sleep_for(std::chrono::duration<double>(spec_.cost_s));
-  SplitMix64 rng(seed);
+  Rng rng(seed);
   std::vector<double> out;
   for (const auto& c : spec_.conditions) {
     const double s = c.rpm / 600.0;

@@ -4,11 +4,11 @@
 #include <cmath>
 #include <map>
 #include <numbers>
-#include <random>
 
 #include <fmt/format.h>
 
 #include "damprig/common/errors.hpp"
+#include "damprig/common/random.hpp"
 
 namespace damprig::damper {
 namespace {
@@ -138,7 +138,7 @@ ContactPairCoefficients make_pair(const DamperSpec& spec, const DemMaterialSpec&
   } else {
     c.hertz = true;
     c.contact_time_s =
-        hertz_contact_time(m_eff, r_eff, c.e_star, spec.time_step.design_impact_speed_m_s);
+        hertz_contact_time(m_eff, r_eff, c.e_star, spec.time_step.design_impact_speed_m_per_s);
   }
   return c;
 }
@@ -163,7 +163,7 @@ DamperModel compile(const DamperSpec& spec) {
   m.pin_beads_ = spec.pin_beads;
   m.anomalies_ = spec.anomalies;
   const auto& gear = find_material(spec, spec.gear_material, "gear_material");
-  std::mt19937_64 rng(spec.seed);
+  Rng rng(spec.seed);
 
   int bead_index = 0;
   for (std::size_t ci = 0; ci < spec.cavities.size(); ++ci) {
@@ -180,7 +180,7 @@ DamperModel compile(const DamperSpec& spec) {
       fail(spec, key + ".bead_diameter_m",
            fmt::format("= {}: must be <= length_m = {} m", cs.bead_diameter_m, cs.length_m));
     }
-    const double mass = mat.density_kg_m3 * 4.0 / 3.0 * kPi * r_b * r_b * r_b;
+    const double mass = mat.density_kg_per_m3 * 4.0 / 3.0 * kPi * r_b * r_b * r_b;
     // Pairs of this cavity entry: bead-bead, bead-hole wall, bead-end wall.
     const int pair0 = static_cast<int>(m.pairs_.size());
     const auto& ibb = find_interaction(spec, cs.material, cs.material);
@@ -256,7 +256,7 @@ DamperModel compile(const DamperSpec& spec) {
         shift = std::min(shift, std::sqrt(std::max(0.0, rho_max * rho_max - p[1] * p[1])) - p[0]);
       }
       shift = std::max(shift, 0.0);
-      std::uniform_real_distribution<double> jitter(-0.5 * kGap * r_b, 0.5 * kGap * r_b);
+      const auto jitter = [&](Rng& g) { return (g.uniform() - 0.5) * kGap * r_b; };
       for (int b = 0; b < n; ++b) {
         const auto& p = sites[static_cast<std::size_t>(b)];
         const double lx = p[0] + shift, ly = p[1];
@@ -288,7 +288,7 @@ DamperModel compile(const DamperSpec& spec) {
     m.longest_contact_ = std::max(m.longest_contact_, tc);
   }
   // The overlap bound of each hole, now that its pairs are known.
-  const double v = spec.time_step.design_impact_speed_m_s;
+  const double v = spec.time_step.design_impact_speed_m_per_s;
   for (auto& c : m.cavities_) {
     double design = 0.0;
     for (int p : {c.pair_bead_bead, c.pair_bead_wall, c.pair_bead_end}) {
@@ -310,7 +310,7 @@ DamperModel compile(const DamperSpec& spec) {
                        "({:.4g} s, {} at {} m/s with its real modulus)",
                        *spec.time_step.dt_s, dt_max, kMinStepsPerContact, m.shortest_contact_,
                        m.pair_names_[static_cast<std::size_t>(m.shortest_pair_)],
-                       spec.time_step.design_impact_speed_m_s));
+                       spec.time_step.design_impact_speed_m_per_s));
     }
     m.dt_ = *spec.time_step.dt_s;
   } else {

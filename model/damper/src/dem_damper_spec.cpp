@@ -10,7 +10,7 @@ namespace {
 DemMaterialSpec read_material(ConfigReader r) {
   DemMaterialSpec m;
   m.name = r.string("name");
-  m.density_kg_m3 = r.number("density_kg_m3", Range::positive());
+  m.density_kg_per_m3 = r.number("density_kg_per_m3", Range::positive());
   m.youngs_modulus_pa = r.number("youngs_modulus_gpa", Range::positive()) * 1e9;
   m.poisson_ratio = r.number("poisson_ratio", Range{0.0, 0.5, false, true});
   r.finish();
@@ -88,8 +88,8 @@ DamperSpec read_damper_spec(ConfigReader r) {
   s.seed = static_cast<std::uint64_t>(r.integer_or("seed", 1, Range::non_negative()));
   if (auto t = r.optional_table("time_step")) {
     s.time_step.steps_per_contact = t->number_or("steps_per_contact", 30.0, Range::at_least(10.0));
-    s.time_step.design_impact_speed_m_s =
-        t->number_or("design_impact_speed_m_s", 1.0, Range::positive());
+    s.time_step.design_impact_speed_m_per_s =
+        t->number_or("design_impact_speed_m_per_s", 1.0, Range::positive());
     if (t->has("dt_s")) s.time_step.dt_s = t->number("dt_s", Range::positive());
     s.time_step.stiffness_scale =
         t->number_or("stiffness_scale", 1.0, Range::open_closed(0.0, 1.0));
@@ -128,12 +128,12 @@ DemDriveSpec read_drive_spec(ConfigReader r) {
   d.speed_rpm = r.number_or("speed_rpm", d.speed_rpm, Range::closed(0.0, 30000.0));
   d.spin_up_s = r.number_or("spin_up_s", 0.0, Range::non_negative());
   d.vibration_hz = r.number_or("vibration_hz", 0.0, Range::non_negative());
-  d.vibration_accel_rad_s2 = r.number_or("vibration_accel_rad_s2", 0.0, Range::non_negative());
-  d.translational_accel_m_s2 = r.number_or("translational_accel_m_s2", 0.0, Range::non_negative());
-  if (r.has("gravity_m_s2")) {
-    const auto g = r.numbers("gravity_m_s2");
-    if (g.size() != 3) r.fail("gravity_m_s2", "must have 3 components [x, y, z] (inertial, m/s^2)");
-    d.gravity_m_s2 = {g[0], g[1], g[2]};
+  d.vibration_accel_rad_per_s2 = r.number_or("vibration_accel_rad_per_s2", 0.0, Range::non_negative());
+  d.translational_accel_m_per_s2 = r.number_or("translational_accel_m_per_s2", 0.0, Range::non_negative());
+  if (r.has("gravity_m_per_s2")) {
+    const auto g = r.numbers("gravity_m_per_s2");
+    if (g.size() != 3) r.fail("gravity_m_per_s2", "must have 3 components [x, y, z] (inertial, m/s^2)");
+    d.gravity_m_per_s2 = {g[0], g[1], g[2]};
   }
   d.duration_s = r.number_or("duration_s", d.duration_s, Range::positive());
   r.finish();

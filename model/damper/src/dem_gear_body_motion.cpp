@@ -12,25 +12,25 @@ GearBodyMotion drive_motion(const DemDriveSpec& drive, double t) noexcept {
   // Linear spin-up, then constant speed.
   if (drive.spin_up_s > 0.0 && t < drive.spin_up_s) {
     const double a = omega_f / drive.spin_up_s;
-    m.rate_rad_s = a * t;
-    m.accel_rad_s2 = a;
+    m.rate_rad_per_s = a * t;
+    m.accel_rad_per_s2 = a;
     m.angle_rad = 0.5 * a * t * t;
   } else {
     const double t0 = drive.spin_up_s;
-    m.rate_rad_s = omega_f;
+    m.rate_rad_per_s = omega_f;
     m.angle_rad = 0.5 * omega_f * t0 + omega_f * (t - t0);
   }
   // Angular vibration alpha_v cos(w t), so Omega gains (alpha_v/w) sin(w t) and theta gains
   // (alpha_v/w^2)(1 - cos(w t)); the gear centre shakes along inertial x.
   if (drive.vibration_hz > 0.0) {
     const double w = 2.0 * std::numbers::pi * drive.vibration_hz;
-    const double av = drive.vibration_accel_rad_s2;
-    m.accel_rad_s2 += av * std::cos(w * t);
-    m.rate_rad_s += av / w * std::sin(w * t);
+    const double av = drive.vibration_accel_rad_per_s2;
+    m.accel_rad_per_s2 += av * std::cos(w * t);
+    m.rate_rad_per_s += av / w * std::sin(w * t);
     m.angle_rad += av / (w * w) * (1.0 - std::cos(w * t));
-    m.centre_accel_m_s2[0] = drive.translational_accel_m_s2 * std::sin(w * t);
+    m.centre_accel_m_per_s2[0] = drive.translational_accel_m_per_s2 * std::sin(w * t);
   }
-  m.gravity_m_s2 = drive.gravity_m_s2;
+  m.gravity_m_per_s2 = drive.gravity_m_per_s2;
   return m;
 }
 

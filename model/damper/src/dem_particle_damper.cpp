@@ -22,10 +22,10 @@ struct FrameSample {
 };
 
 FrameSample sample(const GearBodyMotion& m) {
-  const Vec3 gi = {m.gravity_m_s2[0] - m.centre_accel_m_s2[0],
-                   m.gravity_m_s2[1] - m.centre_accel_m_s2[1],
-                   m.gravity_m_s2[2] - m.centre_accel_m_s2[2]};
-  return {m.rate_rad_s, m.accel_rad_s2, inertial_to_gear(gi, m.angle_rad)};
+  const Vec3 gi = {m.gravity_m_per_s2[0] - m.centre_accel_m_per_s2[0],
+                   m.gravity_m_per_s2[1] - m.centre_accel_m_per_s2[1],
+                   m.gravity_m_per_s2[2] - m.centre_accel_m_per_s2[2]};
+  return {m.rate_rad_per_s, m.accel_rad_per_s2, inertial_to_gear(gi, m.angle_rad)};
 }
 
 DamperLoad make_load(const Vec3& fg, double torque, double angle) {
@@ -108,7 +108,7 @@ class LockedBed final : public ParticleDamper {
  protected:
   void start(const GearBodyMotion& m) override {
     last_ = locked_bed_load(layout_.positions, layout_.dim, layout_.masses, layout_.inertias, m);
-    last_rate_ = m.rate_rad_s;
+    last_rate_ = m.rate_rad_per_s;
     last_field_power_ = audit(m);
     energy_.initial = energy_.kinetic;
   }
@@ -117,13 +117,13 @@ class LockedBed final : public ParticleDamper {
         locked_bed_load(layout_.positions, layout_.dim, layout_.masses, layout_.inertias, end);
     // The gear does work on the bed through the torque; nothing is dissipated.
     energy_.work_walls +=
-        -0.5 * h * (now.torque_n_m * end.rate_rad_s + last_.torque_n_m * last_rate_);
+        -0.5 * h * (now.torque_n_m * end.rate_rad_per_s + last_.torque_n_m * last_rate_);
     const double p = audit(end);
     energy_.work_field += 0.5 * h * (p + last_field_power_);
     last_field_power_ = p;
     const DamperLoad avg = average(last_, now);
     last_ = now;
-    last_rate_ = end.rate_rad_s;
+    last_rate_ = end.rate_rad_per_s;
     return avg;
   }
 
@@ -504,13 +504,13 @@ class EffectiveMass final : public ParticleDamper {
 
  protected:
   void start(const GearBodyMotion& m) override {
-    mean_rate_ = m.rate_rad_s;
+    mean_rate_ = m.rate_rad_per_s;
     last_ = load(m);
   }
   DamperLoad substep(const GearBodyMotion& end, double h) override {
-    mean_rate_ += (end.rate_rad_s - mean_rate_) * (h / (tau_ + h));
+    mean_rate_ += (end.rate_rad_per_s - mean_rate_) * (h / (tau_ + h));
     const DamperLoad now = load(end);
-    const double w = end.rate_rad_s - mean_rate_;
+    const double w = end.rate_rad_per_s - mean_rate_;
     energy_.dissipated_tangential += c_ * w * w * h;
     const DamperLoad avg = average(last_, now);
     last_ = now;
@@ -521,7 +521,7 @@ class EffectiveMass final : public ParticleDamper {
   DamperLoad load(const GearBodyMotion& m) const {
     DamperLoad l =
         locked_bed_load(locked_.positions, locked_.dim, locked_.masses, locked_.inertias, m);
-    l.torque_n_m -= c_ * (m.rate_rad_s - mean_rate_);
+    l.torque_n_m -= c_ * (m.rate_rad_per_s - mean_rate_);
     return l;
   }
   Layout locked_;
@@ -571,7 +571,7 @@ DamperModel recompile(const DamperModel& model, int dim) {
                             [&](const DemMaterialSpec& m) { return m.name == base; });
     DemMaterialSpec scaled = *mat;
     scaled.name = name;
-    scaled.density_kg_m3 *= k;
+    scaled.density_kg_per_m3 *= k;
     s.materials.push_back(scaled);
     std::vector<DemInteractionSpec> added;
     for (const auto& in : s.interactions) {
@@ -639,9 +639,9 @@ DamperLoad ParticleDamper::advance(const GearBodyMotion& motion, double dt_gear)
     // Inside the gear step the angular and centre accelerations are held.
     const double tau = static_cast<double>(k) * h;
     GearBodyMotion m = motion;
-    m.rate_rad_s = motion.rate_rad_s + motion.accel_rad_s2 * tau;
+    m.rate_rad_per_s = motion.rate_rad_per_s + motion.accel_rad_per_s2 * tau;
     m.angle_rad =
-        motion.angle_rad + motion.rate_rad_s * tau + 0.5 * motion.accel_rad_s2 * tau * tau;
+        motion.angle_rad + motion.rate_rad_per_s * tau + 0.5 * motion.accel_rad_per_s2 * tau * tau;
     const DamperLoad l = substep(m, h);
     for (std::size_t c = 0; c < 3; ++c) {
       sum.force_n[c] += l.force_n[c];

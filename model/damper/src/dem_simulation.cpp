@@ -20,11 +20,11 @@ struct Frame {
 Frame make_frame(const GearBodyMotion& m) {
   Frame f;
   f.theta = m.angle_rad;
-  f.omega = m.rate_rad_s;
-  f.alpha = m.accel_rad_s2;
-  const std::array<double, 3> gi = {m.gravity_m_s2[0] - m.centre_accel_m_s2[0],
-                                    m.gravity_m_s2[1] - m.centre_accel_m_s2[1],
-                                    m.gravity_m_s2[2] - m.centre_accel_m_s2[2]};
+  f.omega = m.rate_rad_per_s;
+  f.alpha = m.accel_rad_per_s2;
+  const std::array<double, 3> gi = {m.gravity_m_per_s2[0] - m.centre_accel_m_per_s2[0],
+                                    m.gravity_m_per_s2[1] - m.centre_accel_m_per_s2[1],
+                                    m.gravity_m_per_s2[2] - m.centre_accel_m_per_s2[2]};
   const auto g = inertial_to_gear(gi, m.angle_rad);
   for (int k = 0; k < 3; ++k) f.field[k] = g[static_cast<std::size_t>(k)];
   return f;
@@ -627,7 +627,7 @@ void enforce_dem_policy(const DamperModel& model, const DemState<D>& s) {
     extra = fmt::format(
         " (worst overlap {:.3g} of the bead radius, bound {:.3g}: max_overlap_ratio or twice "
         "the overlap of a design-speed impact; the step {:.3g} s is too coarse for the "
-        "contacts met, or impacts are faster than design_impact_speed_m_s)",
+        "contacts met, or impacts are faster than design_impact_speed_m_per_s)",
         a.worst_overlap_ratio, bound, model.dt());
   }
   throw SimulationError(fmt::format(

@@ -4,6 +4,7 @@
 #include <complex>
 #include <numbers>
 
+#include "damprig/analysis/butterworth.hpp"
 #include "damprig/common/errors.hpp"
 
 namespace damprig::gear {
@@ -12,25 +13,18 @@ AntiAliasDesign design_butterworth_lowpass(int order, double cutoff_hz, double f
   DAMPRIG_CHECK(order >= 2 && order % 2 == 0 && order <= 2 * static_cast<int>(kMaxBiquads),
                 "even Butterworth order within the section budget");
   DAMPRIG_CHECK(cutoff_hz > 0 && cutoff_hz < 0.5 * fs, "cutoff below Nyquist");
+  // The analysis library's design (scipy's butter(..., output='sos')), copied into a fixed
+  // array so the filter runs in the integrator's loop without touching the heap.
+  const double corner[] = {cutoff_hz};
+  const auto sos = analysis::design_butterworth(order, analysis::FilterBand::kLowPass, corner, fs);
+  DAMPRIG_CHECK(sos.n_sections() <= kMaxBiquads, "Butterworth sections within the budget");
   AntiAliasDesign d;
   d.cutoff_hz = cutoff_hz;
   d.sample_rate_hz = fs;
-  const double K = 2.0 * fs;
-  const double wc = K * std::tan(std::numbers::pi * cutoff_hz / fs);
-  d.n_sections = static_cast<std::size_t>(order / 2);
+  d.n_sections = sos.n_sections();
   for (std::size_t k = 0; k < d.n_sections; ++k) {
-    // Analog pole pair at wc exp(+-i theta): s^2 + 2 wc sin(phi) s + wc^2.
-    const double phi = std::numbers::pi * (2.0 * static_cast<double>(k) + 1.0) / (2.0 * order);
-    const double a1s = 2.0 * wc * std::sin(phi);
-    const double a0s = wc * wc;
-    const double d0 = K * K + a1s * K + a0s;
-    Biquad q;
-    q.b0 = a0s / d0;
-    q.b1 = 2.0 * a0s / d0;
-    q.b2 = a0s / d0;
-    q.a1 = (2.0 * a0s - 2.0 * K * K) / d0;
-    q.a2 = (K * K - a1s * K + a0s) / d0;
-    d.sections[k] = q;
+    const auto& r = sos.sections[k];
+    d.sections[k] = Biquad{r[0] / r[3], r[1] / r[3], r[2] / r[3], r[4] / r[3], r[5] / r[3]};
   }
   return d;
 }
@@ -46,11 +40,15 @@ double AntiAliasDesign::magnitude(double f_hz) const {
 }
 
 void AntiAliasState::settle_to(const AntiAliasDesign& d, double x0) noexcept {
-  // Unity DC gain: every section's output equals x0 in steady state.
+  // Steady state of a constant input, section by section: the design puts the overall gain
+  // in the first section, so each section's output is its DC gain times its input.
+  double u = x0;
   for (std::size_t s = 0; s < d.n_sections; ++s) {
     const Biquad& q = d.sections[s];
-    z[2 * s + 1] = q.b2 * x0 - q.a2 * x0;
-    z[2 * s] = q.b1 * x0 - q.a1 * x0 + z[2 * s + 1];
+    const double y = u * (q.b0 + q.b1 + q.b2) / (1.0 + q.a1 + q.a2);
+    z[2 * s + 1] = q.b2 * u - q.a2 * y;
+    z[2 * s] = q.b1 * u - q.a1 * y + z[2 * s + 1];
+    u = y;
   }
 }
 

@@ -6,7 +6,7 @@
 #include "damprig/common/errors.hpp"
 #include "damprig/gear/harmonics.hpp"
 #include "damprig/gear/model.hpp"
-#include "damprig/gear/simulator.hpp"
+#include "damprig/gear/simulation.hpp"
 
 namespace damprig::gear {
 

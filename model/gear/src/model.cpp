@@ -274,7 +274,7 @@ Model compile(const SceneSpec& s) {
   std::vector<double> w;
   for (double r : op.profile_rpm) w.push_back(r * kRpmToRadS);
   m.profile = SpeedProfile(op.profile_time_s, w);
-  m.load_torque = op.load_torque_nm;
+  m.load_torque = op.load_torque_n_m;
   m.load_power = op.power_w;
   if (op.power_w > 0 && m.profile.max_omega() <= 0) {
     fail("operating.power_w", "a power load needs a non-zero speed in the profile");

@@ -121,10 +121,10 @@ SceneSpec load_scene(const ConfigDocument& doc) {
       o.profile_rpm = {t.number("rpm", Range::non_negative())};
       o.profile_time_s = {0.0};
     }
-    o.load_torque_nm = t.number_or("load_torque_nm", 0.0, Range::non_negative());
+    o.load_torque_n_m = t.number_or("load_torque_n_m", 0.0, Range::non_negative());
     o.power_w = t.number_or("power_w", 0.0, Range::non_negative());
-    if (o.load_torque_nm > 0 && o.power_w > 0) {
-      t.fail("power_w", "give either load_torque_nm or power_w, not both");
+    if (o.load_torque_n_m > 0 && o.power_w > 0) {
+      t.fail("power_w", "give either load_torque_n_m or power_w, not both");
     }
     t.finish();
   }
@@ -146,11 +146,11 @@ SceneSpec load_scene(const ConfigDocument& doc) {
     // Read whatever the kind, so a scene can switch kind with one --set and keep the rest.
     if (t->has("dem")) {
       const std::filesystem::path p(t->string("dem"));
-      d.dem_file = p.is_absolute() ? p : std::filesystem::path(doc.source).parent_path() / p;
+      d.dem = p.is_absolute() ? p : std::filesystem::path(doc.source).parent_path() / p;
     }
     d.level = t->string_or("level", d.level);
-    d.selector_tolerance =
-        t->number_or("tolerance", d.selector_tolerance, Range::open_closed(0.0, 1.0));
+    d.tolerance =
+        t->number_or("tolerance", d.tolerance, Range::open_closed(0.0, 1.0));
     d.body = t->choice_or("body", {"pinion", "gear"}, d.body);
     for (const char* name : {"restitution_pw", "friction_pw", "restitution_pp", "friction_pp"}) {
       if (!t->has(name)) continue;
@@ -158,7 +158,7 @@ SceneSpec load_scene(const ConfigDocument& doc) {
       d.contact_overrides.emplace_back(
           name, t->number(name, e ? Range::closed(0.01, 1.0) : Range::closed(0.0, 10.0)));
     }
-    if (d.kind == "particles" && d.dem_file.empty()) {
+    if (d.kind == "particles" && d.dem.empty()) {
       t->fail("dem", "kind = \"particles\" needs the DEM damper file, e.g. dem = "
                      "\"../dampers/chung_rig.toml\" (relative to the scene file)");
     }

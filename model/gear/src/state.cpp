@@ -241,7 +241,7 @@ State make_state(const Model& m) {
   s.t = 0;
   s.mode = live_mode(m, 0.0, s.y.data());
   s.dt_adaptive = 0.25 / m.grid_rate_hz;
-  s.rng.seed(m.noise_seed);
+  s.rng = Rng(m.noise_seed);
   derivatives(m, s, 0.0, s.y.data(), nullptr, s.dy.data(), &s.mesh);
   s.rhs_evaluations = 1;
   s.stored_energy0 = stored_energy(m, s);

@@ -23,9 +23,9 @@ void DamperCoupling::commit(double t, const BodyKinematics& k) noexcept {
     if (dt > 0) {
       GearBodyMotion m;
       m.angle_rad = last_.angle;
-      m.rate_rad_s = last_.rate;
-      m.accel_rad_s2 = last_.accel;
-      m.centre_accel_m_s2 = {last_.ax, last_.ay, 0.0};
+      m.rate_rad_per_s = last_.rate;
+      m.accel_rad_per_s2 = last_.accel;
+      m.centre_accel_m_per_s2 = {last_.ax, last_.ay, 0.0};
       try {
         const auto load = damper_.advance(m, dt);
         wrench_ = {load.force_n[0], load.force_n[1], load.torque_n_m};
@@ -70,7 +70,7 @@ void set_contact_parameter(DamperSpec& d, const std::string& name, double value)
 }
 
 DamperSpec scene_damper_spec(const SceneSpec& spec) {
-  DamperSpec d = load_damper_scene(spec.damper.dem_file).damper;
+  DamperSpec d = load_damper_scene(spec.damper.dem).damper;
   for (const auto& [name, value] : spec.damper.contact_overrides) {
     set_contact_parameter(d, name, value);
   }
@@ -104,7 +104,7 @@ void check_holes(const SceneSpec& spec, const DamperSpec& d) {
           "is not a [[damper.cavities]] set on the {} of scene '{}' (damper.dem = {}); the "
           "holes the beads fill must be holes of the scene",
           d.source, i, c.count, c.hole_radius_m * 1e3, c.radius_position_m * 1e3, c.length_m * 1e3,
-          spec.damper.body, spec.name, spec.damper.dem_file.string()));
+          spec.damper.body, spec.name, spec.damper.dem.string()));
     }
   }
 }
@@ -147,7 +147,7 @@ CompiledScene::CompiledScene(const SceneSpec& spec, const CoupledSceneOptions& o
   in.override_level = forced;
   in.needs_restitution = options.needs_restitution;
   in.needs_bead_detail = options.needs_bead_detail;
-  in.tolerance = spec_.damper.selector_tolerance;
+  in.tolerance = spec_.damper.tolerance;
   // The rate of the body the beads ride on, at the slowest point of the profile (the
   // regime numbers are worst there: S and L grow as Omega falls).
   in.speed_rpm = damper_body_rpm(spec_, *std::min_element(spec_.operating.profile_rpm.begin(),
@@ -161,8 +161,8 @@ CompiledScene::CompiledScene(const SceneSpec& spec, const CoupledSceneOptions& o
     // a short locked-bed run (the beads' mass carried, no dissipation) measures it.
     SceneRun probe(*this, DamperLevel::kLockedBed);
     locked_rms = radial_rms(spec_, probe.run(probe_s).acceleration);
-    in.peak_angular_accel_rad_s2 = probe.coupling()->peak_angular_accel();
-    in.peak_centre_accel_m_s2 = probe.coupling()->peak_centre_accel();
+    in.peak_angular_accel_rad_per_s2 = probe.coupling()->peak_angular_accel();
+    in.peak_centre_accel_m_per_s2 = probe.coupling()->peak_centre_accel();
   }
   DamperSelection sel = select_damper_level(*damper_, in);
   if (!forced && sel.level == DamperLevel::kFrictionPendulum) {
@@ -211,7 +211,7 @@ CompiledScene::CompiledScene(const SceneSpec& spec, const CoupledSceneOptions& o
         "from a {:.3g} s locked-bed probe at {:.0f} rpm of the {}: peak angular acceleration "
         "{:.4g} rad/s^2, centre acceleration {:.4g} m/s^2 (S = {:.3g}, L = {:.3g})",
         std::min(options.probe_duration_s, spec_.run.duration_s), in.speed_rpm, spec_.damper.body,
-        in.peak_angular_accel_rad_s2, in.peak_centre_accel_m_s2, slip_, lift_));
+        in.peak_angular_accel_rad_per_s2, in.peak_centre_accel_m_per_s2, slip_, lift_));
   }
 }
 
@@ -285,7 +285,7 @@ EscalationCheck escalation_check(const CompiledScene& scene, const SimulationRes
   EscalationCheck e;
   e.level = scene.level();
   e.next = escalation_level(e.level);
-  e.tolerance = scene.spec().damper.selector_tolerance;
+  e.tolerance = scene.spec().damper.tolerance;
   e.radial_rms = radial_rms(scene.spec(), done.acceleration);
   e.cpu_s = done.diagnostics.cpu_time_s;
   if (e.next == e.level) {
@@ -313,7 +313,7 @@ RecordingMeta scene_recording_meta(const CompiledScene& scene, const ConfigDocum
   meta.notes = spec.description;
   const double t0 = static_cast<double>(m.settle_samples) / m.output_rate_hz;
   meta.operating_point.rpm = m.profile.omega(t0) * 60.0 / (2.0 * std::numbers::pi);
-  meta.operating_point.load_nm = m.load_torque_at(t0);
+  meta.operating_point.load_n_m = m.load_torque_at(t0);
   meta.operating_point.power_w = m.load_torque_at(t0) * m.profile.omega(t0) * m.rb1 / m.rb2;
   meta.damper.kind = spec.damper.kind;
   if (scene.has_particles()) {
@@ -325,7 +325,7 @@ RecordingMeta scene_recording_meta(const CompiledScene& scene, const ConfigDocum
     }
     meta.damper.holes = static_cast<int>(cav.size());
     meta.extra["model.damper_level"] = damper_level_name(scene.level());
-    meta.extra["model.damper_file"] = spec.damper.dem_file.filename().string();
+    meta.extra["model.damper_file"] = spec.damper.dem.filename().string();
     for (const auto& [name, value] : spec.damper.contact_overrides) {
       meta.extra["model.damper." + name] = fmt::format("{:.6g}", value);
     }

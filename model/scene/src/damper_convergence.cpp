@@ -121,7 +121,7 @@ DamperConvergenceReport run_damper_convergence(SceneSpec spec,
   const DamperSpec file = scene_damper_spec(spec);
   DamperConvergenceReport rep;
   rep.scene = spec.name;
-  rep.damper_file = spec.damper.dem_file.filename().string();
+  rep.damper_file = spec.damper.dem.filename().string();
   rep.gear_rpm = damper_body_rpm(spec, spec.operating.profile_rpm.front());
   rep.duration_s = spec.run.duration_s;
   rep.settle_s = spec.run.settle_s;
@@ -159,7 +159,7 @@ SelectorCheckReport run_selector_check(SceneSpec spec,
   const DamperSpec file = scene_damper_spec(spec);
   SelectorCheckReport rep;
   rep.scene = spec.name;
-  rep.damper_file = spec.damper.dem_file.filename().string();
+  rep.damper_file = spec.damper.dem.filename().string();
   rep.duration_s = spec.run.duration_s;
   rep.settle_s = spec.run.settle_s;
   rep.reference_steps_per_contact = reference_spc;
@@ -181,7 +181,7 @@ SelectorCheckReport run_selector_check(SceneSpec spec,
     sp.operating.profile_rpm = {s.rpm};
     SelectorCheckRow row;
     row.scene = s;
-    row.tolerance = sp.damper.selector_tolerance;
+    row.tolerance = sp.damper.tolerance;
 
     CoupledSceneOptions pick_opt;
     pick_opt.damper = d;

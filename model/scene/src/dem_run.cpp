@@ -5,13 +5,13 @@
 
 #include "damprig/damper/dem_damper_model.hpp"
 #include "damprig/damper/dem_simulation.hpp"
-#include "damprig/gear/simulator.hpp"
+#include "damprig/gear/simulation.hpp"
 
 namespace damprig::scene {
 namespace {
 
 template <int D>
-void run(const DamperModel& m, const DemDriveSpec& drive, DamperSceneRun& out) {
+void run(const DamperModel& m, const DemDriveSpec& drive, DamperSceneResult& out) {
   DemState<D> s(m);
   dem_initialize(m, s, drive_motion(drive, 0.0));
   const auto steps = static_cast<std::int64_t>(std::ceil(drive.duration_s / m.dt() - 1e-9));
@@ -54,9 +54,9 @@ void run(const DamperModel& m, const DemDriveSpec& drive, DamperSceneRun& out) {
 
 }  // namespace
 
-DamperSceneRun run_damper_scene(const DamperScene& scene) {
+DamperSceneResult run_damper_scene(const DamperScene& scene) {
   const DamperModel m = compile(scene.damper);
-  DamperSceneRun out;
+  DamperSceneResult out;
   out.dimension = m.dimension();
   out.beads = m.bead_count();
   out.dt_s = m.dt();
@@ -65,9 +65,9 @@ DamperSceneRun run_damper_scene(const DamperScene& scene) {
   out.longest_contact_s = m.longest_contact_time();
   DamperSelectorInput in;
   in.speed_rpm = scene.drive.speed_rpm;
-  in.peak_angular_accel_rad_s2 = scene.drive.vibration_accel_rad_s2;
-  in.peak_centre_accel_m_s2 = scene.drive.translational_accel_m_s2;
-  in.gravity_m_s2 = std::hypot(scene.drive.gravity_m_s2[0], scene.drive.gravity_m_s2[1]);
+  in.peak_angular_accel_rad_per_s2 = scene.drive.vibration_accel_rad_per_s2;
+  in.peak_centre_accel_m_per_s2 = scene.drive.translational_accel_m_per_s2;
+  in.gravity_m_per_s2 = std::hypot(scene.drive.gravity_m_per_s2[0], scene.drive.gravity_m_per_s2[1]);
   out.selection = select_damper_level(m, in);
   if (m.dimension() == 3) {
     run<3>(m, scene.drive, out);

@@ -4,15 +4,14 @@
 #include <chrono>
 #include <cmath>
 #include <numbers>
-#include <random>
 #include <thread>
 
 #include <fmt/format.h>
 
 #include "damprig/common/errors.hpp"
 #include "damprig/common/log.hpp"
+#include "damprig/common/random.hpp"
 #include "damprig/scene/coupled_scene.hpp"
-#include "damprig/gear/random.hpp"
 
 namespace damprig::simulated_rig {
 
@@ -38,7 +37,7 @@ struct RigSetup {
   ConfigDocument doc;
   SceneSpec spec;
   double nominal_rpm = 0;        ///< set point before jitter (input shaft)
-  double nominal_load_nm = kNaN;
+  double nominal_load_n_m = kNaN;
   double nominal_power_w = kNaN;
   std::optional<DamperLevel> level;
 };
@@ -46,7 +45,7 @@ struct RigSetup {
 // The scene document with the URI's overrides and this trial's operating-point jitter
 // written into it, so the recording's config_toml is exactly what ran.
 RigSetup setup_from(const Uri& uri) {
-  uri.check_keys({"rpm", "load_nm", "damper", "level", "trial", "seed", "jitter", "load_jitter",
+  uri.check_keys({"rpm", "load_n_m", "damper", "level", "trial", "seed", "jitter", "load_jitter",
                   "duration_s", "paced", "block", "set", "tacho"});
   if (uri.target.empty()) {
     throw ConfigError(fmt::format("'{}': expected rig://SCENE.toml", uri.text));
@@ -79,23 +78,23 @@ RigSetup setup_from(const Uri& uri) {
   apply_scene_overrides(r.doc, ov);
   toml::table* op = r.doc.root["operating"].as_table();
   if (op == nullptr) throw ConfigError(r.doc.source + ": [operating] must be a table");
-  if (uri.query.count("load_nm")) {
-    const double t = uri.number("load_nm", 0);
-    if (!(t >= 0)) throw ConfigError(fmt::format("'{}': load_nm must be >= 0", uri.text));
+  if (uri.query.count("load_n_m")) {
+    const double t = uri.number("load_n_m", 0);
+    if (!(t >= 0)) throw ConfigError(fmt::format("'{}': load_n_m must be >= 0", uri.text));
     op->erase("power_w");
-    op->insert_or_assign("load_torque_nm", t);
+    op->insert_or_assign("load_torque_n_m", t);
   }
   // Validate before jitter so an error names the user's value, not a perturbed one.
   const SceneSpec plain = load_scene(r.doc);
   r.nominal_rpm = plain.operating.profile_rpm.front();
-  if (plain.operating.load_torque_nm > 0) r.nominal_load_nm = plain.operating.load_torque_nm;
+  if (plain.operating.load_torque_n_m > 0) r.nominal_load_n_m = plain.operating.load_torque_n_m;
   if (plain.operating.power_w > 0) r.nominal_power_w = plain.operating.power_w;
 
   // A bench never repeats its operating point exactly: the drive's speed regulation and the
   // brake's torque scatter from trial to trial. The seed makes the scatter reproducible.
-  std::mt19937_64 rng(seed * 0x9E3779B97F4A7C15ull + 12345u);
-  const double fs = 1.0 + jitter * standard_normal(rng);
-  const double fl = 1.0 + load_jitter * standard_normal(rng);
+  Rng rng(seed * 0x9E3779B97F4A7C15ull + 12345u);
+  const double fs = 1.0 + jitter * rng.normal();
+  const double fl = 1.0 + load_jitter * rng.normal();
   if (op->contains("profile_rpm")) {
     toml::array a;
     for (double v : plain.operating.profile_rpm) a.push_back(v * fs);
@@ -104,8 +103,8 @@ RigSetup setup_from(const Uri& uri) {
     op->insert_or_assign("rpm", plain.operating.profile_rpm.front() * fs);
   }
   if (plain.operating.power_w > 0) op->insert_or_assign("power_w", plain.operating.power_w * fl);
-  if (plain.operating.load_torque_nm > 0) {
-    op->insert_or_assign("load_torque_nm", plain.operating.load_torque_nm * fl);
+  if (plain.operating.load_torque_n_m > 0) {
+    op->insert_or_assign("load_torque_n_m", plain.operating.load_torque_n_m * fl);
   }
   if (!r.doc.root.contains("run")) r.doc.root.insert("run", toml::table{});
   r.doc.root["run"].as_table()->insert_or_assign("trial", trial);
@@ -169,12 +168,12 @@ class RigDriver final : public Driver {
     // at this trial is kept beside it.
     // Only set points go into the operating point (analysis groups trials by it); the torque
     // or power the brake actually held this trial is kept beside it.
-    if (std::isfinite(meta_.operating_point.load_nm))
-      meta_.extra["model.actual_load_nm"] = fmt::format("{:.6g}", meta_.operating_point.load_nm);
+    if (std::isfinite(meta_.operating_point.load_n_m))
+      meta_.extra["model.actual_load_n_m"] = fmt::format("{:.6g}", meta_.operating_point.load_n_m);
     if (std::isfinite(meta_.operating_point.power_w))
       meta_.extra["model.actual_power_w"] = fmt::format("{:.6g}", meta_.operating_point.power_w);
     meta_.operating_point.rpm = setup_.nominal_rpm;
-    meta_.operating_point.load_nm = setup_.nominal_load_nm;
+    meta_.operating_point.load_n_m = setup_.nominal_load_n_m;
     meta_.operating_point.power_w = setup_.nominal_power_w;
     meta_.extra["model.actual_rpm"] = fmt::format("{:.6g}", setup_.spec.operating.profile_rpm.front());
     if (scene_->has_particles()) {

@@ -27,7 +27,7 @@ struct CampaignCondition {
 /// A campaign file (configs/campaigns/*.toml), validated.
 struct CampaignSpec {
   std::string name;
-  std::string source;  ///< driver URI, may hold {rpm}, {load_nm}, {trial}, {seed}, ...
+  std::string source;  ///< driver URI, may hold {rpm}, {load_n_m}, {trial}, {seed}, ...
   std::filesystem::path output_dir;
   int trials = 5;
   double trial_duration_s = 20.0;

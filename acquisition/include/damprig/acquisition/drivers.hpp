@@ -7,7 +7,7 @@
 
 namespace damprig::acquisition {
 
-/// `siggen://?rpm=600&teeth=31&noise_m_s2=0.05&seed=1&block=512&paced=0&duration_s=0
+/// `siggen://?rpm=600&teeth=31&noise_m_per_s2=0.05&seed=1&block=512&paced=0&duration_s=0
 ///   &drop_every=0&drop_frames=0` — the SignalGenerator as a device. paced=1 follows the
 /// wall clock; duration_s > 0 ends the stream; drop_every=N drops drop_frames frames after
 /// every N blocks, reported as device overruns (to exercise the gap path end to end).

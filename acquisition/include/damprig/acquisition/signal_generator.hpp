@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "damprig/common/random.hpp"
 #include "damprig/common/signal_block.hpp"
 
 namespace damprig::acquisition {
@@ -13,20 +14,20 @@ namespace damprig::acquisition {
 /// One sinusoid: a * sin(2 pi f t + phase).
 struct Tone {
   double freq_hz = 0.0;         ///< Hz, in [0, sample_rate/2)
-  double amplitude_m_s2 = 0.0;  ///< peak amplitude, m/s^2 (RMS = amplitude / sqrt 2)
+  double amplitude_m_per_s2 = 0.0;  ///< peak amplitude, m/s^2 (RMS = amplitude / sqrt 2)
   double phase_rad = 0.0;       ///< rad, at sample index 0
   bool operator==(const Tone&) const = default;
 };
 
 /// Gear-mesh vibration of a gear with `teeth` teeth turning at `rpm`.
 /// Mesh frequency f_m = teeth * rpm / 60, shaft frequency f_s = rpm / 60. Harmonic k
-/// (k = 1..H) has amplitude A_k = harmonic_amplitudes_m_s2[k-1] at k f_m; its sidebands
+/// (k = 1..H) has amplitude A_k = harmonic_amplitudes_m_per_s2[k-1] at k f_m; its sidebands
 /// at k f_m +- j f_s (j = 1..sidebands) have amplitude A_k * sideband_ratio^j, all with
 /// phase 0. Lines at or above the Nyquist frequency are left out.
 struct GearMeshSignal {
   double rpm = 0.0;  ///< rev/min of the shaft carrying the gear; 0 = no mesh signal; >= 0
   int teeth = 0;     ///< teeth of that gear; >= 1 when rpm > 0
-  std::vector<double> harmonic_amplitudes_m_s2 = {1.0, 0.5, 0.25};  ///< A_1..A_H, m/s^2
+  std::vector<double> harmonic_amplitudes_m_per_s2 = {1.0, 0.5, 0.25};  ///< A_1..A_H, m/s^2
   int sidebands = 2;            ///< sidebands per side of each harmonic, >= 0
   double sideband_ratio = 0.2;  ///< amplitude ratio per sideband order, in [0, 1]
 };
@@ -39,11 +40,11 @@ struct AxisSignal {
   char axis = 'x';
   std::vector<Tone> tones;            ///< extra tones, m/s^2
   double mesh_gain = 1.0;             ///< multiplies every gear-mesh amplitude on this axis
-  double dc_m_s2 = 0.0;               ///< constant offset, m/s^2
-  double white_noise_rms_m_s2 = 0.0;  ///< Gaussian white noise, RMS m/s^2, >= 0
+  double dc_m_per_s2 = 0.0;               ///< constant offset, m/s^2
+  double white_noise_rms_m_per_s2 = 0.0;  ///< Gaussian white noise, RMS m/s^2, >= 0
   /// Pink (1/f) noise, RMS m/s^2, >= 0: Voss-McCartney sum of 16 Gaussian rows, row k
   /// redrawn every 2^k samples, so the PSD falls 3 dB/octave over 16 octaves below Nyquist.
-  double pink_noise_rms_m_s2 = 0.0;
+  double pink_noise_rms_m_per_s2 = 0.0;
 };
 
 /// Complete description of a generated signal. Plain data; validated by SignalGenerator.
@@ -83,13 +84,10 @@ class SignalGenerator {
 
  private:
   struct Noise {
-    std::uint64_t s[4];
-    double spare = 0.0;
-    bool has_spare = false;
+    Rng rng;
     double rows[16] = {};
     double pink_sum = 0.0;
   };
-  double gaussian(Noise& n) noexcept;
 
   SignalSpec spec_;
   std::vector<std::vector<Tone>> lines_;

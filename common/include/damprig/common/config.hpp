@@ -105,6 +105,15 @@ class ConfigReader {
   std::set<std::string, std::less<>> seen_;
 };
 
+/// Unit suffixes used to be spelt two ways. Quotients are now `_per_` (`_m_per_s2`,
+/// `_m_per_s`, `_rad_per_s2`, `_rad_per_s`, `_kg_per_m3`) and torque is `_n_m`. Old spellings
+/// keep working in config files, driver URIs, campaign placeholders and stored recordings, with
+/// a deprecation warning naming the new key. Returns the current spelling of `key`
+/// (`load_nm` -> `load_n_m`), or `key` itself when it is current.
+std::string current_unit_spelling(std::string_view key);
+/// The old spelling of a current key (`load_n_m` -> `load_nm`), or empty when it had none.
+std::string old_unit_spelling(std::string_view key);
+
 /// Levenshtein distance, used for "did you mean" suggestions.
 std::size_t edit_distance(std::string_view a, std::string_view b);
 

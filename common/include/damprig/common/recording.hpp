@@ -36,7 +36,7 @@ struct Gap {
 /// Operating point of the rig during the trial.
 struct OperatingPoint {
   double rpm = kNaN;      ///< speed of the shaft named by GearTrain::rpm_shaft, rev/min
-  double load_nm = kNaN;  ///< load torque on the output shaft, N m
+  double load_n_m = kNaN;  ///< load torque on the output shaft, N m
   double power_w = kNaN;  ///< transmitted power, W
 };
 

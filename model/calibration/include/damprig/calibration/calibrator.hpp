@@ -31,7 +31,7 @@
 
 #include "damprig/calibration/evaluation_log.hpp"
 #include "damprig/calibration/evaluator.hpp"
-#include "damprig/calibration/features.hpp"
+#include "damprig/calibration/simulator.hpp"
 #include "damprig/calibration/parameter.hpp"
 
 namespace damprig::calibration {

@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "damprig/calibration/evaluation_log.hpp"
-#include "damprig/calibration/features.hpp"
+#include "damprig/calibration/simulator.hpp"
 
 namespace damprig::calibration {
 

@@ -59,33 +59,4 @@ bool is_features_file(const std::filesystem::path& path);
 /// Writes the same format. Throws IoError if the file cannot be written.
 void write_measured_features(const std::filesystem::path& path, const MeasuredData& data);
 
-/// Parameter values of one candidate, by name.
-using ParameterValues = std::vector<std::pair<std::string, double>>;
-
-/// Value of `name` in `values`, or `fallback` if it is not fitted.
-double value_or(const ParameterValues& values, const std::string& name, double fallback);
-
-/// A model of the rig that maps a candidate parameter set and a seed to features.
-/// evaluate() is called concurrently from several threads: it must be safe to call at once
-/// on one object, and deterministic in (values, seed).
-class Simulator {
- public:
-  virtual ~Simulator() = default;
-  /// The features evaluate() returns, in order.
-  virtual std::vector<FeatureKey> features() const = 0;
-  /// One model run: features for `values` with the stochastic parts (initial packing, noise)
-  /// drawn from `seed`. Throws SimulationError when the run diverges (the calibration records
-  /// it as a failed evaluation and carries on) or ConfigError for an unknown parameter.
-  virtual std::vector<double> evaluate(const ParameterValues& values, std::uint64_t seed) const = 0;
-  /// Which model / fidelity level produces the features, for the report.
-  virtual std::string level() const = 0;
-  /// One-line description, for the report.
-  virtual std::string description() const = 0;
-};
-
-/// Draws `n_trials` runs of `sim` at `truth` (seeds derived from `seed`) and returns them as
-/// measured features: the synthetic twin of a campaign. Throws what evaluate() throws.
-MeasuredData synthetic_measurement(const Simulator& sim, const ParameterValues& truth, int n_trials,
-                                   std::uint64_t seed);
-
 }  // namespace damprig::calibration

@@ -1,8 +1,10 @@
 #pragma once
 // Gaussian-process emulator of one simulator feature over the unit parameter cube.
+// clang-format off
 //   y(x) = m + f(x) + eps,   f ~ GP(0, k),   eps ~ N(0, sigma_n^2)  (simulator run-to-run noise)
 //   k(x, x') = sigma_f^2 (1 + sqrt(5) r + 5 r^2 / 3) exp(-sqrt(5) r),
 //   r^2 = sum_k ((x_k - x'_k) / l_k)^2                                  (Matern 5/2, ARD)
+// clang-format on
 // Replicated inputs are pooled exactly: a point seen n_i times enters with its mean and
 // noise sigma_n^2 / n_i, and the within-point scatter enters the marginal likelihood, so the
 // nugget sigma_n^2 is estimated from replicates and from the misfit together.

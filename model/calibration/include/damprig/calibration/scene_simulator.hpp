@@ -1,9 +1,9 @@
 #pragma once
 // From a scene file to the Simulator a calibration runs, and from a result back to a scene
 // file with the fitted values written in. A scene with a [synthetic] table runs the analytic
-// rig (synthetic_simulator.hpp); any other scene runs the gear model with the particle damper
-// at the level the fidelity selector picks (rig_simulator.hpp), when damprig was built with
-// the model, the damper DEM and the analysis.
+// rig (synthetic_simulator.hpp); any other scene runs its compiled scene (damprig::scene: the
+// gear model with the particle damper at the level the fidelity selector picks) through the
+// analysis (the RigSimulator of src/rig_simulator.hpp, internal to the library).
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "damprig/calibration/calibrator.hpp"
-#include "damprig/calibration/features.hpp"
+#include "damprig/calibration/simulator.hpp"
 #include "damprig/common/config.hpp"
 
 namespace damprig::calibration {
@@ -24,15 +24,15 @@ struct SceneSimulatorOptions {
 };
 
 /// A simulator and the level it runs at, with the reasons for that level.
-struct SceneSimulator {
+struct SimulatorChoice {
   std::unique_ptr<Simulator> simulator;
   std::string level;
   std::vector<std::string> reasons;
 };
 
-/// Builds the simulator for `scene`. Throws ConfigError for an invalid scene, a level the
-/// scene cannot run at, or a real-rig scene in a build without the model pieces.
-SceneSimulator make_scene_simulator(const ConfigDocument& scene, const SceneSimulatorOptions& o);
+/// Builds the simulator for `scene`. Throws ConfigError for an invalid scene or a level the
+/// scene cannot run at.
+SimulatorChoice make_scene_simulator(const ConfigDocument& scene, const SceneSimulatorOptions& o);
 
 /// Writes `scene` with every identified parameter of `result` set to its estimate (the others
 /// keep the scene's value), preceded by a comment block naming the source and the verdicts.

@@ -6,9 +6,11 @@
 //
 // Per condition c with speed factor s_c (s = rpm / 600), e = restitution_pw,
 // mu = friction_pw, mu_pp = friction_pp, e_pp = restitution_pp, k_e = restitution_effect:
+// clang-format off
 //   radial_rms = 1 + 1.5 exp(-2.5 mu s) + k_e 0.6 e (1.2 - mu) + 0.3 mu_pp s
 //   axial_rms  = 0.5 + 0.8 mu^2 s + k_e 0.5 sin(2.5 e) s + 0.2 e_pp
 //   gmf_h1     = 2 / (1 + 3 mu s) + k_e 0.7 (e - 0.3)^2 + 0.4 mu_pp^2
+// clang-format on
 // each times exp(noise_rel N(0, 1)), N drawn from the seed. With k_e = 0 no feature depends
 // on e, the case where restitution must be reported as not identified. A condition marked
 // locked has features that depend on nothing (the locked bed: P0).
@@ -17,7 +19,7 @@
 #include <string>
 #include <vector>
 
-#include "damprig/calibration/features.hpp"
+#include "damprig/calibration/simulator.hpp"
 #include "damprig/common/config.hpp"
 
 namespace damprig::calibration {

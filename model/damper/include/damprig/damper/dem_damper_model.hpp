@@ -92,7 +92,7 @@ class DamperModel {
 ///  * per pair: 1/E* = (1-nu_i^2)/E_i + (1-nu_j^2)/E_j, 1/G* = 2(2-nu_i)(1+nu_i)/E_i + ...,
 ///    R* = R_i R_j/(R_i+R_j) (flat end wall: R_b; hole wall: sqrt(R_b * R_b R_h/(R_h-R_b)) with
 ///    wall_curvature, else R_b), m* = m_i m_j/(m_i+m_j) (wall: m_b), beta from e;
-///  * the contact duration of every pair at design_impact_speed_m_s (Hertz:
+///  * the contact duration of every pair at design_impact_speed_m_per_s (Hertz:
 ///    2.8683 (m*^2/(R* E*^2 v))^(1/5); linear: t_c), and dt = min t_c / steps_per_contact, or
 ///    the given dt_s;
 ///  * the bead count of each hole and an initial layout packed against its outermost wall.

@@ -13,11 +13,11 @@ namespace damprig::damper {
 /// Rigid-body motion of the gear body at one instant.
 struct GearBodyMotion {
   double angle_rad = 0.0;     ///< rotation of the gear frame about +z, rad
-  double rate_rad_s = 0.0;    ///< Omega, rad/s
-  double accel_rad_s2 = 0.0;  ///< dOmega/dt (including angular vibration), rad/s^2
-  std::array<double, 3> centre_accel_m_s2 = {0.0, 0.0,
+  double rate_rad_per_s = 0.0;    ///< Omega, rad/s
+  double accel_rad_per_s2 = 0.0;  ///< dOmega/dt (including angular vibration), rad/s^2
+  std::array<double, 3> centre_accel_m_per_s2 = {0.0, 0.0,
                                              0.0};         ///< gear-centre acceleration, inertial
-  std::array<double, 3> gravity_m_s2 = {0.0, -9.81, 0.0};  ///< inertial
+  std::array<double, 3> gravity_m_per_s2 = {0.0, -9.81, 0.0};  ///< inertial
 };
 
 /// Load the damper exerts on the gear body, averaged over the gear step (impulse / dt_gear,
@@ -31,7 +31,7 @@ struct DamperLoad {
 /// Motion of the gear body under a stand-alone drive at time t >= 0:
 ///   Omega(t) = Omega_f min(t/T_up, 1) + (A/w) sin(w t),  alpha = dOmega/dt,
 ///   theta(t) = integral of Omega, a_O = A_tr sin(w t) x, with w = 2 pi vibration_hz,
-///   A = vibration_accel_rad_s2. Gravity as given. Never throws.
+///   A = vibration_accel_rad_per_s2. Gravity as given. Never throws.
 GearBodyMotion drive_motion(const DemDriveSpec& drive, double t) noexcept;
 
 /// Rotates gear-frame components to inertial ones: Rz(angle) v.

@@ -2,9 +2,10 @@
 // Time integration of the particle-damper DEM in the rotating gear frame.
 //
 // Each bead obeys, in gear-frame components relative to the gear,
-//   m dv/dt = F_contact + m [Omega^2 r_perp - dOmega/dt z x r - 2 Omega z x v + Rz(-theta)(g -
-//   a_O)] I dw/dt = M_contact - I dOmega/dt z - I Omega z x w            (w = spin relative to the
-//   gear)
+// clang-format off
+//   m dv/dt = F_contact + m [Omega^2 r_perp - dOmega/dt z x r - 2 Omega z x v + Rz(-theta)(g - a_O)]
+//   I dw/dt = M_contact - I dOmega/dt z - I Omega z x w        (w = spin relative to the gear)
+// clang-format on
 // with r the position from the gear axis. The walls are at rest in this frame, and contact
 // kinematics use relative spins, which makes every contact law (and rolling resistance)
 // objective. Integration is velocity Verlet (LIGGGHTS nve/sphere: kick, drift, forces with the

@@ -1,7 +1,8 @@
 #pragma once
-// Model of the DAQ anti-alias filter: a Butterworth low-pass of even order designed by the
-// bilinear transform (cutoff pre-warped) at the model's internal output-grid rate, as
-// cascaded biquads. The design is a value; AntiAliasState applies it.
+// Model of the DAQ anti-alias filter: a Butterworth low-pass of even order at the model's
+// internal output-grid rate, designed by the analysis library (analysis/butterworth.hpp, the
+// one Butterworth design of damprig) and held as cascaded biquads in a fixed array. The design
+// is a value; AntiAliasState applies it.
 #include <array>
 #include <cstddef>
 
@@ -15,7 +16,7 @@ struct Biquad {
 inline constexpr std::size_t kMaxBiquads = 8;
 
 /// Butterworth low-pass as second-order sections: |H(f)|^2 = 1 / (1 + (W(f)/W(fc))^(2N)),
-/// W(f) = tan(pi f / fs). Unity gain at DC.
+/// W(f) = tan(pi f / fs). Unity gain at DC (the overall gain sits in the first section).
 struct AntiAliasDesign {
   std::array<Biquad, kMaxBiquads> sections{};
   std::size_t n_sections = 0;

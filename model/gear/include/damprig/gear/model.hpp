@@ -4,17 +4,19 @@
 // linearised modes, time step, anti-alias filter, static equilibrium) and returns a Model
 // that is const forever. Everything that changes during a run lives in State (state.hpp).
 //
+// clang-format off
 // Degrees of freedom (lab frame, X horizontal from pinion to gear centre, Y vertical):
 //   q = [theta1, theta2, X1, Y1, X2, Y2, Xh1, Yh1, Xh2, Yh2]
 // theta2 is positive in the driven sense, so rb1 theta1 = rb2 theta2 under rigid kinematics.
 // Mesh deflection along the line of action n = (sin a_w, cos a_w):
-//   delta = rb1 theta1 - rb2 theta2 + n.(u1 - u2) - e(p, theta),   f(delta) = delta - b
-//   (delta > b), 0 (|delta| <= b), delta + b (delta < -b),           2b = backlash
+//   delta = rb1 theta1 - rb2 theta2 + n.(u1 - u2) - e(p, theta)
+//   f(delta) = delta - b (delta > b),   0 (|delta| <= b),   delta + b (delta < -b);   2b = backlash
 //   W = k(p) f(delta) + c_m d(delta)/dt in contact, 0 when the teeth are separated.
 //   J1 theta1'' = T_drive - rb1 W          J2 theta2'' = rb2 W - T_load
 //   m1 u1'' = -W n - F_b1                  m2 u2'' = +W n - F_b2
 //   mh uh_i'' = F_bi - k_mount uh_i - c_mount uh_i'
 //   F_bi = k_bi (u_i - uh_i) + c_bi (u_i' - uh_i')
+// clang-format on
 // This is the classical (Newtonian) form: the energy balance carries the parametric work
 // of the time-varying stiffness (Oh, Grosh & Barber 2005) as "excitation work".
 #include <array>
@@ -55,7 +57,7 @@ class SpeedProfile {
  public:
   SpeedProfile() = default;
   /// Precondition: times strictly increasing from 0, same length as omegas (>= 1).
-  SpeedProfile(std::vector<double> times_s, std::vector<double> omegas_rad_s);
+  SpeedProfile(std::vector<double> times_s, std::vector<double> omegas_rad_per_s);
   double omega(double t) const noexcept;
   double alpha(double t) const noexcept;  ///< d omega / dt, rad/s^2
   double angle(double t) const noexcept;
@@ -106,8 +108,10 @@ struct Model {
   double load_torque = 0;  ///< constant brake torque (if power == 0), N m
   double load_power = 0;   ///< W; load torque = P / omega_out(profile)
 
-  // Transmission error: sum_h A_h sin(2 pi h p + phi_h) + e1 sin(theta1 + phi) + e2 sin(theta2 +
-  // phi).
+  // clang-format off
+  // Transmission error:
+  //   sum_h A_h sin(2 pi h p + phi_h) + e1 sin(theta1 + phi) + e2 sin(theta2 + phi).
+  // clang-format on
   static constexpr int kMaxHarmonics = 16;
   std::array<double, kMaxHarmonics> te_amp{}, te_phase{};
   std::array<double, kMaxHarmonics> te_cos{}, te_sin{};  ///< cos, sin of te_phase

@@ -71,7 +71,7 @@ struct DriveSpec {
 struct OperatingSpec {
   std::vector<double> profile_time_s = {0.0};  ///< breakpoints of the piecewise-linear profile
   std::vector<double> profile_rpm = {800.0};   ///< input (pinion) speed at each breakpoint
-  double load_torque_nm = 0.0;                 ///< brake torque on the output shaft
+  double load_torque_n_m = 0.0;                 ///< brake torque on the output shaft
   double power_w = 0.0;                        ///< if > 0: load = P / omega_out(profile)
 };
 
@@ -97,11 +97,11 @@ struct CavitySetSpec {
 /// The particle damper in the cavities.
 struct SceneDamperSpec {
   /// none | equivalent_mass (beads locked rigidly, the seeds' control group) | particles
-  /// (the beads of the DEM damper file `dem_file`, coupled at the level `level`)
+  /// (the beads of the DEM damper file `dem`, coupled at the level `level`)
   std::string kind = "none";
-  std::filesystem::path dem_file;      ///< particles: configs/dampers/*.toml, resolved
+  std::filesystem::path dem;      ///< particles: configs/dampers/*.toml, resolved
   std::string level = "auto";          ///< particles: a ladder level, or auto = the selector
-  double selector_tolerance = 0.05;    ///< particles: relative error the selector may accept
+  double tolerance = 0.05;    ///< particles: relative error the selector may accept
   std::string body = "gear";           ///< particles: pinion | gear, the body holding the beads
   /// particles: contact coefficients replacing the DEM file's, by calibration name
   /// (restitution_pw, friction_pw: bead-wall; restitution_pp, friction_pp: bead-bead), so a

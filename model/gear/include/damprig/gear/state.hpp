@@ -4,7 +4,8 @@
 // make_state() allocates; step() (simulator.hpp) never does.
 #include <array>
 #include <cstdint>
-#include <random>
+
+#include "damprig/common/random.hpp"
 
 #include "damprig/gear/anti_alias_filter.hpp"
 #include "damprig/gear/external_load.hpp"
@@ -65,7 +66,7 @@ struct State {
 
   // Output chain.
   std::array<AntiAliasState, 4> filters{};  ///< horizontal, vertical, mesh force, DTE
-  std::mt19937_64 rng;
+  Rng rng;
 
   // Integrator scratch.
   std::array<std::array<double, kStateSize>, 7> k{};

@@ -20,7 +20,7 @@
 #include "damprig/gear/external_load.hpp"
 #include "damprig/gear/model.hpp"
 #include "damprig/gear/scene_spec.hpp"
-#include "damprig/gear/simulator.hpp"
+#include "damprig/gear/simulation.hpp"
 #include "damprig/damper/dem_damper_spec.hpp"
 #include "damprig/damper/dem_gear_body_motion.hpp"
 #include "damprig/damper/dem_selector.hpp"

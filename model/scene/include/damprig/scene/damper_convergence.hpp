@@ -21,7 +21,7 @@
 #include "damprig/damper/dem_damper_spec.hpp"
 #include "damprig/damper/dem_state.hpp"
 #include "damprig/gear/model.hpp"
-#include "damprig/gear/simulator.hpp"
+#include "damprig/gear/simulation.hpp"
 
 namespace damprig::scene {
 

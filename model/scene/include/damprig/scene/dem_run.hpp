@@ -13,7 +13,7 @@
 #include "damprig/damper/dem_gear_body_motion.hpp"
 #include "damprig/damper/dem_simulation.hpp"
 #include "damprig/gear/model.hpp"
-#include "damprig/gear/simulator.hpp"
+#include "damprig/gear/simulation.hpp"
 
 namespace damprig::scene {
 
@@ -39,7 +39,7 @@ using damper::select_damper_level;
 using gear::thread_cpu_seconds;
 using damper::total_energy;
 
-struct DamperSceneRun {
+struct DamperSceneResult {
   int dimension = 3;
   int beads = 0;
   double dt_s = 0;
@@ -63,6 +63,6 @@ struct DamperSceneRun {
 /// input is the drive: speed_rpm, the peak angular and translational accelerations and the
 /// in-plane gravity (mesh period unknown: the impulsive-contact rule is skipped). Throws
 /// ConfigError for an invalid damper, SimulationError when the anomaly policy stops the run.
-DamperSceneRun run_damper_scene(const DamperScene& scene);
+DamperSceneResult run_damper_scene(const DamperScene& scene);
 
 }  // namespace damprig::scene

@@ -7,7 +7,7 @@
 //
 // URI: rig://PATH/TO/SCENE.toml?key=value&...   (the path is relative to the working directory)
 //   rpm=R           constant input speed, rev/min (replaces the scene's profile)
-//   load_nm=T       brake torque on the output shaft, N m (replaces power_w)
+//   load_n_m=T      brake torque on the output shaft, N m (replaces power_w)
 //   damper=K        damper.kind: none | equivalent_mass | particles
 //   level=L         particle-damper level (none ... dem3d, or auto)
 //   trial=N         trial number for the metadata (default 1)

@@ -1,4 +1,4 @@
-#include "damprig/gear/simulator.hpp"
+#include "damprig/gear/simulation.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -29,7 +29,7 @@ SceneSpec sdof_scene(double rpm) {
   s.mesh.damping_ratio = 0.0;
   s.mesh.phase = "nominal";
   s.operating.profile_rpm = {rpm};
-  s.operating.load_torque_nm = 0.0;
+  s.operating.load_torque_n_m = 0.0;
   s.numerics.integrator = "dp45";
   s.numerics.relative_tolerance = 1e-11;
   s.numerics.absolute_tolerance = 1e-17;
@@ -104,7 +104,7 @@ SceneSpec chung_short() {
 TEST_CASE("simulator T8: SDOF natural frequency, log decrement, static deflection", "[gear]") {
   SceneSpec s = sdof_scene(600);
   s.mesh.damping_ratio = 0.02;
-  s.operating.load_torque_nm = 20.0;
+  s.operating.load_torque_n_m = 20.0;
   s.numerics.integrator = "rk4";
   s.numerics.steps_per_shortest_period = 200;
   const Model m = compile(s);
@@ -232,7 +232,7 @@ TEST_CASE("simulator: energy conservation of the undamped lateral model", "[gear
   s.housing.mount_damping_n_s_per_m = 0;
   s.drive.kind = "torque";
   s.operating.power_w = 0;
-  s.operating.load_torque_nm = 0;
+  s.operating.load_torque_n_m = 0;
   // At rest: a free rigid-body spin would hold ~50 J of kinetic energy, whose rounding-level
   // momentum errors would swamp the 1e-3 J of vibration energy this test audits.
   s.operating.profile_rpm = {0.0};
@@ -331,7 +331,7 @@ TEST_CASE("simulator: a run in chunks gives exactly the samples of one run", "[g
 TEST_CASE("simulator hard case: light load gives repeated separation and impact", "[gear]") {
   SceneSpec s = chung_short();
   s.operating.power_w = 0;
-  s.operating.load_torque_nm = 2.0;  // 0.15 um static deflection against 10 um of TE
+  s.operating.load_torque_n_m = 2.0;  // 0.15 um static deflection against 10 um of TE
   s.errors.te_amplitudes_m = {10e-6};
   s.errors.te_phases_rad = {0.0};
   for (const char* integ : {"rk4", "dp45"}) {
@@ -349,7 +349,7 @@ TEST_CASE("simulator hard case: light load gives repeated separation and impact"
 TEST_CASE("simulator hard case: zero load rattles in the backlash", "[gear]") {
   SceneSpec s = chung_short();
   s.operating.power_w = 0;
-  s.operating.load_torque_nm = 0;
+  s.operating.load_torque_n_m = 0;
   for (const char* integ : {"rk4", "dp45"}) {
     s.numerics.integrator = integ;
     INFO(integ);
@@ -368,7 +368,7 @@ TEST_CASE("simulator hard case: run-up through the mesh resonance", "[gear][slow
   s.operating.profile_time_s = {0.0, 0.15};
   s.operating.profile_rpm = {4000.0, 8000.0};
   s.operating.power_w = 0;
-  s.operating.load_torque_nm = 100;
+  s.operating.load_torque_n_m = 100;
   s.run.settle_s = 0.0;
   s.run.duration_s = 0.15;
   const Model m = compile(s);

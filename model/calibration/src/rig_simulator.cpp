@@ -1,7 +1,7 @@
 // The rig simulator: one candidate (e, mu) -> for each condition a gear-model run with the
 // particle damper coupled as an external load on its gear body -> the simulated SignalBlock
 // through the same analysis profile as the measurements -> the named scalar metrics.
-#include "rig_scene.hpp"
+#include "rig_simulator.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -23,7 +23,7 @@
 #include "damprig/damper/dem_particle_damper.hpp"
 #include "damprig/gear/model.hpp"
 #include "damprig/gear/scene_spec.hpp"
-#include "damprig/gear/simulator.hpp"
+#include "damprig/gear/simulation.hpp"
 
 namespace damprig::calibration::detail {
 namespace {
@@ -200,7 +200,7 @@ fs::path relative_to(const fs::path& base_file, const std::string& p) {
 
 }  // namespace
 
-SceneSimulator make_rig_simulator(const ConfigDocument& scene, const SceneSimulatorOptions& o) {
+SimulatorChoice make_rig_simulator(const ConfigDocument& scene, const SceneSimulatorOptions& o) {
   auto root = ConfigReader::root(scene, "");
   auto c = root.table("calibration");
   const std::string name = c.string_or("name", o.scene_path.stem().string());
@@ -243,7 +243,7 @@ SceneSimulator make_rig_simulator(const ConfigDocument& scene, const SceneSimula
       std::make_unique<RigSimulator>(std::move(gear), damper_scene.damper, std::move(profile),
                                      conds, features, scene_set, duration, body == "pinion", name,
                                      ratio, tolerance);
-  SceneSimulator out;
+  SimulatorChoice out;
   damper::DamperLevel level = damper::DamperLevel::kNone;
   bool needs_e = false;
   for (const auto& n : o.fitted) needs_e = needs_e || n.starts_with("restitution");

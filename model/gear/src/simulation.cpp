@@ -1,4 +1,4 @@
-#include "damprig/gear/simulator.hpp"
+#include "damprig/gear/simulation.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -10,7 +10,6 @@
 #include <fmt/format.h>
 
 #include "damprig/common/errors.hpp"
-#include "damprig/gear/random.hpp"
 
 namespace damprig::gear {
 namespace {
@@ -459,7 +458,7 @@ void Simulation::emit(std::int64_t g, const std::array<double, 4>& v) noexcept {
     for (std::size_t c = 0; c < 3; ++c) {
       const int src = m.channel_source[c];
       const double x = src == 2 ? 0.0 : f[static_cast<std::size_t>(src)];
-      out_[c][u] = x + (m.noise_rms > 0 ? m.noise_rms * standard_normal(s.rng) : 0.0);
+      out_[c][u] = x + (m.noise_rms > 0 ? m.noise_rms * s.rng.normal() : 0.0);
     }
     if (out_force_ != nullptr) out_force_[u] = f[2];
     if (out_dte_ != nullptr) out_dte_[u] = f[3];

@@ -9,7 +9,7 @@
 
 namespace damprig::calibration::detail {
 
-SceneSimulator make_rig_simulator(const ConfigDocument& scene, const SceneSimulatorOptions& o);
+SimulatorChoice make_rig_simulator(const ConfigDocument& scene, const SceneSimulatorOptions& o);
 /// Sets a fitted parameter in a calibration scene's damper interactions (by writing the
 /// scene's [calibration.parameters] table that the rig simulator applies).
 void set_rig_parameter(toml::table& root, const std::string& name, double value);
