@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_support.hpp"
+#include "damprig/common/status.hpp"
 #include "damprig/common/config.hpp"
 #include "damprig/damper/dem_particle_damper.hpp"
 #include "damprig/scene/dem_run.hpp"
@@ -42,6 +43,7 @@ void run(const DemOptions& o, const GlobalOptions& global) {
   if (o.rpm >= 0) scene.drive.speed_rpm = o.rpm;
   if (o.dim != 0) scene.damper.dimension = o.dim;
   const scene::DamperSceneResult r = scene::run_damper_scene(scene);
+  throw_if_error(r.status);
   const auto& sel = r.selection;
   if (global.json) {
     nlohmann::json holes = nlohmann::json::array();

@@ -14,6 +14,7 @@
 #include "damprig/acquisition/recording_io.hpp"
 #include "damprig/common/config.hpp"
 #include "damprig/common/errors.hpp"
+#include "damprig/common/status.hpp"
 #include "damprig/common/log.hpp"
 #include "damprig/common/recording.hpp"
 #include "damprig/common/version.hpp"
@@ -64,6 +65,7 @@ void run(const SimulateOptions& o, const GlobalOptions& global) {
   }
   scene::SceneRun run(scene);
   gear::SimulationResult r = run.run();
+  throw_if_error(r.status);
 
   Recording rec;
   rec.meta = scene::scene_recording_meta(scene, doc);
@@ -84,6 +86,7 @@ void run(const SimulateOptions& o, const GlobalOptions& global) {
     log_info(fmt::format("escalation check: running level {} once to compare",
                          damper::damper_level_name(scene::escalation_level(scene.level()))));
     esc = scene::escalation_check(scene, r);
+    throw_if_error(esc->status);
   }
 
   rec.data = std::move(r.acceleration);

@@ -20,6 +20,7 @@
 #include <fmt/format.h>
 
 #include "damprig/common/errors.hpp"
+#include "damprig/common/status.hpp"
 #include "damprig/damper/dem_damper_model.hpp"
 #include "damprig/damper/dem_simulation.hpp"
 #include "damprig/gear/simulation.hpp"
@@ -55,9 +56,8 @@ Result run(const DamperModel& m, const DemDriveSpec& drive, double duration) {
     fx += l.force_gear_frame_n[0];
     fy += l.force_gear_frame_n[1];
     tq += l.torque_n_m;
-    if ((k & 1023) == 0) enforce_dem_policy(m, s);
+    if ((k & 1023) == 0 || k == steps) throw_if_error(dem_policy_status(m, s));
   }
-  enforce_dem_policy(m, s);
   r.cpu_s = thread_cpu_seconds() - c0;
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   r.sim_s = duration;

@@ -1,4 +1,5 @@
 #include "damprig/common/errors.hpp"
+#include "damprig/common/status.hpp"
 
 #include <cstdio>
 #include <cstdlib>
@@ -12,3 +13,11 @@ void check_failed(const char* expr, const char* file, int line, const char* msg)
 }
 
 }  // namespace damprig::detail
+
+namespace damprig {
+
+void throw_if_error(const Status& s) {
+  if (!s.ok()) throw SimulationError(s.message());
+}
+
+}  // namespace damprig

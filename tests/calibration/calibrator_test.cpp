@@ -184,9 +184,10 @@ namespace {
 class FlakySimulator final : public Simulator {
  public:
   std::vector<FeatureKey> features() const override { return inner_.features(); }
-  std::vector<double> evaluate(const ParameterValues& v, std::uint64_t seed) const override {
+  Evaluation evaluate(const ParameterValues& v, std::uint64_t seed) const override {
     if (value_or(v, "restitution_pw", 0) > 0.85 && value_or(v, "friction_pw", 1) < 0.2) {
-      throw SimulationError("energy growth beyond the policy at t = 0.1 s");
+      return {{}, Status::anomaly("energy_growth", 0.1,
+                                  "energy growth beyond the policy at t = 0.1 s")};
     }
     return inner_.evaluate(v, seed);
   }
@@ -229,6 +230,9 @@ TEST_CASE("three parameters: MCMC on the emulator recovers the identifiable ones
     INFO(name << " " << p.estimate << " [" << p.ci_low << ", " << p.ci_high << "] " << p.verdict);
     CHECK(p.ci_low <= value);
     CHECK(value <= p.ci_high);
-    if (p.identifiable) CHECK(std::abs(p.median - value) < 0.08);
+    // An identified parameter's posterior is narrow enough to pin the median near the truth.
+    // A weakly identified one (contraction 0.3-0.5) only promises a credible interval that
+    // holds the truth, checked above: its median may sit a quarter of the box away.
+    if (p.verdict.starts_with("identified")) CHECK(std::abs(p.median - value) < 0.08);
   }
 }

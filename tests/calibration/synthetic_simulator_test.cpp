@@ -15,10 +15,10 @@ TEST_CASE("synthetic rig: seeded, noise-free when asked, e inert when k_e = 0", 
   spec.restitution_effect = 0.0;
   const SyntheticSimulator sim(spec);
   CHECK(sim.features().size() == 9);
-  const auto a = sim.evaluate({{"restitution_pw", 0.2}, {"friction_pw", 0.4}}, 1);
-  const auto b = sim.evaluate({{"restitution_pw", 0.9}, {"friction_pw", 0.4}}, 2);
+  const auto a = sim.evaluate({{"restitution_pw", 0.2}, {"friction_pw", 0.4}}, 1).features;
+  const auto b = sim.evaluate({{"restitution_pw", 0.9}, {"friction_pw", 0.4}}, 2).features;
   CHECK(a == b);
-  const auto c = sim.evaluate({{"restitution_pw", 0.2}, {"friction_pw", 0.5}}, 1);
+  const auto c = sim.evaluate({{"restitution_pw", 0.2}, {"friction_pw", 0.5}}, 1).features;
   CHECK(a != c);
   // radial_rms at 400 rpm, mu = 0.4: 1 + 1.5 exp(-2.5 * 0.4 * 2/3) + 0.3 * 0.3 * 2/3.
   CHECK(a[0] == Approx(1.0 + 1.5 * std::exp(-2.0 / 3.0) + 0.06).epsilon(1e-12));
@@ -26,8 +26,8 @@ TEST_CASE("synthetic rig: seeded, noise-free when asked, e inert when k_e = 0", 
 
   SyntheticSpec noisy;
   const SyntheticSimulator ns(noisy);
-  CHECK(ns.evaluate({}, 5) == ns.evaluate({}, 5));
-  CHECK(ns.evaluate({}, 5) != ns.evaluate({}, 6));
+  CHECK(ns.evaluate({}, 5).features == ns.evaluate({}, 5).features);
+  CHECK(ns.evaluate({}, 5).features != ns.evaluate({}, 6).features);
 }
 
 TEST_CASE("synthetic rig reads its table strictly", "[calibration]") {

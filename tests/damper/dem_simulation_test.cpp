@@ -6,6 +6,7 @@
 #include <numbers>
 
 #include "damprig/common/errors.hpp"
+#include "damprig/common/status.hpp"
 #include "damprig/damper/dem_contact_law.hpp"
 #include "damprig/damper/dem_damper_model.hpp"
 #include "damprig/damper/dem_simulation.hpp"
@@ -44,7 +45,7 @@ DemState<3> bounce(const DamperModel& m, double vn, double vt) {
   s.velocity[0] = DemVec<3>{{vt, 0.0, -vn}};
   const double tc = hertz_contact_time(
       c.bead_mass, c.bead_radius, m.pairs()[static_cast<std::size_t>(c.pair_bead_end)].e_star, vn);
-  dem_run(m, s, still(), 3.0 * tc);
+  REQUIRE(dem_run(m, s, still(), 3.0 * tc).ok());
   return s;
 }
 
@@ -146,7 +147,7 @@ TEST_CASE("Sliding then rolling sphere loses 2/7 of its energy (T4)", "[damper][
   s.velocity[0] = DemVec<3>{{v0, 0.0, 0.0}};
   // Rolling starts at t* = 2 v0/(7 mu g) = 9.7 ms; run to 2.5 t*.
   const double t_star = 2.0 * v0 / (7.0 * mu * g);
-  dem_run(m, s, still(0.0, {0.0, 0.0, -g}), 2.5 * t_star);
+  REQUIRE(dem_run(m, s, still(0.0, {0.0, 0.0, -g}), 2.5 * t_star).ok());
   // v_final = 5/7 v0, rolling: w R = v. 2e-3: the tangential spring's stick-slip transient.
   CHECK(s.velocity[0][0] == Approx(5.0 * v0 / 7.0).epsilon(2e-3));
   CHECK(std::abs(s.spin[0][1]) * c.bead_radius == Approx(5.0 * v0 / 7.0).epsilon(2e-3));
@@ -182,7 +183,7 @@ TEST_CASE(
       s.position[0][0] = rh - c.bead_radius + delta;
       s.position[0][1] = 0.0;
       if constexpr (D == 3) s.position[0][2] = 0.0;
-      dem_run(m, s, still(rpm), 2e-3);
+      REQUIRE(dem_run(m, s, still(rpm), 2e-3).ok());
       const DamperLoad l = dem_instant_load(s);
       // Force on the gear: outward, N; torque zero (radial force through the axis).
       CHECK(l.force_gear_frame_n[0] == Approx(n_expected).epsilon(1e-6));
@@ -215,7 +216,7 @@ TEST_CASE("A free bead seen from the rotating frame follows its inertial straigh
   s.velocity[0] = DemVec<3>{{vx, vy - omega * rc, 0.0}};
   for (int k = 1; k <= 6; ++k) {
     const double t = 0.5e-3 * k;
-    dem_run(m, s, still(rpm), t);
+    REQUIRE(dem_run(m, s, still(rpm), t).ok());
     const double th = omega * t;
     const double gx = rc + s.position[0][0], gy = s.position[0][1];
     const double ix = std::cos(th) * gx - std::sin(th) * gy;
@@ -264,7 +265,7 @@ TEST_CASE(
     dem_initialize(m, s, drive_motion(still(rpm), 0.0));
     const double j0 = jacobi(s);
     const double ke_rel = 0.5 * c.bead_mass * 30 * 0.25;
-    dem_run(m, s, still(rpm), 0.01);
+    REQUIRE(dem_run(m, s, still(rpm), 0.01).ok());
     // Measured drift over these 10 ms: 5e-4 of the kinetic energy at 20 steps per contact,
     // 8e-5 at 50, 3.5e-6 at 100 (the error is made at contact onset and end); bound 2e-4.
     CHECK(std::abs(jacobi(s) - j0) < 2e-4 * ke_rel);
@@ -296,7 +297,7 @@ TEST_CASE("Centrifugal pendulum order: sqrt(r_c/rho) sliding, sqrt(5 r_c/(7 rho)
     const double dt_sample = period / 400.0;
     while (t < 3.3 * period) {
       t += dt_sample;
-      dem_run(m, s, still(rpm), t);
+      REQUIRE(dem_run(m, s, still(rpm), t).ok());
       const double phi = std::atan2(s.position[0][1], s.position[0][0]);
       if ((phi < 0.0) != (prev < 0.0)) {
         crossings.push_back(t - dt_sample * phi / (phi - prev));
@@ -335,12 +336,16 @@ TEST_CASE(
     const auto& c = m.cavities()[0];
     s.position[0] = DemVec<3>{{0.0, 0.0, -(0.5 * c.length - c.bead_radius) + 1e-12}};
     s.velocity[0] = DemVec<3>{{0.0, 0.0, -20.0}};
-    CHECK_THROWS_AS(dem_run(m, s, still(), 1e-4), SimulationError);
+    const Status st = dem_run(m, s, still(), 1e-4);
+    CHECK_FALSE(st.ok());
+    CHECK(st.cause() == "overlap");
     DemState<3> s2(m);
     s2.position[0] = DemVec<3>{{0.0, 0.0, -(0.5 * c.length - c.bead_radius) + 1e-12}};
     s2.velocity[0] = DemVec<3>{{0.0, 0.0, -20.0}};
-    CHECK_THROWS_WITH(dem_run(m, s2, still(), 1e-4),
-                      Contains("stopped at t =") && Contains("overlap beyond the bound"));
+    const Status st2 = dem_run(m, s2, still(), 1e-4);
+    CHECK_THAT(st2.message(), Contains("stopped at t =") && Contains("overlap beyond the bound"));
+    CHECK(st2.time_s() == s2.anomalies.first_time_s);
+    CHECK_THROWS_AS(throw_if_error(st2), SimulationError);
   }
   // With policy "count" the same run finishes and reports the count instead.
   {
@@ -351,7 +356,7 @@ TEST_CASE(
     const auto& c = m.cavities()[0];
     s.position[0] = DemVec<3>{{0.0, 0.0, -(0.5 * c.length - c.bead_radius) + 1e-12}};
     s.velocity[0] = DemVec<3>{{0.0, 0.0, -20.0}};
-    CHECK_NOTHROW(dem_run(m, s, still(), 1e-4));
+    CHECK(dem_run(m, s, still(), 1e-4).ok());
     CHECK(s.anomalies.overlap > 0);
     CHECK(s.anomalies.first == DemAnomaly::kOverlap);
   }
@@ -375,7 +380,7 @@ TEST_CASE("A fill near maximum packing settles at 1500 rpm with no anomaly", "[d
   const DamperModel m = compile(spec);
   DemState<3> s(m);
   DemDriveSpec d = still(1500.0, {0.0, -9.81, 0.0});
-  dem_run(m, s, d, 2e-3);
+  REQUIRE(dem_run(m, s, d, 2e-3).ok());
   CHECK(s.anomalies.total() == 0);
   const DemEnergy en = total_energy(s);
   // The audit residual stays below 1 % of the dissipated energy.

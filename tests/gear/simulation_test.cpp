@@ -311,7 +311,7 @@ TEST_CASE("simulator: a run in chunks gives exactly the samples of one run", "[g
     for (std::int64_t n : {1, 37, 100, 118}) {
       SignalBlock b;
       std::vector<double> f;
-      sim.advance(n, b, &f);
+      REQUIRE(sim.advance(n, b, &f).ok());
       if (first < 0) first = b.first_sample_index();
       CHECK(b.first_sample_index() == first + static_cast<std::int64_t>(joined_x.size()));
       joined_x.insert(joined_x.end(), b.channel(0).begin(), b.channel(0).end());
@@ -398,7 +398,7 @@ TEST_CASE("simulator hard case: very stiff bearings and near-zero damping", "[ge
   for (double v : q.acceleration.channel(1)) REQUIRE(std::isfinite(v));
 }
 
-TEST_CASE("simulator: a diverging run stops with SimulationError naming cause and time",
+TEST_CASE("simulator: a diverging run stops with a status naming cause and time",
           "[gear]") {
   SceneSpec s = chung_short();
   s.numerics.steps_per_shortest_period = 1.5;
@@ -407,17 +407,16 @@ TEST_CASE("simulator: a diverging run stops with SimulationError naming cause an
   test::ExpectWarnings expect;
   const Model m = compile(s);
   REQUIRE(m.stability_product > 2.785);
-  try {
-    simulate(m);
-    FAIL("expected SimulationError");
-  } catch (const SimulationError& e) {
-    const std::string what = e.what();
-    INFO(what);
-    CHECK(what.find("stopped at t = ") != std::string::npos);
-    CHECK((what.find("energy") != std::string::npos ||
-           what.find("non-finite") != std::string::npos ||
-           what.find("deflection") != std::string::npos));
-  }
+  const SimulationResult r = simulate(m);
+  REQUIRE_FALSE(r.status.ok());
+  const std::string what = r.status.message();
+  INFO(what);
+  CHECK(what.find("stopped at t = ") != std::string::npos);
+  CHECK((what.find("energy") != std::string::npos ||
+         what.find("non-finite") != std::string::npos ||
+         what.find("deflection") != std::string::npos));
+  CHECK(r.status.time_s() > 0);
+  CHECK_THROWS_AS(throw_if_error(r.status), SimulationError);
   CHECK(expect.messages().size() == 1);
 }
 

@@ -24,18 +24,18 @@ EvaluationRecord run_task(const Simulator& sim, const std::vector<std::string>& 
   ParameterValues values;
   for (std::size_t k = 0; k < names.size(); ++k) values.emplace_back(names[k], task.theta[k]);
   const auto t0 = std::chrono::steady_clock::now();
-  try {
-    r.features = sim.evaluate(values, task.seed);
+  Evaluation e = sim.evaluate(values, task.seed);
+  if (e.status.ok()) {
+    r.features = std::move(e.features);
     for (double f : r.features) {
       if (!std::isfinite(f)) {
         r.ok = false;
         r.error = "non-finite feature";
       }
     }
-  } catch (const SimulationError& e) {
+  } else {
     r.ok = false;
-    r.error = e.what();
-    r.features.clear();
+    r.error = e.status.message();
   }
   r.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;

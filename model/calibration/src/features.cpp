@@ -122,8 +122,12 @@ MeasuredData synthetic_measurement(const Simulator& sim, const ParameterValues& 
   for (const auto& k : keys) data.features.push_back({k, "", {}, true, 0, 0, 0});
   for (int t = 0; t < n_trials; ++t) {
     // Trial seeds live far from the calibration's per-evaluation seeds.
-    const auto values =
+    const Evaluation e =
         sim.evaluate(truth, seed * 1000003ULL + 0x7f4a7c15ULL + static_cast<std::uint64_t>(t));
+    if (!e.status.ok()) {
+      throw SimulationError(e.status.with_context("synthetic measurement").message());
+    }
+    const auto& values = e.features;
     for (std::size_t i = 0; i < keys.size(); ++i) data.features[i].trials.push_back(values[i]);
   }
   std::ostringstream label;

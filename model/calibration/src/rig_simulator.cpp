@@ -51,7 +51,23 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
         on_pinion_(on_pinion),
         name_(std::move(name)),
         ratio_(ratio),
-        tolerance_(tolerance) {}
+        tolerance_(tolerance) {
+    // Each condition's scene is edited and parsed here, once: an evaluation changes only the
+    // noise seed and the contact coefficients, by typed edits of these specs.
+    for (const auto& c : conditions_) {
+      ConfigDocument doc = gear_;
+      gear::SceneOverrides ov;
+      ov.set = scene_set_;
+      // The beads' mass reaches the gear through the damper load, not as added mass.
+      ov.set.push_back("damper.kind=\"particles\"");
+      ov.set.push_back(on_pinion_ ? "damper.body=\"pinion\"" : "damper.body=\"gear\"");
+      ov.set.push_back(fmt::format("damper.tolerance={:.17g}", tolerance_));
+      ov.rpm = c.rpm;
+      ov.duration_s = duration_s_;
+      gear::apply_scene_overrides(doc, ov);
+      specs_.push_back(gear::load_scene(doc));
+    }
+  }
 
   void set_level(damper::DamperLevel level) { level_ = level; }
 
@@ -73,24 +89,23 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
   scene::CompiledScene scene(const Condition& c, const ParameterValues& values,
                              std::uint64_t seed, std::optional<damper::DamperLevel> level,
                              bool needs_restitution = false) const {
-    ConfigDocument doc = gear_;
-    gear::SceneOverrides ov;
-    ov.set = scene_set_;
-    // The beads' mass reaches the gear through the damper load, not as added mass.
-    ov.set.push_back("damper.kind=\"particles\"");
-    ov.set.push_back(on_pinion_ ? "damper.body=\"pinion\"" : "damper.body=\"gear\"");
-    ov.set.push_back(fmt::format("damper.tolerance={:.17g}", tolerance_));
-    ov.rpm = c.rpm;
-    ov.duration_s = duration_s_;
-    ov.seed = seed & 0x7fffffffffffffffull;  // TOML integers are signed 64-bit
-    gear::apply_scene_overrides(doc, ov);
+    gear::SceneSpec spec = spec_of(c);
+    spec.sensor.noise_seed = seed & 0x7fffffffffffffffull;  // as a scene file could hold it
     damper::DamperSpec ds = damper_;
     for (const auto& [n, v] : values) scene::set_contact_parameter(ds, n, v);
     scene::CoupledSceneOptions opt;
     opt.level = level;
     opt.damper = std::move(ds);
     opt.needs_restitution = needs_restitution;
-    return scene::CompiledScene(gear::load_scene(doc), opt);
+    return scene::CompiledScene(spec, opt);
+  }
+
+  const gear::SceneSpec& spec_of(const Condition& c) const {
+    for (std::size_t i = 0; i < conditions_.size(); ++i) {
+      if (conditions_[i].id == c.id) return specs_[i];
+    }
+    DAMPRIG_CHECK(false, "a condition of this simulator");
+    return specs_.front();
   }
 
   // One gear-model run of condition c with the damper at `level`.
@@ -119,11 +134,11 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
     return out;
   }
 
-  Recording as_recording(const gear::SimulationResult& r, double rpm) const {
+  Recording as_recording(const gear::SimulationResult& r, const Condition& c) const {
     Recording rec;
     rec.data = r.acceleration;
-    rec.meta.operating_point.rpm = rpm;
-    const auto spec = gear::load_scene(gear_);
+    rec.meta.operating_point.rpm = c.rpm;
+    const auto& spec = spec_of(c);
     rec.meta.gears.pinion_teeth = spec.pinion.teeth;
     rec.meta.gears.gear_teeth = spec.gear.teeth;
     rec.meta.axes.horizontal = spec.sensor.horizontal_axis;
@@ -133,22 +148,24 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
     return rec;
   }
 
-  std::vector<double> evaluate(const ParameterValues& values, std::uint64_t seed) const override {
+  Evaluation evaluate(const ParameterValues& values, std::uint64_t seed) const override {
     std::vector<double> out;
     for (std::size_t i = 0; i < conditions_.size(); ++i) {
       const auto& c = conditions_[i];
       const auto r = run(c, values, seed + i, level_);
-      auto m = metrics(as_recording(r, c.rpm), c.id);
+      if (!r.status.ok()) return {{}, r.status.with_context("condition " + c.id)};
+      auto m = metrics(as_recording(r, c), c.id);
       if (ratio_) {
         // The baseline of the same seed (sensor noise, speed): the equivalent mass is the
         // locked bed of the same beads, which no fitted parameter changes.
         const auto rb = run(c, values, seed + i, damper::DamperLevel::kLockedBed);
-        const auto b = metrics(as_recording(rb, c.rpm), c.id);
+        if (!rb.status.ok()) return {{}, rb.status.with_context("baseline of condition " + c.id)};
+        const auto b = metrics(as_recording(rb, c), c.id);
         for (std::size_t k = 0; k < m.size(); ++k) m[k] /= b[k];
       }
       out.insert(out.end(), m.begin(), m.end());
     }
-    return out;
+    return {std::move(out), {}};
   }
 
   TrialMetrics trial_metrics(Recording rec, const std::string& label) const override {
@@ -190,6 +207,7 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
   std::string name_;
   bool ratio_ = false;
   double tolerance_ = 0.05;  ///< the selector's tolerance (damper.tolerance of each scene)
+  std::vector<gear::SceneSpec> specs_;  ///< per condition, parallel to conditions_
   damper::DamperLevel level_ = damper::DamperLevel::kLockedBed;
 };
 

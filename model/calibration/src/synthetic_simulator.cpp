@@ -53,8 +53,7 @@ std::string SyntheticSimulator::description() const {
                      spec_.conditions.size(), spec_.restitution_effect, spec_.noise_rel);
 }
 
-std::vector<double> SyntheticSimulator::evaluate(const ParameterValues& values,
-                                                 std::uint64_t seed) const {
+Evaluation SyntheticSimulator::evaluate(const ParameterValues& values, std::uint64_t seed) const {
   for (const auto& [name, v] : values) (void)default_parameter(name);  // unknown -> ConfigError
   const double e = value_or(values, "restitution_pw", spec_.restitution_pw);
   const double mu = value_or(values, "friction_pw", spec_.friction_pw);
@@ -78,7 +77,7 @@ std::vector<double> SyntheticSimulator::evaluate(const ParameterValues& values,
     for (double f : {radial, axial, gmf})
       out.push_back(f * std::exp(spec_.noise_rel * rng.normal()));
   }
-  return out;
+  return {std::move(out), {}};
 }
 
 }  // namespace damprig::calibration

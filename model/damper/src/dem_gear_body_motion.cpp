@@ -8,6 +8,7 @@ namespace damprig::damper {
 
 GearBodyMotion drive_motion(const DemDriveSpec& drive, double t) noexcept {
   GearBodyMotion m;
+  m.time_s = t;
   const double omega_f = drive.speed_rpm * 2.0 * std::numbers::pi / 60.0;
   // Linear spin-up, then constant speed.
   if (drive.spin_up_s > 0.0 && t < drive.spin_up_s) {

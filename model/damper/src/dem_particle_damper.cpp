@@ -625,8 +625,11 @@ DamperLevel parse_damper_level(std::string_view name, std::string_view key) {
       key, name));
 }
 
-DamperLoad ParticleDamper::advance(const GearBodyMotion& motion, double dt_gear) {
+DamperLoad ParticleDamper::advance(const GearBodyMotion& motion, double dt_gear) noexcept {
   DAMPRIG_CHECK(dt_gear > 0.0, "advance() needs a positive gear step");
+  if (!status_.ok()) return {};
+  // The caller's clock when it has one, else the damper's own (stand-alone drives in tests).
+  const double t0 = std::isnan(motion.time_s) ? time_s_ : motion.time_s;
   if (!started_) {
     start(motion);
     started_ = true;
@@ -639,10 +642,16 @@ DamperLoad ParticleDamper::advance(const GearBodyMotion& motion, double dt_gear)
     // Inside the gear step the angular and centre accelerations are held.
     const double tau = static_cast<double>(k) * h;
     GearBodyMotion m = motion;
+    m.time_s = t0 + tau;
     m.rate_rad_per_s = motion.rate_rad_per_s + motion.accel_rad_per_s2 * tau;
     m.angle_rad =
         motion.angle_rad + motion.rate_rad_per_s * tau + 0.5 * motion.accel_rad_per_s2 * tau * tau;
     const DamperLoad l = substep(m, h);
+    if (Status st = policy_status(); !st.ok()) {
+      status_ = std::move(st);
+      time_s_ = m.time_s;
+      return {};
+    }
     for (std::size_t c = 0; c < 3; ++c) {
       sum.force_n[c] += l.force_n[c];
       sum.force_gear_frame_n[c] += l.force_gear_frame_n[c];
@@ -657,11 +666,13 @@ DamperLoad ParticleDamper::advance(const GearBodyMotion& motion, double dt_gear)
     finite = finite && std::isfinite(sum.force_n[c]);
   }
   sum.torque_n_m *= inv;
-  time_s_ += dt_gear;
+  time_s_ = t0 + dt_gear;
   if (!finite) {
-    throw SimulationError(
+    status_ = Status::anomaly(
+        "non_finite", time_s_,
         fmt::format("particle damper ({}) produced a non-finite load at t = {:.6g} s",
                     damper_level_name(level()), time_s_));
+    return {};
   }
   return sum;
 }
@@ -723,9 +734,13 @@ template <int D>
 DamperLoad DemDamper<D>::substep(const GearBodyMotion& end, double h) {
   const DamperLoad before = dem_instant_load(state_);
   dem_step(model_, state_, end, h);
-  enforce_dem_policy(model_, state_);
   // Velocity Verlet's impulse over the step is the trapezoid of the end forces.
   return average(before, dem_instant_load(state_));
+}
+
+template <int D>
+Status DemDamper<D>::policy_status() const noexcept {
+  return dem_policy_status(model_, state_);
 }
 
 template class DemDamper<2>;

@@ -566,7 +566,7 @@ void dem_step(const DamperModel& model, DemState<D>& s, const GearBodyMotion& en
       if constexpr (D == 3) rotate_z(w, cw, sw);
     }
   }
-  s.time_s += h;
+  s.time_s = std::isnan(end_motion.time_s) ? s.time_s + h : end_motion.time_s;
   ++s.steps;
   evaluate<D>(model, s, f1, h, false);
   if (!model.pin_beads()) {
@@ -616,9 +616,30 @@ DamperLoad dem_instant_load(const DemState<D>& s) noexcept {
   return l;
 }
 
+namespace {
+// The short machine name of an anomaly, for Status::cause().
+const char* dem_anomaly_cause(DemAnomaly a) noexcept {
+  switch (a) {
+    case DemAnomaly::kNone:
+      return "none";
+    case DemAnomaly::kNonFinite:
+      return "non_finite";
+    case DemAnomaly::kOverlap:
+      return "overlap";
+    case DemAnomaly::kEnergyGrowth:
+      return "energy_growth";
+    case DemAnomaly::kEscaped:
+      return "escaped";
+    case DemAnomaly::kContactOverflow:
+      return "contact_overflow";
+  }
+  return "unknown";
+}
+}  // namespace
+
 template <int D>
-void enforce_dem_policy(const DamperModel& model, const DemState<D>& s) {
-  if (!model.anomalies().stop || s.anomalies.total() == 0) return;
+Status dem_policy_status(const DamperModel& model, const DemState<D>& s) noexcept {
+  if (!model.anomalies().stop || s.anomalies.total() == 0) return {};
   const auto& a = s.anomalies;
   std::string extra;
   if (a.first == DemAnomaly::kOverlap) {
@@ -630,27 +651,29 @@ void enforce_dem_policy(const DamperModel& model, const DemState<D>& s) {
         "contacts met, or impacts are faster than design_impact_speed_m_per_s)",
         a.worst_overlap_ratio, bound, model.dt());
   }
-  throw SimulationError(fmt::format(
-      "{}: particle-damper DEM stopped at t = {:.6g} s: {}{}; counts: non-finite {}, overlap {}, "
-      "energy growth {}, escaped {}, contact overflow {}",
-      model.spec().source, a.first_time_s, dem_anomaly_name(a.first), extra, a.non_finite,
-      a.overlap, a.energy_growth, a.escaped, a.contact_overflow));
+  return Status::anomaly(
+      dem_anomaly_cause(a.first), a.first_time_s,
+      fmt::format("{}: particle-damper DEM stopped at t = {:.6g} s: {}{}; counts: non-finite {}, "
+                  "overlap {}, energy growth {}, escaped {}, contact overflow {}",
+                  model.spec().source, a.first_time_s, dem_anomaly_name(a.first), extra,
+                  a.non_finite, a.overlap, a.energy_growth, a.escaped, a.contact_overflow));
 }
 
 template <int D>
-void dem_run(const DamperModel& model, DemState<D>& state, const DemDriveSpec& drive,
-             double t_end) {
+Status dem_run(const DamperModel& model, DemState<D>& state, const DemDriveSpec& drive,
+               double t_end) {
   if (!state.initialised) dem_initialize(model, state, drive_motion(drive, state.time_s));
   // Step count from the span, so the end time is hit without accumulating a remainder.
   const double span = t_end - state.time_s;
-  if (span <= 0.0) return;
+  if (span <= 0.0) return dem_policy_status(model, state);
   const auto steps = static_cast<std::int64_t>(std::ceil(span / model.dt() - 1e-9));
   const double h = span / static_cast<double>(steps);
   const double t0 = state.time_s;
   for (std::int64_t k = 1; k <= steps; ++k) {
     dem_step(model, state, drive_motion(drive, t0 + static_cast<double>(k) * h), h);
-    enforce_dem_policy(model, state);
+    if (Status st = dem_policy_status(model, state); !st.ok()) return st;
   }
+  return {};
 }
 
 template void dem_initialize(const DamperModel&, DemState<2>&, const GearBodyMotion&) noexcept;
@@ -659,9 +682,9 @@ template void dem_step(const DamperModel&, DemState<2>&, const GearBodyMotion&, 
 template void dem_step(const DamperModel&, DemState<3>&, const GearBodyMotion&, double) noexcept;
 template DamperLoad dem_instant_load(const DemState<2>&) noexcept;
 template DamperLoad dem_instant_load(const DemState<3>&) noexcept;
-template void enforce_dem_policy(const DamperModel&, const DemState<2>&);
-template void enforce_dem_policy(const DamperModel&, const DemState<3>&);
-template void dem_run(const DamperModel&, DemState<2>&, const DemDriveSpec&, double);
-template void dem_run(const DamperModel&, DemState<3>&, const DemDriveSpec&, double);
+template Status dem_policy_status(const DamperModel&, const DemState<2>&) noexcept;
+template Status dem_policy_status(const DamperModel&, const DemState<3>&) noexcept;
+template Status dem_run(const DamperModel&, DemState<2>&, const DemDriveSpec&, double);
+template Status dem_run(const DamperModel&, DemState<3>&, const DemDriveSpec&, double);
 
 }  // namespace damprig::damper

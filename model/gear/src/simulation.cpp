@@ -436,11 +436,13 @@ void Simulation::check_policy(std::int64_t g) {
     } else if (s.anomaly == Anomaly::kDeflection) {
       detail = fmt::format(" ({:.3g} m, limit {:.3g} m)", s.anomaly_value, m.max_deflection);
     }
-    throw SimulationError(fmt::format(
-        "simulation of scene '{}' stopped at t = {:.6f} s: {}{}; integrator {} with step "
-        "{:.4g} s (omega_max dt = {:.3f})",
-        m.spec.name, s.anomaly_time, to_string(s.anomaly), detail, m.spec.numerics.integrator,
-        m.integrator == Integrator::kDp45 ? s.dt_adaptive : m.dt, m.stability_product));
+    status_ = Status::anomaly(
+        to_string(s.anomaly), s.anomaly_time,
+        fmt::format("simulation of scene '{}' stopped at t = {:.6f} s: {}{}; integrator {} with "
+                    "step {:.4g} s (omega_max dt = {:.3f})",
+                    m.spec.name, s.anomaly_time, to_string(s.anomaly), detail,
+                    m.spec.numerics.integrator,
+                    m.integrator == Integrator::kDp45 ? s.dt_adaptive : m.dt, m.stability_product));
   }
 }
 
@@ -471,7 +473,7 @@ void Simulation::run_grid_until(std::int64_t g_end) {
   State& s = *s_;
   const double cpu0 = thread_cpu_seconds();
   std::int64_t& g = g_;
-  while (g < g_end) {
+  while (g < g_end && status_.ok()) {
     if (m.integrator == Integrator::kDp45 || m.grid_per_step == 1) {
       for (int k = 0; k < (m.integrator == Integrator::kDp45 ? 1 : m.substeps); ++k) step(m, s);
       ++g;
@@ -498,8 +500,8 @@ void Simulation::run_grid_until(std::int64_t g_end) {
   cpu_s_ += thread_cpu_seconds() - cpu0;
 }
 
-void Simulation::advance(std::int64_t n, SignalBlock& accel, std::vector<double>* mesh_force_n,
-                         std::vector<double>* dte_m) {
+Status Simulation::advance(std::int64_t n, SignalBlock& accel, std::vector<double>* mesh_force_n,
+                           std::vector<double>* dte_m) {
   if (n < 0) throw std::invalid_argument("Simulation::advance: negative sample count");
   accel = SignalBlock(m_.channels, static_cast<std::size_t>(n), m_.output_rate_hz,
                       m_.settle_samples + recorded_);
@@ -514,6 +516,7 @@ void Simulation::advance(std::int64_t n, SignalBlock& accel, std::vector<double>
   recorded_ += n;
   out_ = {};
   out_force_ = out_dte_ = nullptr;
+  return status_;
 }
 
 EnergyBalance Simulation::energy() const { return energy_balance(m_, *s_); }
@@ -550,7 +553,7 @@ SimulationResult simulate(const Model& m, const SimulationOptions& opt) {
           : m.record_samples;
   Simulation sim(m, opt);
   SimulationResult res;
-  sim.advance(n_record, res.acceleration, &res.mesh_force_n, &res.dte_m);
+  res.status = sim.advance(n_record, res.acceleration, &res.mesh_force_n, &res.dte_m);
   res.energy = sim.energy();
   res.diagnostics = sim.diagnostics();
   return res;

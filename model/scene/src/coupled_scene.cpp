@@ -13,30 +13,42 @@
 
 namespace damprig::scene {
 
+namespace {
+// The selector's probe runs happen while the scene compiles; a constructor reports by
+// throwing, so a probe that stops becomes the compile's SimulationError.
+SimulationResult probe_run(SceneRun& run, double duration_s) {
+  SimulationResult r = run.run(duration_s);
+  if (!r.status.ok()) {
+    throw SimulationError(r.status.with_context("the level selector's probe run").message());
+  }
+  return r;
+}
+}  // namespace
+
 BodyWrench DamperCoupling::wrench(double, const BodyKinematics&) const noexcept { return wrench_; }
 
 void DamperCoupling::commit(double t, const BodyKinematics& k) noexcept {
   peak_alpha_ = std::max(peak_alpha_, std::abs(k.accel));
   peak_centre_ = std::max(peak_centre_, std::hypot(k.ax, k.ay));
-  if (started_ && failed_.empty()) {
+  if (started_ && status_.ok()) {
     const double dt = t - t_last_;
     if (dt > 0) {
       GearBodyMotion m;
+      m.time_s = t_last_;
       m.angle_rad = last_.angle;
       m.rate_rad_per_s = last_.rate;
       m.accel_rad_per_s2 = last_.accel;
       m.centre_accel_m_per_s2 = {last_.ax, last_.ay, 0.0};
-      try {
-        const auto load = damper_.advance(m, dt);
-        wrench_ = {load.force_n[0], load.force_n[1], load.torque_n_m};
-        if (locked_ != nullptr) {
-          const auto rigid = locked_->advance(m, dt);
-          wrench_.fx -= rigid.force_n[0];
-          wrench_.fy -= rigid.force_n[1];
-          wrench_.torque -= rigid.torque_n_m;
-        }
-      } catch (const std::exception& e) {
-        failed_ = e.what();
+      const auto load = damper_.advance(m, dt);
+      wrench_ = {load.force_n[0], load.force_n[1], load.torque_n_m};
+      if (locked_ != nullptr) {
+        const auto rigid = locked_->advance(m, dt);
+        wrench_.fx -= rigid.force_n[0];
+        wrench_.fy -= rigid.force_n[1];
+        wrench_.torque -= rigid.torque_n_m;
+      }
+      if (!damper_.status().ok()) {
+        status_ = damper_.status();
         wrench_ = {};
       }
     }
@@ -160,7 +172,7 @@ CompiledScene::CompiledScene(const SceneSpec& spec, const CoupledSceneOptions& o
     // The slip and lift numbers need the body's vibration, which only the gear model knows:
     // a short locked-bed run (the beads' mass carried, no dissipation) measures it.
     SceneRun probe(*this, DamperLevel::kLockedBed);
-    locked_rms = radial_rms(spec_, probe.run(probe_s).acceleration);
+    locked_rms = radial_rms(spec_, probe_run(probe, probe_s).acceleration);
     in.peak_angular_accel_rad_per_s2 = probe.coupling()->peak_angular_accel();
     in.peak_centre_accel_m_per_s2 = probe.coupling()->peak_centre_accel();
   }
@@ -178,10 +190,10 @@ CompiledScene::CompiledScene(const SceneSpec& spec, const CoupledSceneOptions& o
     const double cmp_s = options.probe_duration_s;
     if (cmp_s != probe_s) {
       SceneRun locked(*this, DamperLevel::kLockedBed);
-      locked_rms = radial_rms(spec_, locked.run(cmp_s).acceleration);
+      locked_rms = radial_rms(spec_, probe_run(locked, cmp_s).acceleration);
     }
     SceneRun probe(*this, DamperLevel::kFrictionPendulum);
-    const double pendulum_rms = radial_rms(spec_, probe.run(cmp_s).acceleration);
+    const double pendulum_rms = radial_rms(spec_, probe_run(probe, cmp_s).acceleration);
     const double moved = locked_rms > 0 ? std::abs(pendulum_rms - locked_rms) / locked_rms : 0.0;
     if (moved > 0.25 * in.tolerance) {
       sel.level = in.tolerance < 0.05 ? DamperLevel::kDem3d : DamperLevel::kDem2d;
@@ -237,14 +249,20 @@ SceneRun::SceneRun(const CompiledScene& scene, std::optional<DamperLevel> level)
 
 SceneRun::~SceneRun() = default;
 
-void SceneRun::advance(std::int64_t n, SignalBlock& accel, std::vector<double>* mesh_force_n,
-                       std::vector<double>* dte_m) {
-  sim_->advance(n, accel, mesh_force_n, dte_m);
-  if (coupling_ && !coupling_->failure().empty()) {
-    throw SimulationError(fmt::format("scene '{}', particle damper at level {}: {}",
-                                      scene_.spec().name, damper_level_name(level_),
-                                      coupling_->failure()));
+Status SceneRun::advance(std::int64_t n, SignalBlock& accel, std::vector<double>* mesh_force_n,
+                         std::vector<double>* dte_m) {
+  // The damper's stop comes first: the gear model runs on without its load and may diverge
+  // only because of that.
+  if (coupling_ && !coupling_->status().ok()) {
+    return coupling_->status().with_context(fmt::format(
+        "scene '{}', particle damper at level {}", scene_.spec().name, damper_level_name(level_)));
   }
+  const Status gear = sim_->advance(n, accel, mesh_force_n, dte_m);
+  if (coupling_ && !coupling_->status().ok()) {
+    return coupling_->status().with_context(fmt::format(
+        "scene '{}', particle damper at level {}", scene_.spec().name, damper_level_name(level_)));
+  }
+  return gear;
 }
 
 SimulationResult SceneRun::run(double duration_s) {
@@ -253,7 +271,7 @@ SimulationResult SceneRun::run(double duration_s) {
       duration_s >= 0 ? std::max<std::int64_t>(1, std::llround(duration_s * m.output_rate_hz))
                       : m.record_samples;
   SimulationResult r;
-  advance(n, r.acceleration, &r.mesh_force_n, &r.dte_m);
+  r.status = advance(n, r.acceleration, &r.mesh_force_n, &r.dte_m);
   r.energy = energy();
   r.diagnostics = diagnostics();
   return r;
@@ -296,6 +314,8 @@ EscalationCheck escalation_check(const CompiledScene& scene, const SimulationRes
   SceneRun run(scene, e.next);
   const SimulationResult r = run.run(static_cast<double>(done.acceleration.n_samples()) /
                                      done.acceleration.sample_rate_hz());
+  e.status = r.status;
+  if (!e.status.ok()) return e;
   e.radial_rms_next = radial_rms(scene.spec(), r.acceleration);
   e.cpu_s_next = r.diagnostics.cpu_time_s;
   e.relative_difference =

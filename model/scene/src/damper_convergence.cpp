@@ -48,13 +48,18 @@ DamperRunMeasures measure_run(const CompiledScene& scene, DamperLevel level) {
     m.dt_s = scene.damper().dt();
     m.steps_per_contact = scene.damper().steps_per_contact();
   }
-  try {
+  {
     SceneRun run(scene, level);
     // The settle comes with the first sample; the window's dissipation starts after it.
     SignalBlock first, rest;
-    run.advance(1, first);
+    Status st = run.advance(1, first);
     const DemEnergy e0 = run.damper_energy();
-    run.advance(std::max<std::int64_t>(1, model.record_samples - 1), rest);
+    if (st.ok()) st = run.advance(std::max<std::int64_t>(1, model.record_samples - 1), rest);
+    if (!st.ok()) {
+      m.ok = false;
+      m.failure = st.message();
+      return m;
+    }
     const DemEnergy e1 = run.damper_energy();
     const HousingMeasures h = housing_measures(model, rest);
     const double window = rest.duration_s();
@@ -71,9 +76,6 @@ DamperRunMeasures measure_run(const CompiledScene& scene, DamperLevel level) {
                          window;
     const double scale = e1.kinetic + e1.dissipated();
     m.energy_residual_ratio = scale > 0 ? std::abs(e1.residual()) / scale : 0.0;
-  } catch (const SimulationError& e) {
-    m.ok = false;
-    m.failure = e.what();
   }
   return m;
 }
@@ -242,8 +244,8 @@ ConvergenceReport run_convergence(SceneSpec spec, const std::vector<ConvergenceC
     const CompiledScene scene(configure_numerics(spec, c), same_level);
     const Model& m = scene.model();
     row.stability_product = m.stability_product;
-    try {
-      const SimulationResult r = SceneRun(scene).run();
+    const SimulationResult r = SceneRun(scene).run();
+    if (r.status.ok()) {
       const HousingMeasures mm = housing_measures(m, r.acceleration);
       row.ok = true;
       row.dt_s = r.diagnostics.dt_s;
@@ -255,9 +257,9 @@ ConvergenceReport run_convergence(SceneSpec spec, const std::vector<ConvergenceC
                                       mref.harmonics[k]);
       }
       row.energy_residual = r.energy.relative_residual();
-    } catch (const SimulationError& e) {
+    } else {
       row.ok = false;
-      row.failure = e.what();
+      row.failure = r.status.message();
       row.dt_s = m.dt;
     }
     row.steps_per_mesh_period = 1.0 / (rep.mesh_frequency_hz * row.dt_s);

@@ -33,9 +33,11 @@ void run(const DamperModel& m, const DemDriveSpec& drive, DamperSceneResult& out
       ++n;
     }
     // The policy check costs a pass over the counters: every 1024 steps, and at the end.
-    if ((k & 1023) == 0) enforce_dem_policy(m, s);
+    if ((k & 1023) == 0 || k == steps) {
+      out.status = dem_policy_status(m, s);
+      if (!out.status.ok()) break;
+    }
   }
-  enforce_dem_policy(m, s);
   out.cpu_s = thread_cpu_seconds() - c0;
   out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
   out.steps = steps;

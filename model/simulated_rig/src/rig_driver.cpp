@@ -227,14 +227,13 @@ class RigDriver final : public Driver {
       std::this_thread::sleep_until(due);
     }
     const auto c0 = std::chrono::steady_clock::now();
-    try {
-      run_->advance(n, tacho_ppr_ > 0 ? vib_ : block);
+    if (const Status st = run_->advance(n, tacho_ppr_ > 0 ? vib_ : block); st.ok()) {
       if (tacho_ppr_ > 0) add_key_phasor(vib_, block);
-    } catch (const std::exception& e) {
+    } else {
       // read() must not throw: the run's cause goes to the log and the stream ends, the
       // samples already delivered stay recorded.
       log(LogLevel::kError, fmt::format("{}: the simulated rig stopped after {:.3f} s: {}", desc_.uri,
-                            static_cast<double>(done) / desc_.sample_rate_hz, e.what()));
+                            static_cast<double>(done) / desc_.sample_rate_hz, st.message()));
       failed_ = true;
       block.resize(0);
       r.status = ReadStatus::kDisconnected;

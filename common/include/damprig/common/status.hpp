@@ -11,7 +11,7 @@
 
 namespace damprig {
 
-class Status {
+class [[nodiscard]] Status {
  public:
   /// Ok.
   Status() = default;

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "damprig/calibration/features.hpp"
+#include "damprig/common/status.hpp"
 
 namespace damprig::calibration {
 
@@ -16,6 +17,13 @@ using ParameterValues = std::vector<std::pair<std::string, double>>;
 
 /// Value of `name` in `values`, or `fallback` if it is not fitted.
 double value_or(const ParameterValues& values, const std::string& name, double fallback);
+
+/// One evaluation: the features in the simulator's order, or (status not ok) why the run
+/// stopped, with no features.
+struct Evaluation {
+  std::vector<double> features;
+  Status status;
+};
 
 /// A model of the rig that maps a candidate parameter set and a seed to features.
 /// evaluate() is called concurrently from several threads: it must be safe to call at once
@@ -26,9 +34,10 @@ class Simulator {
   /// The features evaluate() returns, in order.
   virtual std::vector<FeatureKey> features() const = 0;
   /// One model run: features for `values` with the stochastic parts (initial packing, noise)
-  /// drawn from `seed`. Throws SimulationError when the run diverges (the calibration records
-  /// it as a failed evaluation and carries on) or ConfigError for an unknown parameter.
-  virtual std::vector<double> evaluate(const ParameterValues& values, std::uint64_t seed) const = 0;
+  /// drawn from `seed`. A run the model's policies stop returns its status (the calibration
+  /// records it as a failed evaluation and carries on). Throws ConfigError for an unknown
+  /// parameter.
+  virtual Evaluation evaluate(const ParameterValues& values, std::uint64_t seed) const = 0;
   /// Which model / fidelity level produces the features, for the report.
   virtual std::string level() const = 0;
   /// One-line description, for the report.
@@ -36,7 +45,8 @@ class Simulator {
 };
 
 /// Draws `n_trials` runs of `sim` at `truth` (seeds derived from `seed`) and returns them as
-/// measured features: the synthetic twin of a campaign. Throws what evaluate() throws.
+/// measured features: the synthetic twin of a campaign. This is setup (the measurement a
+/// calibration starts from), so a run that stops throws SimulationError with its status.
 MeasuredData synthetic_measurement(const Simulator& sim, const ParameterValues& truth, int n_trials,
                                    std::uint64_t seed);
 

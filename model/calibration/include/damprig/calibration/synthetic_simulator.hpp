@@ -50,7 +50,7 @@ class SyntheticSimulator final : public Simulator {
  public:
   explicit SyntheticSimulator(SyntheticSpec spec);
   std::vector<FeatureKey> features() const override;
-  std::vector<double> evaluate(const ParameterValues& values, std::uint64_t seed) const override;
+  Evaluation evaluate(const ParameterValues& values, std::uint64_t seed) const override;
   std::string level() const override { return "synthetic"; }
   std::string description() const override;
   const SyntheticSpec& spec() const noexcept { return spec_; }

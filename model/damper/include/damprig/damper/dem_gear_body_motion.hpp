@@ -5,6 +5,7 @@
 // frame rotates about z by `angle_rad`. A vector with gear-frame components a_g and inertial
 // components a_i are related by a_i = Rz(angle) a_g.
 #include <array>
+#include <limits>
 
 #include "damprig/damper/dem_damper_spec.hpp"
 
@@ -12,6 +13,9 @@ namespace damprig::damper {
 
 /// Rigid-body motion of the gear body at one instant.
 struct GearBodyMotion {
+  /// Simulated time of this motion, s, from the caller's step index (drive_motion(), the gear
+  /// model's clock); NaN lets dem_step() count the state's own time on by h.
+  double time_s = std::numeric_limits<double>::quiet_NaN();
   double angle_rad = 0.0;     ///< rotation of the gear frame about +z, rad
   double rate_rad_per_s = 0.0;    ///< Omega, rad/s
   double accel_rad_per_s2 = 0.0;  ///< dOmega/dt (including angular vibration), rad/s^2

@@ -7,6 +7,7 @@
 #include <string>
 #include <string_view>
 
+#include "damprig/common/status.hpp"
 #include "damprig/damper/dem_damper_model.hpp"
 #include "damprig/damper/dem_gear_body_motion.hpp"
 #include "damprig/damper/dem_state.hpp"
@@ -41,9 +42,12 @@ class ParticleDamper {
   /// angular acceleration, centre acceleration and gravity are held and the angle and rate
   /// follow from them. Returns the load on the gear averaged over the step (impulse/dt_gear):
   /// force in inertial and gear-frame components (N) and torque about the gear axis (N m).
-  /// Throws SimulationError when the damper's anomaly policy stops the run (cause and time
-  /// named); never returns a non-finite load.
-  DamperLoad advance(const GearBodyMotion& motion, double dt_gear);
+  /// `motion.time_s` is the step's start time (the caller's clock); the sub-steps are timed
+  /// from it. When the damper's anomaly policy stops the run, or the load would be
+  /// non-finite, status() says why and from then on the load is zero. Never throws.
+  DamperLoad advance(const GearBodyMotion& motion, double dt_gear) noexcept;
+  /// Ok, or why the damper stopped (cause, simulated time, numbers).
+  const Status& status() const noexcept { return status_; }
 
   /// Energy audit since the first advance() (J); for the DEM levels the sum over holes.
   virtual DemEnergy energy() const = 0;
@@ -57,10 +61,13 @@ class ParticleDamper {
   virtual void start(const GearBodyMotion& motion) = 0;
   /// Advances by h to the end state `end`; returns the load averaged over the sub-step.
   virtual DamperLoad substep(const GearBodyMotion& end, double h) = 0;
+  /// The level's anomaly policy after a sub-step; the DEM levels override it.
+  virtual Status policy_status() const noexcept { return {}; }
 
  private:
   bool started_ = false;
   double time_s_ = 0.0;
+  Status status_;
 };
 
 /// Builds the damper of `level` from a compiled model. The DEM levels compile their own copy
@@ -105,6 +112,7 @@ class DemDamper final : public ParticleDamper {
  protected:
   void start(const GearBodyMotion& motion) override;
   DamperLoad substep(const GearBodyMotion& end, double h) override;
+  Status policy_status() const noexcept override;
 
  private:
   DamperModel model_;

@@ -11,6 +11,7 @@
 // objective. Integration is velocity Verlet (LIGGGHTS nve/sphere: kick, drift, forces with the
 // half-step velocity, kick); the Coriolis term is applied as an exact rotation of v by
 // -2 Omega dt, split around the drift, so it does no work.
+#include "damprig/common/status.hpp"
 #include "damprig/damper/dem_damper_model.hpp"
 #include "damprig/damper/dem_gear_body_motion.hpp"
 #include "damprig/damper/dem_state.hpp"
@@ -34,15 +35,17 @@ void dem_step(const DamperModel& model, DemState<D>& state, const GearBodyMotion
 template <int D>
 DamperLoad dem_instant_load(const DemState<D>& state) noexcept;
 
-/// Applies the damper's anomaly policy: with policy "stop" and any anomaly counted, throws
-/// SimulationError naming the cause, the hole and the simulated time. Otherwise returns.
+/// The damper's anomaly policy as a status: with policy "stop" and any anomaly counted, the
+/// first anomaly's cause, simulated time and counts (and for overlaps the bound and the
+/// step); ok otherwise.
 template <int D>
-void enforce_dem_policy(const DamperModel& model, const DemState<D>& state);
+Status dem_policy_status(const DamperModel& model, const DemState<D>& state) noexcept;
 
 /// Runs the stand-alone drive from the state's time to t_end (s) with the model's step,
-/// initialising first if needed and enforcing the policy after every step. Throws
-/// SimulationError per the policy.
+/// initialising first if needed. The time of step k is t0 + k h (never accumulated). Stops at
+/// the first step the policy stops for and returns that status; ok otherwise.
 template <int D>
-void dem_run(const DamperModel& model, DemState<D>& state, const DemDriveSpec& drive, double t_end);
+Status dem_run(const DamperModel& model, DemState<D>& state, const DemDriveSpec& drive,
+               double t_end);
 
 }  // namespace damprig::damper

@@ -45,7 +45,7 @@ enum class DemAnomaly { kNone, kNonFinite, kOverlap, kEnergyGrowth, kEscaped, kC
 /// Name of an anomaly for messages ("non-finite state", "overlap beyond bound", ...).
 const char* dem_anomaly_name(DemAnomaly a) noexcept;
 
-/// Anomaly counters; a step counts, the damper's policy decides (enforce_dem_policy()).
+/// Anomaly counters; a step counts, the damper's policy decides (dem_policy_status()).
 struct DemAnomalyCounters {
   std::int64_t non_finite = 0;           ///< steps with a NaN/Inf in the bead state
   std::int64_t overlap = 0;              ///< contact-steps with delta/R_b above the bound

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "damprig/common/signal_block.hpp"
+#include "damprig/common/status.hpp"
 #include "damprig/gear/external_load.hpp"
 #include "damprig/gear/model.hpp"
 #include "damprig/gear/state.hpp"
@@ -80,6 +81,9 @@ struct SimulationResult {
   std::vector<double> dte_m;         ///< dynamic transmission error delta, same filter
   EnergyBalance energy;
   SimulationDiagnostics diagnostics;
+  /// Ok, or why the divergence policy stopped the run (cause, simulated time, numbers); the
+  /// samples after that time are zero and must not be used.
+  Status status;
 };
 
 /// A run that produces its recording in pieces, for sources that stream (the simulated rig
@@ -95,11 +99,13 @@ class Simulation {
 
   /// Simulates the next `n` recorded output samples into `accel` (replaced; its first
   /// sample index continues the previous chunk) and, if given, the mesh force (N) and the
-  /// dynamic transmission error (m) through the same anti-alias model. Throws
-  /// SimulationError naming the cause and the simulated time when the divergence policy
-  /// stops the run; the Simulation is then finished.
-  void advance(std::int64_t n, SignalBlock& accel, std::vector<double>* mesh_force_n = nullptr,
-               std::vector<double>* dte_m = nullptr);
+  /// dynamic transmission error (m) through the same anti-alias model. Returns ok, or the
+  /// anomaly (cause, simulated time, numbers) when the divergence policy stops the run; the
+  /// Simulation is then finished and every later call returns the same status.
+  Status advance(std::int64_t n, SignalBlock& accel, std::vector<double>* mesh_force_n = nullptr,
+                 std::vector<double>* dte_m = nullptr);
+  /// Ok, or the anomaly that finished the run.
+  const Status& status() const noexcept { return status_; }
   /// Recorded samples produced so far.
   std::int64_t recorded_samples() const noexcept { return recorded_; }
   EnergyBalance energy() const;
@@ -125,10 +131,11 @@ class Simulation {
   double* out_dte_ = nullptr;
   std::chrono::steady_clock::time_point wall0_;
   double cpu_s_ = 0;
+  Status status_;
 };
 
-/// Runs settle + duration and returns the recording. Throws SimulationError naming the
-/// cause and the simulated time when the divergence policy stops the run.
+/// Runs settle + duration and returns the recording; `status` says whether the divergence
+/// policy stopped it (cause and simulated time).
 SimulationResult simulate(const Model& model, const SimulationOptions& options = {});
 
 }  // namespace damprig::gear

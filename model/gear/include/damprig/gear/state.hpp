@@ -1,7 +1,7 @@
 #pragma once
 // Everything that changes during a run of a compiled Model: positions, velocities, energy
 // integrals, the contact / stiffness mode, filter memory, counters and integrator scratch.
-// make_state() allocates; step() (simulator.hpp) never does.
+// make_state() allocates; step() (simulation.hpp) never does.
 #include <array>
 #include <cstdint>
 

@@ -77,9 +77,8 @@ class DamperCoupling final : public ExternalLoad {
       : damper_(damper), locked_(locked) {}
   BodyWrench wrench(double t, const BodyKinematics& k) const noexcept override;
   void commit(double t, const BodyKinematics& k) noexcept override;
-  /// Why the damper stopped (its anomaly policy), empty while it runs. commit() must not
-  /// throw, so the cause is kept here and the run reports it.
-  const std::string& failure() const noexcept { return failed_; }
+  /// Ok, or why the damper stopped (its anomaly policy); from then on it passes no load.
+  const Status& status() const noexcept { return status_; }
   /// Peak |angular acceleration| (rad/s^2) and |centre acceleration| (m/s^2) of the body.
   double peak_angular_accel() const noexcept { return peak_alpha_; }
   double peak_centre_accel() const noexcept { return peak_centre_; }
@@ -91,7 +90,7 @@ class DamperCoupling final : public ExternalLoad {
   BodyKinematics last_{};
   double t_last_ = 0.0;
   bool started_ = false;
-  std::string failed_;
+  Status status_;
   double peak_alpha_ = 0.0, peak_centre_ = 0.0;
 };
 
@@ -165,11 +164,13 @@ class SceneRun {
   SceneRun(const SceneRun&) = delete;
   SceneRun& operator=(const SceneRun&) = delete;
 
-  /// The next n recorded samples (Simulation::advance). Throws SimulationError naming the
-  /// damper's cause and the simulated time when the damper's anomaly policy stopped it.
-  void advance(std::int64_t n, SignalBlock& accel, std::vector<double>* mesh_force_n = nullptr,
-               std::vector<double>* dte_m = nullptr);
-  /// settle + duration (< 0: the scene's run.duration_s) in one piece.
+  /// The next n recorded samples (Simulation::advance). Returns ok, or why the gear model's
+  /// divergence policy or the damper's anomaly policy stopped the run (cause, simulated time,
+  /// the scene and level named); the run is then finished.
+  Status advance(std::int64_t n, SignalBlock& accel, std::vector<double>* mesh_force_n = nullptr,
+                 std::vector<double>* dte_m = nullptr);
+  /// settle + duration (< 0: the scene's run.duration_s) in one piece; the result's status
+  /// is advance()'s.
   SimulationResult run(double duration_s = -1);
 
   EnergyBalance energy() const { return sim_->energy(); }
@@ -201,11 +202,12 @@ struct EscalationCheck {
   double relative_difference = 0;              ///< |next - level| / next
   double tolerance = 0;                        ///< the scene's damper.tolerance
   double cpu_s = 0, cpu_s_next = 0;            ///< CPU time of each run
-  bool within() const noexcept { return relative_difference <= tolerance; }
+  Status status;                               ///< of the next level's run
+  bool within() const noexcept { return status.ok() && relative_difference <= tolerance; }
 };
 /// Runs the next level for the same duration and compares it with `done` (the scene's run
-/// at its level, `cpu_s` its CPU time). Throws std::logic_error without particles,
-/// SimulationError when the next level's run diverges.
+/// at its level, `cpu_s` its CPU time). Throws std::logic_error without particles; when the
+/// next level's run stops, `status` says why and the comparison is not made.
 EscalationCheck escalation_check(const CompiledScene& scene, const SimulationResult& done);
 
 /// What a recording of this scene says about itself, as a measured one would: rig, operating

@@ -70,7 +70,7 @@ std::vector<DamperConvergenceCase> default_damper_convergence_cases(double file_
 /// What one coupled run gives.
 struct DamperRunMeasures {
   bool ok = false;
-  std::string failure;              ///< the SimulationError message when !ok
+  std::string failure;              ///< the run's status message when !ok
   double dt_s = 0;                  ///< DEM step (largest sub-step of the level), s
   double steps_per_contact = 0;     ///< shortest contact / dt (DEM levels), else 0
   double wall_per_simulated_s = 0;  ///< settle included

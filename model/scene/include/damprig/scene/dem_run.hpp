@@ -34,7 +34,7 @@ using damper::dem_instant_load;
 using damper::dem_run;
 using damper::dem_step;
 using damper::drive_motion;
-using damper::enforce_dem_policy;
+using damper::dem_policy_status;
 using damper::select_damper_level;
 using gear::thread_cpu_seconds;
 using damper::total_energy;
@@ -57,6 +57,7 @@ struct DamperSceneResult {
   std::vector<DemEnergy> hole_energy;  ///< the audit of each hole, J
   DemEnergy total;                     ///< their sum, J
   DemAnomalyCounters anomalies;
+  Status status;  ///< ok, or why the damper's anomaly policy stopped the run
 };
 
 /// Runs `scene` with the DEM of the damper's dimension for its drive's duration. The selector's
