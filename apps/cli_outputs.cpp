@@ -43,9 +43,10 @@ void guard_output(const std::string& out, OutputKind kind, const std::vector<fs:
   for (const auto& in : inputs) {
     std::error_code eq;
     if (fs::equivalent(in, out, eq)) {
-      throw IoError(fmt::format("{}: is also an input of this command; it is never written over "
-                                "(choose another output path)",
-                                out));
+      throw IoError(
+          fmt::format("{}: is also an input of this command; it is never written over "
+                      "(choose another output path)",
+                      out));
     }
   }
   if (fs::is_directory(out, ec)) {
@@ -53,9 +54,10 @@ void guard_output(const std::string& out, OutputKind kind, const std::vector<fs:
   }
   const OutputKind found = existing_file_kind(out);
   if (found == OutputKind::kRecording && kind != OutputKind::kRecording) {
-    throw IoError(fmt::format("{}: holds a recording; a report is never written over one, even "
-                              "with --force (choose another output path)",
-                              out));
+    throw IoError(
+        fmt::format("{}: holds a recording; a report is never written over one, even "
+                    "with --force (choose another output path)",
+                    out));
   }
   if (!force) {
     throw IoError(kind == OutputKind::kRecording

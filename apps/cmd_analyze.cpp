@@ -4,8 +4,8 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
-#include <string>
 #include <mutex>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -82,7 +82,8 @@ void run(const AnalyzeOptions& o, const GlobalOptions& global) {
     for (const auto& in : all_inputs) {
       std::error_code ec;
       if (std::filesystem::exists(in, ec) &&
-          std::filesystem::equivalent(std::filesystem::absolute(in).parent_path(), o.export_dir, ec)) {
+          std::filesystem::equivalent(std::filesystem::absolute(in).parent_path(), o.export_dir,
+                                      ec)) {
         throw Error(fmt::format("--export {}: holds the input {}; export to a folder of its own",
                                 o.export_dir, in.string()),
                     ExitCode::kUsage);
@@ -105,8 +106,9 @@ void run(const AnalyzeOptions& o, const GlobalOptions& global) {
     paths.push_back(f.string());
     flags.push_back(true);
   }
-  const int threads = o.threads > 0 ? o.threads
-                                    : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int threads = o.threads > 0
+                          ? o.threads
+                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   // Reads are serialised (libhdf5 takes a global lock anyway); the analyses overlap.
   std::mutex read_mutex;
   analysis::AnalyzeOptions ao;
@@ -131,7 +133,8 @@ void run(const AnalyzeOptions& o, const GlobalOptions& global) {
       guard_output(outs[i].string(), OutputKind::kDocument, all_inputs, o.force);
     // An HDF5 file: replaced with --force, never when it is an input.
     guard_output(outs.back().string(), OutputKind::kRecording, all_inputs, o.force);
-    for (std::size_t i = 0; i < tables.size(); ++i) write_text(outs[i].string(), analysis::export_csv(tables[i]));
+    for (std::size_t i = 0; i < tables.size(); ++i)
+      write_text(outs[i].string(), analysis::export_csv(tables[i]));
     acquisition::write_tables_h5(outs.back(), tables);
     if (!global.quiet && !global.json) {
       fmt::print(stderr, "damprig: exported {} tables to {} (CSV and spectra.h5)\n", tables.size(),

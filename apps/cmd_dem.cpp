@@ -7,8 +7,8 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_support.hpp"
-#include "damprig/common/status.hpp"
 #include "damprig/common/config.hpp"
+#include "damprig/common/status.hpp"
 #include "damprig/damper/dem_particle_damper.hpp"
 #include "damprig/scene/dem_run.hpp"
 

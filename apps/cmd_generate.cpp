@@ -50,14 +50,15 @@ void run(const GenerateOptions& o, const GlobalOptions& global) {
   spec.mesh.rpm = o.rpm;
   spec.mesh.teeth = o.teeth;
   spec.mesh.harmonic_amplitudes_m_per_s2 = {o.mesh_amplitude, 0.5 * o.mesh_amplitude,
-                                        0.25 * o.mesh_amplitude};
+                                            0.25 * o.mesh_amplitude};
   spec.mesh.sidebands = o.sidebands;
   spec.mesh.sideband_ratio = o.sideband_ratio;
   spec.seed = o.seed;
   for (auto& ax : spec.axes) {
     ax.white_noise_rms_m_per_s2 = o.noise;
     ax.pink_noise_rms_m_per_s2 = o.pink;
-  }  if (o.tacho > 0) {
+  }
+  if (o.tacho > 0) {
     spec.tacho_pulses_per_rev = o.tacho;
     spec.axes.push_back({'t', {}, 0.0});
   }

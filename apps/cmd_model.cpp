@@ -11,9 +11,9 @@
 #include "damprig/common/config.hpp"
 #include "damprig/common/errors.hpp"
 #include "damprig/gear/convergence.hpp"
+#include "damprig/gear/scene_spec.hpp"
 #include "damprig/scene/coupled_scene.hpp"
 #include "damprig/scene/damper_convergence.hpp"
-#include "damprig/gear/scene_spec.hpp"
 
 namespace damprig::cli {
 namespace {

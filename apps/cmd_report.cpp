@@ -14,10 +14,10 @@
 #include "cli_outputs.hpp"
 #include "cli_support.hpp"
 #include "damprig/acquisition/recording_io.hpp"
-#include "damprig/report/report_builder.hpp"
-#include "damprig/report/report_png.hpp"
 #include "damprig/common/config.hpp"
 #include "damprig/common/errors.hpp"
+#include "damprig/report/report_builder.hpp"
+#include "damprig/report/report_png.hpp"
 
 namespace damprig::cli {
 namespace {

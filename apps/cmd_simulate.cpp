@@ -14,14 +14,14 @@
 #include "damprig/acquisition/recording_io.hpp"
 #include "damprig/common/config.hpp"
 #include "damprig/common/errors.hpp"
-#include "damprig/common/status.hpp"
 #include "damprig/common/log.hpp"
 #include "damprig/common/recording.hpp"
+#include "damprig/common/status.hpp"
 #include "damprig/common/version.hpp"
-#include "damprig/scene/coupled_scene.hpp"
 #include "damprig/gear/harmonics.hpp"
 #include "damprig/gear/model.hpp"
 #include "damprig/gear/simulation.hpp"
+#include "damprig/scene/coupled_scene.hpp"
 
 namespace damprig::cli {
 namespace {
@@ -39,9 +39,9 @@ struct SimulateOptions {
 };
 
 void run(const SimulateOptions& o, const GlobalOptions& global) {
-  guard_output(o.output, document_or_recording(o.output) == OutputKind::kDocument
-                             ? OutputKind::kDocument
-                             : OutputKind::kRecording,
+  guard_output(o.output,
+               document_or_recording(o.output) == OutputKind::kDocument ? OutputKind::kDocument
+                                                                        : OutputKind::kRecording,
                {o.scene}, o.force);
   ConfigDocument doc = load_config_file(o.scene);
   gear::SceneOverrides ov;

@@ -80,7 +80,8 @@ int main(int argc, char** argv) {
         const double pe = o.parameters[0].from_unit((i + 0.5) / g);
         const double pm = o.parameters[1].from_unit((j + 0.5) / g);
         const auto f =
-            sim.evaluate({{"restitution_pw", pe}, {"friction_pw", pm}}, derive_seed(9, i * g + j)).features;
+            sim.evaluate({{"restitution_pw", pe}, {"friction_pw", pm}}, derive_seed(9, i * g + j))
+                .features;
         const double ll = direct_log_likelihood(m, f, 0.05);
         if (ll > best) best = ll, be = pe, bm = pm;
       }

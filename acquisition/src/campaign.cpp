@@ -16,11 +16,11 @@ namespace damprig::acquisition {
 namespace {
 
 const std::vector<std::string> kPlaceholders = {
-    "rpm",         "load_n_m",  "trial",           "seed",       "condition",
+    "rpm",         "load_n_m", "trial",           "seed",       "condition",
     "damper_kind", "material", "bead_diameter_m", "fill_ratio", "holes"};
 // Placeholders that differ between conditions: their presence lets a driver set the condition.
 const std::vector<std::string> kConditionPlaceholders = {
-    "rpm",      "load_n_m",         "condition",  "damper_kind",
+    "rpm",      "load_n_m",        "condition",  "damper_kind",
     "material", "bead_diameter_m", "fill_ratio", "holes"};
 
 char axis_of(ConfigReader& r, const char* key, const char* fallback) {
@@ -171,8 +171,9 @@ CampaignSpec parse_campaign(const ConfigDocument& doc) {
   for (const auto& p : placeholders_in(s.source)) {
     const std::string current = current_unit_spelling(p);
     if (current == p) continue;
-    log_warning(fmt::format("{}: campaign.source: {{{}}} is the old spelling of {{{}}}: read as such",
-                            doc.source, p, current));
+    log_warning(
+        fmt::format("{}: campaign.source: {{{}}} is the old spelling of {{{}}}: read as such",
+                    doc.source, p, current));
     const std::string from = "{" + p + "}", to = "{" + current + "}";
     for (auto pos = s.source.find(from); pos != std::string::npos; pos = s.source.find(from, pos)) {
       s.source.replace(pos, from.size(), to);

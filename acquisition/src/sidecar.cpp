@@ -120,8 +120,8 @@ RecordingMeta meta_from(const Reader& r) {
   const Reader op = r.sub("operating_point");
   m.operating_point.rpm = op.number("rpm");
   // Sidecars before the unit-suffix rename hold the load as `load_nm`; they stay readable.
-  m.operating_point.load_n_m = op.find("load_n_m") || !op.find("load_nm") ? op.number("load_n_m")
-                                                                           : op.number("load_nm");
+  m.operating_point.load_n_m =
+      op.find("load_n_m") || !op.find("load_nm") ? op.number("load_n_m") : op.number("load_nm");
   m.operating_point.power_w = op.number("power_w");
   const Reader d = r.sub("damper");
   m.damper.kind = d.str("kind", "none");

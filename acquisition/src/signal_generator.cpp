@@ -66,7 +66,8 @@ SignalGenerator::SignalGenerator(SignalSpec spec, std::int64_t first_sample_inde
             fmt::format("must be in [0, {}) (below Nyquist)", nyquist).c_str());
       }
       if (!std::isfinite(tone.amplitude_m_per_s2)) {
-        bad(fmt::format("{}tones[{}].amplitude_m_per_s2", k, t), tone.amplitude_m_per_s2, "must be finite");
+        bad(fmt::format("{}tones[{}].amplitude_m_per_s2", k, t), tone.amplitude_m_per_s2,
+            "must be finite");
       }
       lines.push_back(tone);
     }
@@ -103,7 +104,7 @@ std::vector<ChannelInfo> SignalGenerator::channels() const {
   std::vector<ChannelInfo> out;
   for (const auto& ax : spec_.axes) {
     ChannelInfo c;
-    c.name = ax.axis == '-' ? fmt::format("ch{}", out.size())
+    c.name = ax.axis == '-'   ? fmt::format("ch{}", out.size())
              : ax.axis == 't' ? std::string("tacho")
                               : fmt::format("acc_{}", ax.axis);
     c.axis = ax.axis;
@@ -121,7 +122,8 @@ double SignalGenerator::expected_rms(std::size_t c) const {
   const auto& ax = spec_.axes.at(c);
   // A raised-cosine pulse of half-width w periods: mean square 25 x 0.75 x 2w / 2... = 18.75 w.
   if (ax.axis == 't') return std::sqrt(18.75 * kTachoHalfWidth);
-  double ms = ax.dc_m_per_s2 * ax.dc_m_per_s2 + ax.white_noise_rms_m_per_s2 * ax.white_noise_rms_m_per_s2 +
+  double ms = ax.dc_m_per_s2 * ax.dc_m_per_s2 +
+              ax.white_noise_rms_m_per_s2 * ax.white_noise_rms_m_per_s2 +
               ax.pink_noise_rms_m_per_s2 * ax.pink_noise_rms_m_per_s2;
   for (const auto& l : lines_.at(c)) {
     // A 0 Hz "tone" is the constant a sin(phase).
@@ -148,7 +150,8 @@ void SignalGenerator::fill(SignalBlock& block) noexcept {
       const double pulses_per_sample =
           spec_.tacho_pulses_per_rev * spec_.mesh.rpm / 60.0 / spec_.sample_rate_hz;
       for (std::size_t i = 0; i < n; ++i) {
-        const double cyc = pulses_per_sample * static_cast<double>(next_ + static_cast<std::int64_t>(i));
+        const double cyc =
+            pulses_per_sample * static_cast<double>(next_ + static_cast<std::int64_t>(i));
         double d = cyc - std::floor(cyc);
         if (d > 0.5) d -= 1.0;
         x[i] = std::fabs(d) < kTachoHalfWidth

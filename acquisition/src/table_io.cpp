@@ -23,7 +23,8 @@ void write_tables_h5(const std::filesystem::path& path, const std::vector<DataTa
       const std::size_t rows = cols ? t.data.front().size() : 0;
       std::vector<double> flat(rows * cols);
       for (std::size_t c = 0; c < cols; ++c)
-        for (std::size_t r = 0; r < rows && r < t.data[c].size(); ++r) flat[r * cols + c] = t.data[c][r];
+        for (std::size_t r = 0; r < rows && r < t.data[c].size(); ++r)
+          flat[r * cols + c] = t.data[c][r];
       const hsize_t dims[2] = {rows, cols};
       Hid space(H5Screate_simple(2, dims, nullptr));
       const std::string name = t.group + "/" + t.name;

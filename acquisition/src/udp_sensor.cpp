@@ -20,8 +20,8 @@
 
 #include "damprig/acquisition/sequence_tracker.hpp"
 #include "damprig/common/errors.hpp"
-#include "damprig/common/random.hpp"
 #include "damprig/common/log.hpp"
+#include "damprig/common/random.hpp"
 
 namespace damprig::acquisition {
 namespace {

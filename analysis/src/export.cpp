@@ -57,8 +57,8 @@ std::vector<ExportTable> recording_tables(const RecordingResult& r, const std::s
       v.resize(c0.psd.values.size(), kNaN);
       t.data.push_back(std::move(v));
     }
-    t.description = fmt::format("Welch PSD, {} segments, df = {:g} Hz", c0.psd.n_segments,
-                                c0.psd.df_hz);
+    t.description =
+        fmt::format("Welch PSD, {} segments, df = {:g} Hz", c0.psd.n_segments, c0.psd.df_hz);
     out.push_back(std::move(t));
   }
   if (!c0.bands.empty()) {
@@ -189,8 +189,8 @@ std::string export_csv(const ExportTable& t) {
 std::string export_stem(const ExportTable& t) {
   std::string s = t.group + "_" + t.name;
   for (char& ch : s) {
-    const bool ok = (ch >= 'A' && ch <= 'Z') || (ch >= 'a' && ch <= 'z') || (ch >= '0' && ch <= '9') ||
-                    ch == '.' || ch == '-' || ch == '_';
+    const bool ok = (ch >= 'A' && ch <= 'Z') || (ch >= 'a' && ch <= 'z') ||
+                    (ch >= '0' && ch <= '9') || ch == '.' || ch == '-' || ch == '_';
     if (!ok) ch = '_';
   }
   return s;

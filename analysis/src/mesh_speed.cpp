@@ -54,7 +54,9 @@ double peak_offset_bins(WindowKind window, double left, double centre, double ri
   const double sign = right >= left ? 1.0 : -1.0;
   // W(1 - d) / W(d) grows monotonically from W(1)/W(0) at d = 0 to 1 at d = 0.5.
   const double target = std::clamp(side / centre, 0.0, 1.0);
-  auto ratio = [window](double d) { return window_kernel(window, 1.0 - d) / window_kernel(window, d); };
+  auto ratio = [window](double d) {
+    return window_kernel(window, 1.0 - d) / window_kernel(window, d);
+  };
   double lo = 0.0, hi = 0.5;
   if (target <= ratio(0.0)) return 0.0;
   for (int i = 0; i < 60; ++i) {
@@ -148,7 +150,8 @@ MeshSpeedEstimate estimate_mesh_speed(const MeshSpeedSearch& s,
       const double a_l = ch.amplitude(k - 1), a_c = ch.amplitude(k), a_r = ch.amplitude(k + 1);
       if (!(a_c >= a_l && a_c >= a_r)) continue;  // the maximum sits on the slice edge
       const double snr =
-          ch.density(k) / noise[c * static_cast<std::size_t>(h_max) + static_cast<std::size_t>(h - 1)];
+          ch.density(k) /
+          noise[c * static_cast<std::size_t>(h_max) + static_cast<std::size_t>(h - 1)];
       if (!(snr >= min_snr)) continue;
       const double d = peak_offset_bins(s.window, a_l, a_c, a_r);
       const double rho = (static_cast<double>(k) + d) * ch.df_hz / (h * f0);

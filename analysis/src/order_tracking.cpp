@@ -211,10 +211,11 @@ std::vector<std::pair<double, double>> mesh_line_speed_track(std::span<const dou
       if (std::abs(X[j]) > std::abs(X[k])) k = j;
     }
     if (k == k_lo || k == k_hi) return {};  // no interior maximum: the line left the window
-    const double d = peak_offset_bins(WindowKind::kHann, std::abs(X[k - 1]), std::abs(X[k]),
-                                      std::abs(X[k + 1]));
+    const double d =
+        peak_offset_bins(WindowKind::kHann, std::abs(X[k - 1]), std::abs(X[k]), std::abs(X[k + 1]));
     f = (static_cast<double>(k) + d) * df;
-    track.emplace_back((static_cast<double>(b) + 0.5 * static_cast<double>(len)) / fs, rpm0 * f / f0);
+    track.emplace_back((static_cast<double>(b) + 0.5 * static_cast<double>(len)) / fs,
+                       rpm0 * f / f0);
   }
   return track;
 }
@@ -288,7 +289,8 @@ AngleSignal resample_to_angle(std::span<const double> x, double fs, const ShaftA
   s.revolutions = static_cast<int>(r1 - r0);
   s.start_time_s = angle.time_at(r0);
   s.end_time_s = angle.time_at(r1);
-  const std::size_t n = static_cast<std::size_t>(s.revolutions) * static_cast<std::size_t>(samples_per_rev);
+  const std::size_t n =
+      static_cast<std::size_t>(s.revolutions) * static_cast<std::size_t>(samples_per_rev);
   s.values.resize(n);
   for (std::size_t j = 0; j < n; ++j) {
     const double rev = r0 + static_cast<double>(j) / samples_per_rev;

@@ -2,12 +2,12 @@
 
 #include <algorithm>
 #include <atomic>
-#include <exception>
-#include <thread>
 #include <cmath>
+#include <exception>
 #include <limits>
 #include <map>
 #include <optional>
+#include <thread>
 
 #include <fmt/format.h>
 
@@ -70,7 +70,8 @@ std::pair<std::size_t, std::size_t> longest_good_run(const std::vector<BadInterv
   return {best_b, best_len};
 }
 
-std::vector<double> gather_unmasked(std::span<const double> s, const std::vector<std::uint8_t>& mk) {
+std::vector<double> gather_unmasked(std::span<const double> s,
+                                    const std::vector<std::uint8_t>& mk) {
   std::vector<double> v;
   v.reserve(s.size());
   for (std::size_t i = 0; i < s.size(); ++i) {
@@ -201,16 +202,16 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
   WelchSpec welch_spec = profile.welch;
   if (profile.sample_rate_hz > 0 && std::fabs(fs - profile.sample_rate_hz) > 1e-9 * fs) {
     const double scale = fs / profile.sample_rate_hz;
-    welch_spec.nperseg =
-        std::max<std::size_t>(2, static_cast<std::size_t>(std::llround(profile.welch.nperseg * scale)));
-    welch_spec.noverlap = std::min(
-        welch_spec.nperseg - 1,
-        static_cast<std::size_t>(std::llround(static_cast<double>(profile.welch.noverlap) * scale)));
+    welch_spec.nperseg = std::max<std::size_t>(
+        2, static_cast<std::size_t>(std::llround(profile.welch.nperseg * scale)));
+    welch_spec.noverlap =
+        std::min(welch_spec.nperseg - 1, static_cast<std::size_t>(std::llround(
+                                             static_cast<double>(profile.welch.noverlap) * scale)));
     r.notes.push_back(fmt::format(
         "sample rate {:g} Hz: Welch segments of {} samples with {} overlap (the profile's {} / {} "
         "at {:g} Hz), so the PSD keeps its {:.4g} Hz resolution",
-        fs, welch_spec.nperseg, welch_spec.noverlap, profile.welch.nperseg,
-        profile.welch.noverlap, profile.sample_rate_hz,
+        fs, welch_spec.nperseg, welch_spec.noverlap, profile.welch.nperseg, profile.welch.noverlap,
+        profile.sample_rate_hz,
         profile.sample_rate_hz / static_cast<double>(profile.welch.nperseg)));
   }
   if (data.n_channels() == 0 || n == 0) {
@@ -263,9 +264,10 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
         static_cast<double>(seg_b) / fs, static_cast<double>(n - seg_e) / fs,
         static_cast<double>(settle) / fs, profile.settle_decay);
     if (profile.segment.short_record == "refuse") {
-      throw DataError(fmt::format("{}: {}; record at least {:g} s, or set segment.short_record = "
-                                  "\"note\" to analyse it anyway",
-                                  r.label, what, static_cast<double>(seg_e - seg_b + 2 * settle) / fs));
+      throw DataError(
+          fmt::format("{}: {}; record at least {:g} s, or set segment.short_record = "
+                      "\"note\" to analyse it anyway",
+                      r.label, what, static_cast<double>(seg_e - seg_b + 2 * settle) / fs));
     }
     r.notes.push_back(what + ": the filters' edge transients reach into the segment");
   }
@@ -296,7 +298,8 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
     for (const auto& ci : data.channels()) {
       if (ci.axis != 't' && !(ci.pulses_per_rev > 0)) keep.push_back(ci);
     }
-    if (keep.empty()) throw DataError(fmt::format("{}: only tacho channels, no vibration", r.label));
+    if (keep.empty())
+      throw DataError(fmt::format("{}: only tacho channels, no vibration", r.label));
     SignalBlock vib(keep, n, fs, data.first_sample_index());
     std::size_t o = 0;
     for (std::size_t c = 0; c < data.n_channels(); ++c) {
@@ -345,11 +348,13 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
       angle.emplace(std::move(pulses), tacho_ppr);
       const double t0 = std::max(r.segment_start_s, angle->first_time());
       const double t1 = std::min(r.segment_end_s, angle->last_time());
-      if (t1 - t0 > 0.5 * (r.segment_end_s - r.segment_start_s)) tacho_rpm = angle->mean_rpm(t0, t1);
+      if (t1 - t0 > 0.5 * (r.segment_end_s - r.segment_start_s))
+        tacho_rpm = angle->mean_rpm(t0, t1);
     }
     if (!std::isfinite(tacho_rpm) && !refused) {
-      r.notes.push_back(fmt::format(
-          "tacho channel {}: too few pulses over the segment for a speed; not used", r.tacho_channel));
+      r.notes.push_back(
+          fmt::format("tacho channel {}: too few pulses over the segment for a speed; not used",
+                      r.tacho_channel));
     }
     if (!std::isfinite(tacho_rpm)) angle.reset();
   }
@@ -377,9 +382,9 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
   const bool use_tacho = std::isfinite(tacho_rpm) && profile.gmf_speed_source != "nominal";
   const bool search_speed = profile.gmf_speed_source == "signal" && !use_tacho;
   // Slices must hold the lines at both the nominal and the tacho speed.
-  const double search_fraction =
-      search_speed ? profile.gmf_speed_search
-                   : (use_tacho ? std::fabs(tacho_rpm / rpm - 1.0) + 1e-3 : 0.0);
+  const double search_fraction = search_speed
+                                     ? profile.gmf_speed_search
+                                     : (use_tacho ? std::fabs(tacho_rpm / rpm - 1.0) + 1e-3 : 0.0);
   std::vector<ChannelSlices> slices(data.n_channels());
   std::vector<std::pair<std::size_t, double>> spectrum_shape(data.n_channels(), {0, 0.0});
 
@@ -454,7 +459,8 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
 
   // Phase 2: the whole record through the filter chain, all channels of a zero-phase stage in
   // lockstep (sos_filter.hpp), then the segment.
-  const int threads = std::clamp(options.threads, 1, static_cast<int>(std::max<std::size_t>(nch, 1)));
+  const int threads =
+      std::clamp(options.threads, 1, static_cast<int>(std::max<std::size_t>(nch, 1)));
   {
     std::vector<std::span<double>> all;
     for (std::size_t c = 0; c < nch; ++c) all.push_back(data.channel(c));
@@ -511,9 +517,9 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
 
     cr.psd = welch.compute(seg, mask);
     if (cr.psd.n_segments_skipped) {
-      notes.push_back(
-          fmt::format("channel {}: Welch used {} of {} segments (others hold bad data)", cr.name,
-                      cr.psd.n_segments, cr.psd.n_segments + cr.psd.n_segments_skipped));
+      notes.push_back(fmt::format("channel {}: Welch used {} of {} segments (others hold bad data)",
+                                  cr.name, cr.psd.n_segments,
+                                  cr.psd.n_segments + cr.psd.n_segments_skipped));
     }
     cr.welch_mean_square = pairwise_sum(cr.psd.values) * cr.psd.df_hz;
     cr.velocity_rms_mm_s = velocity_rms_mm_s(cr.psd.values, cr.psd.df_hz, profile.velocity_f_lo_hz,
@@ -636,8 +642,8 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
               r.speed.rpm, r.speed.rpm_sigma, rpm, r.speed.offset_bins));
         }
       } else {
-        r.notes.push_back(fmt::format("speed: {}; mesh orders read at the nominal {:g} rpm",
-                                      est.reason, rpm));
+        r.notes.push_back(
+            fmt::format("speed: {}; mesh orders read at the nominal {:g} rpm", est.reason, rpm));
       }
     }
     HarmonicSpec found = nominal_lines;
@@ -677,14 +683,16 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
     std::vector<std::string> out;
     for (const auto& c : r.channels) {
       for (const auto& l : c.gmf) {
-        if (l.outside_band && l.sideband == 0) out.push_back(fmt::format("x{} ({:.1f} Hz)", l.order, l.freq_hz));
+        if (l.outside_band && l.sideband == 0)
+          out.push_back(fmt::format("x{} ({:.1f} Hz)", l.order, l.freq_hz));
       }
       if (!out.empty()) break;
     }
     if (!out.empty()) {
-      r.notes.push_back(fmt::format("mesh harmonics {} lie outside the {:g} Hz analysis band: listed "
-                                    "as outside band, no values",
-                                    fmt::join(out, ", "), f_max));
+      r.notes.push_back(
+          fmt::format("mesh harmonics {} lie outside the {:g} Hz analysis band: listed "
+                      "as outside band, no values",
+                      fmt::join(out, ", "), f_max));
     }
   }
 
@@ -711,12 +719,15 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
           "{:.1f}-{:.1f} rpm)",
           r.channels[best].name, track.size(), profile.orders_window_s,
           std::min_element(track.begin(), track.end(),
-                           [](const auto& a, const auto& b) { return a.second < b.second; })->second,
-          std::max_element(track.begin(), track.end(),
-                           [](const auto& a, const auto& b) { return a.second < b.second; })->second));
+                           [](const auto& a, const auto& b) { return a.second < b.second; })
+              ->second,
+          std::max_element(track.begin(), track.end(), [](const auto& a, const auto& b) {
+            return a.second < b.second;
+          })->second));
     } else {
-      r.notes.push_back("orders: the mesh line could not be followed through the segment; no order "
-                        "tracking");
+      r.notes.push_back(
+          "orders: the mesh line could not be followed through the segment; no order "
+          "tracking");
     }
   }
 
@@ -741,16 +752,15 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
       for (std::size_t c = 0; c < r.channels.size(); ++c) {
         if (!masks[c].empty()) {
           // Bridged samples would enter the order spectrum and the TSA unmarked.
-          r.notes.push_back(fmt::format(
-              "channel {}: bad samples in the segment, no order tracking", r.channels[c].name));
+          r.notes.push_back(fmt::format("channel {}: bad samples in the segment, no order tracking",
+                                        r.channels[c].name));
           continue;
         }
         ChannelOrders co;
         co.name = r.channels[c].name;
         co.axis = r.channels[c].axis;
-        const AngleSignal as =
-            resample_to_angle(data.channel(c), fs, *angle, r.segment_start_s, r.segment_end_s,
-                              o.samples_per_rev);
+        const AngleSignal as = resample_to_angle(data.channel(c), fs, *angle, r.segment_start_s,
+                                                 r.segment_end_s, o.samples_per_rev);
         o.revolutions = as.revolutions;
         if (as.revolutions < 1) continue;
         auto amp = order_amplitude_spectrum(as);
@@ -814,19 +824,20 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
     }
     if (h && v) {
       for (std::size_t k = 0; k < std::min(h->mesh_amplitude.size(), v->mesh_amplitude.size()); ++k)
-        r.orders->radial_mesh_amplitude.push_back(radial(h->mesh_amplitude[k], v->mesh_amplitude[k]));
+        r.orders->radial_mesh_amplitude.push_back(
+            radial(h->mesh_amplitude[k], v->mesh_amplitude[k]));
     }
   }
   return r;
 }
 
-std::vector<RecordingResult> analyze_recordings(const AnalysisProfile& profile,
-                                                AnalyzeOptions options, std::size_t n,
-                                                const std::function<Recording(std::size_t)>& load,
-                                                const std::function<std::string(std::size_t)>& label,
-                                                int threads) {
+std::vector<RecordingResult> analyze_recordings(
+    const AnalysisProfile& profile, AnalyzeOptions options, std::size_t n,
+    const std::function<Recording(std::size_t)>& load,
+    const std::function<std::string(std::size_t)>& label, int threads) {
   threads = std::max(1, threads);
-  const int file_threads = static_cast<int>(std::min<std::size_t>(n, static_cast<std::size_t>(threads)));
+  const int file_threads =
+      static_cast<int>(std::min<std::size_t>(n, static_cast<std::size_t>(threads)));
   options.threads = n <= 1 ? threads : 1;
   std::vector<RecordingResult> out(n);
   std::vector<std::exception_ptr> errors(n);

@@ -63,8 +63,8 @@ ComplexInverseFft::ComplexInverseFft(std::size_t n) : impl_(std::make_unique<Imp
   std::lock_guard lock(planner_mutex());
   impl_->buf = fftw_alloc_complex(n);
   if (!impl_->buf) throw std::bad_alloc();
-  impl_->plan = fftw_plan_dft_1d(static_cast<int>(n), impl_->buf, impl_->buf, FFTW_BACKWARD,
-                                 FFTW_ESTIMATE);
+  impl_->plan =
+      fftw_plan_dft_1d(static_cast<int>(n), impl_->buf, impl_->buf, FFTW_BACKWARD, FFTW_ESTIMATE);
   DAMPRIG_CHECK(impl_->plan != nullptr, "FFTW could not plan a complex transform");
 }
 

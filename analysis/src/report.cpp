@@ -52,8 +52,9 @@ json recording_json(const RecordingResult& r) {
     for (const auto& c : o.channels) {
       json amps = json::array();
       for (const double a : c.mesh_amplitude) amps.push_back(num(a));
-      ch[c.axis != '-' ? std::string(1, c.axis) : c.name] = {
-          {"mesh_amplitude", amps}, {"tsa_rms", num(c.tsa_rms)}, {"residual_rms", num(c.residual_rms)}};
+      ch[c.axis != '-' ? std::string(1, c.axis) : c.name] = {{"mesh_amplitude", amps},
+                                                             {"tsa_rms", num(c.tsa_rms)},
+                                                             {"residual_rms", num(c.residual_rms)}};
     }
     json rad = json::array();
     for (const double a : o.radial_mesh_amplitude) rad.push_back(num(a));
@@ -240,9 +241,10 @@ std::string report_to_table(const AnalysisReport& rep) {
                        r.radial_velocity_mm_s);
     const auto line_text = [](int order, double f, bool outside, double a, double b,
                               const std::string& what) {
-      if (outside) return fmt::format("  GMF x{} {:>10.3f} Hz  outside band ({})\n", order, f, what);
-      return fmt::format("  GMF x{} {:>10.3f} Hz  amplitude {:.6g}  band rms {:.6g} ({})\n", order, f,
-                         a, b, what);
+      if (outside)
+        return fmt::format("  GMF x{} {:>10.3f} Hz  outside band ({})\n", order, f, what);
+      return fmt::format("  GMF x{} {:>10.3f} Hz  amplitude {:.6g}  band rms {:.6g} ({})\n", order,
+                         f, a, b, what);
     };
     for (const auto& l : r.radial_gmf) {
       if (l.sideband != 0) continue;

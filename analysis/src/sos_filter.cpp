@@ -84,9 +84,9 @@ void run(const SosCoefficients& sos, std::vector<SectionState>& z, const double*
 // lane index innermost, so the compiler keeps them in SIMD registers: the same operations per
 // lane and no contraction, so each channel is bit-identical to filtering it alone.
 template <std::size_t N, std::size_t K, bool kReverse>
-inline __attribute__((always_inline)) void lockstep_body(const std::vector<std::array<double, 6>>& s,
-                                                         std::vector<SectionState>* const* zv,
-                                                         double* const* x, std::size_t n) noexcept {
+inline __attribute__((always_inline)) void lockstep_body(
+    const std::vector<std::array<double, 6>>& s, std::vector<SectionState>* const* zv,
+    double* const* x, std::size_t n) noexcept {
   // GCC vector extension: one 4-lane value per state; elementwise IEEE operations.
   typedef double v4 __attribute__((vector_size(32)));
   v4 b0[N], b1[N], b2[N], a1[N], a2[N], z0[N], z1[N];
@@ -133,8 +133,8 @@ __attribute__((target("avx2"))) void run_lockstep_avx2(const std::vector<std::ar
 #endif
 
 template <std::size_t N, std::size_t K, bool kReverse>
-void run_lockstep(const std::vector<std::array<double, 6>>& s,
-                  std::vector<SectionState>* const* zv, double* const* x, std::size_t n) noexcept {
+void run_lockstep(const std::vector<std::array<double, 6>>& s, std::vector<SectionState>* const* zv,
+                  double* const* x, std::size_t n) noexcept {
 #if defined(__x86_64__) || defined(__i386__)
   static const bool avx2 = __builtin_cpu_supports("avx2");
   if (avx2) {
@@ -312,8 +312,7 @@ void sosfiltfilt_inplace(const SosCoefficients& sos, std::span<const std::span<d
       st[c].process_reversed(right[c], right[c]);
     }
     if (!lockstep_any<true>(sos, zv.data(), x.data(), k, n)) {
-      for (std::size_t c = 0; c < k; ++c)
-        st[c].process_reversed(channels[g + c], channels[g + c]);
+      for (std::size_t c = 0; c < k; ++c) st[c].process_reversed(channels[g + c], channels[g + c]);
     }
   }
 }

@@ -82,8 +82,8 @@ std::vector<HarmonicLine> harmonic_table(const HarmonicSpec& spec, std::size_t n
       line.freq_hz = h * spec.gmf_hz + m * spec.shaft_hz;
       if (line.freq_hz <= 0) continue;
       const double k_real = std::round(line.freq_hz / df_hz);
-      if (line.freq_hz > spec.band_hi_hz || k_real + static_cast<double>(spec.band_bins) >=
-                                                  static_cast<double>(n_bins)) {
+      if (line.freq_hz > spec.band_hi_hz ||
+          k_real + static_cast<double>(spec.band_bins) >= static_cast<double>(n_bins)) {
         const double nan = std::numeric_limits<double>::quiet_NaN();
         line.outside_band = true;
         line.bin_freq_hz = line.bin_amplitude = line.amplitude = nan;

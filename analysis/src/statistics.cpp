@@ -89,8 +89,9 @@ std::pair<double, double> mean_and_rms(std::span<const double> x) noexcept {
     const double nan = std::numeric_limits<double>::quiet_NaN();
     return {nan, nan};
   }
-  const auto s = pairwise_multi<2>(x.data(), x.size(),
-                                   [](double v) { return std::array<double, 2>{v, v * v}; });
+  const auto s = pairwise_multi<2>(x.data(), x.size(), [](double v) {
+    return std::array<double, 2>{v, v * v};
+  });
   const double n = static_cast<double>(x.size());
   return {s[0] / n, std::sqrt(s[1] / n)};
 }

@@ -63,8 +63,8 @@ Uri Uri::parse(const std::string& text) {
         const std::string key = item.substr(0, eq);
         const std::string current = current_unit_spelling(key);
         if (current != key) {
-          log_warning(fmt::format("'{}': {} is the old spelling of {}: read as such", text, key,
-                                  current));
+          log_warning(
+              fmt::format("'{}': {} is the old spelling of {}: read as such", text, key, current));
         }
         u.query[current] = item.substr(eq + 1);
       }

@@ -170,13 +170,12 @@ TEST_CASE("a recording that stores the load as load_nm (before the unit rename) 
   const auto path = dir / "old.h5";
   const Recording in = damprig::test::sample_recording();
   write_recording(path, in);
-  const auto r = damprig::test::run_process(
-      {damprig::test::system_python(), "-c",
-       "import h5py, sys\n"
-       "g = h5py.File(sys.argv[1], 'r+')['recording']\n"
-       "g.attrs['load_nm'] = g.attrs['load_n_m']\n"
-       "del g.attrs['load_n_m']\n",
-       path.string()});
+  const auto r = damprig::test::run_process({damprig::test::system_python(), "-c",
+                                             "import h5py, sys\n"
+                                             "g = h5py.File(sys.argv[1], 'r+')['recording']\n"
+                                             "g.attrs['load_nm'] = g.attrs['load_n_m']\n"
+                                             "del g.attrs['load_n_m']\n",
+                                             path.string()});
   INFO(r.err);
   REQUIRE(r.exit_code == 0);
   const Recording out = read_recording(path);

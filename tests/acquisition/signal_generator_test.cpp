@@ -52,7 +52,8 @@ TEST_CASE("gear-mesh lines: harmonics of z*rpm/60 with shaft-order sidebands", "
   const SignalBlock b = g.next(5120);
   for (const auto& l : lines) {
     // Bin-centred lines leak nothing into each other: error is summation rounding only.
-    CHECK(tone_amplitude(b.channel(0), l.freq_hz, 5120.0) == Approx(l.amplitude_m_per_s2).margin(1e-9));
+    CHECK(tone_amplitude(b.channel(0), l.freq_hz, 5120.0) ==
+          Approx(l.amplitude_m_per_s2).margin(1e-9));
   }
   CHECK(tone_amplitude(b.channel(0), 470.0, 5120.0) < 1e-9);  // between lines: nothing
   CHECK(rms(b.channel(0)) == Approx(g.expected_rms(0)).epsilon(1e-12));

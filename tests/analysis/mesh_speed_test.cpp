@@ -8,9 +8,9 @@
 #include <catch2/catch.hpp>
 
 #include "damprig/analysis/procedure.hpp"
-#include "damprig/common/errors.hpp"
 #include "damprig/analysis/spectrum.hpp"
 #include "damprig/analysis/window.hpp"
+#include "damprig/common/errors.hpp"
 
 using namespace damprig;
 using namespace damprig::analysis;
@@ -18,8 +18,8 @@ using namespace damprig::analysis;
 namespace {
 constexpr double kPi = std::numbers::pi;
 
-const WindowKind kWindows[] = {WindowKind::kRectangular, WindowKind::kHann,
-                               WindowKind::kHamming,     WindowKind::kBlackman,
+const WindowKind kWindows[] = {WindowKind::kRectangular,    WindowKind::kHann,
+                               WindowKind::kHamming,        WindowKind::kBlackman,
                                WindowKind::kBlackmanHarris, WindowKind::kFlatTop};
 
 // 20 s at 5120 Hz of a gear signal whose shaft really turns at `true_rpm`, stamped `meta_rpm`:
@@ -99,8 +99,8 @@ TEST_CASE("peak_offset_bins: a tone's fractional bin from three amplitudes, ever
       std::size_t k = 3100;
       if (spec.amplitude(3101) > spec.amplitude(k)) k = 3101;
       if (spec.amplitude(3099) > spec.amplitude(k)) k = 3099;
-      const double d = peak_offset_bins(kind, spec.amplitude(k - 1), spec.amplitude(k),
-                                        spec.amplitude(k + 1));
+      const double d =
+          peak_offset_bins(kind, spec.amplitude(k - 1), spec.amplitude(k), spec.amplitude(k + 1));
       INFO(to_string(kind) << " offset " << offset);
       // 1e-3 bin: the tone's negative-frequency image and the kernel's finite-N error (a
       // rectangle's far sidelobes are the largest: observed 4e-4 bin); 1e-3 bin is 0.1 mHz here.
@@ -140,7 +140,8 @@ TEST_CASE("procedure: a record at 600.4 rpm stamped 600 rpm is read at its own s
   CHECK(line(x, 1).nominal_freq_hz == 310.0);
   REQUIRE(!r.notes.empty());
   bool noted = false;
-  for (const auto& n : r.notes) noted = noted || n.find("speed from the mesh lines") != std::string::npos;
+  for (const auto& n : r.notes)
+    noted = noted || n.find("speed from the mesh lines") != std::string::npos;
   CHECK(noted);
 }
 
@@ -167,7 +168,8 @@ TEST_CASE("procedure: speed found within +-1 %, not beyond; noise alone keeps th
   CHECK(none.speed.source == "nominal");
   CHECK(none.gmf_hz == 310.0);
   bool noted = false;
-  for (const auto& n : none.notes) noted = noted || n.find("no gear-mesh line") != std::string::npos;
+  for (const auto& n : none.notes)
+    noted = noted || n.find("no gear-mesh line") != std::string::npos;
   CHECK(noted);
 }
 

@@ -77,7 +77,8 @@ TEST_CASE("order tracking of a 300 -> 900 rpm run-up recovers the order amplitud
   CHECK(at(45) < 1e-3);  // nothing at an order that is not there
 }
 
-TEST_CASE("time-synchronous average keeps the shaft's orders and attenuates the rest as theory says") {
+TEST_CASE(
+    "time-synchronous average keeps the shaft's orders and attenuates the rest as theory says") {
   const std::size_t n = static_cast<std::size_t>(20 * kFs);
   std::vector<double> tacho(n), vib(n), sync(n);
   for (std::size_t i = 0; i < n; ++i) {
@@ -170,8 +171,8 @@ Recording tacho_record(Revs revs, double meta_rpm) {
 TEST_CASE("procedure with a tacho: speed from the tacho, orders tracked through a run-up") {
   const auto p = chung2023_profile();
   // Constant 600.4 rpm stamped 600: the tacho gives the speed, the table is read there.
-  const auto r = analyze_recording(
-      p, tacho_record([](double t) { return 600.4 / 60 * t; }, 600.0), "tacho.h5");
+  const auto r = analyze_recording(p, tacho_record([](double t) { return 600.4 / 60 * t; }, 600.0),
+                                   "tacho.h5");
   CHECK(r.tacho_channel == "tacho");
   CHECK(r.channels.size() == 3);  // the tacho is no vibration channel
   CHECK(r.speed.source == "tacho");

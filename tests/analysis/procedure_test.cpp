@@ -188,7 +188,8 @@ TEST_CASE("procedure: conditions, trimmed means and reduction against the baseli
 
 namespace {
 // A 20 s gear tone record at `fs` with its own rpm and damper, for the semantics tests below.
-Recording tone_record(double fs, double rpm, const std::string& damper, double a, double seconds = 20) {
+Recording tone_record(double fs, double rpm, const std::string& damper, double a,
+                      double seconds = 20) {
   Recording r;
   const auto n = static_cast<std::size_t>(std::llround(seconds * fs));
   r.data = SignalBlock(triaxial_channels(), n, fs);
@@ -250,7 +251,8 @@ TEST_CASE("procedure: baselines at another speed are noted, no rpm gets no reduc
 
 TEST_CASE("procedure: rpm <= 0 is refused; harmonics outside the band are listed empty") {
   const auto p = chung2023_profile();
-  CHECK_THROWS_AS(analyze_recording(p, tone_record(5120, 0.0, "particles", 1.0), "zero"), DataError);
+  CHECK_THROWS_AS(analyze_recording(p, tone_record(5120, 0.0, "particles", 1.0), "zero"),
+                  DataError);
   CHECK_THROWS_WITH(analyze_recording(p, tone_record(5120, -600, "particles", 1.0), "neg"),
                     Catch::Contains("must be > 0"));
   // 3000 rpm: GMF 1550 Hz; 2x-4x (3100-6200 Hz) lie above the 2 kHz band.
@@ -271,7 +273,8 @@ TEST_CASE("procedure: rpm <= 0 is refused; harmonics outside the band are listed
   }
   CHECK(outside == 3);
   bool noted = false;
-  for (const auto& n : r.notes) noted = noted || n.find("outside the 2000 Hz analysis band") != std::string::npos;
+  for (const auto& n : r.notes)
+    noted = noted || n.find("outside the 2000 Hz analysis band") != std::string::npos;
   CHECK(noted);
 }
 
@@ -307,8 +310,9 @@ TEST_CASE("procedure: a segment inside the filters' settling is noted, or refuse
   for (const auto& n : r.notes) noted = noted || n.find("take") != std::string::npos;
   CHECK(noted);
   p.segment.short_record = "refuse";
-  CHECK_THROWS_WITH(analyze_recording(p, tone_record(5120, 600, "particles", 1.0, 10.0), "short.h5"),
-                    Catch::Contains("to settle"));
+  CHECK_THROWS_WITH(
+      analyze_recording(p, tone_record(5120, 600, "particles", 1.0, 10.0), "short.h5"),
+      Catch::Contains("to settle"));
   // The published procedure's 20 s with the middle 10 s settles.
   const auto ok = analyze_recording(p, tone_record(5120, 600, "particles", 1.0), "ok.h5");
   CHECK(ok.segment_begin == 25600);

@@ -64,8 +64,9 @@ TEST_CASE("window: coherent gain, ACF, ECF and ENBW of the periodic Hann") {
 }
 
 TEST_CASE("WindowGenerator: pieces equal make_window, every window, both symmetries") {
-  for (const auto kind : {WindowKind::kRectangular, WindowKind::kHann, WindowKind::kHamming,
-                          WindowKind::kBlackman, WindowKind::kBlackmanHarris, WindowKind::kFlatTop}) {
+  for (const auto kind :
+       {WindowKind::kRectangular, WindowKind::kHann, WindowKind::kHamming, WindowKind::kBlackman,
+        WindowKind::kBlackmanHarris, WindowKind::kFlatTop}) {
     for (const bool periodic : {true, false}) {
       for (const std::size_t n : {1u, 2u, 3u, 7u, 4096u, 4097u, 51200u}) {
         const auto w = make_window(kind, n, periodic);

@@ -144,8 +144,8 @@ TEST_CASE("cli: no command writes over an input or a recording", "[cli][io]") {
   // A CSV report path that holds a recording's CSV is still caught by identity when it is an
   // input.
   REQUIRE(run_process({cli, "-q", "convert", a, (dir / "a.csv").string()}).exit_code == 0);
-  CHECK(run_process({cli, "analyze", (dir / "a.csv").string(), "-o", (dir / "a.csv").string(),
-                     "--force"})
+  CHECK(run_process(
+            {cli, "analyze", (dir / "a.csv").string(), "-o", (dir / "a.csv").string(), "--force"})
             .exit_code == 4);
   CHECK(slurp(a) == a_bytes);
   CHECK(slurp(b) == b_bytes);
@@ -207,18 +207,21 @@ assert list(f["conditions/c1/orders"].attrs["units"])[0] == "1/rev"
 print("ok")
 )";
   std::ofstream(dir / "check.py") << check;
-  auto py = run_process({system_python(), (dir / "check.py").string(), (out / "spectra.h5").string()});
+  auto py =
+      run_process({system_python(), (dir / "check.py").string(), (out / "spectra.h5").string()});
   INFO(py.err);
   CHECK(py.exit_code == 0);
   CHECK(py.out.find("ok") != std::string::npos);
   // Not into a folder that holds inputs: its spectra.h5 would be read as a recording next time.
-  auto inside = run_process({cli, "-q", "analyze", (dir / "p1.h5").string(), "--export", dir.path().string()});
+  auto inside = run_process(
+      {cli, "-q", "analyze", (dir / "p1.h5").string(), "--export", dir.path().string()});
   CHECK(inside.exit_code == 2);
   // The global --json before a command's own output path is no report file name.
-  auto conv = run_process({cli, "-q", "convert", (dir / "p1.h5").string(), "--json",
-                           (dir / "p1.csv").string()});
+  auto conv = run_process(
+      {cli, "-q", "convert", (dir / "p1.h5").string(), "--json", (dir / "p1.csv").string()});
   CHECK(conv.exit_code == 0);
   // Exported files are outputs like any other: not replaced without --force.
-  auto again = run_process({cli, "-q", "analyze", (dir / "p1.h5").string(), "--export", out.string()});
+  auto again =
+      run_process({cli, "-q", "analyze", (dir / "p1.h5").string(), "--export", out.string()});
   CHECK(again.exit_code == 4);
 }

@@ -71,8 +71,7 @@ TEST_CASE("cli report: a campaign folder to one self-contained page", "[cli][io]
   REQUIRE(run_process({cli_path().string(), "--quiet", "generate", "-o",
                        (dir / "short.h5").string(), "--duration", "2"})
               .exit_code == 0);
-  CHECK(
-      run_process({cli_path().string(), "report", (dir / "short.h5").string(), "-o", out.string(),
-                   "--force"})
-          .exit_code == 5);
+  CHECK(run_process({cli_path().string(), "report", (dir / "short.h5").string(), "-o", out.string(),
+                     "--force"})
+            .exit_code == 5);
 }

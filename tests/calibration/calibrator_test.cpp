@@ -186,8 +186,9 @@ class FlakySimulator final : public Simulator {
   std::vector<FeatureKey> features() const override { return inner_.features(); }
   Evaluation evaluate(const ParameterValues& v, std::uint64_t seed) const override {
     if (value_or(v, "restitution_pw", 0) > 0.85 && value_or(v, "friction_pw", 1) < 0.2) {
-      return {{}, Status::anomaly("energy_growth", 0.1,
-                                  "energy growth beyond the policy at t = 0.1 s")};
+      return {
+          {},
+          Status::anomaly("energy_growth", 0.1, "energy growth beyond the policy at t = 0.1 s")};
     }
     return inner_.evaluate(v, seed);
   }

@@ -144,8 +144,7 @@ TEST_CASE("Thornton damping restores the input restitution with clamping (T2c)",
   }
 }
 
-TEST_CASE("Coarse steps: restitution error at 20 and 50 steps per contact",
-          "[damper][contact]") {
+TEST_CASE("Coarse steps: restitution error at 20 and 50 steps per contact", "[damper][contact]") {
   // The errors shrink with the step and stay below the model-research figures for the same
   // scheme (8.8e-3 at 20 steps, 3.7e-3 at 50 for e = 0.2 and e = 0.5).
   for (double e : {0.2, 0.5}) {

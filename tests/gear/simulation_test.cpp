@@ -398,8 +398,7 @@ TEST_CASE("simulator hard case: very stiff bearings and near-zero damping", "[ge
   for (double v : q.acceleration.channel(1)) REQUIRE(std::isfinite(v));
 }
 
-TEST_CASE("simulator: a diverging run stops with a status naming cause and time",
-          "[gear]") {
+TEST_CASE("simulator: a diverging run stops with a status naming cause and time", "[gear]") {
   SceneSpec s = chung_short();
   s.numerics.steps_per_shortest_period = 1.5;
   s.numerics.steps_per_mesh_period = 2.0;
@@ -412,8 +411,7 @@ TEST_CASE("simulator: a diverging run stops with a status naming cause and time"
   const std::string what = r.status.message();
   INFO(what);
   CHECK(what.find("stopped at t = ") != std::string::npos);
-  CHECK((what.find("energy") != std::string::npos ||
-         what.find("non-finite") != std::string::npos ||
+  CHECK((what.find("energy") != std::string::npos || what.find("non-finite") != std::string::npos ||
          what.find("deflection") != std::string::npos));
   CHECK(r.status.time_s() > 0);
   CHECK_THROWS_AS(throw_if_error(r.status), SimulationError);

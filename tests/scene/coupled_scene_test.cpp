@@ -77,10 +77,10 @@ TEST_CASE("coupled scene: beads locked in their holes reproduce the equivalent-m
   eq.gear.inertia_kg_m2 = compile(bare).mass[kTheta2];
   REQUIRE(eq.damper.cavities.size() == 1);
   auto& ring = eq.damper.cavities[0];
-  const double v_hole = std::numbers::pi * ring.hole_radius_m * ring.hole_radius_m * ring.hole_depth_m;
+  const double v_hole =
+      std::numbers::pi * ring.hole_radius_m * ring.hole_radius_m * ring.hole_depth_m;
   eq.damper.fill_ratio = mass / (ring.count * v_hole * eq.damper.bead_density_kg_per_m3);
-  ring.pitch_radius_m =
-      std::sqrt(inertia / mass - 0.5 * ring.hole_radius_m * ring.hole_radius_m);
+  ring.pitch_radius_m = std::sqrt(inertia / mass - 0.5 * ring.hole_radius_m * ring.hole_radius_m);
   const CompiledScene equivalent(eq);
   CHECK_FALSE(equivalent.has_particles());
   SceneRun a(particles), b(equivalent);

@@ -5,9 +5,9 @@
 #include <sstream>
 
 #include "damprig/common/errors.hpp"
+#include "damprig/gear/model.hpp"
 #include "damprig/scene/coupled_scene.hpp"
 #include "damprig/scene/damper_convergence.hpp"
-#include "damprig/gear/model.hpp"
 #include "test_support.hpp"
 
 using namespace damprig;

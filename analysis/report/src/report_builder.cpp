@@ -298,9 +298,9 @@ class DocumentBuilder {
     for (std::size_t i = 0; i < labels.size(); ++i)
       p["series"].push_back(series(labels[i], d.values[i], i < own ? "line" : "dash"));
     if (overlaid) {
-      p["title"] = fmt::format("Amplitude spectrum: {} over baseline {} ({}, dashed)",
-                               detail::display_name(r.label), base_id,
-                               detail::display_name(base->label));
+      p["title"] =
+          fmt::format("Amplitude spectrum: {} over baseline {} ({}, dashed)",
+                      detail::display_name(r.label), base_id, detail::display_name(base->label));
     }
     p["x_label"] = "frequency (Hz)";
     p["y_label"] = fmt::format("peak amplitude ({})", r.channels[0].unit);

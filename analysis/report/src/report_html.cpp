@@ -7,8 +7,8 @@
 
 #include <fmt/format.h>
 
-#include "damprig/report/report_builder.hpp"
 #include "damprig/common/version.hpp"
+#include "damprig/report/report_builder.hpp"
 #include "report_internal.hpp"
 
 namespace damprig::report {
@@ -380,9 +380,8 @@ class Page {
       o += num_cell(m.stats.trimmed_sem, base + " data-field=\"trimmed_sem\"");
       o += num_cell(m.stats.std, base + " data-field=\"std\"");
       if (m.has_reduction) {
-        o +=
-            num_cell(m.reduction.percent, base + " data-field=\"reduction_percent\"", "num strong",
-                     show_percent);
+        o += num_cell(m.reduction.percent, base + " data-field=\"reduction_percent\"", "num strong",
+                      show_percent);
         o += num_cell(m.reduction.uncertainty_percent,
                       base + " data-field=\"reduction_uncertainty_percent\"", "num", show_percent);
       } else {

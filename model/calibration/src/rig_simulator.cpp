@@ -19,11 +19,11 @@
 #include "damprig/calibration/recording_features.hpp"
 #include "damprig/common/errors.hpp"
 #include "damprig/damper/dem_damper_model.hpp"
-#include "damprig/scene/coupled_scene.hpp"
 #include "damprig/damper/dem_particle_damper.hpp"
 #include "damprig/gear/model.hpp"
 #include "damprig/gear/scene_spec.hpp"
 #include "damprig/gear/simulation.hpp"
+#include "damprig/scene/coupled_scene.hpp"
 
 namespace damprig::calibration::detail {
 namespace {
@@ -86,8 +86,8 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
 
   // The coupled scene of condition c with the candidate's contact values; `level` empty lets
   // the selector pick (from its locked-bed probe), as `damprig simulate` does.
-  scene::CompiledScene scene(const Condition& c, const ParameterValues& values,
-                             std::uint64_t seed, std::optional<damper::DamperLevel> level,
+  scene::CompiledScene scene(const Condition& c, const ParameterValues& values, std::uint64_t seed,
+                             std::optional<damper::DamperLevel> level,
                              bool needs_restitution = false) const {
     gear::SceneSpec spec = spec_of(c);
     spec.sensor.noise_seed = seed & 0x7fffffffffffffffull;  // as a scene file could hold it
@@ -110,7 +110,7 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
 
   // One gear-model run of condition c with the damper at `level`.
   gear::SimulationResult run(const Condition& c, const ParameterValues& values, std::uint64_t seed,
-                              damper::DamperLevel level) const {
+                             damper::DamperLevel level) const {
     const scene::CompiledScene s = scene(c, values, seed, level);
     scene::SceneRun run(s);
     return run.run();
@@ -174,7 +174,8 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
                                  [&](const Condition& c) { return std::abs(c.rpm - rpm) < 0.5; });
     if (it == conditions_.end()) {
       std::string known;
-      for (const auto& c : conditions_) known += fmt::format("{}{:g}", known.empty() ? "" : ", ", c.rpm);
+      for (const auto& c : conditions_)
+        known += fmt::format("{}{:g}", known.empty() ? "" : ", ", c.rpm);
       throw DataError(fmt::format(
           "{}: recorded at {} rpm, which is no condition of the calibration scene (rpm = [{}])",
           label, rpm, known));
@@ -257,10 +258,9 @@ SimulatorChoice make_rig_simulator(const ConfigDocument& scene, const SceneSimul
   std::vector<Condition> conds;
   for (double r : rpms) conds.push_back({fmt::format("rpm{:g}", r), r});
   for (const auto& [n, v] : fixed) scene::set_contact_parameter(damper_scene.damper, n, v);
-  auto sim =
-      std::make_unique<RigSimulator>(std::move(gear), damper_scene.damper, std::move(profile),
-                                     conds, features, scene_set, duration, body == "pinion", name,
-                                     ratio, tolerance);
+  auto sim = std::make_unique<RigSimulator>(std::move(gear), damper_scene.damper,
+                                            std::move(profile), conds, features, scene_set,
+                                            duration, body == "pinion", name, ratio, tolerance);
   SimulatorChoice out;
   damper::DamperLevel level = damper::DamperLevel::kNone;
   bool needs_e = false;

@@ -1,7 +1,8 @@
 #pragma once
 // The real rig behind a calibration scene: gear-pair model (damprig::gear) + particle damper
-// at one fidelity level (damprig::damper, run through damprig::scene) coupled as an ExternalLoad + the analysis profile
-// (damprig::analysis) on the simulated accelerometer block. Internal to the library.
+// at one fidelity level (damprig::damper, run through damprig::scene) coupled as an ExternalLoad +
+// the analysis profile (damprig::analysis) on the simulated accelerometer block. Internal to the
+// library.
 #include <string>
 
 #include "damprig/calibration/calibrator.hpp"

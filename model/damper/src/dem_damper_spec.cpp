@@ -128,11 +128,14 @@ DemDriveSpec read_drive_spec(ConfigReader r) {
   d.speed_rpm = r.number_or("speed_rpm", d.speed_rpm, Range::closed(0.0, 30000.0));
   d.spin_up_s = r.number_or("spin_up_s", 0.0, Range::non_negative());
   d.vibration_hz = r.number_or("vibration_hz", 0.0, Range::non_negative());
-  d.vibration_accel_rad_per_s2 = r.number_or("vibration_accel_rad_per_s2", 0.0, Range::non_negative());
-  d.translational_accel_m_per_s2 = r.number_or("translational_accel_m_per_s2", 0.0, Range::non_negative());
+  d.vibration_accel_rad_per_s2 =
+      r.number_or("vibration_accel_rad_per_s2", 0.0, Range::non_negative());
+  d.translational_accel_m_per_s2 =
+      r.number_or("translational_accel_m_per_s2", 0.0, Range::non_negative());
   if (r.has("gravity_m_per_s2")) {
     const auto g = r.numbers("gravity_m_per_s2");
-    if (g.size() != 3) r.fail("gravity_m_per_s2", "must have 3 components [x, y, z] (inertial, m/s^2)");
+    if (g.size() != 3)
+      r.fail("gravity_m_per_s2", "must have 3 components [x, y, z] (inertial, m/s^2)");
     d.gravity_m_per_s2 = {g[0], g[1], g[2]};
   }
   d.duration_s = r.number_or("duration_s", d.duration_s, Range::positive());

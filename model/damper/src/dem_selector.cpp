@@ -67,11 +67,13 @@ DamperSelection select_damper_level(const DamperModel& model, const DamperSelect
     const double mu =
         std::max(model.pairs()[static_cast<std::size_t>(c.pair_bead_wall)].friction, 1e-6);
     const double w2 = omega * omega;
-    const double s = w2 > 0.0 ? in.peak_angular_accel_rad_per_s2 / (mu * w2) +
-                                    (rc > 0.0 ? in.peak_centre_accel_m_per_s2 / (mu * w2 * rc) : 0.0)
-                              : 1e300;
-    const double l =
-        (w2 > 0.0 && rc > 0.0) ? (in.peak_centre_accel_m_per_s2 + in.gravity_m_per_s2) / (w2 * rc) : 1e300;
+    const double s = w2 > 0.0
+                         ? in.peak_angular_accel_rad_per_s2 / (mu * w2) +
+                               (rc > 0.0 ? in.peak_centre_accel_m_per_s2 / (mu * w2 * rc) : 0.0)
+                         : 1e300;
+    const double l = (w2 > 0.0 && rc > 0.0)
+                         ? (in.peak_centre_accel_m_per_s2 + in.gravity_m_per_s2) / (w2 * rc)
+                         : 1e300;
     const double omega_g = rc > 0.0 ? std::sqrt(in.gravity_m_per_s2 / (mu * rc)) : 1e300;
     out.slip_number = std::max(out.slip_number, s);
     out.lift_number = std::max(out.lift_number, l);

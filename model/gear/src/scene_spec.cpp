@@ -149,8 +149,7 @@ SceneSpec load_scene(const ConfigDocument& doc) {
       d.dem = p.is_absolute() ? p : std::filesystem::path(doc.source).parent_path() / p;
     }
     d.level = t->string_or("level", d.level);
-    d.tolerance =
-        t->number_or("tolerance", d.tolerance, Range::open_closed(0.0, 1.0));
+    d.tolerance = t->number_or("tolerance", d.tolerance, Range::open_closed(0.0, 1.0));
     d.body = t->choice_or("body", {"pinion", "gear"}, d.body);
     for (const char* name : {"restitution_pw", "friction_pw", "restitution_pp", "friction_pp"}) {
       if (!t->has(name)) continue;
@@ -159,8 +158,9 @@ SceneSpec load_scene(const ConfigDocument& doc) {
           name, t->number(name, e ? Range::closed(0.01, 1.0) : Range::closed(0.0, 10.0)));
     }
     if (d.kind == "particles" && d.dem.empty()) {
-      t->fail("dem", "kind = \"particles\" needs the DEM damper file, e.g. dem = "
-                     "\"../dampers/chung_rig.toml\" (relative to the scene file)");
+      t->fail("dem",
+              "kind = \"particles\" needs the DEM damper file, e.g. dem = "
+              "\"../dampers/chung_rig.toml\" (relative to the scene file)");
     }
     d.material = t->string_or("material", d.material);
     d.bead_density_kg_per_m3 =

@@ -69,7 +69,8 @@ DamperSceneResult run_damper_scene(const DamperScene& scene) {
   in.speed_rpm = scene.drive.speed_rpm;
   in.peak_angular_accel_rad_per_s2 = scene.drive.vibration_accel_rad_per_s2;
   in.peak_centre_accel_m_per_s2 = scene.drive.translational_accel_m_per_s2;
-  in.gravity_m_per_s2 = std::hypot(scene.drive.gravity_m_per_s2[0], scene.drive.gravity_m_per_s2[1]);
+  in.gravity_m_per_s2 =
+      std::hypot(scene.drive.gravity_m_per_s2[0], scene.drive.gravity_m_per_s2[1]);
   out.selection = select_damper_level(m, in);
   if (m.dimension() == 3) {
     run<3>(m, scene.drive, out);

@@ -36,7 +36,7 @@ std::vector<std::string> split(const std::string& s, char sep) {
 struct RigSetup {
   ConfigDocument doc;
   SceneSpec spec;
-  double nominal_rpm = 0;        ///< set point before jitter (input shaft)
+  double nominal_rpm = 0;  ///< set point before jitter (input shaft)
   double nominal_load_n_m = kNaN;
   double nominal_power_w = kNaN;
   std::optional<DamperLevel> level;
@@ -137,8 +137,8 @@ class RigDriver final : public Driver {
     tacho_ppr_ = uri.number("tacho", 0);
     if (tacho_ppr_ != 0) {
       if (!(tacho_ppr_ >= 1 && tacho_ppr_ <= 1000)) {
-        throw ConfigError(fmt::format("'{}': tacho must be in [1, 1000] pulses per revolution",
-                                      uri.text));
+        throw ConfigError(
+            fmt::format("'{}': tacho must be in [1, 1000] pulses per revolution", uri.text));
       }
       if (m.drive != DriveKind::kSpeed) {
         throw ConfigError(fmt::format(
@@ -175,7 +175,8 @@ class RigDriver final : public Driver {
     meta_.operating_point.rpm = setup_.nominal_rpm;
     meta_.operating_point.load_n_m = setup_.nominal_load_n_m;
     meta_.operating_point.power_w = setup_.nominal_power_w;
-    meta_.extra["model.actual_rpm"] = fmt::format("{:.6g}", setup_.spec.operating.profile_rpm.front());
+    meta_.extra["model.actual_rpm"] =
+        fmt::format("{:.6g}", setup_.spec.operating.profile_rpm.front());
     if (scene_->has_particles()) {
       std::string why;
       for (const auto& r : scene_->level_reasons()) why += (why.empty() ? "" : "; ") + r;
@@ -194,9 +195,7 @@ class RigDriver final : public Driver {
     slow_warned_ = false;
   }
 
-  void stop() noexcept override {
-    stopped_ = run_ != nullptr;
-  }
+  void stop() noexcept override { stopped_ = run_ != nullptr; }
 
   ReadResult read(SignalBlock& block, std::chrono::milliseconds timeout) override {
     ReadResult r;
@@ -232,8 +231,9 @@ class RigDriver final : public Driver {
     } else {
       // read() must not throw: the run's cause goes to the log and the stream ends, the
       // samples already delivered stay recorded.
-      log(LogLevel::kError, fmt::format("{}: the simulated rig stopped after {:.3f} s: {}", desc_.uri,
-                            static_cast<double>(done) / desc_.sample_rate_hz, st.message()));
+      log(LogLevel::kError,
+          fmt::format("{}: the simulated rig stopped after {:.3f} s: {}", desc_.uri,
+                      static_cast<double>(done) / desc_.sample_rate_hz, st.message()));
       failed_ = true;
       block.resize(0);
       r.status = ReadStatus::kDisconnected;
@@ -252,8 +252,8 @@ class RigDriver final : public Driver {
     r.host_mono_ns = monotonic_ns();
     r.host_utc_ns = realtime_ns();
     // The model's clock is exact: the first sample's time on it is the device time.
-    r.device_time_ns = std::llround(static_cast<double>(block.first_sample_index()) /
-                                    desc_.sample_rate_hz * 1e9);
+    r.device_time_ns =
+        std::llround(static_cast<double>(block.first_sample_index()) / desc_.sample_rate_hz * 1e9);
     r.status = ReadStatus::kOk;
     return r;
   }

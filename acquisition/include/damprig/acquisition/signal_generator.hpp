@@ -40,7 +40,7 @@ struct AxisSignal {
   char axis = 'x';
   std::vector<Tone> tones;            ///< extra tones, m/s^2
   double mesh_gain = 1.0;             ///< multiplies every gear-mesh amplitude on this axis
-  double dc_m_per_s2 = 0.0;               ///< constant offset, m/s^2
+  double dc_m_per_s2 = 0.0;           ///< constant offset, m/s^2
   double white_noise_rms_m_per_s2 = 0.0;  ///< Gaussian white noise, RMS m/s^2, >= 0
   /// Pink (1/f) noise, RMS m/s^2, >= 0: Voss-McCartney sum of 16 Gaussian rows, row k
   /// redrawn every 2^k samples, so the PSD falls 3 dB/octave over 16 octaves below Nyquist.

@@ -42,7 +42,7 @@ struct SpectrumSlice {
 /// bin across them.
 struct ChannelSlices {
   std::vector<SpectrumSlice> slices;
-  int harmonics = 0;  ///< slices[h - 1] is the search window of harmonic h, h = 1..harmonics
+  int harmonics = 0;   ///< slices[h - 1] is the search window of harmonic h, h = 1..harmonics
   double df_hz = 0.0;  ///< bin width of the spectrum the slices come from
 
   /// The slice holding bin k, or nullptr.
@@ -54,21 +54,21 @@ struct ChannelSlices {
 
 /// What to search.
 struct MeshSpeedSearch {
-  double nominal_gmf_hz = 0.0;  ///< teeth x nominal rpm / 60, > 0
-  int harmonics = 4;            ///< orders 1..harmonics searched (those inside the slices)
+  double nominal_gmf_hz = 0.0;    ///< teeth x nominal rpm / 60, > 0
+  int harmonics = 4;              ///< orders 1..harmonics searched (those inside the slices)
   double search_fraction = 0.01;  ///< w: the speed is searched within nominal (1 +- w)
-  double min_snr_db = 10.0;     ///< a line must stand this far above its window's median
+  double min_snr_db = 10.0;       ///< a line must stand this far above its window's median
   WindowKind window = WindowKind::kHann;
 };
 
 /// The estimate of one record's speed.
 struct MeshSpeedEstimate {
-  bool found = false;       ///< false: no line passed; ratio stays 1 (the nominal speed)
-  double ratio = 1.0;       ///< estimated / nominal speed
-  double ratio_sigma = 0.0; ///< one standard deviation of ratio
-  int lines = 0;            ///< (channel, harmonic) lines that entered the mean
-  double best_snr_db = 0.0; ///< the strongest line's height above its noise
-  std::string reason;       ///< why nothing was found, when found is false
+  bool found = false;        ///< false: no line passed; ratio stays 1 (the nominal speed)
+  double ratio = 1.0;        ///< estimated / nominal speed
+  double ratio_sigma = 0.0;  ///< one standard deviation of ratio
+  int lines = 0;             ///< (channel, harmonic) lines that entered the mean
+  double best_snr_db = 0.0;  ///< the strongest line's height above its noise
+  std::string reason;        ///< why nothing was found, when found is false
 };
 
 /// First and one-past-last bin of the search window of a line of nominal frequency f_hz,

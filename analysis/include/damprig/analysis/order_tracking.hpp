@@ -51,7 +51,7 @@ class ShaftAngle {
 
  private:
   std::size_t interval(double t) const noexcept;  // k with t_k <= t < t_{k+1}
-  std::vector<double> t_;                           // pulse times
+  std::vector<double> t_;                         // pulse times
   double ppr_ = 1.0;
 };
 
@@ -61,9 +61,9 @@ class ShaftAngle {
 /// bins) refined by peak_offset_bins. Returns (window centre s from x[0], rpm = rpm0 f / f0),
 /// empty when a window finds no maximum.
 std::vector<std::pair<double, double>> mesh_line_speed_track(std::span<const double> x,
-                                                             double sample_rate_hz, double f_line0_hz,
-                                                             double rpm0, double window_s,
-                                                             double first_search);
+                                                             double sample_rate_hz,
+                                                             double f_line0_hz, double rpm0,
+                                                             double window_s, double first_search);
 
 /// Pulse times of a virtual once-per-revolution tacho from the phase of a mesh line: the
 /// coarse angle R_c(t) of a speed track (trapezoid, extrapolated linearly beyond its ends)

@@ -77,10 +77,10 @@ struct ChannelOrders {
 /// Computed order tracking over the segment, when the recording has a tacho.
 struct OrderResult {
   std::string source = "tacho";  ///< "tacho", or "mesh_lines" (a speed track from the signal)
-  std::string shaft;            ///< the tacho's shaft: GearTrain::rpm_shaft
-  int teeth = 0;                ///< teeth of the gear on that shaft (mesh order = h x teeth)
+  std::string shaft;             ///< the tacho's shaft: GearTrain::rpm_shaft
+  int teeth = 0;                 ///< teeth of the gear on that shaft (mesh order = h x teeth)
   int samples_per_rev = 0;
-  int revolutions = 0;          ///< whole revolutions in the segment
+  int revolutions = 0;                  ///< whole revolutions in the segment
   double rpm_min = 0.0, rpm_max = 0.0;  ///< speed track over the segment
   std::vector<ChannelOrders> channels;
   std::vector<double> radial_mesh_amplitude;  ///< sqrt(A_h^2 + A_v^2) per harmonic
@@ -169,11 +169,10 @@ class ProfileRunner {
 /// the cores are never oversubscribed. Results are identical for every thread count. The
 /// first exception (in input order) is rethrown after the workers stop; files after a failed
 /// one are not started.
-std::vector<RecordingResult> analyze_recordings(const AnalysisProfile& profile,
-                                                AnalyzeOptions options, std::size_t n,
-                                                const std::function<Recording(std::size_t)>& load,
-                                                const std::function<std::string(std::size_t)>& label,
-                                                int threads);
+std::vector<RecordingResult> analyze_recordings(
+    const AnalysisProfile& profile, AnalyzeOptions options, std::size_t n,
+    const std::function<Recording(std::size_t)>& load,
+    const std::function<std::string(std::size_t)>& label, int threads);
 
 /// One metric summarised over the trials of a condition.
 struct MetricSummary {

@@ -79,8 +79,8 @@ struct HarmonicSpec {
   int band_bins = 2;      ///< +- bins summed for the band energy
   double shaft_hz = 0.0;  ///< shaft rotation frequency for sidebands; 0 = none
   int sidebands = 0;      ///< m = -sidebands..sidebands, m != 0
-  bool correct_scalloping = false;       ///< divide the bin amplitude by W(offset)
-  double band_hi_hz = 1e300;             ///< lines above it are outside the band
+  bool correct_scalloping = false;        ///< divide the bin amplitude by W(offset)
+  double band_hi_hz = 1e300;              ///< lines above it are outside the band
   WindowKind window = WindowKind::kHann;  ///< window of the amplitude spectrum, for W
 };
 

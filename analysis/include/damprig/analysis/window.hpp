@@ -11,8 +11,8 @@
 //   flattop         [0.21557895, 0.41663158, 0.277263158, 0.083578947, 0.006947368]
 // "Flat top" names several windows; this one is scipy's (D'Antona & Ferrero), not ISO 18431-2's.
 #include <cstddef>
-#include <string>
 #include <span>
+#include <string>
 #include <vector>
 
 namespace damprig::analysis {

@@ -9,33 +9,33 @@
 #include <string>
 #include <vector>
 
+#include "damprig/analysis/order_tracking.hpp"
 #include "damprig/analysis/procedure.hpp"
 #include "damprig/analysis/profile.hpp"
+#include "damprig/analysis/spectral_metrics.hpp"
+#include "damprig/analysis/statistics.hpp"
+#include "damprig/analysis/trial_stats.hpp"
+#include "damprig/common/recording.hpp"
 #include "damprig/report/report_calibration.hpp"
 #include "damprig/report/report_decimation.hpp"
 #include "damprig/report/report_spectrogram.hpp"
 #include "damprig/report/report_speed_error.hpp"
-#include "damprig/common/recording.hpp"
-#include "damprig/analysis/order_tracking.hpp"
-#include "damprig/analysis/spectral_metrics.hpp"
-#include "damprig/analysis/statistics.hpp"
-#include "damprig/analysis/trial_stats.hpp"
 
 namespace damprig::report {
 
 // Names of the libraries this one builds on, used unqualified below.
 using analysis::AnalysisProfile;
 using analysis::AnalysisReport;
+using analysis::analyze_recording;
 using analysis::AnalyzeOptions;
 using analysis::ChannelResult;
 using analysis::ConditionResult;
-using analysis::MetricSummary;
-using analysis::RecordingResult;
-using analysis::Reduction;
-using analysis::analyze_recording;
 using analysis::envelope;
 using analysis::mean;
+using analysis::MetricSummary;
 using analysis::radial;
+using analysis::RecordingResult;
+using analysis::Reduction;
 using analysis::summarize;
 using analysis::velocity_rms_mm_s;
 

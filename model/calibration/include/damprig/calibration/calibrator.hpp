@@ -31,8 +31,8 @@
 
 #include "damprig/calibration/evaluation_log.hpp"
 #include "damprig/calibration/evaluator.hpp"
-#include "damprig/calibration/simulator.hpp"
 #include "damprig/calibration/parameter.hpp"
+#include "damprig/calibration/simulator.hpp"
 
 namespace damprig::calibration {
 

@@ -15,10 +15,10 @@ namespace damprig::damper {
 
 /// An elastic solid (bead or gear body). Config: [[damper.materials]].
 struct DemMaterialSpec {
-  std::string name;                  ///< referenced by cavities and interactions
-  double density_kg_per_m3 = 7850.0;     ///< > 0
-  double youngs_modulus_pa = 210e9;  ///< E, > 0 (config key youngs_modulus_gpa)
-  double poisson_ratio = 0.3;        ///< nu, in [0, 0.5)
+  std::string name;                   ///< referenced by cavities and interactions
+  double density_kg_per_m3 = 7850.0;  ///< > 0
+  double youngs_modulus_pa = 210e9;   ///< E, > 0 (config key youngs_modulus_gpa)
+  double poisson_ratio = 0.3;         ///< nu, in [0, 0.5)
 };
 
 /// Contact parameters of one material pair (order irrelevant). Config: [[damper.interactions]].
@@ -56,10 +56,10 @@ struct DemAnomalySpec {
 
 /// Time-step rule. Config: [damper.time_step].
 struct DemTimeStepSpec {
-  double steps_per_contact = 30.0;       ///< design steps per shortest contact, >= 10
+  double steps_per_contact = 30.0;           ///< design steps per shortest contact, >= 10
   double design_impact_speed_m_per_s = 1.0;  ///< impact speed the shortest contact is taken at, > 0
-  std::optional<double> dt_s;            ///< explicit step, must give >= 10 steps per contact
-  double stiffness_scale = 1.0;          ///< E_soft/E applied to every material, in (0, 1]
+  std::optional<double> dt_s;                ///< explicit step, must give >= 10 steps per contact
+  double stiffness_scale = 1.0;              ///< E_soft/E applied to every material, in (0, 1]
 };
 
 /// Parameters of the reduced-order levels (P1b pendulum, P1c effective mass). Config:
@@ -101,7 +101,7 @@ struct DemDriveSpec {
   double vibration_accel_rad_per_s2 = 0.0;    ///< peak angular acceleration of the vibration, >= 0
   double translational_accel_m_per_s2 = 0.0;  ///< peak gear-centre acceleration along inertial x
   std::array<double, 3> gravity_m_per_s2 = {0.0, -9.81, 0.0};  ///< inertial frame (z = gear axis)
-  double duration_s = 0.1;                                 ///< run length, > 0
+  double duration_s = 0.1;                                     ///< run length, > 0
 };
 
 /// A damper-only scene: the damper and its drive.

@@ -16,11 +16,11 @@ struct GearBodyMotion {
   /// Simulated time of this motion, s, from the caller's step index (drive_motion(), the gear
   /// model's clock); NaN lets dem_step() count the state's own time on by h.
   double time_s = std::numeric_limits<double>::quiet_NaN();
-  double angle_rad = 0.0;     ///< rotation of the gear frame about +z, rad
+  double angle_rad = 0.0;         ///< rotation of the gear frame about +z, rad
   double rate_rad_per_s = 0.0;    ///< Omega, rad/s
   double accel_rad_per_s2 = 0.0;  ///< dOmega/dt (including angular vibration), rad/s^2
   std::array<double, 3> centre_accel_m_per_s2 = {0.0, 0.0,
-                                             0.0};         ///< gear-centre acceleration, inertial
+                                                 0.0};  ///< gear-centre acceleration, inertial
   std::array<double, 3> gravity_m_per_s2 = {0.0, -9.81, 0.0};  ///< inertial
 };
 

@@ -12,15 +12,15 @@ namespace damprig::damper {
 
 /// What the selector knows about the scene (from a P0 run of the gear model, or the drive).
 struct DamperSelectorInput {
-  double speed_rpm = 600.0;                ///< gear speed, >= 0
+  double speed_rpm = 600.0;                    ///< gear speed, >= 0
   double peak_angular_accel_rad_per_s2 = 0.0;  ///< peak |dOmega/dt| of the vibration at the holes
   double peak_centre_accel_m_per_s2 = 0.0;     ///< peak |a_O| (gear-centre translation)
   double gravity_m_per_s2 = 9.81;              ///< |g| in the gear plane
-  double mesh_period_s = 0.0;              ///< T_m; 0 = unknown (skips the impulsive check)
-  bool needs_restitution = false;          ///< calibration of e, or a conclusion that depends on e
-  bool needs_bead_detail = false;          ///< bead trajectories / per-bead outputs requested
-  bool needs_damping = true;  ///< the damper's dissipation is an output (else P0 is enough)
-  double tolerance = 0.05;    ///< allowed relative error of the requested outputs, > 0
+  double mesh_period_s = 0.0;                  ///< T_m; 0 = unknown (skips the impulsive check)
+  bool needs_restitution = false;  ///< calibration of e, or a conclusion that depends on e
+  bool needs_bead_detail = false;  ///< bead trajectories / per-bead outputs requested
+  bool needs_damping = true;       ///< the damper's dissipation is an output (else P0 is enough)
+  double tolerance = 0.05;         ///< allowed relative error of the requested outputs, > 0
   std::optional<DamperLevel> override_level;  ///< forces the level (reasons still reported)
 };
 

@@ -64,7 +64,8 @@ struct ConvergenceReport {
   std::vector<double> reference_harmonics;  ///< m/s^2, radial amplitude per harmonic
   double reference_wall_per_simulated_s = 0;
   double reference_cpu_per_simulated_s = 0;
-  std::string damper_level = "none";  ///< level of the scene's beads in every run ("none": no beads)
+  std::string damper_level =
+      "none";  ///< level of the scene's beads in every run ("none": no beads)
   std::vector<ConvergenceRow> rows;
 };
 

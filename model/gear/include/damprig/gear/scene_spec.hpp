@@ -71,7 +71,7 @@ struct DriveSpec {
 struct OperatingSpec {
   std::vector<double> profile_time_s = {0.0};  ///< breakpoints of the piecewise-linear profile
   std::vector<double> profile_rpm = {800.0};   ///< input (pinion) speed at each breakpoint
-  double load_torque_n_m = 0.0;                 ///< brake torque on the output shaft
+  double load_torque_n_m = 0.0;                ///< brake torque on the output shaft
   double power_w = 0.0;                        ///< if > 0: load = P / omega_out(profile)
 };
 
@@ -99,10 +99,10 @@ struct SceneDamperSpec {
   /// none | equivalent_mass (beads locked rigidly, the seeds' control group) | particles
   /// (the beads of the DEM damper file `dem`, coupled at the level `level`)
   std::string kind = "none";
-  std::filesystem::path dem;      ///< particles: configs/dampers/*.toml, resolved
-  std::string level = "auto";          ///< particles: a ladder level, or auto = the selector
-  double tolerance = 0.05;    ///< particles: relative error the selector may accept
-  std::string body = "gear";           ///< particles: pinion | gear, the body holding the beads
+  std::filesystem::path dem;   ///< particles: configs/dampers/*.toml, resolved
+  std::string level = "auto";  ///< particles: a ladder level, or auto = the selector
+  double tolerance = 0.05;     ///< particles: relative error the selector may accept
+  std::string body = "gear";   ///< particles: pinion | gear, the body holding the beads
   /// particles: contact coefficients replacing the DEM file's, by calibration name
   /// (restitution_pw, friction_pw: bead-wall; restitution_pp, friction_pp: bead-bead), so a
   /// calibrated value is one scene key (or one --set) away from a simulation.

@@ -16,48 +16,48 @@
 #include "damprig/common/recording.hpp"
 #include "damprig/common/signal_block.hpp"
 #include "damprig/damper/dem_damper_model.hpp"
+#include "damprig/damper/dem_damper_spec.hpp"
+#include "damprig/damper/dem_gear_body_motion.hpp"
 #include "damprig/damper/dem_particle_damper.hpp"
+#include "damprig/damper/dem_selector.hpp"
+#include "damprig/damper/dem_state.hpp"
 #include "damprig/gear/external_load.hpp"
 #include "damprig/gear/model.hpp"
 #include "damprig/gear/scene_spec.hpp"
 #include "damprig/gear/simulation.hpp"
-#include "damprig/damper/dem_damper_spec.hpp"
-#include "damprig/damper/dem_gear_body_motion.hpp"
-#include "damprig/damper/dem_selector.hpp"
-#include "damprig/damper/dem_state.hpp"
 
 namespace damprig::scene {
 
 // Names of the libraries this one builds on, used unqualified below.
-using gear::Body;
-using gear::BodyKinematics;
-using gear::BodyWrench;
-using gear::CavitySetSpec;
+using damper::compile;
+using damper::damper_level_name;
 using damper::DamperLevel;
 using damper::DamperModel;
 using damper::DamperSelection;
 using damper::DamperSelectorInput;
 using damper::DamperSpec;
 using damper::DemEnergy;
+using damper::GearBodyMotion;
+using damper::load_damper_scene;
+using damper::locked_bed_moments;
+using damper::LockedBedMoments;
+using damper::make_particle_damper;
+using damper::parse_damper_level;
+using damper::ParticleDamper;
+using damper::select_damper_level;
+using gear::Body;
+using gear::BodyKinematics;
+using gear::BodyWrench;
+using gear::CavitySetSpec;
+using gear::compile;
 using gear::EnergyBalance;
 using gear::ExternalLoad;
-using damper::GearBodyMotion;
-using damper::LockedBedMoments;
 using gear::Model;
-using damper::ParticleDamper;
 using gear::SceneSpec;
 using gear::Simulation;
 using gear::SimulationDiagnostics;
 using gear::SimulationOptions;
 using gear::SimulationResult;
-using gear::compile;
-using damper::compile;
-using damper::damper_level_name;
-using damper::load_damper_scene;
-using damper::locked_bed_moments;
-using damper::make_particle_damper;
-using damper::parse_damper_level;
-using damper::select_damper_level;
 using gear::to_toml_text;
 
 /// Explicit co-simulation of the damper with the gear model. The damper advances over each

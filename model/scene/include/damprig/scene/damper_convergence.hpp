@@ -14,38 +14,38 @@
 
 #include "damprig/gear/convergence.hpp"
 
-#include "damprig/damper/dem_damper_model.hpp"
-#include "damprig/damper/dem_particle_damper.hpp"
-#include "damprig/gear/scene_spec.hpp"
 #include "damprig/damper/dem_contact_law.hpp"
+#include "damprig/damper/dem_damper_model.hpp"
 #include "damprig/damper/dem_damper_spec.hpp"
+#include "damprig/damper/dem_particle_damper.hpp"
 #include "damprig/damper/dem_state.hpp"
 #include "damprig/gear/model.hpp"
+#include "damprig/gear/scene_spec.hpp"
 #include "damprig/gear/simulation.hpp"
 
 namespace damprig::scene {
 
 // Names of the libraries this one builds on, used unqualified below.
+using damper::compile;
 using damper::ContactEnd;
-using gear::ConvergenceCase;
-using gear::ConvergenceReport;
-using gear::ConvergenceRow;
+using damper::damper_level_name;
 using damper::DamperLevel;
 using damper::DamperSpec;
 using damper::DemEnergy;
 using damper::DemMaterialSpec;
 using damper::HertzMindlinParams;
-using gear::HousingMeasures;
 using damper::LinearSpringDashpotParams;
+using gear::compile;
+using gear::configure_numerics;
+using gear::ConvergenceCase;
+using gear::ConvergenceReport;
+using gear::ConvergenceRow;
+using gear::housing_measures;
+using gear::HousingMeasures;
 using gear::Model;
 using gear::SceneSpec;
 using gear::SimulationDiagnostics;
 using gear::SimulationResult;
-using gear::compile;
-using damper::compile;
-using gear::configure_numerics;
-using damper::damper_level_name;
-using gear::housing_measures;
 using gear::steady_operating_point;
 
 /// One configuration of the damper in the sweep.

@@ -6,38 +6,38 @@
 #include <string>
 #include <vector>
 
-#include "damprig/damper/dem_damper_spec.hpp"
-#include "damprig/damper/dem_selector.hpp"
-#include "damprig/damper/dem_state.hpp"
 #include "damprig/damper/dem_damper_model.hpp"
+#include "damprig/damper/dem_damper_spec.hpp"
 #include "damprig/damper/dem_gear_body_motion.hpp"
+#include "damprig/damper/dem_selector.hpp"
 #include "damprig/damper/dem_simulation.hpp"
+#include "damprig/damper/dem_state.hpp"
 #include "damprig/gear/model.hpp"
 #include "damprig/gear/simulation.hpp"
 
 namespace damprig::scene {
 
 // Names of the libraries this one builds on, used unqualified below.
+using damper::compile;
 using damper::DamperLoad;
 using damper::DamperModel;
 using damper::DamperScene;
 using damper::DamperSelection;
 using damper::DamperSelectorInput;
+using damper::dem_initialize;
+using damper::dem_instant_load;
+using damper::dem_policy_status;
+using damper::dem_run;
+using damper::dem_step;
 using damper::DemAnomalyCounters;
 using damper::DemDriveSpec;
 using damper::DemEnergy;
 using damper::DemState;
-using gear::compile;
-using damper::compile;
-using damper::dem_initialize;
-using damper::dem_instant_load;
-using damper::dem_run;
-using damper::dem_step;
 using damper::drive_motion;
-using damper::dem_policy_status;
 using damper::select_damper_level;
-using gear::thread_cpu_seconds;
 using damper::total_energy;
+using gear::compile;
+using gear::thread_cpu_seconds;
 
 struct DamperSceneResult {
   int dimension = 3;
