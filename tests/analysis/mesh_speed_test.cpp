@@ -124,7 +124,7 @@ TEST_CASE("procedure: a record at 600.4 rpm stamped 600 rpm is read at its own s
   CHECK(r.gmf_hz == Approx(31 * 600.4 / 60).margin(1e-5));
   CHECK(r.nominal_gmf_hz == 310.0);
   const auto& x = r.channels[0];
-  // The issue's exact expectation: amplitude right to 1e-3. The filters' gain at 310 Hz is
+  // The required precision: amplitude right to 1e-3. The filters' gain at 310 Hz is
   // 1 - 1e-9 (zero-phase 4th-order pair), the noise adds < 1e-4.
   CHECK(line(x, 1).amplitude == Approx(1.0).epsilon(1e-3));
   CHECK(line(x, 2).amplitude == Approx(0.5).epsilon(1e-3));
