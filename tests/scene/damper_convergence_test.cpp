@@ -1,4 +1,5 @@
-// The damper's speed-against-error sweep and the selector check, on a light six-hole bed.
+// The damper's speed-against-error sweep and the gear sweep on a particle scene, on a light
+// six-hole bed (the selector check is in selector_check_test.cpp).
 #include <catch2/catch.hpp>
 
 #include <fstream>
@@ -8,39 +9,14 @@
 #include "damprig/gear/model.hpp"
 #include "damprig/scene/coupled_scene.hpp"
 #include "damprig/scene/damper_convergence.hpp"
+#include "scene_test_support.hpp"
 #include "test_support.hpp"
 
 using namespace damprig;
 using namespace damprig::gear;
 using namespace damprig::damper;
 using namespace damprig::scene;
-
-namespace {
-
-// The Chung scene at 600 rpm, short, with four 5 mm steel beads per driven-gear hole (the
-// sweep's damper file with a bead count instead of its fill) written to `dir`.
-SceneSpec light_scene(const test::TempDir& dir, double rpm = 600.0) {
-  std::ifstream in(test::source_dir() / "configs/dampers/chung_gear_set.toml");
-  std::stringstream text;
-  text << in.rdbuf();
-  std::string s = text.str();
-  const auto at = s.find("fill_ratio = 0.36");
-  REQUIRE(at != std::string::npos);
-  s.replace(at, std::string("fill_ratio = 0.36").size(), "bead_count = 4");
-  const auto path = dir / "light.toml";
-  std::ofstream(path) << s;
-  ConfigDocument doc = load_config_file(test::source_dir() / "configs/scenes/chung2023.toml");
-  SceneOverrides ov;
-  ov.rpm = rpm;
-  ov.duration_s = 0.02;
-  ov.set = {"damper.kind=\"particles\"", "run.settle_s=0.02"};
-  apply_scene_overrides(doc, ov);
-  SceneSpec spec = load_scene(doc);
-  spec.damper.dem = path;
-  return spec;
-}
-
-}  // namespace
+using damprig::scene::test_support::light_scene;
 
 TEST_CASE(
     "damper sweep: the reference's own settings reproduce it; bead-free levels dissipate "
@@ -85,34 +61,6 @@ TEST_CASE(
   // runs: its overlap bound grew with the softening.
   CHECK(rep.rows[3].run.dt_s / (rep.reference_run.dt_s * 100.0 / 30.0) ==
         Approx(std::pow(0.01, -0.4)).epsilon(1e-6));
-}
-
-TEST_CASE("selector check: pick, locked bed and 3D reference per scene, refused without beads",
-          "[scene][convergence][selector]") {
-  test::TempDir dir;
-  const SceneSpec spec = light_scene(dir, 1200.0);
-  const auto rep = run_selector_check(spec, {{1200.0, "steel_bead", 0.12}}, 30.0);
-  REQUIRE(rep.rows.size() == 1);
-  const auto& r = rep.rows[0];
-  CAPTURE(r.picked.failure, r.reference.failure, r.locked.failure);
-  // 12 % of the hole: 81 x 0.12 / 0.36 = 27 beads per hole.
-  CHECK(r.beads == 6 * 27);
-  REQUIRE(r.picked.ok);
-  REQUIRE(r.reference.ok);
-  REQUIRE(r.locked.ok);
-  CHECK_FALSE(r.reasons.empty());
-  CHECK(r.steps_per_contact == Approx(30.0).epsilon(1e-9));
-  CHECK(r.rms_error ==
-        Approx(std::abs(r.picked.radial_rms - r.reference.radial_rms) / r.reference.radial_rms)
-            .epsilon(1e-12));
-  CHECK(r.tolerance == Approx(0.05));
-  if (r.pick != DamperLevel::kDem3d) CHECK(r.speedup() > 1.0);
-
-  CHECK_THROWS_AS(run_selector_check(spec, {{1200.0, "glass", 0.12}}, 30.0), ConfigError);
-  SceneSpec bare = spec;
-  bare.damper.kind = "equivalent_mass";
-  CHECK_THROWS_AS(run_selector_check(bare, {{1200.0, "steel_bead", 0.12}}, 30.0), ConfigError);
-  CHECK_THROWS_AS(run_damper_convergence(bare, {}), ConfigError);
 }
 
 TEST_CASE("gear sweep on a particle scene: every row keeps the beads, as simulate runs them",
