@@ -53,7 +53,7 @@ void run(const SimulateOptions& o, const GlobalOptions& global) {
   const gear::SceneSpec spec = gear::load_scene(doc);
   scene::CoupledSceneOptions copt;
   if (!o.level.empty()) copt.level = damper::parse_damper_level(o.level, "--level");
-  const scene::CompiledScene scene(spec, copt);
+  const scene::SceneModel scene(spec, copt);
   const gear::Model& m = scene.model();
   log_info(fmt::format("simulating '{}': {} s after {} s settle, {} step {:.3g} s, grid {:.0f} Hz",
                        spec.name, spec.run.duration_s, spec.run.settle_s, spec.numerics.integrator,

@@ -42,8 +42,8 @@ TEST_CASE("Pinned beads load the gear exactly like the locked bed (equivalent ma
   double max_rel = 0.0, f_scale = 0.0;
   for (int k = 0; k < 6; ++k) {
     const GearBodyMotion mo = drive_motion(d, k * dt_gear);
-    const DamperLoad a = dem->advance(mo, dt_gear);
-    const DamperLoad b = locked->advance(mo, dt_gear);
+    const DamperLoad a = dem.advance(mo, dt_gear);
+    const DamperLoad b = locked.advance(mo, dt_gear);
     f_scale = std::max(f_scale, std::hypot(b.force_n[0], b.force_n[1]));
     for (std::size_t c = 0; c < 3; ++c) {
       max_rel = std::max(max_rel, std::abs(a.force_n[c] - b.force_n[c]));
@@ -85,7 +85,7 @@ TEST_CASE(
     "[damper][damper][slow]") {
   auto spec = demtest::steel_spec(3, 0.06, 0.006, 0.012, 0.003, 30, 0.5, 0.44);
   const DamperModel m = compile(spec);
-  DemDamper<3> dem(m);
+  auto dem = make_particle_damper(m, DamperLevel::kDem3d);
   DemDriveSpec d;
   d.speed_rpm = 1500.0;
   d.gravity_m_per_s2 = {0.0, 0.0, 0.0};
@@ -93,7 +93,7 @@ TEST_CASE(
   const double dt_gear = 5e-5;
   DamperLoad l;
   for (int k = 0; k < 400; ++k) l = dem.advance(drive_motion(d, k * dt_gear), dt_gear);
-  const auto& s = dem.state();
+  const auto& s = dem.dem_state<3>();
   const auto& c = m.cavities()[0];
   double fx = 0.0, fy = 0.0;
   for (const auto& p : s.position) {
@@ -112,13 +112,13 @@ TEST_CASE("Multi-rate: advance() sub-steps the DEM and returns the step average"
           "[damper][damper]") {
   auto spec = demtest::steel_spec(3, 0.06, 0.006, 0.012, 0.003, 20, 0.5, 0.44);
   const DamperModel m = compile(spec);
-  DemDamper<3> dem(m);
+  auto dem = make_particle_damper(m, DamperLevel::kDem3d);
   const DemDriveSpec d = shaking(600.0);
   const double dt_gear = 1.0 / 51200.0;  // 10x the 5120 Hz DAQ rate
   for (int k = 0; k < 50; ++k) (void)dem.advance(drive_motion(d, k * dt_gear), dt_gear);
   // The DEM took ceil(dt_gear/dt) steps per gear step.
   const auto per_step = static_cast<std::int64_t>(std::ceil(dt_gear / m.dt() - 1e-9));
-  CHECK(dem.state().steps == 50 * per_step);
+  CHECK(dem.dem_state<3>().steps == 50 * per_step);
   CHECK(dem.time_s() == Approx(50 * dt_gear).epsilon(1e-12));
 }
 
@@ -138,14 +138,14 @@ TEST_CASE(
     const double dt = 1.0 / (f * spc);
     double d_before = 0.0;
     for (int k = 0; k < (settle + cycles) * spc; ++k) {
-      if (k == settle * spc) d_before = slug->energy().dissipated();
+      if (k == settle * spc) d_before = slug.energy().dissipated();
       GearBodyMotion mo;
       mo.gravity_m_per_s2 = {0.0, 0.0, 0.0};
       // Container acceleration held over each gear step (midpoint sample).
       mo.centre_accel_m_per_s2 = {-a * w * w * std::sin(w * (k + 0.5) * dt), 0.0, 0.0};
-      (void)slug->advance(mo, dt);
+      (void)slug.advance(mo, dt);
     }
-    return (slug->energy().dissipated() - d_before) / cycles /
+    return (slug.energy().dissipated() - d_before) / cycles /
            (m.total_bead_mass() * a * a * w * w);
   };
   // Periodic orbits lock in within 40 cycles (measured) and repeat to 4 digits: 1e-3.
@@ -183,7 +183,7 @@ TEST_CASE("Friction pendulum (P1b): order sqrt(r_c/rho) sliding, sqrt(5 r_c/(7 r
       mo.rate_rad_per_s = omega;
       mo.accel_rad_per_s2 = k < 50 ? 2000.0 : 0.0;
       mo.angle_rad = omega * k * dt;
-      const double tq = p->advance(mo, dt).torque_n_m;
+      const double tq = p.advance(mo, dt).torque_n_m;
       if (k > 100 && (tq < 0.0) != (prev_torque < 0.0)) t_zero.push_back(k * dt);
       prev_torque = tq;
     }
@@ -192,7 +192,7 @@ TEST_CASE("Friction pendulum (P1b): order sqrt(r_c/rho) sliding, sqrt(5 r_c/(7 r
         2.0 * (t_zero.back() - t_zero.front()) / static_cast<double>(t_zero.size() - 1);
     // 0.5 %: 2000 steps per period and the sampling of the sign change (1/2000 of a period).
     CHECK(measured == Approx(period).epsilon(5e-3));
-    CHECK(p->energy().dissipated() == 0.0);  // mu = 0 sliding, or rolling: no loss
+    CHECK(p.energy().dissipated() == 0.0);  // mu = 0 sliding, or rolling: no loss
   }
 }
 
@@ -207,14 +207,14 @@ TEST_CASE("Every level runs behind the one interface and returns finite loads",
                      DamperLevel::kDem2d, DamperLevel::kDem3d}) {
     CAPTURE(damper_level_name(level));
     auto p = make_particle_damper(m, level);
-    CHECK(p->level() == level);
+    CHECK(p.level() == level);
     CHECK(parse_damper_level(damper_level_name(level), "k") == level);
     for (int k = 0; k < 20; ++k) {
-      const DamperLoad l = p->advance(drive_motion(d, k * 5e-5), 5e-5);
+      const DamperLoad l = p.advance(drive_motion(d, k * 5e-5), 5e-5);
       CHECK(std::isfinite(l.torque_n_m));
       CHECK(std::isfinite(l.force_n[0]));
     }
-    CHECK(p->energy().dissipated() >= 0.0);
+    CHECK(p.energy().dissipated() >= 0.0);
   }
   CHECK_THROWS_AS(parse_damper_level("dem4d", "damper.level"), ConfigError);
 }
@@ -237,8 +237,8 @@ TEST_CASE(
     auto slug = make_particle_damper(m, DamperLevel::kPlasticSlug);
     DamperLoad l;
     const int steps = static_cast<int>(std::lround(0.05 / dt_gear));
-    for (int k = 0; k < steps; ++k) l = slug->advance(drive_motion(d, k * dt_gear), dt_gear);
-    const DemEnergy e = slug->energy();
+    for (int k = 0; k < steps; ++k) l = slug.advance(drive_motion(d, k * dt_gear), dt_gear);
+    const DemEnergy e = slug.energy();
     // Gravity rocks the slug along its wall (mu g / (Omega^2 r) ~ 0.02): at most a
     // micro-slip, no collisions.
     CHECK(e.dissipated_normal == 0.0);
@@ -259,9 +259,8 @@ TEST_CASE("The 2D level of a 3D damper carries the 3D bed's mass in every hole",
       load_damper_scene(damprig::test::source_dir() / "configs/dampers/chung_gear_set.toml").damper;
   const DamperModel m3 = compile(spec);
   auto p = make_particle_damper(m3, DamperLevel::kDem2d);
-  const auto* d2 = dynamic_cast<const DemDamper<2>*>(p.get());
-  REQUIRE(d2 != nullptr);
-  const DamperModel& m2 = d2->model();
+  REQUIRE(p.level() == DamperLevel::kDem2d);
+  const DamperModel& m2 = p.kernel().model();
   REQUIRE(m2.cavities().size() == m3.cavities().size());
   CHECK(m2.bead_count() < m3.bead_count() / 4);
   for (std::size_t h = 0; h < m3.cavities().size(); ++h) {

@@ -57,7 +57,7 @@ TEST_CASE("coupled scene: beads locked in their holes reproduce the equivalent-m
       base.damper.cavities.end());
   CoupledSceneOptions locked;
   locked.level = DamperLevel::kLockedBed;
-  const CompiledScene particles(base, locked);
+  const SceneModel particles(base, locked);
   const DamperModel& dm = particles.damper();
   double mass = 0, inertia = 0;
   for (const auto& c : dm.cavities()) {
@@ -81,13 +81,13 @@ TEST_CASE("coupled scene: beads locked in their holes reproduce the equivalent-m
       std::numbers::pi * ring.hole_radius_m * ring.hole_radius_m * ring.hole_depth_m;
   eq.damper.fill_ratio = mass / (ring.count * v_hole * eq.damper.bead_density_kg_per_m3);
   ring.pitch_radius_m = std::sqrt(inertia / mass - 0.5 * ring.hole_radius_m * ring.hole_radius_m);
-  const CompiledScene equivalent(eq);
+  const SceneModel equivalent(eq);
   CHECK_FALSE(equivalent.has_particles());
   SceneRun a(particles), b(equivalent);
   const SimulationResult ra = a.run(), rb = b.run();
   SceneSpec none_spec = eq;
   none_spec.damper.kind = "none";
-  const CompiledScene none(none_spec);
+  const SceneModel none(none_spec);
   SceneRun c(none);
   const SimulationResult rc = c.run();
   const double y_a = rms(ra.acceleration.channel(1)), y_b = rms(rb.acceleration.channel(1));
@@ -107,7 +107,7 @@ TEST_CASE("coupled scene: beads locked in their holes reproduce the equivalent-m
 
 TEST_CASE("coupled scene: the selector picks the level from a locked-bed probe and says why",
           "[scene][coupling][selector]") {
-  const CompiledScene auto_level(load_scene(chung_doc("particles")));
+  const SceneModel auto_level(load_scene(chung_doc("particles")));
   // 600 rpm on the Chung rig: S about 1 (intermittent slip), L < 1 -> the pendulum.
   CHECK(auto_level.level() == DamperLevel::kFrictionPendulum);
   CHECK(auto_level.slip_number() > 0.5);
@@ -118,10 +118,10 @@ TEST_CASE("coupled scene: the selector picks the level from a locked-bed probe a
   // Asking for restitution forces full 3D DEM, with the reason printed.
   CoupledSceneOptions o;
   o.needs_restitution = true;
-  const CompiledScene with_e(load_scene(chung_doc("particles")), o);
+  const SceneModel with_e(load_scene(chung_doc("particles")), o);
   CHECK(with_e.level() == DamperLevel::kDem3d);
   // A scene without particles builds no damper and runs no probe.
-  const CompiledScene plain(load_scene(chung_doc("equivalent_mass")));
+  const SceneModel plain(load_scene(chung_doc("equivalent_mass")));
   CHECK_FALSE(plain.has_particles());
   CHECK(plain.level_reasons().empty());
 }
@@ -131,7 +131,7 @@ TEST_CASE("coupled scene: a DEM file whose holes the scene does not bore is refu
   ConfigDocument doc = chung_doc("particles");
   apply_override(doc, "damper.body=\"pinion\"");  // the beads' holes are in the gear
   try {
-    const CompiledScene s(load_scene(doc));
+    const SceneModel s(load_scene(doc));
     FAIL("expected a ConfigError");
   } catch (const ConfigError& e) {
     const std::string m = e.what();
@@ -192,7 +192,7 @@ TEST_CASE("rig driver: keeps the driver contract and streams exactly what simula
   CHECK(spec.operating.profile_rpm.front() == Approx(actual).epsilon(1e-5));
   ConfigDocument doc2 = doc;
   doc2.source = (test::source_dir() / kScene).string();  // dem path resolves from the scene
-  const CompiledScene scene(load_scene(doc2));
+  const SceneModel scene(load_scene(doc2));
   SceneRun run(scene);
   const SimulationResult r = run.run(0.25);
   REQUIRE(streamed.size() == r.acceleration.n_samples());

@@ -72,7 +72,7 @@ TEST_CASE("gear sweep on a particle scene: every row keeps the beads, as simulat
   const auto with_beads = run_convergence(spec, cases);
   CHECK(with_beads.damper_level == "locked_bed");
   // The reference is the scene exactly as simulate runs it at the reference numerics.
-  const CompiledScene scene(configure_numerics(steady_operating_point(spec), with_beads.reference));
+  const SceneModel scene(configure_numerics(steady_operating_point(spec), with_beads.reference));
   const auto sim = SceneRun(scene).run();
   CHECK(housing_measures(scene.model(), sim.acceleration).radial_rms ==
         with_beads.reference_rms);  // same runs, bit for bit
@@ -90,7 +90,7 @@ TEST_CASE("gear sweep on a particle scene: every row keeps the beads, as simulat
 TEST_CASE("a particle scene compiled without its beads is refused", "[scene]") {
   test::TempDir dir;
   const SceneSpec spec = light_scene(dir);
-  REQUIRE_THROWS_WITH(compile(spec), Catch::Contains("CompiledScene"));
-  const CompiledScene scene(spec);
+  REQUIRE_THROWS_WITH(compile(spec), Catch::Contains("SceneModel"));
+  const SceneModel scene(spec);
   CHECK(scene.spec().damper.bed_compiled);
 }

@@ -86,7 +86,7 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
 
   // The coupled scene of condition c with the candidate's contact values; `level` empty lets
   // the selector pick (from its locked-bed probe), as `damprig simulate` does.
-  scene::CompiledScene scene(const Condition& c, const ParameterValues& values, std::uint64_t seed,
+  scene::SceneModel scene(const Condition& c, const ParameterValues& values, std::uint64_t seed,
                              std::optional<damper::DamperLevel> level,
                              bool needs_restitution = false) const {
     gear::SceneSpec spec = spec_of(c);
@@ -97,7 +97,7 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
     opt.level = level;
     opt.damper = std::move(ds);
     opt.needs_restitution = needs_restitution;
-    return scene::CompiledScene(spec, opt);
+    return scene::SceneModel(spec, opt);
   }
 
   const gear::SceneSpec& spec_of(const Condition& c) const {
@@ -111,7 +111,7 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
   // One gear-model run of condition c with the damper at `level`.
   gear::SimulationResult run(const Condition& c, const ParameterValues& values, std::uint64_t seed,
                              damper::DamperLevel level) const {
-    const scene::CompiledScene s = scene(c, values, seed, level);
+    const scene::SceneModel s = scene(c, values, seed, level);
     scene::SceneRun run(s);
     return run.run();
   }
@@ -270,7 +270,7 @@ SimulatorChoice make_rig_simulator(const ConfigDocument& scene, const SceneSimul
   // Each speed's coupled scene runs the selector (a locked-bed probe for its slip and lift
   // numbers); the highest level any speed needs is used for all.
   for (const auto& cond : sim->conditions()) {
-    const scene::CompiledScene s = sim->scene(cond, {}, 1, forced, needs_e);
+    const scene::SceneModel s = sim->scene(cond, {}, 1, forced, needs_e);
     level = std::max(level, s.level());
     for (const auto& r : s.level_reasons()) out.reasons.push_back(cond.id + ": " + r);
   }

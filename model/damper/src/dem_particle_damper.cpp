@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <variant>
 #include <vector>
 
 #include <fmt/format.h>
@@ -84,72 +85,71 @@ Layout collapsed(const LockedBedMoments& b, int dim) {
   return r;
 }
 
-// ---- P-none ---------------------------------------------------------------------------------
-class NoDamper final : public ParticleDamper {
- public:
-  DamperLevel level() const noexcept override { return DamperLevel::kNone; }
-  DemEnergy energy() const override { return {}; }
-  double max_substep() const noexcept override { return 1e300; }
+// Each level is a kernel: its compiled constants, a State type (the alternative of
+// DamperLevelState it runs on) and const start / substep / energy / policy functions.
 
- protected:
-  void start(const GearBodyMotion&) override {}
-  DamperLoad substep(const GearBodyMotion&, double) override { return {}; }
+// ---- P-none ---------------------------------------------------------------------------------
+struct NoneKernel {
+  using State = std::monostate;
+  static constexpr DamperLevel kLevel = DamperLevel::kNone;
+  double max_substep() const noexcept { return 1e300; }
+  State initial() const { return {}; }
+  void start(State&, const GearBodyMotion&) const noexcept {}
+  DamperLoad substep(State&, const GearBodyMotion&, double) const noexcept { return {}; }
+  DemEnergy energy(const State&) const noexcept { return {}; }
+  Status policy(const State&) const noexcept { return {}; }
 };
 
 // ---- P0: locked bed -------------------------------------------------------------------------
-class LockedBed final : public ParticleDamper {
- public:
-  explicit LockedBed(const DamperModel& model, double scale = 1.0)
-      : layout_(collapsed(locked_bed_moments(model, scale), model.dimension())), dt_(model.dt()) {}
-  DamperLevel level() const noexcept override { return DamperLevel::kLockedBed; }
-  DemEnergy energy() const override { return energy_; }
-  double max_substep() const noexcept override { return dt_; }
+struct LockedBedKernel {
+  using State = LockedBedState;
+  static constexpr DamperLevel kLevel = DamperLevel::kLockedBed;
+  LockedBedKernel(const DamperModel& model, double scale = 1.0)
+      : layout(collapsed(locked_bed_moments(model, scale), model.dimension())), dt(model.dt()) {}
+  Layout layout;
+  double dt;
 
- protected:
-  void start(const GearBodyMotion& m) override {
-    last_ = locked_bed_load(layout_.positions, layout_.dim, layout_.masses, layout_.inertias, m);
-    last_rate_ = m.rate_rad_per_s;
-    last_field_power_ = audit(m);
-    energy_.initial = energy_.kinetic;
+  double max_substep() const noexcept { return dt; }
+  State initial() const { return {}; }
+  void start(State& st, const GearBodyMotion& m) const noexcept {
+    st.last = locked_bed_load(layout.positions, layout.dim, layout.masses, layout.inertias, m);
+    st.last_rate_rad_per_s = m.rate_rad_per_s;
+    st.last_field_power_w = audit(st, m);
+    st.energy.initial = st.energy.kinetic;
   }
-  DamperLoad substep(const GearBodyMotion& end, double h) override {
+  DamperLoad substep(State& st, const GearBodyMotion& end, double h) const noexcept {
     const DamperLoad now =
-        locked_bed_load(layout_.positions, layout_.dim, layout_.masses, layout_.inertias, end);
+        locked_bed_load(layout.positions, layout.dim, layout.masses, layout.inertias, end);
     // The gear does work on the bed through the torque; nothing is dissipated.
-    energy_.work_walls +=
-        -0.5 * h * (now.torque_n_m * end.rate_rad_per_s + last_.torque_n_m * last_rate_);
-    const double p = audit(end);
-    energy_.work_field += 0.5 * h * (p + last_field_power_);
-    last_field_power_ = p;
-    const DamperLoad avg = average(last_, now);
-    last_ = now;
-    last_rate_ = end.rate_rad_per_s;
+    st.energy.work_walls += -0.5 * h *
+                            (now.torque_n_m * end.rate_rad_per_s +
+                             st.last.torque_n_m * st.last_rate_rad_per_s);
+    const double p = audit(st, end);
+    st.energy.work_field += 0.5 * h * (p + st.last_field_power_w);
+    st.last_field_power_w = p;
+    const DamperLoad avg = average(st.last, now);
+    st.last = now;
+    st.last_rate_rad_per_s = end.rate_rad_per_s;
     return avg;
   }
+  DemEnergy energy(const State& st) const noexcept { return st.energy; }
+  Status policy(const State&) const noexcept { return {}; }
 
- private:
   // Kinetic energy of the bed turning with the gear (about the axis, spins included) into
-  // energy_; returns the power of the field (g - a_O) on it. The torque's work then closes
+  // the audit; returns the power of the field (g - a_O) on it. The torque's work then closes
   // the audit.
-  double audit(const GearBodyMotion& m) {
+  double audit(State& st, const GearBodyMotion& m) const noexcept {
     const FrameSample f = sample(m);
     double t = 0.0, p = 0.0;
-    const auto d = static_cast<std::size_t>(layout_.dim);
-    for (std::size_t b = 0; b < layout_.masses.size(); ++b) {
-      const double x = layout_.positions[b * d], y = layout_.positions[b * d + 1];
-      t += 0.5 * (layout_.masses[b] * (x * x + y * y) + layout_.inertias[b]) * f.omega * f.omega;
-      p += layout_.masses[b] * f.omega * (-y * f.field[0] + x * f.field[1]);
+    const auto d = static_cast<std::size_t>(layout.dim);
+    for (std::size_t b = 0; b < layout.masses.size(); ++b) {
+      const double x = layout.positions[b * d], y = layout.positions[b * d + 1];
+      t += 0.5 * (layout.masses[b] * (x * x + y * y) + layout.inertias[b]) * f.omega * f.omega;
+      p += layout.masses[b] * f.omega * (-y * f.field[0] + x * f.field[1]);
     }
-    energy_.kinetic = t;
+    st.energy.kinetic = t;
     return p;
   }
-
-  Layout layout_;
-  double dt_;
-  DamperLoad last_;
-  double last_rate_ = 0.0;
-  double last_field_power_ = 0.0;
-  DemEnergy energy_;
 };
 
 // ---- P1a: plastic slug ----------------------------------------------------------------------
@@ -165,9 +165,16 @@ class LockedBed final : public ParticleDamper {
 // The riding mode matters: a slug held against the wall by the frame forces and projected
 // back each step would lose m (h a_n)^2 / 2 per step to the projection and book it as
 // collision loss, an O(h) artefact that looked like damping in a pinned bed.
-class PlasticSlug final : public ParticleDamper {
- public:
-  explicit PlasticSlug(const DamperModel& model) : dt_(std::min(model.dt() * 10.0, 1e-5)) {
+struct SlugKernel {
+  using State = SlugState;
+  static constexpr DamperLevel kLevel = DamperLevel::kPlasticSlug;
+  struct Hole {
+    double cx = 0, cy = 0, mass = 0, clearance = 0, restitution = 0, friction = 0;
+  };
+  std::vector<Hole> holes;
+  double dt;
+
+  explicit SlugKernel(const DamperModel& model) : dt(std::min(model.dt() * 10.0, 1e-5)) {
     for (const auto& c : model.cavities()) {
       Hole h;
       h.cx = c.centre_x;
@@ -176,169 +183,171 @@ class PlasticSlug final : public ParticleDamper {
       h.clearance = c.slug_clearance;
       h.restitution = c.slug_restitution;
       h.friction = model.pairs()[static_cast<std::size_t>(c.pair_bead_wall)].friction;
-      // Start resting on the outermost point of the clearance circle.
-      const double r = std::hypot(c.centre_x, c.centre_y);
-      h.px = r > 0.0 ? h.clearance * c.centre_x / r : h.clearance;
-      h.py = r > 0.0 ? h.clearance * c.centre_y / r : 0.0;
-      h.riding = h.clearance > 0.0;
-      holes_.push_back(h);
+      holes.push_back(h);
     }
   }
-  DamperLevel level() const noexcept override { return DamperLevel::kPlasticSlug; }
-  DemEnergy energy() const override { return energy_; }
-  double max_substep() const noexcept override { return dt_; }
-
- protected:
-  void start(const GearBodyMotion& m) override {
-    const FrameSample f = sample(m);
-    omega_prev_ = f.omega;
-    kinetic(f, true);
+  double max_substep() const noexcept { return dt; }
+  State initial() const {
+    State st;
+    for (const auto& h : holes) {
+      // Start resting on the outermost point of the clearance circle.
+      SlugHoleState s;
+      const double r = std::hypot(h.cx, h.cy);
+      s.x_m = r > 0.0 ? h.clearance * h.cx / r : h.clearance;
+      s.y_m = r > 0.0 ? h.clearance * h.cy / r : 0.0;
+      s.riding = h.clearance > 0.0;
+      st.holes.push_back(s);
+    }
+    return st;
   }
-  DamperLoad substep(const GearBodyMotion& end, double h) override {
+  void start(State& st, const GearBodyMotion& m) const noexcept {
+    const FrameSample f = sample(m);
+    st.omega_prev_rad_per_s = f.omega;
+    kinetic(st, f, true);
+  }
+  DamperLoad substep(State& st, const GearBodyMotion& end, double h) const noexcept {
     const FrameSample f = sample(end);
     Vec3 force{0.0, 0.0, 0.0};
     double torque = 0.0;
-    for (auto& s : holes_) {
-      if (s.riding && ride(s, f, h, force, torque)) continue;
-      fly(s, f, h, force, torque);
+    for (std::size_t i = 0; i < holes.size(); ++i) {
+      if (st.holes[i].riding && ride(st, holes[i], st.holes[i], f, h, force, torque)) continue;
+      fly(st, holes[i], st.holes[i], f, h, force, torque);
     }
-    omega_prev_ = f.omega;
-    field_work_and_kinetic(f, h);
+    st.omega_prev_rad_per_s = f.omega;
+    const double p = kinetic(st, f, false);
+    st.energy.work_field += 0.5 * h * (p + st.field_power_prev_w);
+    st.field_power_prev_w = p;
     return make_load(force, torque, end.angle_rad);
   }
-
- private:
-  struct Hole {
-    double cx = 0, cy = 0, mass = 0, clearance = 0, restitution = 0, friction = 0;
-    double px = 0, py = 0, vx = 0, vy = 0;
-    bool riding = false;
-  };
+  DemEnergy energy(const State& st) const noexcept { return st.energy; }
+  Status policy(const State&) const noexcept { return {}; }
 
   // Frame acceleration (centrifugal, Euler, field) at the slug's position, gear frame.
-  static std::array<double, 2> frame_accel(const Hole& s, const FrameSample& f) {
-    const double rx = s.cx + s.px, ry = s.cy + s.py;
+  static std::array<double, 2> frame_accel(const Hole& c, const SlugHoleState& s,
+                                           const FrameSample& f) noexcept {
+    const double rx = c.cx + s.x_m, ry = c.cy + s.y_m;
     return {f.omega * f.omega * rx + f.alpha * ry + f.field[0],
             f.omega * f.omega * ry - f.alpha * rx + f.field[1]};
   }
 
   // One step on the clearance circle; false (and riding off) when the wall lets go.
-  bool ride(Hole& s, const FrameSample& f, double h, Vec3& force, double& torque) {
-    const double rho = s.clearance;
-    const double ux = s.px / rho, uy = s.py / rho, tx = -uy, ty = ux;
-    const auto a = frame_accel(s, f);
-    const double v_t = s.vx * tx + s.vy * ty;
-    const double n = s.mass * (a[0] * ux + a[1] * uy + v_t * v_t / rho + 2.0 * f.omega * v_t);
+  static bool ride(State& st, const Hole& c, SlugHoleState& s, const FrameSample& f, double h,
+                   Vec3& force, double& torque) noexcept {
+    const double rho = c.clearance;
+    const double ux = s.x_m / rho, uy = s.y_m / rho, tx = -uy, ty = ux;
+    const auto a = frame_accel(c, s, f);
+    const double v_t = s.vx_m_per_s * tx + s.vy_m_per_s * ty;
+    const double n = c.mass * (a[0] * ux + a[1] * uy + v_t * v_t / rho + 2.0 * f.omega * v_t);
     if (n <= 0.0) {
       s.riding = false;
       return false;
     }
     const double a_t = a[0] * tx + a[1] * ty;
     const double v_free = v_t + h * a_t;
-    const double dv_cap = h * s.friction * n / s.mass;
+    const double dv_cap = h * c.friction * n / c.mass;
     double fric = 0.0, v_new = 0.0;
     if (std::abs(v_free) <= dv_cap) {
-      fric = -s.mass * (v_t / h + a_t);  // sticks: friction removes the whole tangential motion
+      fric = -c.mass * (v_t / h + a_t);  // sticks: friction removes the whole tangential motion
     } else {
-      fric = -std::copysign(s.friction * n, v_free);
-      v_new = v_free + fric * h / s.mass;
+      fric = -std::copysign(c.friction * n, v_free);
+      v_new = v_free + fric * h / c.mass;
     }
-    energy_.dissipated_tangential -= fric * 0.5 * (v_t + v_new) * h;
+    st.energy.dissipated_tangential -= fric * 0.5 * (v_t + v_new) * h;
     // Wall on slug: -N u + F t; its power through the wall point's velocity Omega z x r.
-    const double rx = s.cx + s.px, ry = s.cy + s.py;
+    const double rx = c.cx + s.x_m, ry = c.cy + s.y_m;
     const double fx = -n * ux + fric * tx, fy = -n * uy + fric * ty;
-    energy_.work_walls += h * f.omega * (rx * fy - ry * fx);
+    st.energy.work_walls += h * f.omega * (rx * fy - ry * fx);
     force[0] -= fx;
     force[1] -= fy;
     torque -= rx * fy - ry * fx;
     // Rotate along the circle by the step's angle (a slug at rest stays bit-exactly put, so
     // rounding seeds no motion along a frictionless wall).
     const double dpsi = h * 0.5 * (v_t + v_new) / rho;
-    const double c = std::cos(dpsi), sn = std::sin(dpsi);
-    const double nux = c * ux + sn * tx, nuy = c * uy + sn * ty;
-    s.px = rho * nux;
-    s.py = rho * nuy;
-    s.vx = -v_new * nuy;
-    s.vy = v_new * nux;
+    const double cs = std::cos(dpsi), sn = std::sin(dpsi);
+    const double nux = cs * ux + sn * tx, nuy = cs * uy + sn * ty;
+    s.x_m = rho * nux;
+    s.y_m = rho * nuy;
+    s.vx_m_per_s = -v_new * nuy;
+    s.vy_m_per_s = v_new * nux;
     return true;
   }
 
-  void fly(Hole& s, const FrameSample& f, double h, Vec3& force, double& torque) {
-    const double om = 0.5 * (omega_prev_ + f.omega);
+  void fly(State& st, const Hole& c, SlugHoleState& s, const FrameSample& f, double h,
+           Vec3& force, double& torque) const noexcept {
+    const double om = 0.5 * (st.omega_prev_rad_per_s + f.omega);
     const double cr = std::cos(-2.0 * om * h), sr = std::sin(-2.0 * om * h);
     // Kick (frame terms at the end of the step), Coriolis rotation, drift.
-    const auto a = frame_accel(s, f);
-    s.vx += h * a[0];
-    s.vy += h * a[1];
-    const double vx = cr * s.vx - sr * s.vy, vy = sr * s.vx + cr * s.vy;
-    s.vx = vx;
-    s.vy = vy;
-    s.px += h * s.vx;
-    s.py += h * s.vy;
-    const double rho = std::hypot(s.px, s.py);
-    if (rho <= s.clearance || rho <= 0.0) return;
+    const auto a = frame_accel(c, s, f);
+    s.vx_m_per_s += h * a[0];
+    s.vy_m_per_s += h * a[1];
+    const double vx = cr * s.vx_m_per_s - sr * s.vy_m_per_s;
+    const double vy = sr * s.vx_m_per_s + cr * s.vy_m_per_s;
+    s.vx_m_per_s = vx;
+    s.vy_m_per_s = vy;
+    s.x_m += h * s.vx_m_per_s;
+    s.y_m += h * s.vy_m_per_s;
+    const double rho = std::hypot(s.x_m, s.y_m);
+    if (rho <= c.clearance || rho <= 0.0) return;
     // Contact with the clearance circle: project, normal then friction impulse.
-    const double nx = s.px / rho, ny = s.py / rho;
-    s.px = s.clearance * nx;
-    s.py = s.clearance * ny;
-    const double vn = s.vx * nx + s.vy * ny;
+    const double nx = s.x_m / rho, ny = s.y_m / rho;
+    s.x_m = c.clearance * nx;
+    s.y_m = c.clearance * ny;
+    const double vn = s.vx_m_per_s * nx + s.vy_m_per_s * ny;
     if (vn <= 0.0) return;
-    const double ke0 = 0.5 * s.mass * (s.vx * s.vx + s.vy * s.vy);
-    const double dvn = (1.0 + s.restitution) * vn;
-    s.vx -= dvn * nx;
-    s.vy -= dvn * ny;
-    const double ke1 = 0.5 * s.mass * (s.vx * s.vx + s.vy * s.vy);
+    const auto ke = [&] {
+      return 0.5 * c.mass * (s.vx_m_per_s * s.vx_m_per_s + s.vy_m_per_s * s.vy_m_per_s);
+    };
+    const double ke0 = ke();
+    const double dvn = (1.0 + c.restitution) * vn;
+    s.vx_m_per_s -= dvn * nx;
+    s.vy_m_per_s -= dvn * ny;
+    const double ke1 = ke();
     const double tx = -ny, ty = nx;
-    const double vt = s.vx * tx + s.vy * ty;
-    const double dvt = std::copysign(std::min(std::abs(vt), s.friction * dvn), vt);
-    s.vx -= dvt * tx;
-    s.vy -= dvt * ty;
-    const double ke2 = 0.5 * s.mass * (s.vx * s.vx + s.vy * s.vy);
-    energy_.dissipated_normal += ke0 - ke1;
-    energy_.dissipated_tangential += ke1 - ke2;
+    const double vt = s.vx_m_per_s * tx + s.vy_m_per_s * ty;
+    const double dvt = std::copysign(std::min(std::abs(vt), c.friction * dvn), vt);
+    s.vx_m_per_s -= dvt * tx;
+    s.vy_m_per_s -= dvt * ty;
+    const double ke2 = ke();
+    st.energy.dissipated_normal += ke0 - ke1;
+    st.energy.dissipated_tangential += ke1 - ke2;
     // Impulse on the slug; its reaction, spread over the step, loads the gear.
-    const double jx = -s.mass * (dvn * nx + dvt * tx), jy = -s.mass * (dvn * ny + dvt * ty);
-    const double cx = s.cx + s.px, cy = s.cy + s.py;
-    energy_.work_walls += f.omega * (cx * jy - cy * jx);  // J . (Omega z x r_c)
+    const double jx = -c.mass * (dvn * nx + dvt * tx), jy = -c.mass * (dvn * ny + dvt * ty);
+    const double px = c.cx + s.x_m, py = c.cy + s.y_m;
+    st.energy.work_walls += f.omega * (px * jy - py * jx);  // J . (Omega z x r_c)
     force[0] -= jx / h;
     force[1] -= jy / h;
-    torque -= (cx * jy - cy * jx) / h;
+    torque -= (px * jy - py * jx) / h;
     // A rebound slower than what the frame forces add in one step cannot leave the wall: it
     // is absorbed into the ride, and its kinetic energy booked as collision loss.
-    const auto a_end = frame_accel(s, f);
+    const auto a_end = frame_accel(c, s, f);
     const double a_n = a_end[0] * nx + a_end[1] * ny;
-    if (s.restitution * vn <= h * std::max(a_n, 0.0)) {
-      const double vr = s.vx * nx + s.vy * ny;  // -e vn
-      s.vx -= vr * nx;
-      s.vy -= vr * ny;
-      energy_.dissipated_normal += 0.5 * s.mass * vr * vr;
+    if (c.restitution * vn <= h * std::max(a_n, 0.0)) {
+      const double vr = s.vx_m_per_s * nx + s.vy_m_per_s * ny;  // -e vn
+      s.vx_m_per_s -= vr * nx;
+      s.vy_m_per_s -= vr * ny;
+      st.energy.dissipated_normal += 0.5 * c.mass * vr * vr;
       s.riding = true;
     }
   }
 
-  double kinetic(const FrameSample& f, bool initial) {
+  // Kinetic energy into the audit; returns the field's power on the slugs.
+  double kinetic(State& st, const FrameSample& f, bool initial_energy) const noexcept {
     double t = 0.0, p = 0.0;
-    for (const auto& s : holes_) {
-      const double rx = s.cx + s.px, ry = s.cy + s.py;
-      const double vx = s.vx - f.omega * ry, vy = s.vy + f.omega * rx;
-      t += 0.5 * s.mass * (vx * vx + vy * vy);
-      p += s.mass * (f.field[0] * vx + f.field[1] * vy);
+    for (std::size_t i = 0; i < holes.size(); ++i) {
+      const auto& c = holes[i];
+      const auto& s = st.holes[i];
+      const double rx = c.cx + s.x_m, ry = c.cy + s.y_m;
+      const double vx = s.vx_m_per_s - f.omega * ry, vy = s.vy_m_per_s + f.omega * rx;
+      t += 0.5 * c.mass * (vx * vx + vy * vy);
+      p += c.mass * (f.field[0] * vx + f.field[1] * vy);
     }
-    energy_.kinetic = t;
-    if (initial) energy_.initial = t;
-    power_prev_ = initial ? p : power_prev_;
+    st.energy.kinetic = t;
+    if (initial_energy) {
+      st.energy.initial = t;
+      st.field_power_prev_w = p;
+    }
     return p;
   }
-  void field_work_and_kinetic(const FrameSample& f, double h) {
-    const double p = kinetic(f, false);
-    energy_.work_field += 0.5 * h * (p + power_prev_);
-    power_prev_ = p;
-  }
-
-  std::vector<Hole> holes_;
-  double dt_;
-  double omega_prev_ = 0.0;
-  double power_prev_ = 0.0;
-  DemEnergy energy_;
 };
 
 // ---- P1b: friction pendulum -----------------------------------------------------------------
@@ -347,10 +356,19 @@ class PlasticSlug final : public ParticleDamper {
 // frame. Normal force N = M (a . u + rho psi'^2 + 2 Omega rho psi'), tangential
 // M rho psi'' = M a . t + F. Sliding: F = -mu N sign(psi'), stick when |M a . t| <= mu N.
 // Rolling (a sphere rolling on the track): (7/5) rho psi'' = a . t + (2/5) R_b alpha, no loss.
-class FrictionPendulum final : public ParticleDamper {
- public:
-  explicit FrictionPendulum(const DamperModel& model)
-      : rolling_(model.spec().reduced.pendulum_rolling), dt_(std::min(model.dt() * 10.0, 1e-5)) {
+struct PendulumKernel {
+  using State = PendulumState;
+  static constexpr DamperLevel kLevel = DamperLevel::kFrictionPendulum;
+  struct Hole {
+    double cx = 0, cy = 0, mass = 0, rho = 0, bead_radius = 0, friction = 0;
+    double psi0 = 0;  ///< initial track angle, rad
+  };
+  bool rolling;
+  double dt;
+  std::vector<Hole> holes;
+
+  explicit PendulumKernel(const DamperModel& model)
+      : rolling(model.spec().reduced.pendulum_rolling), dt(std::min(model.dt() * 10.0, 1e-5)) {
     const auto& init = model.initial_positions();
     const int dim = model.dimension();
     for (const auto& c : model.cavities()) {
@@ -370,110 +388,107 @@ class FrictionPendulum final : public ParticleDamper {
       sy /= c.bead_count;
       h.rho = std::hypot(sx, sy);
       if (h.rho <= 0.0) h.rho = c.hole_radius - c.bead_radius;
-      h.psi = std::atan2(sy, sx);
-      holes_.push_back(h);
+      h.psi0 = std::atan2(sy, sx);
+      holes.push_back(h);
     }
   }
-  DamperLevel level() const noexcept override { return DamperLevel::kFrictionPendulum; }
-  DemEnergy energy() const override { return energy_; }
-  double max_substep() const noexcept override { return dt_; }
-  /// Steps in which the track's normal force went negative (the bed would lift off).
-  std::int64_t lift_steps() const noexcept { return lift_steps_; }
-
- protected:
-  void start(const GearBodyMotion& m) override {
-    power_prev_ = walls_power(sample(m), nullptr);
-    energy_.initial = energy_.kinetic;
+  double max_substep() const noexcept { return dt; }
+  State initial() const {
+    State st;
+    for (const auto& h : holes) st.holes.push_back({h.psi0, 0.0, 0.0, 0.0});
+    return st;
   }
-  DamperLoad substep(const GearBodyMotion& end, double h) override {
+  void start(State& st, const GearBodyMotion& m) const noexcept {
+    st.walls_power_prev_w = walls_power(st, sample(m), nullptr);
+    st.energy.initial = st.energy.kinetic;
+  }
+  DamperLoad substep(State& st, const GearBodyMotion& end, double h) const noexcept {
     const FrameSample f = sample(end);
-    for (auto& s : holes_) {
-      const double ux = std::cos(s.psi), uy = std::sin(s.psi);
+    for (std::size_t i = 0; i < holes.size(); ++i) {
+      const Hole& c = holes[i];
+      PendulumHoleState& s = st.holes[i];
+      const double ux = std::cos(s.psi_rad), uy = std::sin(s.psi_rad);
       const double tx = -uy, ty = ux;
-      const double rx = s.cx + s.rho * ux, ry = s.cy + s.rho * uy;
+      const double rx = c.cx + c.rho * ux, ry = c.cy + c.rho * uy;
       const double ax = f.omega * f.omega * rx + f.alpha * ry + f.field[0];
       const double ay = f.omega * f.omega * ry - f.alpha * rx + f.field[1];
       const double a_t = ax * tx + ay * ty;
       const double a_u = ax * ux + ay * uy;
-      double n = s.mass * (a_u + s.rho * s.rate * s.rate + 2.0 * f.omega * s.rho * s.rate);
+      double n = c.mass * (a_u + c.rho * s.rate_rad_per_s * s.rate_rad_per_s +
+                           2.0 * f.omega * c.rho * s.rate_rad_per_s);
       if (n < 0.0) {
-        ++lift_steps_;
+        ++st.lift_steps;
         n = 0.0;
       }
       double fric = 0.0;
-      if (rolling_) {
-        const double acc = (a_t + 0.4 * s.bead_radius * f.alpha) / (1.4 * s.rho);
-        s.rate += h * acc;
+      if (rolling) {
+        const double acc = (a_t + 0.4 * c.bead_radius * f.alpha) / (1.4 * c.rho);
+        s.rate_rad_per_s += h * acc;
         // Friction that enforces rolling: F = M (rho psi'' - a_t).
-        fric = s.mass * (s.rho * acc - a_t);
+        fric = c.mass * (c.rho * acc - a_t);
       } else {
         // Implicit Coulomb: friction opposes the velocity the step would reach without it and
         // stops the bed when it can remove all of it.
-        const double cap = s.friction * n;
-        const double v_free = s.rate + h * a_t / s.rho;
-        const double dv_fric = h * cap / (s.mass * s.rho);
-        const double old_rate = s.rate;
+        const double cap = c.friction * n;
+        const double v_free = s.rate_rad_per_s + h * a_t / c.rho;
+        const double dv_fric = h * cap / (c.mass * c.rho);
+        const double old_rate = s.rate_rad_per_s;
         if (std::abs(v_free) <= dv_fric) {
-          s.rate = 0.0;
-          fric = -s.mass * (s.rho * old_rate / h + a_t);
+          s.rate_rad_per_s = 0.0;
+          fric = -c.mass * (c.rho * old_rate / h + a_t);
         } else {
           fric = -std::copysign(cap, v_free);
-          s.rate = v_free + fric * h / (s.mass * s.rho);
+          s.rate_rad_per_s = v_free + fric * h / (c.mass * c.rho);
         }
         // Friction power at the mean velocity of the step.
-        energy_.dissipated_tangential -= fric * s.rho * 0.5 * (old_rate + s.rate) * h;
+        st.energy.dissipated_tangential -= fric * c.rho * 0.5 * (old_rate + s.rate_rad_per_s) * h;
       }
-      s.psi += h * s.rate;
-      s.normal = n;
-      s.fric = fric;
+      s.psi_rad += h * s.rate_rad_per_s;
+      s.normal_n = n;
+      s.friction_n = fric;
     }
     Vec3 force{0.0, 0.0, 0.0};
     double torque = 0.0;
-    for (const auto& s : holes_) {
-      const double ux = std::cos(s.psi), uy = std::sin(s.psi);
+    for (std::size_t i = 0; i < holes.size(); ++i) {
+      const Hole& c = holes[i];
+      const PendulumHoleState& s = st.holes[i];
+      const double ux = std::cos(s.psi_rad), uy = std::sin(s.psi_rad);
       const double tx = -uy, ty = ux;
-      const double rx = s.cx + s.rho * ux, ry = s.cy + s.rho * uy;
+      const double rx = c.cx + c.rho * ux, ry = c.cy + c.rho * uy;
       // Gear on bed: -N u + F t; the gear feels the opposite.
-      const double fx = s.normal * ux - s.fric * tx, fy = s.normal * uy - s.fric * ty;
+      const double fx = s.normal_n * ux - s.friction_n * tx;
+      const double fy = s.normal_n * uy - s.friction_n * ty;
       force[0] += fx;
       force[1] += fy;
       torque += rx * fy - ry * fx;
     }
-    const double p = walls_power(f, &torque);
-    energy_.work_walls += 0.5 * h * (p + power_prev_);
-    power_prev_ = p;
+    const double p = walls_power(st, f, &torque);
+    st.energy.work_walls += 0.5 * h * (p + st.walls_power_prev_w);
+    st.walls_power_prev_w = p;
     return make_load(force, torque, end.angle_rad);
   }
+  DemEnergy energy(const State& st) const noexcept { return st.energy; }
+  Status policy(const State&) const noexcept { return {}; }
 
- private:
-  struct Hole {
-    double cx = 0, cy = 0, mass = 0, rho = 0, bead_radius = 0, friction = 0;
-    double psi = 0, rate = 0, normal = 0, fric = 0;
-  };
   // Updates the kinetic energy; returns the power of the gear on the beds (-Omega T).
-  double walls_power(const FrameSample& f, const double* torque) {
+  double walls_power(State& st, const FrameSample& f, const double* torque) const noexcept {
     double t = 0.0;
-    for (const auto& s : holes_) {
-      const double ux = std::cos(s.psi), uy = std::sin(s.psi);
-      const double rx = s.cx + s.rho * ux, ry = s.cy + s.rho * uy;
-      const double vx = -s.rho * s.rate * uy - f.omega * ry;
-      const double vy = s.rho * s.rate * ux + f.omega * rx;
-      t += 0.5 * s.mass * (vx * vx + vy * vy);
-      if (rolling_) {
-        const double w = f.omega - s.rho * s.rate / s.bead_radius;
-        t += 0.5 * 0.4 * s.mass * s.bead_radius * s.bead_radius * w * w;
+    for (std::size_t i = 0; i < holes.size(); ++i) {
+      const Hole& c = holes[i];
+      const PendulumHoleState& s = st.holes[i];
+      const double ux = std::cos(s.psi_rad), uy = std::sin(s.psi_rad);
+      const double rx = c.cx + c.rho * ux, ry = c.cy + c.rho * uy;
+      const double vx = -c.rho * s.rate_rad_per_s * uy - f.omega * ry;
+      const double vy = c.rho * s.rate_rad_per_s * ux + f.omega * rx;
+      t += 0.5 * c.mass * (vx * vx + vy * vy);
+      if (rolling) {
+        const double w = f.omega - c.rho * s.rate_rad_per_s / c.bead_radius;
+        t += 0.5 * 0.4 * c.mass * c.bead_radius * c.bead_radius * w * w;
       }
     }
-    energy_.kinetic = t;
+    st.energy.kinetic = t;
     return torque ? -f.omega * *torque : 0.0;
   }
-
-  bool rolling_;
-  double dt_;
-  std::vector<Hole> holes_;
-  double power_prev_ = 0.0;
-  std::int64_t lift_steps_ = 0;
-  DemEnergy energy_;
 };
 
 // ---- P1c: effective mass and torsional loss factor -------------------------------------------
@@ -481,12 +496,17 @@ class FrictionPendulum final : public ParticleDamper {
 // the rest is represented by a torsional viscous damper on the angular vibration,
 // T = -c (Omega - mean Omega), c = eta 2 pi f_ref J_bed, J_bed = sum m r^2 (the loss factor
 // eta at f_ref of an equivalent Kelvin element); mean Omega is an exponential average.
-class EffectiveMass final : public ParticleDamper {
- public:
-  explicit EffectiveMass(const DamperModel& model)
-      : locked_(collapsed(locked_bed_moments(model, model.spec().reduced.effective_mass_ratio),
-                          model.dimension())),
-        dt_(std::min(model.dt() * 10.0, 1e-5)) {
+struct EffectiveMassKernel {
+  using State = EffectiveMassState;
+  static constexpr DamperLevel kLevel = DamperLevel::kEffectiveMass;
+  Layout locked;
+  double dt;
+  double c = 0.0, tau = 0.02;
+
+  explicit EffectiveMassKernel(const DamperModel& model)
+      : locked(collapsed(locked_bed_moments(model, model.spec().reduced.effective_mass_ratio),
+                         model.dimension())),
+        dt(std::min(model.dt() * 10.0, 1e-5)) {
     const auto& r = model.spec().reduced;
     const auto full = layout_of(model);
     double j = 0.0;
@@ -495,40 +515,55 @@ class EffectiveMass final : public ParticleDamper {
       const double y = full.positions[b * static_cast<std::size_t>(full.dim) + 1];
       j += full.masses[b] * (x * x + y * y);
     }
-    c_ = r.loss_factor * 2.0 * 3.141592653589793 * r.reference_hz * j;
-    tau_ = r.mean_rate_time_constant_s;
+    c = r.loss_factor * 2.0 * 3.141592653589793 * r.reference_hz * j;
+    tau = r.mean_rate_time_constant_s;
   }
-  DamperLevel level() const noexcept override { return DamperLevel::kEffectiveMass; }
-  DemEnergy energy() const override { return energy_; }
-  double max_substep() const noexcept override { return dt_; }
-
- protected:
-  void start(const GearBodyMotion& m) override {
-    mean_rate_ = m.rate_rad_per_s;
-    last_ = load(m);
+  double max_substep() const noexcept { return dt; }
+  State initial() const { return {}; }
+  void start(State& st, const GearBodyMotion& m) const noexcept {
+    st.mean_rate_rad_per_s = m.rate_rad_per_s;
+    st.last = load(st, m);
   }
-  DamperLoad substep(const GearBodyMotion& end, double h) override {
-    mean_rate_ += (end.rate_rad_per_s - mean_rate_) * (h / (tau_ + h));
-    const DamperLoad now = load(end);
-    const double w = end.rate_rad_per_s - mean_rate_;
-    energy_.dissipated_tangential += c_ * w * w * h;
-    const DamperLoad avg = average(last_, now);
-    last_ = now;
+  DamperLoad substep(State& st, const GearBodyMotion& end, double h) const noexcept {
+    st.mean_rate_rad_per_s += (end.rate_rad_per_s - st.mean_rate_rad_per_s) * (h / (tau + h));
+    const DamperLoad now = load(st, end);
+    const double w = end.rate_rad_per_s - st.mean_rate_rad_per_s;
+    st.energy.dissipated_tangential += c * w * w * h;
+    const DamperLoad avg = average(st.last, now);
+    st.last = now;
     return avg;
   }
+  DemEnergy energy(const State& st) const noexcept { return st.energy; }
+  Status policy(const State&) const noexcept { return {}; }
 
- private:
-  DamperLoad load(const GearBodyMotion& m) const {
+  DamperLoad load(const State& st, const GearBodyMotion& m) const noexcept {
     DamperLoad l =
-        locked_bed_load(locked_.positions, locked_.dim, locked_.masses, locked_.inertias, m);
-    l.torque_n_m -= c_ * (m.rate_rad_per_s - mean_rate_);
+        locked_bed_load(locked.positions, locked.dim, locked.masses, locked.inertias, m);
+    l.torque_n_m -= c * (m.rate_rad_per_s - st.mean_rate_rad_per_s);
     return l;
   }
-  Layout locked_;
-  double dt_;
-  double c_ = 0.0, tau_ = 0.02, mean_rate_ = 0.0;
-  DamperLoad last_;
-  DemEnergy energy_;
+};
+
+// ---- P2 / P3: DEM ---------------------------------------------------------------------------
+template <int D>
+struct DemKernel {
+  using State = DemState<D>;
+  static constexpr DamperLevel kLevel = D == 2 ? DamperLevel::kDem2d : DamperLevel::kDem3d;
+  DamperModel model;  ///< of dimension D
+
+  double max_substep() const noexcept { return model.dt(); }
+  State initial() const { return State(model); }
+  void start(State& st, const GearBodyMotion& motion) const noexcept {
+    dem_initialize(model, st, motion);
+  }
+  DamperLoad substep(State& st, const GearBodyMotion& end, double h) const noexcept {
+    const DamperLoad before = dem_instant_load(st);
+    dem_step(model, st, end, h);
+    // Velocity Verlet's impulse over the step is the trapezoid of the end forces.
+    return average(before, dem_instant_load(st));
+  }
+  DemEnergy energy(const State& st) const noexcept { return total_energy(st); }
+  Status policy(const State& st) const noexcept { return dem_policy_status(model, st); }
 };
 
 // The same damper in another dimension: bead counts become fill ratios (volume in 3D, area in
@@ -625,31 +660,48 @@ DamperLevel parse_damper_level(std::string_view name, std::string_view key) {
       key, name));
 }
 
-DamperLoad ParticleDamper::advance(const GearBodyMotion& motion, double dt_gear) noexcept {
-  DAMPRIG_CHECK(dt_gear > 0.0, "advance() needs a positive gear step");
-  if (!status_.ok()) return {};
-  // The caller's clock when it has one, else the damper's own (stand-alone drives in tests).
-  const double t0 = std::isnan(motion.time_s) ? time_s_ : motion.time_s;
-  if (!started_) {
-    start(motion);
-    started_ = true;
+struct DamperKernel::Impl {
+  std::variant<NoneKernel, LockedBedKernel, SlugKernel, PendulumKernel, EffectiveMassKernel,
+               DemKernel<2>, DemKernel<3>>
+      kernel;
+  const DamperModel* source = nullptr;  ///< the model of the reduced levels (owned below)
+  std::shared_ptr<const DamperModel> source_copy;
+};
+
+namespace {
+
+template <class K>
+DamperLoad advance_level(const K& k, DamperState& ds, const GearBodyMotion& motion,
+                         double dt_gear) noexcept {
+  auto* st = std::get_if<typename K::State>(&ds.level);
+  if (st == nullptr) {
+    ds.status = Status::anomaly("state_mismatch", ds.time_s,
+                                fmt::format("particle damper ({}): the state is not of this level",
+                                            damper_level_name(K::kLevel)));
+    return {};
   }
-  const double max_h = max_substep();
+  // The caller's clock when it has one, else the damper's own (stand-alone drives in tests).
+  const double t0 = std::isnan(motion.time_s) ? ds.time_s : motion.time_s;
+  if (!ds.started) {
+    k.start(*st, motion);
+    ds.started = true;
+  }
+  const double max_h = k.max_substep();
   const auto n = static_cast<long>(std::max(1.0, std::ceil(dt_gear / max_h - 1e-9)));
   const double h = dt_gear / static_cast<double>(n);
   DamperLoad sum;
-  for (long k = 1; k <= n; ++k) {
+  for (long j = 1; j <= n; ++j) {
     // Inside the gear step the angular and centre accelerations are held.
-    const double tau = static_cast<double>(k) * h;
+    const double tau = static_cast<double>(j) * h;
     GearBodyMotion m = motion;
     m.time_s = t0 + tau;
     m.rate_rad_per_s = motion.rate_rad_per_s + motion.accel_rad_per_s2 * tau;
     m.angle_rad =
         motion.angle_rad + motion.rate_rad_per_s * tau + 0.5 * motion.accel_rad_per_s2 * tau * tau;
-    const DamperLoad l = substep(m, h);
-    if (Status st = policy_status(); !st.ok()) {
-      status_ = std::move(st);
-      time_s_ = m.time_s;
+    const DamperLoad l = k.substep(*st, m, h);
+    if (Status p = k.policy(*st); !p.ok()) {
+      ds.status = std::move(p);
+      ds.time_s = m.time_s;
       return {};
     }
     for (std::size_t c = 0; c < 3; ++c) {
@@ -666,15 +718,55 @@ DamperLoad ParticleDamper::advance(const GearBodyMotion& motion, double dt_gear)
     finite = finite && std::isfinite(sum.force_n[c]);
   }
   sum.torque_n_m *= inv;
-  time_s_ = t0 + dt_gear;
+  ds.time_s = t0 + dt_gear;
   if (!finite) {
-    status_ = Status::anomaly(
-        "non_finite", time_s_,
+    ds.status = Status::anomaly(
+        "non_finite", ds.time_s,
         fmt::format("particle damper ({}) produced a non-finite load at t = {:.6g} s",
-                    damper_level_name(level()), time_s_));
+                    damper_level_name(K::kLevel), ds.time_s));
     return {};
   }
   return sum;
+}
+
+}  // namespace
+
+DamperLevel DamperKernel::level() const noexcept {
+  return std::visit([](const auto& k) { return std::decay_t<decltype(k)>::kLevel; },
+                    impl_->kernel);
+}
+
+double DamperKernel::max_substep() const noexcept {
+  return std::visit([](const auto& k) { return k.max_substep(); }, impl_->kernel);
+}
+
+const DamperModel& DamperKernel::model() const noexcept {
+  if (const auto* d = std::get_if<DemKernel<2>>(&impl_->kernel)) return d->model;
+  if (const auto* d = std::get_if<DemKernel<3>>(&impl_->kernel)) return d->model;
+  return *impl_->source;
+}
+
+DamperState DamperKernel::initial_state() const {
+  DamperState s;
+  std::visit([&](const auto& k) { s.level = k.initial(); }, impl_->kernel);
+  return s;
+}
+
+DamperLoad advance(const DamperKernel& kernel, DamperState& state, const GearBodyMotion& motion,
+                   double dt_gear) noexcept {
+  DAMPRIG_CHECK(dt_gear > 0.0, "advance() needs a positive gear step");
+  if (!state.status.ok()) return {};
+  return std::visit([&](const auto& k) { return advance_level(k, state, motion, dt_gear); },
+                    kernel.impl().kernel);
+}
+
+DemEnergy damper_energy(const DamperKernel& kernel, const DamperState& state) noexcept {
+  return std::visit(
+      [&](const auto& k) -> DemEnergy {
+        const auto* st = std::get_if<typename std::decay_t<decltype(k)>::State>(&state.level);
+        return st != nullptr ? k.energy(*st) : DemEnergy{};
+      },
+      kernel.impl().kernel);
 }
 
 LockedBedMoments locked_bed_moments(const DamperModel& model, double scale) noexcept {
@@ -722,48 +814,39 @@ DamperLoad locked_bed_load(const std::vector<double>& positions, int dim,
   return make_load(force, torque, motion.angle_rad);
 }
 
-template <int D>
-DemDamper<D>::DemDamper(DamperModel model) : model_(std::move(model)), state_(model_) {}
-
-template <int D>
-void DemDamper<D>::start(const GearBodyMotion& motion) {
-  dem_initialize(model_, state_, motion);
-}
-
-template <int D>
-DamperLoad DemDamper<D>::substep(const GearBodyMotion& end, double h) {
-  const DamperLoad before = dem_instant_load(state_);
-  dem_step(model_, state_, end, h);
-  // Velocity Verlet's impulse over the step is the trapezoid of the end forces.
-  return average(before, dem_instant_load(state_));
-}
-
-template <int D>
-Status DemDamper<D>::policy_status() const noexcept {
-  return dem_policy_status(model_, state_);
-}
-
-template class DemDamper<2>;
-template class DemDamper<3>;
-
-std::unique_ptr<ParticleDamper> make_particle_damper(const DamperModel& model, DamperLevel level) {
+DamperKernel compile_level(const DamperModel& model, DamperLevel level) {
+  auto impl = std::make_shared<DamperKernel::Impl>();
+  impl->source_copy = std::make_shared<const DamperModel>(model);
+  impl->source = impl->source_copy.get();
+  const DamperModel& m = *impl->source;
   switch (level) {
     case DamperLevel::kNone:
-      return std::make_unique<NoDamper>();
+      impl->kernel.emplace<NoneKernel>();
+      break;
     case DamperLevel::kLockedBed:
-      return std::make_unique<LockedBed>(model);
+      impl->kernel.emplace<LockedBedKernel>(m);
+      break;
     case DamperLevel::kPlasticSlug:
-      return std::make_unique<PlasticSlug>(model);
+      impl->kernel.emplace<SlugKernel>(m);
+      break;
     case DamperLevel::kFrictionPendulum:
-      return std::make_unique<FrictionPendulum>(model);
+      impl->kernel.emplace<PendulumKernel>(m);
+      break;
     case DamperLevel::kEffectiveMass:
-      return std::make_unique<EffectiveMass>(model);
+      impl->kernel.emplace<EffectiveMassKernel>(m);
+      break;
     case DamperLevel::kDem2d:
-      return std::make_unique<DemDamper<2>>(recompile(model, 2));
+      impl->kernel.emplace<DemKernel<2>>(DemKernel<2>{recompile(m, 2)});
+      break;
     case DamperLevel::kDem3d:
-      return std::make_unique<DemDamper<3>>(recompile(model, 3));
+      impl->kernel.emplace<DemKernel<3>>(DemKernel<3>{recompile(m, 3)});
+      break;
   }
-  return nullptr;
+  return DamperKernel(std::move(impl));
+}
+
+ParticleDamper make_particle_damper(const DamperModel& model, DamperLevel level) {
+  return ParticleDamper(compile_level(model, level));
 }
 
 }  // namespace damprig::damper

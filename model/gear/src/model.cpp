@@ -213,7 +213,7 @@ Model compile(const SceneSpec& s) {
   if (s.damper.kind == "particles") {
     if (!s.damper.bed_compiled) {
       fail("damper.kind",
-           "= \"particles\": a particle scene runs through the coupled scene (CompiledScene), "
+           "= \"particles\": a particle scene runs through the coupled scene (SceneModel), "
            "which compiles its beads; compiled alone its gear would run without them");
     }
     AddedMass& add = s.damper.body == "pinion" ? m.added_pinion : m.added_gear;

@@ -383,35 +383,27 @@ void step(const Model& m, State& s) noexcept {
   post_step_checks(m, s);
 }
 
-Simulation::Simulation(const Model& m, const SimulationOptions& opt)
-    : m_(m), s_(std::make_unique<State>(make_state(m))) {
-  wall0_ = std::chrono::steady_clock::now();
-  State& s = *s_;
-  if (opt.load != nullptr) {
-    s.load = opt.load;
-    s.load_body = opt.load_body;
-    derivatives(m, s, 0.0, s.y.data(), nullptr, s.dy.data());
-    s.stored_energy0 = stored_energy(m, s);
-  }
-  derivatives(m, s, 0.0, s.y.data(), nullptr, s.dy.data(), &s.mesh);
-  sample_now(now_);
-  for (std::size_t c = 0; c < 4; ++c) s.filters[c].settle_to(m.anti_alias, now_[c]);
+namespace {
+
+// Where advance() writes the caller's chunk.
+struct Outputs {
+  std::array<double*, 3> accel{};
+  double* force = nullptr;
+  double* dte = nullptr;
+  std::int64_t first = 0;  ///< recorded index of the chunk's first sample
+};
+
+void sample_now(const Model& m, const State& s, std::array<double, 4>& v) noexcept {
+  const int hx = m.output_housing_is_gear ? kXh2 : kXh1;
+  const int hy = m.output_housing_is_gear ? kYh2 : kYh1;
+  v[0] = s.dy[static_cast<std::size_t>(kNumDof + hx)];
+  v[1] = s.dy[static_cast<std::size_t>(kNumDof + hy)];
+  v[2] = s.mesh.force;
+  v[3] = s.mesh.deflection;
 }
 
-Simulation::~Simulation() = default;
-
-void Simulation::sample_now(std::array<double, 4>& v) const noexcept {
-  const int hx = m_.output_housing_is_gear ? kXh2 : kXh1;
-  const int hy = m_.output_housing_is_gear ? kYh2 : kYh1;
-  v[0] = s_->dy[static_cast<std::size_t>(kNumDof + hx)];
-  v[1] = s_->dy[static_cast<std::size_t>(kNumDof + hy)];
-  v[2] = s_->mesh.force;
-  v[3] = s_->mesh.deflection;
-}
-
-void Simulation::check_policy(std::int64_t g) {
-  const Model& m = m_;
-  State& s = *s_;
+void check_policy(const Model& m, RunState& r, std::int64_t g) noexcept {
+  State& s = r.state;
   // The residual is judged against the energy the vibration exchanges (dissipation and
   // excitation), not against the motor-to-brake flow that passes straight through: an
   // unstable step that saturates in the backlash keeps the latter balanced while the
@@ -436,7 +428,7 @@ void Simulation::check_policy(std::int64_t g) {
     } else if (s.anomaly == Anomaly::kDeflection) {
       detail = fmt::format(" ({:.3g} m, limit {:.3g} m)", s.anomaly_value, m.max_deflection);
     }
-    status_ = Status::anomaly(
+    r.status = Status::anomaly(
         to_string(s.anomaly), s.anomaly_time,
         fmt::format("simulation of scene '{}' stopped at t = {:.6f} s: {}{}; integrator {} with "
                     "step {:.4g} s (omega_max dt = {:.3f})",
@@ -446,85 +438,107 @@ void Simulation::check_policy(std::int64_t g) {
   }
 }
 
-void Simulation::emit(std::int64_t g, const std::array<double, 4>& v) noexcept {
-  const Model& m = m_;
-  State& s = *s_;
+void emit(const Model& m, RunState& r, const Outputs& out, std::int64_t g,
+          const std::array<double, 4>& v) noexcept {
+  State& s = r.state;
   const std::int64_t R = m.grid_decimation;
   std::array<double, 4> f;
   for (std::size_t c = 0; c < 4; ++c) f[c] = s.filters[c].process(m.anti_alias, v[c]);
   const std::int64_t j = g / R - 1 - m.settle_samples;
   if (g % R == 0 && j >= 0) {
     // j counts recorded samples from the end of the settle; the caller's chunk starts at
-    // out_first_.
-    const auto u = static_cast<std::size_t>(j - out_first_);
+    // out.first.
+    const auto u = static_cast<std::size_t>(j - out.first);
     for (std::size_t c = 0; c < 3; ++c) {
       const int src = m.channel_source[c];
       const double x = src == 2 ? 0.0 : f[static_cast<std::size_t>(src)];
-      out_[c][u] = x + (m.noise_rms > 0 ? m.noise_rms * s.rng.normal() : 0.0);
+      out.accel[c][u] = x + (m.noise_rms > 0 ? m.noise_rms * s.rng.normal() : 0.0);
     }
-    if (out_force_ != nullptr) out_force_[u] = f[2];
-    if (out_dte_ != nullptr) out_dte_[u] = f[3];
+    if (out.force != nullptr) out.force[u] = f[2];
+    if (out.dte != nullptr) out.dte[u] = f[3];
   }
-  if (g > m.settle_samples * R && s.mode.contact != 1) ++separated_;
+  if (g > m.settle_samples * R && s.mode.contact != 1) ++r.separated;
 }
 
-void Simulation::run_grid_until(std::int64_t g_end) {
-  const Model& m = m_;
-  State& s = *s_;
-  const double cpu0 = thread_cpu_seconds();
-  std::int64_t& g = g_;
-  while (g < g_end && status_.ok()) {
+void run_grid_until(const Model& m, RunState& r, const Outputs& out, std::int64_t g_end) noexcept {
+  State& s = r.state;
+  std::int64_t& g = r.grid;
+  while (g < g_end && r.status.ok()) {
     if (m.integrator == Integrator::kDp45 || m.grid_per_step == 1) {
       for (int k = 0; k < (m.integrator == Integrator::kDp45 ? 1 : m.substeps); ++k) step(m, s);
       ++g;
-      sample_now(now_);
-      emit(g, now_);
-      check_policy(g);
-    } else if (pending_ > 0) {
+      sample_now(m, s, r.now);
+      emit(m, r, out, g, r.now);
+      check_policy(m, r, g);
+    } else if (r.pending > 0) {
       // Grid points left over from a step that straddled the previous chunk's end.
       ++g;
-      const double w = static_cast<double>(m.grid_per_step - pending_ + 1) / m.grid_per_step;
+      const double w = static_cast<double>(m.grid_per_step - r.pending + 1) / m.grid_per_step;
       std::array<double, 4> v;
-      for (std::size_t c = 0; c < 4; ++c) v[c] = prev_[c] + w * (now_[c] - prev_[c]);
-      --pending_;
-      emit(g, v);
-      check_policy(g);
+      for (std::size_t c = 0; c < 4; ++c) v[c] = r.prev[c] + w * (r.now[c] - r.prev[c]);
+      --r.pending;
+      emit(m, r, out, g, v);
+      check_policy(m, r, g);
     } else {
       // A step spans several grid intervals: interpolate the outputs linearly between its ends.
-      prev_ = now_;
+      r.prev = r.now;
       step(m, s);
-      sample_now(now_);
-      pending_ = m.grid_per_step;
+      sample_now(m, s, r.now);
+      r.pending = m.grid_per_step;
     }
   }
-  cpu_s_ += thread_cpu_seconds() - cpu0;
 }
 
-Status Simulation::advance(std::int64_t n, SignalBlock& accel, std::vector<double>* mesh_force_n,
-                           std::vector<double>* dte_m) {
-  if (n < 0) throw std::invalid_argument("Simulation::advance: negative sample count");
-  accel = SignalBlock(m_.channels, static_cast<std::size_t>(n), m_.output_rate_hz,
-                      m_.settle_samples + recorded_);
+}  // namespace
+
+RunState start_run(const Model& m, ExternalLoad* load, Body load_body) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  RunState r;
+  r.state = make_state(m);
+  State& s = r.state;
+  if (load != nullptr) {
+    s.load = load;
+    s.load_body = load_body;
+    derivatives(m, s, 0.0, s.y.data(), nullptr, s.dy.data());
+    s.stored_energy0 = stored_energy(m, s);
+  }
+  derivatives(m, s, 0.0, s.y.data(), nullptr, s.dy.data(), &s.mesh);
+  sample_now(m, s, r.now);
+  for (std::size_t c = 0; c < 4; ++c) s.filters[c].settle_to(m.anti_alias, r.now[c]);
+  s.load = nullptr;
+  r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  return r;
+}
+
+Status advance(const Model& m, RunState& r, std::int64_t n, SignalBlock& accel,
+               std::vector<double>* mesh_force_n, std::vector<double>* dte_m, ExternalLoad* load,
+               Body load_body) noexcept {
+  DAMPRIG_CHECK(n >= 0, "gear::advance: negative sample count");
+  const auto wall0 = std::chrono::steady_clock::now();
+  const double cpu0 = thread_cpu_seconds();
+  accel = SignalBlock(m.channels, static_cast<std::size_t>(n), m.output_rate_hz,
+                      m.settle_samples + r.recorded);
   if (mesh_force_n != nullptr) mesh_force_n->assign(static_cast<std::size_t>(n), 0.0);
   if (dte_m != nullptr) dte_m->assign(static_cast<std::size_t>(n), 0.0);
-  out_ = {accel.channel(0).data(), accel.channel(1).data(), accel.channel(2).data()};
-  out_force_ = mesh_force_n != nullptr ? mesh_force_n->data() : nullptr;
-  out_dte_ = dte_m != nullptr ? dte_m->data() : nullptr;
-  out_first_ = recorded_;
+  Outputs out;
+  out.accel = {accel.channel(0).data(), accel.channel(1).data(), accel.channel(2).data()};
+  out.force = mesh_force_n != nullptr ? mesh_force_n->data() : nullptr;
+  out.dte = dte_m != nullptr ? dte_m->data() : nullptr;
+  out.first = r.recorded;
+  // The load is the caller's for this call only: a copied RunState must not point at it.
+  r.state.load = load;
+  r.state.load_body = load_body;
   // Sample j (0-based, after the settle) is emitted at grid point (settle + j + 1) R.
-  run_grid_until((m_.settle_samples + recorded_ + n) * m_.grid_decimation);
-  recorded_ += n;
-  out_ = {};
-  out_force_ = out_dte_ = nullptr;
-  return status_;
+  run_grid_until(m, r, out, (m.settle_samples + r.recorded + n) * m.grid_decimation);
+  r.state.load = nullptr;
+  r.recorded += n;
+  r.cpu_s += thread_cpu_seconds() - cpu0;
+  r.wall_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  return r.status;
 }
 
-EnergyBalance Simulation::energy() const { return energy_balance(m_, *s_); }
-
-const State& Simulation::state() const noexcept { return *s_; }
-
-SimulationDiagnostics Simulation::diagnostics() const {
-  const State& s = *s_;
+SimulationDiagnostics diagnostics(const Model& m, const RunState& r) noexcept {
+  const State& s = r.state;
   SimulationDiagnostics d;
   d.accepted_steps = s.accepted_steps;
   d.rejected_steps = s.rejected_steps;
@@ -533,16 +547,16 @@ SimulationDiagnostics Simulation::diagnostics() const {
   d.separations = s.separations;
   d.back_contacts = s.back_contacts;
   d.stiffness_switches = s.stiffness_switches;
-  const std::int64_t recorded_grid = recorded_ * m_.grid_decimation;
-  d.separated_fraction = recorded_grid > 0
-                             ? static_cast<double>(separated_) / static_cast<double>(recorded_grid)
-                             : 0.0;
-  d.simulated_s = static_cast<double>(g_) / (m_.output_rate_hz * m_.grid_decimation);
-  d.dt_s = m_.integrator == Integrator::kDp45
+  const std::int64_t recorded_grid = r.recorded * m.grid_decimation;
+  d.separated_fraction = recorded_grid > 0 ? static_cast<double>(r.separated) /
+                                                 static_cast<double>(recorded_grid)
+                                           : 0.0;
+  d.simulated_s = static_cast<double>(r.grid) / (m.output_rate_hz * m.grid_decimation);
+  d.dt_s = m.integrator == Integrator::kDp45
                ? d.simulated_s / std::max<std::int64_t>(1, s.accepted_steps)
-               : m_.dt;
-  d.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0_).count();
-  d.cpu_time_s = cpu_s_;
+               : m.dt;
+  d.wall_time_s = r.wall_s;
+  d.cpu_time_s = r.cpu_s;
   return d;
 }
 

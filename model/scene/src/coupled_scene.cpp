@@ -14,48 +14,100 @@
 namespace damprig::scene {
 
 namespace {
+
 // The selector's probe runs happen while the scene compiles; a constructor reports by
 // throwing, so a probe that stops becomes the compile's SimulationError.
-SimulationResult probe_run(SceneRun& run, double duration_s) {
+SimulationResult probe_run(const SceneModel& scene, double duration_s, CouplingState* coupling) {
+  SceneRun run(scene);
   SimulationResult r = run.run(duration_s);
   if (!r.status.ok()) {
     throw SimulationError(r.status.with_context("the level selector's probe run").message());
   }
+  if (coupling != nullptr) *coupling = run.state().coupling;
   return r;
 }
-}  // namespace
 
-BodyWrench DamperCoupling::wrench(double, const BodyKinematics&) const noexcept { return wrench_; }
+// The gear model's view of the damper during one step() call: reads and writes the state's
+// damper, locked-bed and coupling parts. Lives on step()'s stack, so copying a SceneState
+// never copies a pointer into another state.
+class DamperCoupling final : public ExternalLoad {
+ public:
+  DamperCoupling(const SceneModel& model, SceneState& state) : m_(model), s_(state) {}
+  BodyWrench wrench(double, const BodyKinematics&) const noexcept override {
+    return s_.coupling.wrench;
+  }
+  void commit(double t, const BodyKinematics& k) noexcept override;
+
+ private:
+  const SceneModel& m_;
+  SceneState& s_;
+};
 
 void DamperCoupling::commit(double t, const BodyKinematics& k) noexcept {
-  peak_alpha_ = std::max(peak_alpha_, std::abs(k.accel));
-  peak_centre_ = std::max(peak_centre_, std::hypot(k.ax, k.ay));
-  if (started_ && status_.ok()) {
-    const double dt = t - t_last_;
+  CouplingState& c = s_.coupling;
+  c.peak_angular_accel_rad_per_s2 = std::max(c.peak_angular_accel_rad_per_s2, std::abs(k.accel));
+  c.peak_centre_accel_m_per_s2 = std::max(c.peak_centre_accel_m_per_s2, std::hypot(k.ax, k.ay));
+  if (c.started && c.status.ok()) {
+    const double dt = t - c.last_time_s;
     if (dt > 0) {
       GearBodyMotion m;
-      m.time_s = t_last_;
-      m.angle_rad = last_.angle;
-      m.rate_rad_per_s = last_.rate;
-      m.accel_rad_per_s2 = last_.accel;
-      m.centre_accel_m_per_s2 = {last_.ax, last_.ay, 0.0};
-      const auto load = damper_.advance(m, dt);
-      wrench_ = {load.force_n[0], load.force_n[1], load.torque_n_m};
-      if (locked_ != nullptr) {
-        const auto rigid = locked_->advance(m, dt);
-        wrench_.fx -= rigid.force_n[0];
-        wrench_.fy -= rigid.force_n[1];
-        wrench_.torque -= rigid.torque_n_m;
+      m.time_s = c.last_time_s;
+      m.angle_rad = c.last.angle;
+      m.rate_rad_per_s = c.last.rate;
+      m.accel_rad_per_s2 = c.last.accel;
+      m.centre_accel_m_per_s2 = {c.last.ax, c.last.ay, 0.0};
+      const auto load = damper::advance(*m_.kernel(), s_.damper, m, dt);
+      c.wrench = {load.force_n[0], load.force_n[1], load.torque_n_m};
+      if (const DamperKernel* locked = m_.locked_kernel()) {
+        const auto rigid = damper::advance(*locked, s_.locked, m, dt);
+        c.wrench.fx -= rigid.force_n[0];
+        c.wrench.fy -= rigid.force_n[1];
+        c.wrench.torque -= rigid.torque_n_m;
       }
-      if (!damper_.status().ok()) {
-        status_ = damper_.status();
-        wrench_ = {};
+      if (!s_.damper.status.ok()) {
+        c.status = s_.damper.status;
+        c.wrench = {};
       }
     }
   }
-  started_ = true;
-  t_last_ = t;
-  last_ = k;
+  c.started = true;
+  c.last_time_s = t;
+  c.last = k;
+}
+
+}  // namespace
+
+SceneState start_state(const SceneModel& model) {
+  SceneState s;
+  if (model.kernel() != nullptr) {
+    s.damper = model.kernel()->initial_state();
+    if (model.locked_kernel() != nullptr) s.locked = model.locked_kernel()->initial_state();
+    DamperCoupling coupling(model, s);
+    s.gear = gear::start_run(model.model(), &coupling, model.body());
+  } else {
+    s.gear = gear::start_run(model.model());
+  }
+  return s;
+}
+
+Status step(const SceneModel& model, SceneState& state, std::int64_t n, SignalBlock& accel,
+            std::vector<double>* mesh_force_n, std::vector<double>* dte_m) noexcept {
+  const auto damper_stop = [&] {
+    return state.coupling.status.with_context(fmt::format("scene '{}', particle damper at level {}",
+                                                          model.spec().name,
+                                                          damper_level_name(model.level())));
+  };
+  // The damper's stop comes first: the gear model runs on without its load and may diverge
+  // only because of that.
+  if (!state.coupling.status.ok()) return damper_stop();
+  if (model.kernel() == nullptr) {
+    return gear::advance(model.model(), state.gear, n, accel, mesh_force_n, dte_m);
+  }
+  DamperCoupling coupling(model, state);
+  const Status gear = gear::advance(model.model(), state.gear, n, accel, mesh_force_n, dte_m,
+                                    &coupling, model.body());
+  if (!state.coupling.status.ok()) return damper_stop();
+  return gear;
 }
 
 void set_contact_parameter(DamperSpec& d, const std::string& name, double value) {
@@ -133,7 +185,7 @@ double radial_rms(const SceneSpec& spec, const SignalBlock& b) {
 
 }  // namespace
 
-CompiledScene::CompiledScene(const SceneSpec& spec, const CoupledSceneOptions& options)
+SceneModel::SceneModel(const SceneSpec& spec, const CoupledSceneOptions& options)
     : spec_(spec) {
   if (spec_.damper.kind != "particles") {
     model_ = std::make_shared<const Model>(compile(spec_));
@@ -171,10 +223,11 @@ CompiledScene::CompiledScene(const SceneSpec& spec, const CoupledSceneOptions& o
   if (!forced) {
     // The slip and lift numbers need the body's vibration, which only the gear model knows:
     // a short locked-bed run (the beads' mass carried, no dissipation) measures it.
-    SceneRun probe(*this, DamperLevel::kLockedBed);
-    locked_rms = radial_rms(spec_, probe_run(probe, probe_s).acceleration);
-    in.peak_angular_accel_rad_per_s2 = probe.coupling()->peak_angular_accel();
-    in.peak_centre_accel_m_per_s2 = probe.coupling()->peak_centre_accel();
+    CouplingState probe;
+    locked_rms =
+        radial_rms(spec_, probe_run(at_level(DamperLevel::kLockedBed), probe_s, &probe).acceleration);
+    in.peak_angular_accel_rad_per_s2 = probe.peak_angular_accel_rad_per_s2;
+    in.peak_centre_accel_m_per_s2 = probe.peak_centre_accel_m_per_s2;
   }
   DamperSelection sel = select_damper_level(*damper_, in);
   if (!forced && sel.level == DamperLevel::kFrictionPendulum) {
@@ -189,11 +242,11 @@ CompiledScene::CompiledScene(const SceneSpec& spec, const CoupledSceneOptions& o
     // shorter record.
     const double cmp_s = options.probe_duration_s;
     if (cmp_s != probe_s) {
-      SceneRun locked(*this, DamperLevel::kLockedBed);
-      locked_rms = radial_rms(spec_, probe_run(locked, cmp_s).acceleration);
+      locked_rms = radial_rms(
+          spec_, probe_run(at_level(DamperLevel::kLockedBed), cmp_s, nullptr).acceleration);
     }
-    SceneRun probe(*this, DamperLevel::kFrictionPendulum);
-    const double pendulum_rms = radial_rms(spec_, probe_run(probe, cmp_s).acceleration);
+    const double pendulum_rms = radial_rms(
+        spec_, probe_run(at_level(DamperLevel::kFrictionPendulum), cmp_s, nullptr).acceleration);
     const double moved = locked_rms > 0 ? std::abs(pendulum_rms - locked_rms) / locked_rms : 0.0;
     if (moved > 0.25 * in.tolerance) {
       sel.level = in.tolerance < 0.05 ? DamperLevel::kDem3d : DamperLevel::kDem2d;
@@ -215,6 +268,11 @@ CompiledScene::CompiledScene(const SceneSpec& spec, const CoupledSceneOptions& o
     spec_.damper.carried_mass_kg = spec_.damper.carried_inertia_kg_m2 = 0.0;
     model_ = std::make_shared<const Model>(compile(spec_));
   }
+  kernel_ = damper::compile_level(*damper_, level_);
+  locked_.reset();
+  if (spec_.damper.carried_mass_kg > 0) {
+    locked_ = damper::compile_level(*damper_, DamperLevel::kLockedBed);
+  }
   slip_ = sel.slip_number;
   lift_ = sel.lift_number;
   reasons_ = sel.reasons;
@@ -227,46 +285,24 @@ CompiledScene::CompiledScene(const SceneSpec& spec, const CoupledSceneOptions& o
   }
 }
 
-const DamperModel& CompiledScene::damper() const {
-  if (!damper_) throw std::logic_error("CompiledScene::damper: the scene has no particles");
+const DamperModel& SceneModel::damper() const {
+  if (!damper_) throw std::logic_error("SceneModel::damper: the scene has no particles");
   return *damper_;
 }
 
-SceneRun::SceneRun(const CompiledScene& scene, std::optional<DamperLevel> level) : scene_(scene) {
-  SimulationOptions opt;
-  if (scene.has_particles()) {
-    level_ = level.value_or(scene.level());
-    damper_ = make_particle_damper(scene.damper(), level_);
-    if (scene.spec().damper.carried_mass_kg > 0) {
-      locked_ = make_particle_damper(scene.damper(), DamperLevel::kLockedBed);
-    }
-    coupling_ = std::make_unique<DamperCoupling>(*damper_, locked_.get());
-    opt.load = coupling_.get();
-    opt.load_body = scene.body();
+SceneModel SceneModel::at_level(DamperLevel level) const {
+  if (!damper_) throw std::logic_error("SceneModel::at_level: the scene has no particles");
+  SceneModel m = *this;
+  m.level_ = level;
+  m.kernel_ = damper::compile_level(*damper_, level);
+  if (m.spec_.damper.carried_mass_kg > 0 && !m.locked_) {
+    m.locked_ = damper::compile_level(*damper_, DamperLevel::kLockedBed);
   }
-  sim_ = std::make_unique<Simulation>(scene.model(), opt);
-}
-
-SceneRun::~SceneRun() = default;
-
-Status SceneRun::advance(std::int64_t n, SignalBlock& accel, std::vector<double>* mesh_force_n,
-                         std::vector<double>* dte_m) {
-  // The damper's stop comes first: the gear model runs on without its load and may diverge
-  // only because of that.
-  if (coupling_ && !coupling_->status().ok()) {
-    return coupling_->status().with_context(fmt::format(
-        "scene '{}', particle damper at level {}", scene_.spec().name, damper_level_name(level_)));
-  }
-  const Status gear = sim_->advance(n, accel, mesh_force_n, dte_m);
-  if (coupling_ && !coupling_->status().ok()) {
-    return coupling_->status().with_context(fmt::format(
-        "scene '{}', particle damper at level {}", scene_.spec().name, damper_level_name(level_)));
-  }
-  return gear;
+  return m;
 }
 
 SimulationResult SceneRun::run(double duration_s) {
-  const Model& m = scene_.model();
+  const Model& m = model_.model();
   const std::int64_t n =
       duration_s >= 0 ? std::max<std::int64_t>(1, std::llround(duration_s * m.output_rate_hz))
                       : m.record_samples;
@@ -277,7 +313,10 @@ SimulationResult SceneRun::run(double duration_s) {
   return r;
 }
 
-DemEnergy SceneRun::damper_energy() const { return damper_ ? damper_->energy() : DemEnergy{}; }
+DemEnergy SceneRun::damper_energy() const {
+  return model_.kernel() != nullptr ? damper::damper_energy(*model_.kernel(), state_.damper)
+                                    : DemEnergy{};
+}
 
 DamperLevel escalation_level(DamperLevel level) noexcept {
   switch (level) {
@@ -296,7 +335,7 @@ DamperLevel escalation_level(DamperLevel level) noexcept {
   return DamperLevel::kDem3d;
 }
 
-EscalationCheck escalation_check(const CompiledScene& scene, const SimulationResult& done) {
+EscalationCheck escalation_check(const SceneModel& scene, const SimulationResult& done) {
   if (!scene.has_particles()) {
     throw std::logic_error("escalation_check: the scene has no particles");
   }
@@ -311,7 +350,7 @@ EscalationCheck escalation_check(const CompiledScene& scene, const SimulationRes
     e.cpu_s_next = e.cpu_s;
     return e;
   }
-  SceneRun run(scene, e.next);
+  SceneRun run(scene.at_level(e.next));
   const SimulationResult r = run.run(static_cast<double>(done.acceleration.n_samples()) /
                                      done.acceleration.sample_rate_hz());
   e.status = r.status;
@@ -323,7 +362,7 @@ EscalationCheck escalation_check(const CompiledScene& scene, const SimulationRes
   return e;
 }
 
-RecordingMeta scene_recording_meta(const CompiledScene& scene, const ConfigDocument& doc) {
+RecordingMeta scene_recording_meta(const SceneModel& scene, const ConfigDocument& doc) {
   const SceneSpec& spec = scene.spec();
   const Model& m = scene.model();
   RecordingMeta meta;

@@ -41,15 +41,17 @@ DamperSpec configure(DamperSpec d, const DamperConvergenceCase& c) {
 
 bool is_dem(DamperLevel l) { return l == DamperLevel::kDem2d || l == DamperLevel::kDem3d; }
 
-DamperRunMeasures measure_run(const CompiledScene& scene, DamperLevel level) {
+DamperRunMeasures measure_run(const SceneModel& scene, DamperLevel level) {
   DamperRunMeasures m;
   const Model& model = scene.model();
-  if (is_dem(level)) {
-    m.dt_s = scene.damper().dt();
-    m.steps_per_contact = scene.damper().steps_per_contact();
-  }
   {
-    SceneRun run(scene, level);
+    SceneRun run(level == scene.level() ? scene : scene.at_level(level));
+    if (is_dem(level)) {
+      // The level's own DEM model: a dem2d level of a 3D file runs a 2D model of its own.
+      const DamperModel& dem = run.model().kernel()->model();
+      m.dt_s = dem.dt();
+      m.steps_per_contact = dem.steps_per_contact();
+    }
     // The settle comes with the first sample; the window's dissipation starts after it.
     SignalBlock first, rest;
     Status st = run.advance(1, first);
@@ -82,12 +84,12 @@ DamperRunMeasures measure_run(const CompiledScene& scene, DamperLevel level) {
 
 double relative(double x, double ref) { return ref != 0 ? std::abs(x - ref) / std::abs(ref) : 0.0; }
 
-CompiledScene compile_case(const SceneSpec& spec, const DamperSpec& file,
+SceneModel compile_case(const SceneSpec& spec, const DamperSpec& file,
                            const DamperConvergenceCase& c) {
   CoupledSceneOptions o;
   o.level = c.level;
   o.damper = configure(file, c);
-  return CompiledScene(spec, o);
+  return SceneModel(spec, o);
 }
 
 }  // namespace
@@ -128,7 +130,7 @@ DamperConvergenceReport run_damper_convergence(SceneSpec spec,
   rep.duration_s = spec.run.duration_s;
   rep.settle_s = spec.run.settle_s;
   rep.reference = damper_reference_case();
-  const CompiledScene ref_scene = compile_case(spec, file, rep.reference);
+  const SceneModel ref_scene = compile_case(spec, file, rep.reference);
   rep.beads = ref_scene.damper().bead_count();
   rep.mesh_frequency_hz = ref_scene.model().mesh_frequency_hz(0.0);
   rep.reference_run = measure_run(ref_scene, rep.reference.level);
@@ -187,7 +189,7 @@ SelectorCheckReport run_selector_check(SceneSpec spec,
 
     CoupledSceneOptions pick_opt;
     pick_opt.damper = d;
-    const CompiledScene picked(sp, pick_opt);
+    const SceneModel picked(sp, pick_opt);
     row.pick = picked.level();
     row.reasons = picked.level_reasons();
     row.slip_number = picked.slip_number();
@@ -197,7 +199,7 @@ SelectorCheckReport run_selector_check(SceneSpec spec,
 
     const DamperConvergenceCase ref_case{"reference", DamperLevel::kDem3d, reference_spc, 1.0,
                                          false};
-    const CompiledScene ref_scene = compile_case(sp, d, ref_case);
+    const SceneModel ref_scene = compile_case(sp, d, ref_case);
     row.steps_per_contact = ref_scene.damper().steps_per_contact();
     const bool pick_is_reference = row.pick == DamperLevel::kDem3d && !d.time_step.dt_s &&
                                    std::abs(d.time_step.steps_per_contact - reference_spc) < 1e-9 &&
@@ -225,7 +227,7 @@ ConvergenceReport run_convergence(SceneSpec spec, const std::vector<ConvergenceC
   rep.reference = {"reference dp45 rtol 1e-11", "dp45", 1, 1, 1e-11};
   // Every case runs the scene as `simulate` does, beads included, at the level the reference
   // picked (the selector runs once).
-  const CompiledScene ref_scene(configure_numerics(spec, rep.reference));
+  const SceneModel ref_scene(configure_numerics(spec, rep.reference));
   CoupledSceneOptions same_level;
   if (ref_scene.has_particles()) same_level.level = ref_scene.level();
   rep.damper_level = ref_scene.has_particles() ? damper_level_name(ref_scene.level()) : "none";
@@ -241,7 +243,7 @@ ConvergenceReport run_convergence(SceneSpec spec, const std::vector<ConvergenceC
   for (const ConvergenceCase& c : cases) {
     ConvergenceRow row;
     row.config = c;
-    const CompiledScene scene(configure_numerics(spec, c), same_level);
+    const SceneModel scene(configure_numerics(spec, c), same_level);
     const Model& m = scene.model();
     row.stability_product = m.stability_product;
     const SimulationResult r = SceneRun(scene).run();

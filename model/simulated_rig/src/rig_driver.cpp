@@ -121,7 +121,7 @@ class RigDriver final : public Driver {
   explicit RigDriver(const Uri& uri) : setup_(setup_from(uri)) {
     CoupledSceneOptions opt;
     opt.level = setup_.level;
-    scene_ = std::make_unique<CompiledScene>(setup_.spec, opt);
+    scene_ = std::make_unique<SceneModel>(setup_.spec, opt);
     const double block = uri.number("block", 512);
     if (!(block >= 1 && block <= (1 << 20))) {
       throw ConfigError(fmt::format("'{}': block must be in [1, 1048576]", uri.text));
@@ -287,7 +287,7 @@ class RigDriver final : public Driver {
   RigSetup setup_;
   double tacho_ppr_ = 0.0;
   SignalBlock vib_;
-  std::unique_ptr<CompiledScene> scene_;
+  std::unique_ptr<SceneModel> scene_;
   std::unique_ptr<SceneRun> run_;
   StreamDescriptor desc_;
   RecordingMeta meta_;

@@ -113,7 +113,7 @@ struct SceneDamperSpec {
   /// beyond the locked bed, so the rigid part has no co-simulation lag.
   double carried_mass_kg = 0.0;
   double carried_inertia_kg_m2 = 0.0;
-  /// particles: true once the coupled scene (CompiledScene) has set carried_* from the bed.
+  /// particles: true once the coupled scene (SceneModel) has set carried_* from the bed.
   /// gear::compile refuses a particle scene without it: compiled alone, the gear would run
   /// without its beads and print the numbers of an empty gear.
   bool bed_compiled = false;

@@ -6,7 +6,6 @@
 // Output: housing acceleration on the internal grid (rate = output rate x grid_decimation)
 // -> Butterworth anti-alias model -> every grid_decimation-th sample, indexed by an integer.
 #include <array>
-#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -86,52 +85,66 @@ struct SimulationResult {
   Status status;
 };
 
-/// A run that produces its recording in pieces, for sources that stream (the simulated rig
-/// driver) or runs longer than memory should hold. The settle is simulated before the first
-/// sample; advance(a) then advance(b) gives exactly the samples of advance(a + b). Holds the
-/// model by reference: it must outlive the Simulation.
+/// Everything that changes while a compiled Model produces its recording: the integrator
+/// State and the output grid's bookkeeping. A value: a copy resumes bit for bit (snapshots,
+/// a run continued from a settled state). The external load is not part of it; each
+/// advance() is given the load to use.
+struct RunState {
+  State state;
+  std::array<double, 4> prev{}, now{};  ///< outputs at the last two step ends (interpolation)
+  std::int64_t grid = 0;                ///< output-grid points done (internal rate)
+  int pending = 0;                      ///< grid points of the last step not yet emitted
+  std::int64_t recorded = 0;            ///< recorded samples produced so far
+  std::int64_t separated = 0;           ///< recorded grid points with the drive flank open
+  double wall_s = 0, cpu_s = 0;         ///< wall and thread CPU time spent advancing, s
+  /// Ok, or the anomaly (cause, simulated time, numbers) that finished the run.
+  Status status;
+};
+
+/// The state at t = 0, before the settle: the model's static equilibrium, filters settled on
+/// the first output. `load` (may be null) is the load the run will be advanced with: its
+/// wrench enters the first derivative and its stored energy the audit's start.
+RunState start_run(const Model& model, ExternalLoad* load = nullptr, Body load_body = Body::kGear);
+
+/// Simulates the next `n` recorded output samples into `accel` (replaced; its first sample
+/// index continues the previous chunk) and, if given, the mesh force (N) and the dynamic
+/// transmission error (m) through the same anti-alias model. advance(a) then advance(b)
+/// gives exactly the samples of advance(a + b). `load` (may be null; not kept past the call)
+/// acts on `load_body`. Returns ok, or the anomaly when the divergence policy stops the run;
+/// the run is then finished and every later call returns the same status. Never throws
+/// (n < 0 is a programmer error).
+Status advance(const Model& model, RunState& run, std::int64_t n, SignalBlock& accel,
+               std::vector<double>* mesh_force_n = nullptr, std::vector<double>* dte_m = nullptr,
+               ExternalLoad* load = nullptr, Body load_body = Body::kGear) noexcept;
+
+/// Counters and timings of a run so far.
+SimulationDiagnostics diagnostics(const Model& model, const RunState& run) noexcept;
+
+/// A run that owns its state and load pointer, for callers with one load for the whole run.
+/// Holds the model by reference: it must outlive the Simulation.
 class Simulation {
  public:
-  explicit Simulation(const Model& model, const SimulationOptions& options = {});
-  ~Simulation();
-  Simulation(const Simulation&) = delete;
-  Simulation& operator=(const Simulation&) = delete;
+  explicit Simulation(const Model& model, const SimulationOptions& options = {})
+      : m_(model), load_(options.load), body_(options.load_body),
+        run_(start_run(model, options.load, options.load_body)) {}
 
-  /// Simulates the next `n` recorded output samples into `accel` (replaced; its first
-  /// sample index continues the previous chunk) and, if given, the mesh force (N) and the
-  /// dynamic transmission error (m) through the same anti-alias model. Returns ok, or the
-  /// anomaly (cause, simulated time, numbers) when the divergence policy stops the run; the
-  /// Simulation is then finished and every later call returns the same status.
+  /// gear::advance() with this run's load.
   Status advance(std::int64_t n, SignalBlock& accel, std::vector<double>* mesh_force_n = nullptr,
-                 std::vector<double>* dte_m = nullptr);
-  /// Ok, or the anomaly that finished the run.
-  const Status& status() const noexcept { return status_; }
-  /// Recorded samples produced so far.
-  std::int64_t recorded_samples() const noexcept { return recorded_; }
-  EnergyBalance energy() const;
-  SimulationDiagnostics diagnostics() const;
-  const State& state() const noexcept;
+                 std::vector<double>* dte_m = nullptr) noexcept {
+    return gear::advance(m_, run_, n, accel, mesh_force_n, dte_m, load_, body_);
+  }
+  const Status& status() const noexcept { return run_.status; }
+  std::int64_t recorded_samples() const noexcept { return run_.recorded; }
+  EnergyBalance energy() const { return energy_balance(m_, run_.state); }
+  SimulationDiagnostics diagnostics() const { return gear::diagnostics(m_, run_); }
+  const State& state() const noexcept { return run_.state; }
+  const RunState& run_state() const noexcept { return run_; }
 
  private:
-  void sample_now(std::array<double, 4>& v) const noexcept;
-  void check_policy(std::int64_t g);
-  void emit(std::int64_t g, const std::array<double, 4>& v) noexcept;
-  void run_grid_until(std::int64_t g_end);
-
   const Model& m_;
-  std::unique_ptr<State> s_;
-  std::array<double, 4> prev_{}, now_{};
-  std::int64_t g_ = 0;  ///< output-grid points done (internal rate)
-  int pending_ = 0;     ///< grid points of the last step not yet emitted
-  std::int64_t recorded_ = 0;
-  std::int64_t separated_ = 0;
-  std::int64_t out_first_ = 0;
-  std::array<double*, 3> out_{};
-  double* out_force_ = nullptr;
-  double* out_dte_ = nullptr;
-  std::chrono::steady_clock::time_point wall0_;
-  double cpu_s_ = 0;
-  Status status_;
+  ExternalLoad* load_;
+  Body body_;
+  RunState run_;
 };
 
 /// Runs settle + duration and returns the recording; `status` says whether the divergence

@@ -4,8 +4,9 @@
 // damper.kind is "particles" gets the beads of its DEM damper file at the level the selector
 // picks, and every other scene runs the plain gear model at no extra cost.
 //
-// Immutable part: CompiledScene (gear Model + DamperModel + the chosen level and why).
-// Mutable part: SceneRun (gear state, damper state, the coupling between them).
+// Immutable part: SceneModel (gear Model + DamperModel + the chosen level's kernel and why).
+// Mutable part: SceneState (gear run state, damper state, the coupling between them), a
+// value; step(model, state) advances it.
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -41,9 +42,8 @@ using damper::GearBodyMotion;
 using damper::load_damper_scene;
 using damper::locked_bed_moments;
 using damper::LockedBedMoments;
-using damper::make_particle_damper;
+using damper::DamperKernel;
 using damper::parse_damper_level;
-using damper::ParticleDamper;
 using damper::select_damper_level;
 using gear::Body;
 using gear::BodyKinematics;
@@ -54,45 +54,10 @@ using gear::EnergyBalance;
 using gear::ExternalLoad;
 using gear::Model;
 using gear::SceneSpec;
-using gear::Simulation;
 using gear::SimulationDiagnostics;
 using gear::SimulationOptions;
 using gear::SimulationResult;
 using gear::to_toml_text;
-
-/// Explicit co-simulation of the damper with the gear model. The damper advances over each
-/// accepted gear step from the step's start motion (its angular and centre accelerations
-/// held, as ParticleDamper::advance expects) and its step-averaged load acts on the gear
-/// during the next step. A one-step lag on the whole load would act on the beads' inertia,
-/// a phase error of 2 pi f dt (0.3 rad at the highest mode): measured, 0.2 % on housing RMS
-/// against the exact equivalent mass. So the gear model carries the locked bed's mass and
-/// inertia itself (SceneDamperSpec::carried_*) and the coupling passes only the load beyond
-/// the locked bed (damper minus locked bed on the same motion), which is what the beads'
-/// relative motion adds: zero for a locked bed, small and slow for the others.
-class DamperCoupling final : public ExternalLoad {
- public:
-  /// `locked` is the locked-bed level of the same damper model, or null when the gear model
-  /// carries no bead mass (then the whole load is passed).
-  DamperCoupling(ParticleDamper& damper, ParticleDamper* locked)
-      : damper_(damper), locked_(locked) {}
-  BodyWrench wrench(double t, const BodyKinematics& k) const noexcept override;
-  void commit(double t, const BodyKinematics& k) noexcept override;
-  /// Ok, or why the damper stopped (its anomaly policy); from then on it passes no load.
-  const Status& status() const noexcept { return status_; }
-  /// Peak |angular acceleration| (rad/s^2) and |centre acceleration| (m/s^2) of the body.
-  double peak_angular_accel() const noexcept { return peak_alpha_; }
-  double peak_centre_accel() const noexcept { return peak_centre_; }
-
- private:
-  ParticleDamper& damper_;
-  ParticleDamper* locked_;
-  BodyWrench wrench_{};
-  BodyKinematics last_{};
-  double t_last_ = 0.0;
-  bool started_ = false;
-  Status status_;
-  double peak_alpha_ = 0.0, peak_centre_ = 0.0;
-};
 
 /// Sets a contact coefficient of the damper by its calibration name: restitution_pw /
 /// friction_pw (every bead-wall interaction: one material is the gear's), restitution_pp /
@@ -122,14 +87,18 @@ struct CoupledSceneOptions {
   double probe_duration_s = 0.2;
 };
 
-/// A scene ready to run. Immutable after construction and safe to share between threads.
-class CompiledScene {
+/// A scene compiled once: the gear model, for particles the DEM damper model and the kernel
+/// of the chosen level (plus the locked bed whose mass the gear model carries), and the level
+/// and why. Immutable after construction and safe to share between threads; copies share the
+/// compiled parts.
+class SceneModel {
  public:
   /// Compiles the gear model; for damper.kind = "particles" also loads and compiles the DEM
-  /// damper file, checks that its holes are holes of the scene on damper.body, and picks the
-  /// level (a probe run at locked bed when it is "auto"). Throws ConfigError naming the file
-  /// and key, SimulationError if the probe diverges.
-  explicit CompiledScene(const SceneSpec& spec, const CoupledSceneOptions& options = {});
+  /// damper file, checks that its holes are holes of the scene on damper.body, picks the
+  /// level (a probe run at locked bed when it is "auto") and compiles that level's kernel.
+  /// Setup, not a kernel: throws ConfigError naming the file and key, SimulationError if the
+  /// selector's probe run stops.
+  explicit SceneModel(const SceneSpec& spec, const CoupledSceneOptions& options = {});
 
   const SceneSpec& spec() const noexcept { return spec_; }
   /// The gear model. With particles it carries the locked bed's mass and inertia (for the
@@ -137,6 +106,10 @@ class CompiledScene {
   const Model& model() const noexcept { return *model_; }
   bool has_particles() const noexcept { return damper_ != nullptr; }
   const DamperModel& damper() const;  ///< throws std::logic_error without particles
+  /// The chosen level's kernel, and the locked bed's (null when the gear model carries no
+  /// bead mass). Null without particles.
+  const DamperKernel* kernel() const noexcept { return kernel_ ? &*kernel_ : nullptr; }
+  const DamperKernel* locked_kernel() const noexcept { return locked_ ? &*locked_ : nullptr; }
   DamperLevel level() const noexcept { return level_; }
   Body body() const noexcept { return body_; }
   /// The selector's reasons (or the override), one line each; empty without particles.
@@ -144,49 +117,93 @@ class CompiledScene {
   double slip_number() const noexcept { return slip_; }
   double lift_number() const noexcept { return lift_; }
 
+  /// The same scene at another level (the selector's probes, the escalation check): the gear
+  /// and damper models shared, that level's kernel compiled. Throws std::logic_error without
+  /// particles, ConfigError when the level cannot be built from the damper file.
+  SceneModel at_level(DamperLevel level) const;
+
  private:
   SceneSpec spec_;
   std::shared_ptr<const Model> model_;
   std::shared_ptr<const DamperModel> damper_;
+  std::optional<DamperKernel> kernel_, locked_;
   DamperLevel level_ = DamperLevel::kNone;
   Body body_ = Body::kGear;
   std::vector<std::string> reasons_;
   double slip_ = 0.0, lift_ = 0.0;
 };
 
-/// One run of a compiled scene: the gear state and, with particles, the damper's state and
-/// the coupling. The scene must outlive the run.
+/// The coupling's own state. Explicit co-simulation of the damper with the gear model: the
+/// damper advances over each accepted gear step from the step's start motion (its angular
+/// and centre accelerations held, as damper::advance expects) and its step-averaged load
+/// acts on the gear during the next step. A one-step lag on the whole load would act on the
+/// beads' inertia, a phase error of 2 pi f dt (0.3 rad at the highest mode): measured, 0.2 %
+/// on housing RMS against the exact equivalent mass. So the gear model carries the locked
+/// bed's mass and inertia itself (SceneDamperSpec::carried_*) and the coupling passes only
+/// the load beyond the locked bed (damper minus locked bed on the same motion), which is
+/// what the beads' relative motion adds: zero for a locked bed, small and slow for the others.
+struct CouplingState {
+  BodyWrench wrench;    ///< acting on the gear body during the current step
+  BodyKinematics last;  ///< the body at the last accepted step's end
+  double last_time_s = 0.0;
+  bool started = false;
+  /// Ok, or why the damper stopped (its anomaly policy); from then on it passes no load.
+  Status status;
+  double peak_angular_accel_rad_per_s2 = 0.0;  ///< of the body, over the run
+  double peak_centre_accel_m_per_s2 = 0.0;
+};
+
+/// Everything that changes during a run of a SceneModel: the gear model's run state, the
+/// damper's state at the model's level, the locked-bed twin's and the coupling's. A value:
+/// a copy is a snapshot that resumes bit for bit.
+struct SceneState {
+  gear::RunState gear;
+  damper::DamperState damper;  ///< empty (monostate) without particles
+  damper::DamperState locked;  ///< the carried locked bed whose load is taken off
+  CouplingState coupling;
+};
+
+/// The state at t = 0 (before the settle).
+SceneState start_state(const SceneModel& model);
+
+/// The one kernel every command runs a scene through: the next n recorded samples into
+/// `accel` (and, if given, the mesh force in N and the dynamic transmission error in m), the
+/// damper coupled two-way. step(a) then step(b) gives exactly the samples of step(a + b).
+/// Returns ok, or why the gear model's divergence policy or the damper's anomaly policy
+/// stopped the run (cause, simulated time, the scene and level named); the run is then
+/// finished and every later call returns the same status. Never throws.
+Status step(const SceneModel& model, SceneState& state, std::int64_t n, SignalBlock& accel,
+            std::vector<double>* mesh_force_n = nullptr,
+            std::vector<double>* dte_m = nullptr) noexcept;
+
+/// A SceneModel with its state, for callers that run one scene from start to end. Copyable:
+/// a copy is a snapshot of the run.
 class SceneRun {
  public:
-  /// `level` overrides the scene's level for this run (the selector's probe uses it).
-  explicit SceneRun(const CompiledScene& scene, std::optional<DamperLevel> level = {});
-  ~SceneRun();
-  SceneRun(const SceneRun&) = delete;
-  SceneRun& operator=(const SceneRun&) = delete;
+  explicit SceneRun(SceneModel model) : model_(std::move(model)), state_(start_state(model_)) {}
 
-  /// The next n recorded samples (Simulation::advance). Returns ok, or why the gear model's
-  /// divergence policy or the damper's anomaly policy stopped the run (cause, simulated time,
-  /// the scene and level named); the run is then finished.
+  /// step() on this run's state.
   Status advance(std::int64_t n, SignalBlock& accel, std::vector<double>* mesh_force_n = nullptr,
-                 std::vector<double>* dte_m = nullptr);
+                 std::vector<double>* dte_m = nullptr) noexcept {
+    return step(model_, state_, n, accel, mesh_force_n, dte_m);
+  }
   /// settle + duration (< 0: the scene's run.duration_s) in one piece; the result's status
   /// is advance()'s.
   SimulationResult run(double duration_s = -1);
 
-  EnergyBalance energy() const { return sim_->energy(); }
-  SimulationDiagnostics diagnostics() const { return sim_->diagnostics(); }
+  EnergyBalance energy() const { return gear::energy_balance(model_.model(), state_.gear.state); }
+  SimulationDiagnostics diagnostics() const {
+    return gear::diagnostics(model_.model(), state_.gear);
+  }
   /// The damper's own energy audit (J); zero without particles.
   DemEnergy damper_energy() const;
-  DamperLevel level() const noexcept { return level_; }
-  const DamperCoupling* coupling() const noexcept { return coupling_.get(); }
+  DamperLevel level() const noexcept { return model_.level(); }
+  const SceneModel& model() const noexcept { return model_; }
+  const SceneState& state() const noexcept { return state_; }
 
  private:
-  const CompiledScene& scene_;
-  DamperLevel level_ = DamperLevel::kNone;
-  std::unique_ptr<ParticleDamper> damper_;
-  std::unique_ptr<ParticleDamper> locked_;
-  std::unique_ptr<DamperCoupling> coupling_;
-  std::unique_ptr<Simulation> sim_;
+  SceneModel model_;
+  SceneState state_;
 };
 
 /// The level an escalation check compares against: locked bed -> pendulum, the reduced
@@ -208,13 +225,13 @@ struct EscalationCheck {
 /// Runs the next level for the same duration and compares it with `done` (the scene's run
 /// at its level, `cpu_s` its CPU time). Throws std::logic_error without particles; when the
 /// next level's run stops, `status` says why and the comparison is not made.
-EscalationCheck escalation_check(const CompiledScene& scene, const SimulationResult& done);
+EscalationCheck escalation_check(const SceneModel& scene, const SimulationResult& done);
 
 /// What a recording of this scene says about itself, as a measured one would: rig, operating
 /// point at the start of the record, damper (from the DEM file for particles), gear train,
 /// sensor axes, software, and under `extra` the model's integrator, step and damper level.
 /// `doc` is the scene document after overrides; its text becomes config_toml. The caller
 /// sets the start time, trial, campaign fields and the run's diagnostics.
-RecordingMeta scene_recording_meta(const CompiledScene& scene, const ConfigDocument& doc);
+RecordingMeta scene_recording_meta(const SceneModel& scene, const ConfigDocument& doc);
 
 }  // namespace damprig::scene

@@ -109,7 +109,7 @@ struct DamperConvergenceReport {
 
 /// The gear model's speed-vs-error sweep (model.md section 7) of a whole scene: the reference
 /// (DP45, rtol 1e-11) and every case on `spec` with sensor noise off and a constant speed (the
-/// profile's first value), each run through CompiledScene and SceneRun exactly as `damprig
+/// profile's first value), each run through SceneModel and SceneRun exactly as `damprig
 /// simulate` runs it, so a particle scene keeps its beads (at the level the reference's
 /// selector picked) in every row. Harmonics are the mesh orders below the anti-alias cutoff.
 /// Throws ConfigError for an invalid scene and SimulationError if the reference itself
