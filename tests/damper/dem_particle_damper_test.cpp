@@ -3,6 +3,8 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <numbers>
 
 #include "damprig/common/errors.hpp"
@@ -145,8 +147,7 @@ TEST_CASE(
       mo.centre_accel_m_per_s2 = {-a * w * w * std::sin(w * (k + 0.5) * dt), 0.0, 0.0};
       (void)slug.advance(mo, dt);
     }
-    return (slug.energy().dissipated() - d_before) / cycles /
-           (m.total_bead_mass() * a * a * w * w);
+    return (slug.energy().dissipated() - d_before) / cycles / (m.total_bead_mass() * a * a * w * w);
   };
   // Periodic orbits lock in within 40 cycles (measured) and repeat to 4 digits: 1e-3.
   CHECK(per_cycle(3.0, 40, 20) == Approx(3.990).epsilon(1e-3));
@@ -270,4 +271,66 @@ TEST_CASE("The 2D level of a 3D damper carries the 3D bed's mass in every hole",
     CHECK(b.bead_radius == a.bead_radius);
   }
   CHECK(m2.total_bead_mass() == Approx(m3.total_bead_mass()).epsilon(1e-12));
+}
+
+namespace {
+// FNV-1a over the bit patterns of the bead state: positions, velocities, spins and the
+// tangential springs of the stored contacts.
+template <int D>
+std::uint64_t state_hash(const DemState<D>& s) {
+  std::uint64_t h = 1469598103934665603ull;
+  const auto mix = [&](double v) {
+    std::uint64_t u = 0;
+    std::memcpy(&u, &v, sizeof u);
+    for (int b = 0; b < 8; ++b) {
+      h ^= (u >> (8 * b)) & 0xffu;
+      h *= 1099511628211ull;
+    }
+  };
+  for (std::size_t i = 0; i < s.position.size(); ++i) {
+    for (double v : s.position[i].v) mix(v);
+    for (double v : s.velocity[i].v) mix(v);
+    for (double v : s.spin[i].v) mix(v);
+  }
+  for (std::size_t i = 0; i < s.contact_count.size(); ++i) {
+    for (int k = 0; k < s.contact_count[i]; ++k) {
+      for (double v : s.contacts[i * kMaxContactsPerBead + static_cast<std::size_t>(k)].xi.v)
+        mix(v);
+    }
+  }
+  return h;
+}
+}  // namespace
+
+TEST_CASE("The DEM kernel reproduces its state exactly at the real modulus (state hash)",
+          "[damper][dem]") {
+  // Steel at its real modulus (210 GPa, no softening), 8 beads of 3 mm in a 12 mm hole,
+  // shaken at 600 rpm: 200 gear steps of a 51.2 kHz grid. The hashes fix every bit of the
+  // bead state; a change of the kernel's arithmetic (order of sums, a formula, the layout
+  // RNG) changes them. Recorded when the levels became kernels on a copyable state, equal to
+  // the hashes of the code before that change. If a change of the numbers is intended, say
+  // why in the change log and record the new values.
+  for (int dim : {2, 3}) {
+    auto spec = demtest::steel_spec(dim, 0.06, 0.006, 0.012, 0.003, 8, 0.5, 0.44);
+    REQUIRE(spec.time_step.stiffness_scale == 1.0);
+    const DamperModel m = compile(spec);
+    auto dem = make_particle_damper(m, dim == 2 ? DamperLevel::kDem2d : DamperLevel::kDem3d);
+    const DemDriveSpec d = shaking(600.0);
+    const double dt_gear = 1.0 / 51200.0;
+    for (int k = 0; k < 200; ++k) (void)dem.advance(drive_motion(d, k * dt_gear), dt_gear);
+    REQUIRE(dem.status().ok());
+    const std::uint64_t h =
+        dim == 2 ? state_hash(dem.dem_state<2>()) : state_hash(dem.dem_state<3>());
+    INFO("dimension " << dim << ": hash " << std::hex << h);
+    CHECK(h == (dim == 2 ? 0x1e72f976cc29bc47ull : 0x9ca082b208fbf36eull));
+    // A copy of the damper continues identically: the state is all there is.
+    ParticleDamper copy = dem;
+    for (int k = 200; k < 260; ++k) {
+      const DamperLoad a = dem.advance(drive_motion(d, k * dt_gear), dt_gear);
+      const DamperLoad b = copy.advance(drive_motion(d, k * dt_gear), dt_gear);
+      CHECK(std::memcmp(&a, &b, sizeof a) == 0);
+    }
+    CHECK((dim == 2 ? state_hash(dem.dem_state<2>()) == state_hash(copy.dem_state<2>())
+                    : state_hash(dem.dem_state<3>()) == state_hash(copy.dem_state<3>())));
+  }
 }

@@ -87,8 +87,8 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
   // The coupled scene of condition c with the candidate's contact values; `level` empty lets
   // the selector pick (from its locked-bed probe), as `damprig simulate` does.
   scene::SceneModel scene(const Condition& c, const ParameterValues& values, std::uint64_t seed,
-                             std::optional<damper::DamperLevel> level,
-                             bool needs_restitution = false) const {
+                          std::optional<damper::DamperLevel> level,
+                          bool needs_restitution = false) const {
     gear::SceneSpec spec = spec_of(c);
     spec.sensor.noise_seed = seed & 0x7fffffffffffffffull;  // as a scene file could hold it
     damper::DamperSpec ds = damper_;
@@ -106,14 +106,6 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
     }
     DAMPRIG_CHECK(false, "a condition of this simulator");
     return specs_.front();
-  }
-
-  // One gear-model run of condition c with the damper at `level`.
-  gear::SimulationResult run(const Condition& c, const ParameterValues& values, std::uint64_t seed,
-                             damper::DamperLevel level) const {
-    const scene::SceneModel s = scene(c, values, seed, level);
-    scene::SceneRun run(s);
-    return run.run();
   }
 
   std::vector<double> metrics(Recording rec, const std::string& label) const {
@@ -152,13 +144,22 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
     std::vector<double> out;
     for (std::size_t i = 0; i < conditions_.size(); ++i) {
       const auto& c = conditions_[i];
-      const auto r = run(c, values, seed + i, level_);
+      // Compiled once per candidate and condition: the seed moves the sensor noise and the
+      // bead layout, the contact values only the damper's pairs.
+      const scene::SceneModel s = scene(c, values, seed + i, level_);
+      const auto r = scene::SceneRun(s).run();
       if (!r.status.ok()) return {{}, r.status.with_context("condition " + c.id)};
       auto m = metrics(as_recording(r, c), c.id);
       if (ratio_) {
         // The baseline of the same seed (sensor noise, speed): the equivalent mass is the
         // locked bed of the same beads, which no fitted parameter changes.
-        const auto rb = run(c, values, seed + i, damper::DamperLevel::kLockedBed);
+        // At level none the gear model carries no bed, and a locked bed passed as a load
+        // lags a step: that baseline compiles its own model.
+        const auto rb =
+            scene::SceneRun(s.level() == damper::DamperLevel::kNone
+                                ? scene(c, values, seed + i, damper::DamperLevel::kLockedBed)
+                                : s.at_level(damper::DamperLevel::kLockedBed))
+                .run();
         if (!rb.status.ok()) return {{}, rb.status.with_context("baseline of condition " + c.id)};
         const auto b = metrics(as_recording(rb, c), c.id);
         for (std::size_t k = 0; k < m.size(); ++k) m[k] /= b[k];

@@ -121,9 +121,9 @@ struct LockedBedKernel {
     const DamperLoad now =
         locked_bed_load(layout.positions, layout.dim, layout.masses, layout.inertias, end);
     // The gear does work on the bed through the torque; nothing is dissipated.
-    st.energy.work_walls += -0.5 * h *
-                            (now.torque_n_m * end.rate_rad_per_s +
-                             st.last.torque_n_m * st.last_rate_rad_per_s);
+    st.energy.work_walls +=
+        -0.5 * h *
+        (now.torque_n_m * end.rate_rad_per_s + st.last.torque_n_m * st.last_rate_rad_per_s);
     const double p = audit(st, end);
     st.energy.work_field += 0.5 * h * (p + st.last_field_power_w);
     st.last_field_power_w = p;
@@ -272,8 +272,8 @@ struct SlugKernel {
     return true;
   }
 
-  void fly(State& st, const Hole& c, SlugHoleState& s, const FrameSample& f, double h,
-           Vec3& force, double& torque) const noexcept {
+  void fly(State& st, const Hole& c, SlugHoleState& s, const FrameSample& f, double h, Vec3& force,
+           double& torque) const noexcept {
     const double om = 0.5 * (st.omega_prev_rad_per_s + f.omega);
     const double cr = std::cos(-2.0 * om * h), sr = std::sin(-2.0 * om * h);
     // Kick (frame terms at the end of the step), Coriolis rotation, drift.
@@ -537,8 +537,7 @@ struct EffectiveMassKernel {
   Status policy(const State&) const noexcept { return {}; }
 
   DamperLoad load(const State& st, const GearBodyMotion& m) const noexcept {
-    DamperLoad l =
-        locked_bed_load(locked.positions, locked.dim, locked.masses, locked.inertias, m);
+    DamperLoad l = locked_bed_load(locked.positions, locked.dim, locked.masses, locked.inertias, m);
     l.torque_n_m -= c * (m.rate_rad_per_s - st.mean_rate_rad_per_s);
     return l;
   }
@@ -732,8 +731,7 @@ DamperLoad advance_level(const K& k, DamperState& ds, const GearBodyMotion& moti
 }  // namespace
 
 DamperLevel DamperKernel::level() const noexcept {
-  return std::visit([](const auto& k) { return std::decay_t<decltype(k)>::kLevel; },
-                    impl_->kernel);
+  return std::visit([](const auto& k) { return std::decay_t<decltype(k)>::kLevel; }, impl_->kernel);
 }
 
 double DamperKernel::max_substep() const noexcept {

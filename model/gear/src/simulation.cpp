@@ -548,9 +548,9 @@ SimulationDiagnostics diagnostics(const Model& m, const RunState& r) noexcept {
   d.back_contacts = s.back_contacts;
   d.stiffness_switches = s.stiffness_switches;
   const std::int64_t recorded_grid = r.recorded * m.grid_decimation;
-  d.separated_fraction = recorded_grid > 0 ? static_cast<double>(r.separated) /
-                                                 static_cast<double>(recorded_grid)
-                                           : 0.0;
+  d.separated_fraction = recorded_grid > 0
+                             ? static_cast<double>(r.separated) / static_cast<double>(recorded_grid)
+                             : 0.0;
   d.simulated_s = static_cast<double>(r.grid) / (m.output_rate_hz * m.grid_decimation);
   d.dt_s = m.integrator == Integrator::kDp45
                ? d.simulated_s / std::max<std::int64_t>(1, s.accepted_steps)

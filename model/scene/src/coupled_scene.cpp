@@ -185,8 +185,7 @@ double radial_rms(const SceneSpec& spec, const SignalBlock& b) {
 
 }  // namespace
 
-SceneModel::SceneModel(const SceneSpec& spec, const CoupledSceneOptions& options)
-    : spec_(spec) {
+SceneModel::SceneModel(const SceneSpec& spec, const CoupledSceneOptions& options) : spec_(spec) {
   if (spec_.damper.kind != "particles") {
     model_ = std::make_shared<const Model>(compile(spec_));
     return;
@@ -224,8 +223,8 @@ SceneModel::SceneModel(const SceneSpec& spec, const CoupledSceneOptions& options
     // The slip and lift numbers need the body's vibration, which only the gear model knows:
     // a short locked-bed run (the beads' mass carried, no dissipation) measures it.
     CouplingState probe;
-    locked_rms =
-        radial_rms(spec_, probe_run(at_level(DamperLevel::kLockedBed), probe_s, &probe).acceleration);
+    locked_rms = radial_rms(
+        spec_, probe_run(at_level(DamperLevel::kLockedBed), probe_s, &probe).acceleration);
     in.peak_angular_accel_rad_per_s2 = probe.peak_angular_accel_rad_per_s2;
     in.peak_centre_accel_m_per_s2 = probe.peak_centre_accel_m_per_s2;
   }

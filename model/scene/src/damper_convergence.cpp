@@ -85,7 +85,7 @@ DamperRunMeasures measure_run(const SceneModel& scene, DamperLevel level) {
 double relative(double x, double ref) { return ref != 0 ? std::abs(x - ref) / std::abs(ref) : 0.0; }
 
 SceneModel compile_case(const SceneSpec& spec, const DamperSpec& file,
-                           const DamperConvergenceCase& c) {
+                        const DamperConvergenceCase& c) {
   CoupledSceneOptions o;
   o.level = c.level;
   o.damper = configure(file, c);

@@ -125,7 +125,9 @@ SimulationDiagnostics diagnostics(const Model& model, const RunState& run) noexc
 class Simulation {
  public:
   explicit Simulation(const Model& model, const SimulationOptions& options = {})
-      : m_(model), load_(options.load), body_(options.load_body),
+      : m_(model),
+        load_(options.load),
+        body_(options.load_body),
         run_(start_run(model, options.load, options.load_body)) {}
 
   /// gear::advance() with this run's load.

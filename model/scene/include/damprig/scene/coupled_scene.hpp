@@ -32,6 +32,7 @@ namespace damprig::scene {
 // Names of the libraries this one builds on, used unqualified below.
 using damper::compile;
 using damper::damper_level_name;
+using damper::DamperKernel;
 using damper::DamperLevel;
 using damper::DamperModel;
 using damper::DamperSelection;
@@ -42,7 +43,6 @@ using damper::GearBodyMotion;
 using damper::load_damper_scene;
 using damper::locked_bed_moments;
 using damper::LockedBedMoments;
-using damper::DamperKernel;
 using damper::parse_damper_level;
 using damper::select_damper_level;
 using gear::Body;
