@@ -5,6 +5,8 @@
 #include <fmt/format.h>
 
 #include "damprig/acquisition/campaign.hpp"
+#include "damprig/analysis/procedure.hpp"
+#include "damprig/common/config.hpp"
 #include "damprig/common/errors.hpp"
 
 namespace damprig::cli {
@@ -40,6 +42,23 @@ std::vector<fs::path> expand_recordings(const std::vector<std::string>& inputs) 
     }
   }
   return out;
+}
+
+analysis::AnalysisProfile load_analysis_profile(const std::string& file,
+                                                const std::vector<std::string>& overrides) {
+  ConfigDocument doc =
+      file.empty() ? parse_config(analysis::builtin_chung2023_text(), "builtin:chung2023")
+                   : load_config_file(file);
+  for (const auto& s : overrides) apply_override(doc, s);
+  analysis::AnalysisProfile profile = analysis::load_profile(doc);
+  if (!overrides.empty()) {
+    const std::string set = fmt::format("{}", fmt::join(overrides, ", "));
+    profile.source += " with --set " + set;
+    if (!profile.description.empty()) {
+      profile.description += " (the profile's own description; changed by --set " + set + ")";
+    }
+  }
+  return profile;
 }
 
 }  // namespace damprig::cli

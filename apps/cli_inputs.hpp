@@ -5,10 +5,18 @@
 #include <string>
 #include <vector>
 
+#include "damprig/analysis/profile.hpp"
+
 namespace damprig::cli {
 
 /// Expands inputs to recording paths. Throws IoError for a folder with no recording or a
 /// manifest that is not a damprig campaign manifest.
 std::vector<std::filesystem::path> expand_recordings(const std::vector<std::string>& inputs);
+
+/// The analysis profile `damprig analyze` and `damprig report` use: the file (empty: the
+/// built-in chung2023) with the --set overrides applied. With overrides, the source names them
+/// and the description (the file's prose, which no override rewrites) says it was changed.
+analysis::AnalysisProfile load_analysis_profile(const std::string& file,
+                                                const std::vector<std::string>& overrides);
 
 }  // namespace damprig::cli

@@ -90,11 +90,7 @@ void run(const AnalyzeOptions& o, const GlobalOptions& global) {
       }
     }
   }
-  ConfigDocument doc = o.profile.empty()
-                           ? parse_config(analysis::builtin_chung2023_text(), "builtin:chung2023")
-                           : load_config_file(o.profile);
-  for (const auto& s : o.overrides) apply_override(doc, s);
-  analysis::AnalysisProfile profile = analysis::load_profile(doc);
+  analysis::AnalysisProfile profile = cli::load_analysis_profile(o.profile, o.overrides);
 
   std::vector<std::string> paths;
   std::vector<bool> flags;

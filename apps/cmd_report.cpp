@@ -75,11 +75,7 @@ void run(const ReportCliOptions& o, const GlobalOptions& global) {
     guard_output(o.output, OutputKind::kDocument, inputs, o.force);
   }
   // The profile is read exactly as `damprig analyze` reads it, so the tables equal its JSON.
-  ConfigDocument doc = o.profile.empty()
-                           ? parse_config(analysis::builtin_chung2023_text(), "builtin:chung2023")
-                           : load_config_file(o.profile);
-  for (const auto& s : o.overrides) apply_override(doc, s);
-  analysis::AnalysisProfile profile = analysis::load_profile(doc);
+  analysis::AnalysisProfile profile = cli::load_analysis_profile(o.profile, o.overrides);
   report::ReportOptions ro;
   ro.title = o.title;
   ro.trace_buckets = o.trace_buckets;

@@ -50,6 +50,15 @@ TEST_CASE("cli report: a campaign folder to one self-contained page", "[cli][io]
   CHECK(html.find("damprig-data") != std::string::npos);
   // No leftovers of the atomic write.
   CHECK_FALSE(std::filesystem::exists(dir / ".r.html.partial"));
+  // The profile as changed by --set: its source names the change, and its prose description
+  // (the file's "middle 10 s of 20 s") is marked as no longer the whole truth.
+  CHECK(html.find("builtin:chung2023 with --set trials.expected=3") != std::string::npos);
+  CHECK(html.find("changed by --set trials.expected=3") != std::string::npos);
+  // Each recording says where its mesh orders were read: the generator runs at exactly 600 rpm,
+  // found from the mesh lines within a bin of the nominal speed.
+  const auto speed = html.find("data-field=\"speed\">600 ");
+  REQUIRE(speed != std::string::npos);
+  CHECK(html.find("(mesh lines, ", speed) < html.find("</td>", speed));
 
   // Exit codes: usage, missing file, malformed calibration, bad profile key.
   CHECK(run_process({cli_path().string(), "report", rec.string()}).exit_code == 2);

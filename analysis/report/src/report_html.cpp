@@ -286,13 +286,40 @@ class Page {
     return o + "</section>\n";
   }
 
+  // Where the mesh orders were read: the speed, its uncertainty and its source, and the order
+  // tracking's speed range. Marked when the speed is more than a bin off the nominal one.
+  static std::string speed_cell(const RecordingResult& r) {
+    const auto& sp = r.speed;
+    std::string text;
+    if (sp.source == "none") {
+      text = "– (unknown: no orders)";
+    } else if (sp.source == "nominal") {
+      text = fmt::format("{} (nominal: no tacho, no clear mesh line)", show(sp.rpm));
+    } else {
+      text = fmt::format("{:.6g} ± {:.2g} ({}{}, {:+.2f} bins from nominal)", sp.rpm,
+                         sp.rpm_sigma, sp.source == "signal" ? "mesh lines" : sp.source,
+                         sp.source == "signal" ? fmt::format(", {} lines", sp.lines) : "",
+                         sp.offset_bins);
+    }
+    if (r.orders) {
+      text += fmt::format("; tracked from {} {:.6g}–{:.6g}",
+                          r.orders->source == "tacho" ? "the tacho" : "the mesh lines",
+                          r.orders->rpm_min, r.orders->rpm_max);
+    }
+    const bool off = std::isfinite(sp.offset_bins) && std::abs(sp.offset_bins) > 1.0;
+    return fmt::format("<td class=\"{}\" data-field=\"speed\"{}>{}</td>", off ? "bad" : "",
+                       off ? " title=\"more than one bin from the nominal speed\"" : "",
+                       esc(text));
+  }
+
   std::string recordings() const {
     const auto& rec = rep_.analysis.recordings;
     if (rec.empty()) return {};
     std::string o =
         "<section id=\"recordings\"><h2>Recordings</h2><table class=\"data\" "
         "id=\"recording-table\">"
-        "<thead><tr><th>file</th><th>condition</th><th>trial</th><th>rpm</th><th>length (s)</th>"
+        "<thead><tr><th>file</th><th>condition</th><th>trial</th><th>rpm (nominal)</th>"
+        "<th>orders read at (rpm)</th><th>length (s)</th>"
         "<th>rate (Hz)</th><th>segment (s)</th><th>GMF (Hz)</th><th>radial RMS</th>"
         "<th>radial velocity (mm/s)</th><th>data quality</th></tr></thead><tbody>";
     for (std::size_t i = 0; i < rec.size(); ++i) {
@@ -300,10 +327,11 @@ class Page {
       const auto f = detail::quality_findings(r);
       const std::string attrs = fmt::format("data-file=\"{}\"", esc(r.label));
       o += fmt::format(
-          "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:g}</td>"
+          "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td>{}<td>{}</td><td>{:g}</td>"
           "<td>{:g} – {:g}</td><td>{}</td>{}{}<td class=\"{}\">{}</td></tr>",
           esc(detail::display_name(r.label)), esc(condition_key(r.meta)), r.meta.trial,
-          show(r.meta.operating_point.rpm), show(rep_.plots[i].duration_s), r.sample_rate_hz,
+          show(r.meta.operating_point.rpm), speed_cell(r), show(rep_.plots[i].duration_s),
+          r.sample_rate_hz,
           r.segment_start_s, r.segment_end_s, show(r.gmf_hz),
           num_cell(r.radial_rms, attrs + " data-field=\"radial_rms\""),
           num_cell(r.radial_velocity_mm_s, attrs + " data-field=\"radial_velocity_mm_s\""),
