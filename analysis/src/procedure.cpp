@@ -396,6 +396,8 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
                     spec_len, m));
   }
   r.welch_df_hz = fs / static_cast<double>(welch_spec.nperseg);
+  r.welch_nperseg = welch_spec.nperseg;
+  r.welch_noverlap = welch_spec.noverlap;
   const std::size_t nch = data.n_channels();
   r.channels.resize(nch);
 

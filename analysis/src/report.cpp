@@ -79,6 +79,8 @@ json recording_json(const RecordingResult& r) {
                 {"best_snr_db", num(r.speed.best_snr_db)}};
   j["spectrum_df_hz"] = r.spectrum_df_hz;
   j["welch_df_hz"] = r.welch_df_hz;
+  j["welch_nperseg"] = r.welch_nperseg;
+  j["welch_noverlap"] = r.welch_noverlap;
   json ch = json::object(), vel = json::object(), quality = json::object();
   for (const auto& c : r.channels) {
     json bands = json::array();

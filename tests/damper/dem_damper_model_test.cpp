@@ -128,12 +128,13 @@ TEST_CASE("Rubber beads keep their real modulus: contact ~0.3 ms, step set by th
   const auto scene =
       load_damper_scene(damprig::test::source_dir() / "configs/dampers/nbr_single_hole.toml");
   const DamperModel m = compile(scene.damper);
-  // NBR (6 MPa) on NBR at 1 m/s, R = 1.5 mm: t_c = 2.87 (m*^2/(R* E*^2 v))^(1/5) ~ 0.24 ms.
+  // NBR (8 MPa, Table 3) on NBR at 1 m/s, R = 1.5 mm: t_c = 2.87 (m*^2/(R* E*^2 v))^(1/5)
+  // ~ 0.22 ms.
   CHECK(m.longest_contact_time() > 1.5e-4);
   CHECK(m.longest_contact_time() < 4e-4);
   // Softening below the real modulus would only lengthen contacts; the step rule never
   // softens anything itself.
-  CHECK(m.pairs()[0].e_star == Approx(6e6 / (2.0 * (1.0 - 0.49 * 0.49))).epsilon(1e-12));
+  CHECK(m.pairs()[0].e_star == Approx(8e6 / (2.0 * (1.0 - 0.47 * 0.47))).epsilon(1e-12));
 }
 
 TEST_CASE("Thornton correction is refused for the linear law", "[damper][config]") {

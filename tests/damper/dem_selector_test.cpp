@@ -32,8 +32,8 @@ TEST_CASE("Selector: smooth mesh vibration at 1000 rpm locks the bed", "[damper]
   in.peak_angular_accel_rad_per_s2 = 150.0;  // 1 um DTE at 517 Hz: ~150 rad/s^2
   const auto s = select_damper_level(chung(), in);
   CHECK(s.level == DamperLevel::kLockedBed);
-  // S = 150/(0.44 * 104.7^2) = 0.031, L = 9.81/(104.7^2 * 0.06) = 0.0149.
-  CHECK(s.slip_number == Approx(150.0 / (0.44 * 104.72 * 104.72)).epsilon(1e-3));
+  // S = 150/(0.85 * 104.7^2) = 0.016 (bead-wall mu 0.85), L = 9.81/(104.7^2 * 0.06) = 0.0149.
+  CHECK(s.slip_number == Approx(150.0 / (0.85 * 104.72 * 104.72)).epsilon(1e-3));
   CHECK(s.lift_number == Approx(9.81 / (104.72 * 104.72 * 0.06)).epsilon(1e-3));
   CHECK_THAT(joined(s), Contains("locked_bed") && Contains("no damping expected"));
 }
@@ -43,14 +43,14 @@ TEST_CASE("Selector: intermittent slip -> pendulum; strong slip -> DEM; low spee
   const DamperModel m = chung();
   DamperSelectorInput in;
   in.speed_rpm = 600.0;
-  const double mu_w2 = 0.44 * 62.83 * 62.83;
+  const double mu_w2 = 0.85 * 62.83 * 62.83;  // the file's bead-wall mu (Table 3) x Omega^2
   in.peak_angular_accel_rad_per_s2 = 1.0 * mu_w2;  // S = 1
   CHECK(select_damper_level(m, in).level == DamperLevel::kFrictionPendulum);
   in.peak_angular_accel_rad_per_s2 = 3.0 * mu_w2;  // S = 3
   CHECK(select_damper_level(m, in).level == DamperLevel::kDem2d);
   in.tolerance = 0.01;
   CHECK(select_damper_level(m, in).level == DamperLevel::kDem3d);
-  // 100 rpm: below sqrt(g/(mu r_c)) = 19.3 rad/s = 185 rpm, 438 beads -> slug.
+  // 100 rpm: below sqrt(g/(mu r_c)) = 13.9 rad/s = 132 rpm, 438 beads -> slug.
   in = DamperSelectorInput{};
   in.speed_rpm = 100.0;
   const auto s = select_damper_level(m, in);

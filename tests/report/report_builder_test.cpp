@@ -245,3 +245,29 @@ TEST_CASE("report builder: calibration and speed-vs-error sections", "[io]") {
   CHECK(html.find("no (flat posterior)") != std::string::npos);
   CHECK_THROWS_AS(ReportBuilder(test_profile()).finish(), DataError);
 }
+
+TEST_CASE("report builder: the PSD subtitle gives the Welch segment the record used") {
+  // At 10240 Hz the profile's 8192 / 4096 (written for 5120 Hz) scale to 16384 / 8192, so the
+  // PSD keeps its 0.625 Hz bins; the chart says what was computed, not what the file wrote.
+  Recording r = make_trial(600, "none", 1, 7);
+  const std::size_t n = static_cast<std::size_t>(20 * 2 * kFs);
+  SignalBlock fast(triaxial_channels("S1", 10.2), n, 2 * kFs);
+  for (std::size_t c = 0; c < 3; ++c) {
+    for (std::size_t i = 0; i < n; ++i) {
+      fast.channel(c)[i] = std::sin(2 * kPi * 310.0 * static_cast<double>(i) / (2 * kFs));
+    }
+  }
+  r.data = fast;
+  auto profile = test_profile();
+  profile.expected_trials = 1;
+  ReportBuilder b(profile);
+  b.add(std::move(r), "fast.h5", false);
+  const auto report = std::move(b).finish();
+  const auto doc = json::parse(report_data_json(report));
+  const auto psd = std::find_if(doc["plots"].begin(), doc["plots"].end(),
+                                [](const json& p) { return p["id"] == "c0-psd"; });
+  REQUIRE(psd != doc["plots"].end());
+  const std::string sub = (*psd)["subtitle"];
+  INFO(sub);
+  CHECK(sub.find("segments of 16384 samples, 8192 overlap") != std::string::npos);
+}

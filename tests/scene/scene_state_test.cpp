@@ -59,41 +59,34 @@ TEST_CASE("scene state: a copied run resumes bit for bit at every level", "[scen
     REQUIRE(model.level() == level);
     REQUIRE((model.kernel() != nullptr) == model.has_particles());
 
-    // One run straight through, and one stopped after 37 samples, copied, and both copies
-    // continued: the three must agree to the bit, beads and coupling included.
+    // One run straight through (the kernel on a state), and one stopped after 37 samples,
+    // copied, and both copies continued (through the SceneRun owner): all three agree to the
+    // bit, beads and coupling included.
     const std::int64_t n = model.model().record_samples, head = 37;
     SceneState whole = start_state(model);
     SignalBlock all;
     REQUIRE(step(model, whole, n, all).ok());
 
-    SceneState first = start_state(model);
+    SceneRun first(model);
     SignalBlock a;
-    REQUIRE(step(model, first, head, a).ok());
-    SceneState snapshot = first;  // the copy
+    REQUIRE(first.advance(head, a).ok());
+    SceneRun snapshot = first;  // the copy
     SignalBlock b1, b2;
-    REQUIRE(step(model, first, n - head, b1).ok());
-    REQUIRE(step(model, snapshot, n - head, b2).ok());
+    REQUIRE(first.advance(n - head, b1).ok());
+    REQUIRE(snapshot.advance(n - head, b2).ok());
     CHECK(same_bits(a, slice(all, 0, static_cast<std::size_t>(head))));
     CHECK(same_bits(b1, b2));
-    CHECK(same_bits(
-        b1, slice(all, static_cast<std::size_t>(head), static_cast<std::size_t>(n - head))));
+    CHECK(same_bits(b1, slice(all, static_cast<std::size_t>(head),
+                              static_cast<std::size_t>(n - head))));
     CHECK(b2.first_sample_index() == all.first_sample_index() + head);
     if (model.kernel() != nullptr) {
-      const DemEnergy e1 = damper_energy(*model.kernel(), first.damper);
-      const DemEnergy e2 = damper_energy(*model.kernel(), snapshot.damper);
+      const DemEnergy e1 = first.damper_energy();
+      const DemEnergy e2 = snapshot.damper_energy();
       const DemEnergy ew = damper_energy(*model.kernel(), whole.damper);
       CHECK(e1.dissipated() == e2.dissipated());
       CHECK(e1.dissipated() == ew.dissipated());
       CHECK(e1.kinetic == ew.kinetic);
     }
-    // A copied SceneRun is the same snapshot, through the convenience owner.
-    SceneRun run(model);
-    SignalBlock r0, r1, r2;
-    REQUIRE(run.advance(head, r0).ok());
-    SceneRun copy = run;
-    REQUIRE(run.advance(n - head, r1).ok());
-    REQUIRE(copy.advance(n - head, r2).ok());
-    CHECK(same_bits(r1, r2));
   }
 }
 

@@ -344,11 +344,12 @@ class DocumentBuilder {
     p["y_log"] = true;
     p["log_toggle"] = true;
     p["markers"] = mesh_markers(rep_.profile, r, fm);
+    // The segment and overlap this record used (the profile's, scaled to its rate).
     const auto& w = rep_.profile.welch;
     p["subtitle"] = fmt::format(
         "filtered analysis segment, {} segments of {} samples, {} overlap, {} window, {} average, "
         "one-sided density 2|X|²/(fs sum w²){}",
-        r.channels[0].psd.n_segments, w.nperseg, w.noverlap, to_string(w.window),
+        r.channels[0].psd.n_segments, r.welch_nperseg, r.welch_noverlap, to_string(w.window),
         to_string(w.average),
         d.bucket_bins > 1 ? fmt::format("; each point is the largest of {} bins", d.bucket_bins)
                           : std::string());

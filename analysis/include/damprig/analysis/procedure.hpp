@@ -104,6 +104,8 @@ struct RecordingResult {
   std::optional<OrderResult> orders;  ///< with a tacho, or orders.speed_track = "mesh_lines"
   double spectrum_df_hz = 0.0;    ///< whole-segment FFT resolution
   double welch_df_hz = 0.0;
+  /// The Welch segment and overlap used, samples: the profile's, scaled to this record's rate.
+  std::size_t welch_nperseg = 0, welch_noverlap = 0;
   std::vector<ChannelResult> channels;
   int horizontal = -1, vertical = -1, axial = -1;  ///< channel indices from meta.axes; -1 if absent
   double radial_rms = 0.0;            ///< sqrt(rms_h^2 + rms_v^2); NaN if h or v absent
