@@ -218,12 +218,17 @@ std::string report_to_table(const AnalysisReport& rep) {
         "\n{}  condition {}  trial {}  {:g} Hz  segment [{:g}, {:g}) s  GMF {:.3f} Hz\n", r.label,
         condition_key(r.meta), r.meta.trial, r.sample_rate_hz, r.segment_start_s, r.segment_end_s,
         r.gmf_hz);
+    // Without an rpm in the metadata the tacho's speed stands in for the nominal one; say so
+    // rather than print it as a set point.
+    const std::string nominal = std::isfinite(r.meta.operating_point.rpm)
+                                    ? fmt::format("nominal {:g} rpm", r.speed.nominal_rpm)
+                                    : std::string("no nominal rpm in the metadata");
     if (r.speed.source == "signal") {
-      out += fmt::format("  speed {:.3f} +- {:.3f} rpm from {} mesh line(s) (nominal {:g} rpm)\n",
-                         r.speed.rpm, r.speed.rpm_sigma, r.speed.lines, r.speed.nominal_rpm);
+      out += fmt::format("  speed {:.3f} +- {:.3f} rpm from {} mesh line(s) ({})\n", r.speed.rpm,
+                         r.speed.rpm_sigma, r.speed.lines, nominal);
     } else if (r.speed.source == "tacho") {
-      out += fmt::format("  speed {:.3f} +- {:.3f} rpm from tacho {} (nominal {:g} rpm)\n",
-                         r.speed.rpm, r.speed.rpm_sigma, r.tacho_channel, r.speed.nominal_rpm);
+      out += fmt::format("  speed {:.3f} +- {:.3f} rpm from the tacho channel '{}' ({})\n",
+                         r.speed.rpm, r.speed.rpm_sigma, r.tacho_channel, nominal);
     }
     if (r.orders && !r.orders->radial_mesh_amplitude.empty()) {
       std::string amps;

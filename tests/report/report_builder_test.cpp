@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <numbers>
 #include <random>
@@ -270,4 +271,39 @@ TEST_CASE("report builder: the PSD subtitle gives the Welch segment the record u
   const std::string sub = (*psd)["subtitle"];
   INFO(sub);
   CHECK(sub.find("segments of 16384 samples, 8192 overlap") != std::string::npos);
+}
+
+TEST_CASE("report builder: a condition without a set point shows the speed its records measured") {
+  // A record with a key-phasor at 600.4 rpm and no rpm in its metadata: the condition has no
+  // set point (so no baseline and no reduction), and its cell says so instead of a bare dash.
+  Recording r = make_trial(600, "none", 1, 3);
+  auto ch = r.data.channels();
+  ChannelInfo t = ch[0];  // copied strings: assigning a literal trips GCC 12's false -Wrestrict
+  t.name.replace(0, t.name.size(), "tacho");
+  t.unit.replace(0, t.unit.size(), "V");
+  t.axis = 't';
+  t.pulses_per_rev = 1;
+  ch.push_back(t);
+  SignalBlock d(ch, r.data.n_samples(), kFs);
+  for (std::size_t c = 0; c < 3; ++c) {
+    std::copy(r.data.channel(c).begin(), r.data.channel(c).end(), d.channel(c).begin());
+  }
+  for (std::size_t i = 0; i < d.n_samples(); ++i) {
+    const double rv = 600.4 / 60.0 * static_cast<double>(i) / kFs;
+    double frac = rv - std::floor(rv);
+    if (frac > 0.5) frac -= 1.0;
+    d.channel(3)[i] = 5.0 * std::exp(-(frac / 0.01) * (frac / 0.01));
+  }
+  r.data = d;
+  r.meta.operating_point.rpm = std::numeric_limits<double>::quiet_NaN();
+  auto profile = test_profile();
+  profile.expected_trials = 1;
+  ReportBuilder b(profile);
+  b.add(std::move(r), "tacho.h5", false);
+  const auto html = render_report_html(std::move(b).finish());
+  CHECK(html.find("– (no set point; 600.4 measured by the tacho)") != std::string::npos);
+  // The recordings table gives the tacho's speed with its uncertainty and source.
+  const auto cell = html.find("data-field=\"speed\">600.4 ± ");
+  REQUIRE(cell != std::string::npos);
+  CHECK(html.find("(tacho, ", cell) < html.find("</td>", cell));
 }

@@ -1,7 +1,9 @@
 // The HTML page: tables are written here (readable without scripts, and what the browser test
 // compares with the analysis JSON); the inlined script only draws the charts of the data
 // document into the placeholders.
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <set>
 
@@ -232,8 +234,8 @@ class Page {
         o += fmt::format(
             "<tr><td>{}{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>"
             "<td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
-            esc(c.id), c.is_baseline ? " <span class=\"tag\">baseline</span>" : "", show(c.rpm),
-            show(r.meta.operating_point.load_n_m), show(r.gmf_hz), esc(d.kind),
+            esc(c.id), c.is_baseline ? " <span class=\"tag\">baseline</span>" : "",
+            condition_rpm(c), show(r.meta.operating_point.load_n_m), show(r.gmf_hz), esc(d.kind),
             text_or_dash(d.material), show(1e3 * d.bead_diameter_m), show(100 * d.fill_ratio),
             d.holes, c.recordings.size(), text_or_dash(c.baseline_id));
       }
@@ -284,6 +286,26 @@ class Page {
            esc(p.source_text) + "</pre></details>";
     }
     return o + "</section>\n";
+  }
+
+  // A condition's rpm is its set point. Without one (a record with a tacho but no rpm in its
+  // metadata) the cell says so and gives the speed the recordings measured, which groups and
+  // baselines never use.
+  std::string condition_rpm(const ConditionResult& c) const {
+    if (std::isfinite(c.rpm)) return show(c.rpm);
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    std::string source;
+    for (std::size_t i : c.recordings) {
+      const auto& sp = rep_.analysis.recordings[i].speed;
+      if (sp.source != "tacho" && sp.source != "signal") continue;
+      lo = std::min(lo, sp.rpm);
+      hi = std::max(hi, sp.rpm);
+      source = sp.source == "tacho" ? "the tacho" : "the mesh lines";
+    }
+    if (!std::isfinite(lo)) return "– (no set point)";
+    return esc(lo == hi ? fmt::format("– (no set point; {:.6g} measured by {})", lo, source)
+                        : fmt::format("– (no set point; {:.6g}–{:.6g} measured by {})", lo, hi,
+                                      source));
   }
 
   // Where the mesh orders were read: the speed, its uncertainty and its source, and the order
