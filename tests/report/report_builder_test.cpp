@@ -300,7 +300,16 @@ TEST_CASE("report builder: a condition without a set point shows the speed its r
   profile.expected_trials = 1;
   ReportBuilder b(profile);
   b.add(std::move(r), "tacho.h5", false);
-  const auto html = render_report_html(std::move(b).finish());
+  const auto report = std::move(b).finish();
+  const auto html = render_report_html(report);
+  // The tacho's volts stay off the acceleration trace, and the trace says so.
+  const auto doc = json::parse(report_data_json(report));
+  const auto trace = std::find_if(doc["plots"].begin(), doc["plots"].end(),
+                                  [](const json& p) { return p["id"] == "c0-trace"; });
+  REQUIRE(trace != doc["plots"].end());
+  CHECK((*trace)["series"].size() == 3);
+  CHECK_THAT((*trace)["subtitle"].get<std::string>(),
+             Catch::Contains("tacho channel 'tacho' not drawn"));
   CHECK(html.find("– (no set point; 600.4 measured by the tacho)") != std::string::npos);
   // The recordings table gives the tacho's speed with its uncertainty and source.
   const auto cell = html.find("data-field=\"speed\">600.4 ± ");

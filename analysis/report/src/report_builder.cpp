@@ -223,9 +223,17 @@ class DocumentBuilder {
                       fmt::format("Time trace: {}", detail::display_name(r.label)));
     p["x_label"] = "time (s)";
     p["y_label"] = pl.channels.empty() ? "" : fmt::format("acceleration ({})", pl.channels[0].unit);
+    // A tacho's pulses (volts) are no acceleration: they stay off this axis, named below.
     std::vector<double> t, v;
+    std::vector<std::string> tachos;
+    bool first = true;
     for (std::size_t c = 0; c < pl.envelopes.size(); ++c) {
-      envelope_points(pl.envelopes[c], c == 0 ? t : scratch_t_, v);
+      if (pl.channels[c].axis == 't' || pl.channels[c].pulses_per_rev > 0) {
+        tachos.push_back(pl.channels[c].name);
+        continue;
+      }
+      envelope_points(pl.envelopes[c], first ? t : scratch_t_, v);
+      first = false;
       p["series"].push_back(series(pl.channels[c].name, v, "line"));
     }
     p["x"] = arr6(t);
@@ -253,6 +261,11 @@ class DocumentBuilder {
                      "raw record as a min/max envelope: {} samples in buckets of {} "
                      "(every extreme kept); shaded: analysed segment",
                      r.n_samples, b);
+    if (!tachos.empty()) {
+      p["subtitle"] = p["subtitle"].get<std::string>() +
+                      fmt::format("; tacho channel {} not drawn (key-phasor pulses)",
+                                  fmt::format("'{}'", fmt::join(tachos, "', '")));
+    }
     p["warnings"] = warnings;
     add(p);
     return pre + "-trace";
