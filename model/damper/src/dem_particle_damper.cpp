@@ -548,21 +548,21 @@ template <int D>
 struct DemKernel {
   using State = DemState<D>;
   static constexpr DamperLevel kLevel = D == 2 ? DamperLevel::kDem2d : DamperLevel::kDem3d;
-  DamperModel model;  ///< of dimension D
+  std::shared_ptr<const DamperModel> model;  ///< of dimension D
 
-  double max_substep() const noexcept { return model.dt(); }
-  State initial() const { return State(model); }
+  double max_substep() const noexcept { return model->dt(); }
+  State initial() const { return State(*model); }
   void start(State& st, const GearBodyMotion& motion) const noexcept {
-    dem_initialize(model, st, motion);
+    dem_initialize(*model, st, motion);
   }
   DamperLoad substep(State& st, const GearBodyMotion& end, double h) const noexcept {
     const DamperLoad before = dem_instant_load(st);
-    dem_step(model, st, end, h);
+    dem_step(*model, st, end, h);
     // Velocity Verlet's impulse over the step is the trapezoid of the end forces.
     return average(before, dem_instant_load(st));
   }
   DemEnergy energy(const State& st) const noexcept { return total_energy(st); }
-  Status policy(const State& st) const noexcept { return dem_policy_status(model, st); }
+  Status policy(const State& st) const noexcept { return dem_policy_status(*model, st); }
 };
 
 // The same damper in another dimension: bead counts become fill ratios (volume in 3D, area in
@@ -571,8 +571,8 @@ struct DemKernel {
 // 2D beads get the 3D bed's mass per hole through their density: with sphere masses the 2D
 // bed was 9x too light, and a coupled run saw a nearly empty hole (housing RMS 2.6 % off the
 // 3D reference, as far off as no beads at all).
+// Precondition: dim differs from model.dimension() (the same dimension shares the model).
 DamperModel recompile(const DamperModel& model, int dim) {
-  if (model.dimension() == dim) return model;
   DamperSpec s = model.spec();
   s.dimension = dim;
   for (std::size_t i = 0; i < s.cavities.size(); ++i) {
@@ -663,8 +663,7 @@ struct DamperKernel::Impl {
   std::variant<NoneKernel, LockedBedKernel, SlugKernel, PendulumKernel, EffectiveMassKernel,
                DemKernel<2>, DemKernel<3>>
       kernel;
-  const DamperModel* source = nullptr;  ///< the model of the reduced levels (owned below)
-  std::shared_ptr<const DamperModel> source_copy;
+  std::shared_ptr<const DamperModel> source;  ///< the model the kernel was compiled from
 };
 
 namespace {
@@ -739,8 +738,8 @@ double DamperKernel::max_substep() const noexcept {
 }
 
 const DamperModel& DamperKernel::model() const noexcept {
-  if (const auto* d = std::get_if<DemKernel<2>>(&impl_->kernel)) return d->model;
-  if (const auto* d = std::get_if<DemKernel<3>>(&impl_->kernel)) return d->model;
+  if (const auto* d = std::get_if<DemKernel<2>>(&impl_->kernel)) return *d->model;
+  if (const auto* d = std::get_if<DemKernel<3>>(&impl_->kernel)) return *d->model;
   return *impl_->source;
 }
 
@@ -812,11 +811,16 @@ DamperLoad locked_bed_load(const std::vector<double>& positions, int dim,
   return make_load(force, torque, motion.angle_rad);
 }
 
-DamperKernel compile_level(const DamperModel& model, DamperLevel level) {
+DamperKernel compile_level(std::shared_ptr<const DamperModel> model, DamperLevel level) {
+  DAMPRIG_CHECK(model != nullptr, "compile_level needs a model");
   auto impl = std::make_shared<DamperKernel::Impl>();
-  impl->source_copy = std::make_shared<const DamperModel>(model);
-  impl->source = impl->source_copy.get();
+  impl->source = std::move(model);
   const DamperModel& m = *impl->source;
+  // A DEM level of the model's own dimension shares it; another dimension compiles its own.
+  const auto dem_model = [&](int dim) {
+    return m.dimension() == dim ? impl->source
+                                : std::make_shared<const DamperModel>(recompile(m, dim));
+  };
   switch (level) {
     case DamperLevel::kNone:
       impl->kernel.emplace<NoneKernel>();
@@ -834,13 +838,17 @@ DamperKernel compile_level(const DamperModel& model, DamperLevel level) {
       impl->kernel.emplace<EffectiveMassKernel>(m);
       break;
     case DamperLevel::kDem2d:
-      impl->kernel.emplace<DemKernel<2>>(DemKernel<2>{recompile(m, 2)});
+      impl->kernel.emplace<DemKernel<2>>(DemKernel<2>{dem_model(2)});
       break;
     case DamperLevel::kDem3d:
-      impl->kernel.emplace<DemKernel<3>>(DemKernel<3>{recompile(m, 3)});
+      impl->kernel.emplace<DemKernel<3>>(DemKernel<3>{dem_model(3)});
       break;
   }
   return DamperKernel(std::move(impl));
+}
+
+DamperKernel compile_level(const DamperModel& model, DamperLevel level) {
+  return compile_level(std::make_shared<const DamperModel>(model), level);
 }
 
 ParticleDamper make_particle_damper(const DamperModel& model, DamperLevel level) {

@@ -267,10 +267,10 @@ SceneModel::SceneModel(const SceneSpec& spec, const CoupledSceneOptions& options
     spec_.damper.carried_mass_kg = spec_.damper.carried_inertia_kg_m2 = 0.0;
     model_ = std::make_shared<const Model>(compile(spec_));
   }
-  kernel_ = damper::compile_level(*damper_, level_);
+  kernel_ = damper::compile_level(damper_, level_);
   locked_.reset();
   if (spec_.damper.carried_mass_kg > 0) {
-    locked_ = damper::compile_level(*damper_, DamperLevel::kLockedBed);
+    locked_ = damper::compile_level(damper_, DamperLevel::kLockedBed);
   }
   slip_ = sel.slip_number;
   lift_ = sel.lift_number;
@@ -293,9 +293,9 @@ SceneModel SceneModel::at_level(DamperLevel level) const {
   if (!damper_) throw std::logic_error("SceneModel::at_level: the scene has no particles");
   SceneModel m = *this;
   m.level_ = level;
-  m.kernel_ = damper::compile_level(*damper_, level);
+  m.kernel_ = damper::compile_level(damper_, level);
   if (m.spec_.damper.carried_mass_kg > 0 && !m.locked_) {
-    m.locked_ = damper::compile_level(*damper_, DamperLevel::kLockedBed);
+    m.locked_ = damper::compile_level(damper_, DamperLevel::kLockedBed);
   }
   return m;
 }

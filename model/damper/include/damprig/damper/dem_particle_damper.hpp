@@ -114,6 +114,9 @@ class DamperKernel {
 /// levels use its geometry, masses, initial layout and [damper.reduced] parameters. Throws
 /// ConfigError when the level cannot be built from this spec.
 DamperKernel compile_level(const DamperModel& model, DamperLevel level);
+/// The same, sharing `model` (not null) instead of copying it: a scene compiles several
+/// levels of one damper model.
+DamperKernel compile_level(std::shared_ptr<const DamperModel> model, DamperLevel level);
 
 /// Advances the damper over one gear step of dt_gear seconds starting in state `motion`
 /// (angle, rate, angular acceleration, centre acceleration, gravity); inside the step the
