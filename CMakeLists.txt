@@ -13,6 +13,16 @@ option(DAMPRIG_WERROR "Treat warnings as errors" OFF)
 option(DAMPRIG_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(DAMPRIG_BUILD_TESTS "Build the Catch2 test suites" ON)
 option(DAMPRIG_BUILD_BENCH "Build the benchmarks" ON)
+# Sources compile in batches of 8 (unity build): most of a source's compile time is parsing
+# and instantiating the same standard, Eigen, fmt, json, toml and Catch2 headers, which a batch
+# does once. A helper in a source's anonymous namespace must therefore have a name of its own;
+# constants shared by several sources live in common/numbers.hpp. Developers editing one file
+# at a time can turn it off.
+option(DAMPRIG_UNITY_BUILD "Compile the sources of each target in batches" ON)
+if(DAMPRIG_UNITY_BUILD)
+  set(CMAKE_UNITY_BUILD ON)
+  set(CMAKE_UNITY_BUILD_BATCH_SIZE 8)
+endif()
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(DamprigWarnings)

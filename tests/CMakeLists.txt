@@ -13,6 +13,12 @@ function(damprig_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE damprig_test_support damprig::warnings ${ARG_DEPS})
+  # GCC 12 reports -Wmaybe-uninitialized for vectors inside temporaries built in Catch2
+  # expressions once several test files are inlined into one unit (false positives of its
+  # inliner); the libraries keep the warning.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(${name} PRIVATE -Wno-maybe-uninitialized)
+  endif()
   if(ARG_LABELS)
     catch_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_BINARY_DIR}
       PROPERTIES ENVIRONMENT "DAMPRIG_CLI=$<TARGET_FILE:damprig>" LABELS "${ARG_LABELS}")

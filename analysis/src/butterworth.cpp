@@ -9,12 +9,12 @@
 #include <fmt/format.h>
 
 #include "damprig/common/errors.hpp"
+#include "damprig/common/numbers.hpp"
 
 namespace damprig::analysis {
 namespace {
 
 using cd = std::complex<double>;
-constexpr double kPi = std::numbers::pi;
 // scipy's _cplxreal tolerance: 100 * float64 eps.
 constexpr double kRealTol = 100 * std::numeric_limits<double>::epsilon();
 

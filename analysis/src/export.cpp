@@ -7,15 +7,10 @@
 #include <fmt/format.h>
 
 #include "damprig/analysis/trial_stats.hpp"
+#include "damprig/common/numbers.hpp"
 
 namespace damprig::analysis {
 namespace {
-
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-std::string key_of(const ChannelResult& c) {
-  return c.axis != '-' ? std::string(1, c.axis) : c.name;
-}
 
 std::string power_unit(const std::string& u, bool density) {
   return fmt::format("({})^2{}", u, density ? "/Hz" : "");
@@ -36,7 +31,7 @@ std::vector<ExportTable> recording_tables(const RecordingResult& r, const std::s
     for (std::size_t k = 0; k < f.size(); ++k) f[k] = static_cast<double>(k) * df;
     t.data.push_back(std::move(f));
     for (const auto& c : r.channels) {
-      t.columns.push_back(key_of(c));
+      t.columns.push_back(channel_key(c));
       t.units.push_back(c.unit);
       t.data.push_back(c.amplitude);
     }
@@ -51,7 +46,7 @@ std::vector<ExportTable> recording_tables(const RecordingResult& r, const std::s
     for (std::size_t k = 0; k < f.size(); ++k) f[k] = static_cast<double>(k) * c0.psd.df_hz;
     t.data.push_back(std::move(f));
     for (const auto& c : r.channels) {
-      t.columns.push_back(key_of(c));
+      t.columns.push_back(channel_key(c));
       t.units.push_back(power_unit(c.unit, true));
       auto v = c.psd.values;
       v.resize(c0.psd.values.size(), kNaN);
@@ -76,10 +71,10 @@ std::vector<ExportTable> recording_tables(const RecordingResult& r, const std::s
         rms.push_back(i < c.bands.size() ? c.bands[i].rms : kNaN);
         db.push_back(i < c.bands.size() ? c.bands[i].level_db : kNaN);
       }
-      t.columns.push_back(key_of(c) + "_rms");
+      t.columns.push_back(channel_key(c) + "_rms");
       t.units.push_back(c.unit);
       t.data.push_back(std::move(rms));
-      t.columns.push_back(key_of(c) + "_level");
+      t.columns.push_back(channel_key(c) + "_level");
       t.units.push_back("dB re 1e-6 m/s^2");
       t.data.push_back(std::move(db));
     }

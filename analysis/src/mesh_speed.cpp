@@ -5,11 +5,10 @@
 #include <limits>
 
 #include <fmt/format.h>
+#include "damprig/common/numbers.hpp"
 
 namespace damprig::analysis {
 namespace {
-
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 double median_of(std::vector<double> v) {
   if (v.empty()) return kNaN;

@@ -10,11 +10,10 @@
 #include "damprig/analysis/real_fft.hpp"
 #include "damprig/analysis/window.hpp"
 #include "damprig/common/errors.hpp"
+#include "damprig/common/numbers.hpp"
 
 namespace damprig::analysis {
 namespace {
-
-constexpr double kPi = std::numbers::pi;
 
 // Kaiser-windowed sinc of half-width kHalf taps, tabulated at kSteps points per sample (read
 // with linear interpolation: the table error is below 1e-7 of the kernel).

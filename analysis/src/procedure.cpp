@@ -16,15 +16,10 @@
 #include "damprig/analysis/sos_filter.hpp"
 #include "damprig/common/errors.hpp"
 #include "damprig/common/log.hpp"
+#include "damprig/common/numbers.hpp"
 
 namespace damprig::analysis {
 namespace {
-
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-std::string channel_key(const ChannelResult& c) {
-  return c.axis != '-' ? std::string(1, c.axis) : c.name;
-}
 
 // Intervals of `bad` (already widened) that overlap [b, e), as offsets into that segment.
 std::vector<BadInterval> clip_to_segment(const std::vector<BadInterval>& bad, std::size_t b,

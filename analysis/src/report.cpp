@@ -15,10 +15,6 @@ using nlohmann::json;
 // JSON has no NaN: unknown values are null.
 json num(double x) { return std::isfinite(x) ? json(x) : json(nullptr); }
 
-std::string key_of(const ChannelResult& c) {
-  return c.axis != '-' ? std::string(1, c.axis) : c.name;
-}
-
 json stats_json(const TrialStats& s) {
   return {{"n", s.n},
           {"trimmed_mean", num(s.trimmed_mean)},
@@ -108,7 +104,7 @@ json recording_json(const RecordingResult& r) {
                      {"nominal_band_rms", num(l.nominal_band_rms)},
                      {"outside_band", l.outside_band}});
     }
-    ch[key_of(c)] = {{"name", c.name},
+    ch[channel_key(c)] = {{"name", c.name},
                      {"unit", c.unit},
                      {"rms", num(c.filtered.rms)},
                      {"mean", num(c.filtered.mean)},
@@ -124,8 +120,8 @@ json recording_json(const RecordingResult& r) {
                      {"welch_segments", c.psd.n_segments},
                      {"gmf_harmonics", gmf},
                      {"third_octave", bands}};
-    vel[key_of(c)] = num(c.velocity_rms_mm_s);
-    quality[key_of(c)] = {
+    vel[channel_key(c)] = num(c.velocity_rms_mm_s);
+    quality[channel_key(c)] = {
         {"nan", c.quality.n_nan},         {"inf", c.quality.n_inf},
         {"clipped", c.quality.n_clipped}, {"clipped_runs", c.quality.n_clipped_runs},
         {"gap", c.quality.n_gap},         {"clean", c.quality.clean()}};

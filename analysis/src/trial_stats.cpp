@@ -4,10 +4,10 @@
 #include <cmath>
 #include <limits>
 #include <vector>
+#include "damprig/common/numbers.hpp"
 
 namespace damprig::analysis {
 namespace {
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 void mean_std(const std::vector<double>& v, std::size_t b, std::size_t e, double& m, double& s) {
   const double n = static_cast<double>(e - b);

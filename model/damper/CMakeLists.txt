@@ -7,3 +7,7 @@ damprig_library(damper
           src/dem_particle_damper.cpp src/dem_selector.cpp
   DEPS damprig::common
   PRIVATE_DEPS Eigen3::Eigen fmt::fmt)
+# The level kernels live in the anonymous namespace of dem_particle_damper.cpp and the pimpl
+# that holds them is defined there; GCC only accepts that in the file it compiles as the main
+# source (-Wsubobject-linkage), so this file stays out of the unity batches.
+set_source_files_properties(src/dem_particle_damper.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)

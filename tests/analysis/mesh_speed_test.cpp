@@ -11,12 +11,12 @@
 #include "damprig/analysis/spectrum.hpp"
 #include "damprig/analysis/window.hpp"
 #include "damprig/common/errors.hpp"
+#include "damprig/common/numbers.hpp"
 
 using namespace damprig;
 using namespace damprig::analysis;
 
 namespace {
-constexpr double kPi = std::numbers::pi;
 
 const WindowKind kWindows[] = {WindowKind::kRectangular,    WindowKind::kHann,
                                WindowKind::kHamming,        WindowKind::kBlackman,

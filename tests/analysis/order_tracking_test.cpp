@@ -10,12 +10,12 @@
 
 #include "damprig/common/errors.hpp"
 #include "scipy_bridge.hpp"
+#include "damprig/common/numbers.hpp"
 
 using namespace damprig;
 using namespace damprig::analysis;
 
 namespace {
-constexpr double kPi = std::numbers::pi;
 constexpr double kFs = 5120.0;
 
 // Shaft revolutions of a linear run-up from rpm0 to rpm1 over `span` seconds.

@@ -10,12 +10,12 @@
 
 #include "damprig/common/errors.hpp"
 #include "test_support.hpp"
+#include "damprig/common/numbers.hpp"
 
 using namespace damprig;
 using namespace damprig::analysis;
 
 namespace {
-constexpr double kPi = std::numbers::pi;
 
 // 20 s at 5120 Hz: a 1e3 DC offset on x (a sensor bias the 2 Hz HP must remove), a GMF tone
 // of amplitude `a` on x and a/2 on y, its 2nd harmonic, a little noise.

@@ -9,6 +9,7 @@
 #include "damprig/analysis/statistics.hpp"
 #include "damprig/common/errors.hpp"
 #include "scipy_bridge.hpp"
+#include "damprig/common/numbers.hpp"
 
 using namespace damprig;
 using namespace damprig::analysis;
@@ -25,7 +26,6 @@ SosCoefficients chung_cascade(double fs) {
   hp.sections.insert(hp.sections.end(), lp.sections.begin(), lp.sections.end());
   return hp;
 }
-constexpr double kPi = std::numbers::pi;
 }  // namespace
 
 TEST_CASE("sos_filter: sosfilt, sosfilt_zi and sosfiltfilt equal scipy", "[scipy]") {

@@ -6,11 +6,11 @@
 #include <catch2/catch.hpp>
 
 #include "damprig/analysis/spectrum.hpp"
+#include "damprig/common/numbers.hpp"
 
 using namespace damprig::analysis;
 
 namespace {
-constexpr double kPi = std::numbers::pi;
 std::vector<double> tones(std::size_t n, double fs, std::vector<std::pair<double, double>> fa) {
   std::vector<double> x(n);
   for (std::size_t i = 0; i < n; ++i) {

@@ -9,12 +9,12 @@
 #include "damprig/analysis/statistics.hpp"
 #include "damprig/common/errors.hpp"
 #include "scipy_bridge.hpp"
+#include "damprig/common/numbers.hpp"
 
 using namespace damprig;
 using namespace damprig::analysis;
 
 namespace {
-constexpr double kPi = std::numbers::pi;
 std::vector<double> test_signal(std::size_t n, double fs, std::uint64_t seed) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> g(0.0, 0.5);

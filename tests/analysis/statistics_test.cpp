@@ -5,11 +5,11 @@
 #include <random>
 
 #include <catch2/catch.hpp>
+#include "damprig/common/numbers.hpp"
 
 using namespace damprig::analysis;
 
 namespace {
-constexpr double kPi = std::numbers::pi;
 }
 
 TEST_CASE("statistics: RMS of a sum of sines over whole periods") {

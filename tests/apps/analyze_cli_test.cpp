@@ -11,12 +11,7 @@
 using namespace damprig::test;
 
 namespace {
-std::string slurp(const std::filesystem::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using damprig::test::slurp;
 // Built with += : GCC 12 warns falsely (-Wrestrict) on "literal" + std::string.
 std::string name(const char* prefix, int t) {
   std::string s(prefix);

@@ -18,12 +18,7 @@ void spit(const std::filesystem::path& p, const std::string& text) {
   out << text;
 }
 
-std::string slurp(const std::filesystem::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using damprig::test::slurp;
 
 // Runs `damprig info FILE`; checks one line of error output naming the file.
 std::string info_error(const std::filesystem::path& p, int expected_code) {

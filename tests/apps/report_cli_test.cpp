@@ -11,12 +11,7 @@
 using namespace damprig::test;
 
 namespace {
-std::string slurp(const std::filesystem::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using damprig::test::slurp;
 }  // namespace
 
 TEST_CASE("cli report: a campaign folder to one self-contained page", "[cli][io]") {

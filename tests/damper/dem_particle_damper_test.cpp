@@ -12,13 +12,12 @@
 #include "damprig/damper/dem_simulation.hpp"
 #include "dem_test_support.hpp"
 #include "test_support.hpp"
+#include "damprig/common/numbers.hpp"
 
 using namespace damprig;
 using namespace damprig::damper;
 
 namespace {
-
-constexpr double kPi = std::numbers::pi;
 
 DemDriveSpec shaking(double rpm) {
   DemDriveSpec d;

@@ -12,14 +12,13 @@
 #include "damprig/damper/dem_simulation.hpp"
 #include "damprig/damper/dem_state.hpp"
 #include "dem_test_support.hpp"
+#include "damprig/common/numbers.hpp"
 
 using namespace damprig;
 using namespace damprig::damper;
 using Catch::Matchers::Contains;
 
 namespace {
-
-constexpr double kPi = std::numbers::pi;
 
 DemDriveSpec still(double rpm = 0.0, std::array<double, 3> g = {0.0, 0.0, 0.0}) {
   DemDriveSpec d;

@@ -9,13 +9,12 @@
 
 #include "damprig/common/errors.hpp"
 #include "test_support.hpp"
+#include "damprig/common/numbers.hpp"
 
 using namespace damprig;
 using namespace damprig::gear;
 
 namespace {
-
-constexpr double kPi = std::numbers::pi;
 
 // Torsional-only pair driven by a balanced torque (free rigid-body mode), so the relative
 // coordinate delta obeys the SDOF equation m_e delta'' + c delta' + k f(delta) = F_m exactly.

@@ -16,6 +16,7 @@
 #include "damprig/analysis/procedure.hpp"
 #include "damprig/common/errors.hpp"
 #include "test_support.hpp"
+#include "damprig/common/numbers.hpp"
 
 using namespace damprig;
 using namespace damprig::analysis;
@@ -23,7 +24,6 @@ using namespace damprig::report;
 using nlohmann::json;
 
 namespace {
-constexpr double kPi = std::numbers::pi;
 constexpr double kFs = 5120.0;
 
 // 20 s, 5120 Hz, a GMF tone (31 teeth) whose amplitude depends on the damper and the trial.

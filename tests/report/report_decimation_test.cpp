@@ -8,12 +8,13 @@
 #include <catch2/catch.hpp>
 
 #include "damprig/analysis/trial_stats.hpp"
+#include "damprig/common/numbers.hpp"
 
 using namespace damprig::analysis;
+using damprig::kNaN;
 using namespace damprig::report;
 
 namespace {
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // Noise with rare, isolated spikes: the samples a naive decimation (every k-th) would lose.
 std::vector<double> spiky(std::size_t n, std::uint64_t seed) {

@@ -50,6 +50,8 @@ struct ProcessResult {
 };
 /// Runs argv[0] with the arguments, capturing stdout and stderr. No shell is involved.
 ProcessResult run_process(const std::vector<std::string>& argv);
+/// The whole file as bytes ("" if it cannot be read).
+std::string slurp(const std::filesystem::path& p);
 /// Debian's python3 (with numpy/scipy/h5py), never a user-installed interpreter.
 std::string system_python();
 

@@ -12,6 +12,7 @@
 
 #include "damprig/common/errors.hpp"
 #include "report_internal.hpp"
+#include "damprig/common/numbers.hpp"
 
 namespace damprig::report {
 
@@ -19,7 +20,6 @@ using namespace damprig::analysis;
 namespace {
 
 using nlohmann::json;
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // Chart values carry 6 significant digits: far below a pixel, and about a third of the text of
 // a full double (the serializer prints the shortest string that reads back the rounded value).
@@ -34,10 +34,6 @@ json arr6(const std::vector<double>& v) {
 }
 // Exact value for tables and cross-checks: the analysis JSON prints the same double.
 json exact(double x) { return std::isfinite(x) ? json(x) : json(nullptr); }
-
-std::string key_of(const ChannelResult& c) {
-  return c.axis != '-' ? std::string(1, c.axis) : c.name;
-}
 
 json series(const std::string& label, const std::vector<double>& v, const char* style) {
   return {{"label", label}, {"values", arr6(v)}, {"style", style}};
@@ -187,7 +183,7 @@ class DocumentBuilder {
                                                ? ""
                                                : rec[c.recordings.front()].channels[0].unit);
     std::vector<std::string> names = {"radial_rms"};
-    for (const auto& ch : rec[c.recordings.front()].channels) names.push_back("rms." + key_of(ch));
+    for (const auto& ch : rec[c.recordings.front()].channels) names.push_back("rms." + analysis::channel_key(ch));
     for (const auto& name : names) {
       const auto* m = find_metric(c, name);
       if (!m) continue;

@@ -9,13 +9,13 @@
 #include <nlohmann/json.hpp>
 
 #include "damprig/common/errors.hpp"
+#include "damprig/common/numbers.hpp"
 
 namespace damprig::report {
 
 namespace {
 
 using nlohmann::json;
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // Typed access to a JSON value with the source and JSON path in every message.
 struct Reader {

@@ -6,11 +6,11 @@
 #include <numeric>
 
 #include "damprig/common/errors.hpp"
+#include "damprig/common/numbers.hpp"
 
 namespace damprig::report {
 
 namespace {
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 }  // namespace
 
 MinMaxEnvelope min_max_envelope(std::span<const double> x, double sample_rate_hz,

@@ -8,13 +8,12 @@
 
 #include "damprig/analysis/spectrum.hpp"
 #include "damprig/common/errors.hpp"
+#include "damprig/common/numbers.hpp"
 
 namespace damprig::report {
 
 using namespace damprig::analysis;
 namespace {
-
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 double to_db(double s) { return s > 0 ? 10.0 * std::log10(s) : kNaN; }
 

@@ -9,11 +9,10 @@
 
 #include "damprig/common/errors.hpp"
 #include "damprig/common/random.hpp"
+#include "damprig/common/numbers.hpp"
 
 namespace damprig::damper {
 namespace {
-
-constexpr double kPi = std::numbers::pi;
 // Initial lattice spacing is 2 R_b (1 + kGap): no initial overlap, and a jitter of half the gap
 // breaks the lattice's symmetry without creating one.
 constexpr double kGap = 2e-3;

@@ -8,11 +8,10 @@
 #include <fmt/format.h>
 
 #include "damprig/common/errors.hpp"
+#include "damprig/common/numbers.hpp"
 
 namespace damprig::gear {
 namespace {
-
-constexpr double kPi = std::numbers::pi;
 
 // Solves inv(a) = v for a by Newton's method; inv is monotone on (0, pi/2).
 double inverse_involute(double v) {

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <complex>
 #include <numbers>
+#include "damprig/common/numbers.hpp"
 
 namespace damprig::gear {
 
@@ -16,7 +17,6 @@ double rms(std::span<const double> x) noexcept {
 double hann_amplitude(std::span<const double> x, double fs_hz, double f_hz) noexcept {
   const std::size_t n = x.size();
   if (n == 0) return 0.0;
-  constexpr double kTwoPi = 2.0 * std::numbers::pi;
   // Recurrences for the window and the complex exponential keep this O(N) with no trig
   // per sample; re-anchored every 1024 samples so rounding cannot accumulate.
   std::complex<double> acc{0.0, 0.0};

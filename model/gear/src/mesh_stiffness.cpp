@@ -6,11 +6,9 @@
 #include <numbers>
 
 #include "damprig/common/errors.hpp"
+#include "damprig/common/numbers.hpp"
 
 namespace damprig::gear {
-namespace {
-constexpr double kTwoPi = 2.0 * std::numbers::pi;
-}
 
 MeshStiffness MeshStiffness::from_pair(double eps, const std::function<double(double)>& k_pair,
                                        int points) {

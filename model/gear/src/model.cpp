@@ -9,11 +9,10 @@
 
 #include "damprig/common/errors.hpp"
 #include "damprig/common/log.hpp"
+#include "damprig/common/numbers.hpp"
 
 namespace damprig::gear {
 namespace {
-
-constexpr double kPi = std::numbers::pi;
 constexpr double kRpmToRadS = 2.0 * kPi / 60.0;
 // Linear stability limits on the imaginary axis: RK4 |omega dt| < 2 sqrt(2) = 2.828 with no
 // damping; the small margin covers the mesh and bearing damping. Verlet (central difference)

@@ -10,12 +10,12 @@
 #include <fmt/format.h>
 
 #include "damprig/common/errors.hpp"
+#include "damprig/common/numbers.hpp"
 
 namespace damprig::gear {
 namespace {
 
 using Vec = std::array<double, kStateSize>;
-constexpr double kTwoPi = 2.0 * std::numbers::pi;
 
 // Dormand-Prince 5(4) tableau (Dormand & Prince 1980; Hairer, Norsett & Wanner, DOPRI5).
 constexpr double c2 = 1.0 / 5, c3 = 3.0 / 10, c4 = 4.0 / 5, c5 = 8.0 / 9;

@@ -2,11 +2,10 @@
 
 #include <cmath>
 #include <numbers>
+#include "damprig/common/numbers.hpp"
 
 namespace damprig::gear {
 namespace {
-
-constexpr double kTwoPi = 2.0 * std::numbers::pi;
 
 struct PhaseKin {
   double p, p_dot;    // mesh phase and rate

@@ -40,6 +40,11 @@ struct ChannelResult {
   std::size_t spectrum_length = 0;  ///< samples in the whole-segment FFT
 };
 
+/// The key a channel goes by in JSON and tables: its axis letter, or its name if it has none.
+inline std::string channel_key(const ChannelResult& c) {
+  return c.axis != '-' ? std::string(1, c.axis) : c.name;
+}
+
 /// One line of the radial gear-mesh table: h and v combined in quadrature.
 struct RadialLine {
   int order = 0;

@@ -9,10 +9,9 @@
 #include <vector>
 
 #include "damprig/common/signal_block.hpp"
+#include "damprig/common/numbers.hpp"
 
 namespace damprig {
-
-inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 /// Why samples are missing from a recording.
 enum class GapCause : std::uint8_t {
