@@ -28,6 +28,6 @@ function(damprig_test name)
   endif()
 endfunction()
 
-foreach(lib common acquisition analysis report gear damper scene calibration apps)
+foreach(lib common acquisition analysis report gear damper scene calibration validation apps)
   add_subdirectory(${lib})
 endforeach()

@@ -1,0 +1,90 @@
+// damprig validate: the published rig's measured numbers against the model, row by row
+// (damprig::validation; file format and the committed result in docs/validation.md).
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "cli_outputs.hpp"
+#include "cli_support.hpp"
+#include "damprig/common/errors.hpp"
+#include "damprig/common/log.hpp"
+#include "damprig/validation/validation.hpp"
+
+namespace damprig::cli {
+namespace {
+
+struct ValidateOptions {
+  std::string file;
+  std::string output;
+  std::vector<std::string> rows;
+  double duration = -1;
+  int threads = 0;
+  bool force = false;
+};
+
+void run_validate(const ValidateOptions& o, const GlobalOptions& global) {
+  if (!o.output.empty()) {
+    if (std::filesystem::path(o.output).extension() != ".json") {
+      throw ConfigError(
+          fmt::format("-o {}: the validation result is written as JSON (.json)", o.output));
+    }
+    guard_output(o.output, OutputKind::kDocument, {o.file}, o.force);
+  }
+  validation::ValidationSpec spec = validation::load_validation_file(o.file);
+  if (o.duration > 0) spec.duration_s = o.duration;
+  validation::RunOptions ro;
+  ro.threads = o.threads > 0 ? static_cast<unsigned>(o.threads)
+                             : std::max(1u, std::thread::hardware_concurrency());
+  ro.only = o.rows;
+  ro.progress = [](const validation::ConditionResult& c, std::size_t done, std::size_t total) {
+    log_info(fmt::format("[{}/{}] {}: {} in {:.1f} s{}", done, total, c.condition.key(),
+                         c.level.empty() ? c.damper_kind : c.level, c.wall_time_s,
+                         c.status.ok() ? "" : " (stopped: " + c.status.message() + ")"));
+  };
+  log_info(fmt::format("validation '{}': {} rows, {} s per run after the scene's settle, {} threads",
+                       spec.name, o.rows.empty() ? spec.rows.size() : o.rows.size(),
+                       spec.duration_s, ro.threads));
+  const validation::ValidationResult res = validation::run_validation(spec, ro);
+  if (!o.output.empty()) {
+    std::ofstream f(o.output, std::ios::binary);
+    f << validation::to_json(spec, res) << '\n';
+    if (!f) throw IoError(fmt::format("{}: cannot write", o.output));
+  }
+  if (global.json && o.output.empty()) {
+    fmt::print("{}\n", validation::to_json(spec, res));
+  } else if (!global.quiet) {
+    fmt::print("{}", validation::to_table(spec, res));
+    fmt::print("{} conditions simulated in {:.1f} s\n", res.conditions.size(), res.wall_time_s);
+  }
+}
+
+void add_validate_command(CLI::App& app, GlobalOptions& global) {
+  auto o = std::make_shared<ValidateOptions>();
+  auto* cmd = app.add_subcommand(
+      "validate", "Run the experiments of a validation file and print paper against model");
+  cmd->add_option("file", o->file, "Validation file (configs/validation/*.toml)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("-o,--output", o->output, "Also write the result as JSON (.json)");
+  cmd->add_flag("-f,--force", o->force, "Replace an existing output");
+  cmd->add_option("--rows", o->rows, "Run only these row ids (repeatable)")->delimiter(',');
+  cmd->add_option("--duration", o->duration,
+                  "Simulated seconds per run after the settle (replaces validation.duration_s)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--threads", o->threads, "Runs at once (default: all cores)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->footer(
+      "Rows are predicted unless the scene was identified from them. A run that stops is "
+      "reported in its rows; a file or override that does not load is an error (exit 3).");
+  cmd->callback([o, &global] { run_validate(*o, global); });
+}
+
+}  // namespace
+DAMPRIG_COMMAND("validate", add_validate_command);
+}  // namespace damprig::cli

@@ -1,0 +1,471 @@
+#include "damprig/validation/validation.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <exception>
+#include <map>
+#include <mutex>
+#include <set>
+#include <thread>
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <nlohmann/json.hpp>
+
+#include "damprig/analysis/procedure.hpp"
+#include "damprig/analysis/profile.hpp"
+#include "damprig/common/config.hpp"
+#include "damprig/common/errors.hpp"
+#include "damprig/common/numbers.hpp"
+#include "damprig/common/recording.hpp"
+#include "damprig/damper/dem_damper_spec.hpp"
+#include "damprig/gear/scene_spec.hpp"
+#include "damprig/scene/coupled_scene.hpp"
+
+namespace damprig::validation {
+namespace {
+
+using nlohmann::json;
+
+Quantity parse_quantity(ConfigReader& r) {
+  const std::string q = r.choice_or("quantity", {"metric", "reduction", "ratio"}, "metric");
+  if (q == "reduction") return Quantity::kReduction;
+  if (q == "ratio") return Quantity::kRatio;
+  return Quantity::kMetric;
+}
+
+Condition read_condition(ConfigReader r) {
+  Condition c;
+  c.rpm = r.number("rpm", Range::positive());
+  c.scene_set = r.strings_or("set", {});
+  c.damper_set = r.strings_or("damper_set", {});
+  for (const auto& a : c.scene_set) {
+    if (a.find('=') == std::string::npos) r.fail("set", fmt::format("'{}' is no key=value", a));
+  }
+  for (const auto& a : c.damper_set) {
+    if (a.find('=') == std::string::npos) {
+      r.fail("damper_set", fmt::format("'{}' is no key=value", a));
+    }
+  }
+  r.finish();
+  return c;
+}
+
+std::filesystem::path resolve(const std::string& source, const std::string& p) {
+  const std::filesystem::path path(p);
+  return path.is_absolute() ? path : std::filesystem::path(source).parent_path() / path;
+}
+
+json num(double x) { return std::isfinite(x) ? json(x) : json(nullptr); }
+
+json condition_json(const Condition& c) {
+  return {{"rpm", c.rpm}, {"set", c.scene_set}, {"damper_set", c.damper_set}};
+}
+
+// One condition: the scene with its overrides, run from rest for the settle plus the record,
+// analysed with the paper's procedure. ConfigError propagates (a file or override that does not
+// load is the user's to fix); a run that stops is a result.
+ConditionResult run_condition(const ValidationSpec& spec, const analysis::AnalysisProfile& profile,
+                              const Condition& cond) {
+  const auto t0 = std::chrono::steady_clock::now();
+  ConditionResult res;
+  res.condition = cond;
+  ConfigDocument doc = load_config_file(spec.scene);
+  gear::SceneOverrides ov;
+  ov.set = cond.scene_set;
+  ov.rpm = cond.rpm;
+  ov.duration_s = spec.duration_s;
+  ov.seed = spec.seed;
+  gear::apply_scene_overrides(doc, ov);
+  const gear::SceneSpec s = gear::load_scene(doc);
+  res.damper_kind = s.damper.kind;
+  scene::CoupledSceneOptions copt;
+  if (!cond.damper_set.empty()) {
+    if (s.damper.kind != "particles") {
+      throw ConfigError(fmt::format(
+          "{}: a condition with damper_set needs damper.kind = \"particles\" (it is \"{}\")",
+          spec.source, s.damper.kind));
+    }
+    ConfigDocument dd = load_config_file(s.damper.dem);
+    for (const auto& a : cond.damper_set) apply_override(dd, a);
+    damper::DamperSpec ds = damper::read_damper_scene(dd).damper;
+    for (const auto& [name, value] : s.damper.contact_overrides) {
+      scene::set_contact_parameter(ds, name, value);
+    }
+    copt.damper = std::move(ds);
+  }
+  // The files loaded; what can still fail is building this experiment (a bed the initial
+  // lattice cannot hold, the selector's probe stopping). That is a finding about the model
+  // for this row, reported in it, not a reason to drop the other rows.
+  std::optional<scene::SceneModel> model;
+  try {
+    model.emplace(s, copt);
+  } catch (const SimulationError& e) {
+    res.status = Status::anomaly("probe", 0.0, e.what());
+    return res;
+  } catch (const ConfigError& e) {
+    res.status = Status::anomaly("not_buildable", 0.0, e.what());
+    return res;
+  }
+  if (model->has_particles()) {
+    res.level = damper::damper_level_name(model->level());
+    res.level_reasons = model->level_reasons();
+    res.slip_number = model->slip_number();
+    res.lift_number = model->lift_number();
+    res.bead_mass_kg = model->damper().total_bead_mass();
+  } else {
+    res.bead_mass_kg =
+        model->model().added_pinion.mass_kg + model->model().added_gear.mass_kg;
+  }
+  scene::SceneRun run(*model);
+  gear::SimulationResult r = run.run();
+  res.damper_dissipated_j = run.damper_energy().dissipated();
+  if (!r.status.ok()) {
+    res.status = r.status;
+    return res;
+  }
+  Recording rec;
+  rec.meta = scene::scene_recording_meta(*model, doc);
+  rec.data = std::move(r.acceleration);
+  const auto ar = analysis::analyze_recording(profile, std::move(rec), cond.key());
+  res.metrics = ar.scalar_metrics();
+  res.wall_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return res;
+}
+
+}  // namespace
+
+std::string Condition::key() const {
+  std::string k = fmt::format("rpm={:.17g}", rpm);
+  for (const auto& a : scene_set) k += " | " + a;
+  for (const auto& a : damper_set) k += " | dem:" + a;
+  return k;
+}
+
+std::string quantity_name(Quantity q) {
+  switch (q) {
+    case Quantity::kReduction:
+      return "reduction";
+    case Quantity::kRatio:
+      return "ratio";
+    case Quantity::kMetric:
+      break;
+  }
+  return "metric";
+}
+
+double ConditionResult::metric(const std::string& name) const {
+  for (const auto& [n, v] : metrics) {
+    if (n == name) return v;
+  }
+  return kNaN;
+}
+
+ValidationSpec load_validation_file(const std::filesystem::path& path) {
+  const ConfigDocument doc = load_config_file(path);
+  ValidationSpec spec;
+  spec.source = doc.source;
+  ConfigReader root = ConfigReader::root(doc);
+  {
+    ConfigReader v = root.table("validation");
+    spec.name = v.string("name");
+    spec.description = v.string_or("description", "");
+    spec.scene = resolve(doc.source, v.string("scene"));
+    if (v.has("profile")) spec.profile = resolve(doc.source, v.string("profile"));
+    spec.profile_set = v.strings_or("profile_set", {});
+    spec.duration_s = v.number("duration_s", Range::positive());
+    spec.seed = static_cast<std::uint64_t>(v.integer_or("seed", 1, Range::non_negative()));
+    v.finish();
+  }
+  std::set<std::string> ids;
+  for (ConfigReader r : root.tables("rows")) {
+    Row row;
+    row.id = r.string("id");
+    if (!ids.insert(row.id).second) r.fail("id", fmt::format("'{}' is used twice", row.id));
+    row.quantity = parse_quantity(r);
+    row.metric = r.string_or("metric", "radial_rms");
+    row.exponent = r.number_or("exponent", 1.0, Range::positive());
+    row.unit = r.string("unit");
+    row.paper = r.number("paper");
+    row.source = r.string("source");
+    row.damper = r.boolean_or("damper", false);
+    row.model_gaps = r.strings_or("model_gaps", {});
+    row.condition = read_condition(r.table("condition"));
+    if (auto c = r.optional_table("control")) row.control = read_condition(*c);
+    if (row.quantity != Quantity::kMetric && !row.control) {
+      r.fail("control", fmt::format("quantity = \"{}\" compares against a [rows.control] run",
+                                    quantity_name(row.quantity)));
+    }
+    if (row.quantity == Quantity::kMetric && row.control) {
+      r.fail("control", "quantity = \"metric\" has no control run; use \"reduction\" or \"ratio\"");
+    }
+    if (row.quantity != Quantity::kRatio && r.has("exponent")) {
+      r.fail("exponent", "only quantity = \"ratio\" takes an exponent");
+    }
+    r.finish();
+    spec.rows.push_back(std::move(row));
+  }
+  if (spec.rows.empty()) root.fail("rows", "a validation file needs at least one [[rows]]");
+  root.finish();
+  return spec;
+}
+
+ValidationResult run_validation(const ValidationSpec& spec, const RunOptions& options) {
+  const auto t0 = std::chrono::steady_clock::now();
+  for (const auto& id : options.identified_from) {
+    const auto it = std::find_if(spec.rows.begin(), spec.rows.end(),
+                                 [&](const Row& r) { return r.id == id; });
+    if (it == spec.rows.end()) {
+      throw ConfigError(fmt::format("{}: identified row '{}' is not a row of the file",
+                                    spec.source, id));
+    }
+    if (it->damper) {
+      throw ConfigError(fmt::format(
+          "{}: row '{}' measures the beads' effect; structure is identified from baseline rows "
+          "only",
+          spec.source, id));
+    }
+  }
+  std::vector<const Row*> rows;
+  for (const auto& r : spec.rows) {
+    if (options.only.empty() ||
+        std::find(options.only.begin(), options.only.end(), r.id) != options.only.end()) {
+      rows.push_back(&r);
+    }
+  }
+  for (const auto& id : options.only) {
+    if (std::none_of(spec.rows.begin(), spec.rows.end(), [&](const Row& r) { return r.id == id; })) {
+      throw ConfigError(fmt::format("{}: no row '{}'", spec.source, id));
+    }
+  }
+
+  // Distinct conditions, in the order rows first name them.
+  std::vector<Condition> conds;
+  std::map<std::string, std::size_t> index;
+  const auto add = [&](const Condition& c) {
+    const auto [it, fresh] = index.emplace(c.key(), conds.size());
+    if (fresh) conds.push_back(c);
+    return it->second;
+  };
+  ValidationResult out;
+  for (const Row* r : rows) {
+    RowResult rr;
+    rr.id = r->id;
+    rr.condition = add(r->condition);
+    if (r->control) rr.control = add(*r->control);
+    out.rows.push_back(rr);
+  }
+
+  analysis::AnalysisProfile profile;
+  if (spec.profile.empty()) {
+    ConfigDocument pd = parse_config(analysis::builtin_chung2023_text(), "chung2023 (built in)");
+    for (const auto& a : spec.profile_set) apply_override(pd, a);
+    profile = analysis::load_profile(pd);
+  } else {
+    ConfigDocument pd = load_config_file(spec.profile);
+    for (const auto& a : spec.profile_set) apply_override(pd, a);
+    profile = analysis::load_profile(pd);
+  }
+
+  out.conditions.resize(conds.size());
+  std::atomic<std::size_t> next{0};
+  std::mutex mu;
+  std::size_t done = 0;
+  std::exception_ptr first_error;
+  std::size_t first_error_index = conds.size();
+  const auto worker = [&] {
+    for (;;) {
+      const std::size_t i = next.fetch_add(1);
+      if (i >= conds.size()) return;
+      try {
+        ConditionResult res = run_condition(spec, profile, conds[i]);
+        const std::lock_guard<std::mutex> lock(mu);
+        out.conditions[i] = std::move(res);
+        ++done;
+        if (options.progress) options.progress(out.conditions[i], done, conds.size());
+      } catch (...) {
+        const std::lock_guard<std::mutex> lock(mu);
+        if (i < first_error_index) {
+          first_error_index = i;
+          first_error = std::current_exception();
+        }
+        next = conds.size();  // start nothing more: the file needs fixing
+      }
+    }
+  };
+  const unsigned n_threads =
+      std::max(1u, std::min<unsigned>(options.threads, static_cast<unsigned>(conds.size())));
+  std::vector<std::thread> pool;
+  for (unsigned t = 1; t < n_threads; ++t) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+  if (first_error) std::rethrow_exception(first_error);
+
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    const Row& r = *rows[k];
+    RowResult& rr = out.rows[k];
+    rr.kind = std::find(options.identified_from.begin(), options.identified_from.end(), r.id) !=
+                      options.identified_from.end()
+                  ? "identified"
+                  : "predicted";
+    const ConditionResult& c = out.conditions[rr.condition];
+    const ConditionResult* ctl = rr.control ? &out.conditions[*rr.control] : nullptr;
+    rr.model = kNaN;
+    for (const ConditionResult* x : {&c, ctl}) {
+      if (x == nullptr) continue;
+      if (!x->status.ok()) {
+        rr.note = fmt::format(
+            "{} ({}): {}",
+            x->status.cause() == "not_buildable" ? "cannot be modelled" : "run stopped",
+            x->condition.key(), x->status.message());
+      } else if (!std::isfinite(x->metric(r.metric)) &&
+                 std::none_of(x->metrics.begin(), x->metrics.end(),
+                              [&](const auto& p) { return p.first == r.metric; })) {
+        throw ConfigError(fmt::format("{}: row '{}': metric '{}' is not a metric of the analysis "
+                                      "profile '{}' (e.g. radial_rms, gmf.h1.band_rms.radial)",
+                                      spec.source, r.id, r.metric, profile.name));
+      }
+    }
+    if (rr.note.empty()) {
+      const double a = c.metric(r.metric);
+      switch (r.quantity) {
+        case Quantity::kMetric:
+          rr.model = a;
+          break;
+        case Quantity::kReduction:
+          rr.model = 100.0 * (1.0 - a / ctl->metric(r.metric));
+          break;
+        case Quantity::kRatio:
+          rr.model = std::pow(a / ctl->metric(r.metric), r.exponent);
+          break;
+      }
+    }
+    rr.ratio = rr.model / r.paper;
+  }
+  out.identified_from = options.identified_from;
+  out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+std::string to_json(const ValidationSpec& spec, const ValidationResult& result, int indent) {
+  json rows = json::array();
+  for (const auto& rr : result.rows) {
+    const Row& r = *std::find_if(spec.rows.begin(), spec.rows.end(),
+                                 [&](const Row& x) { return x.id == rr.id; });
+    const ConditionResult& c = result.conditions[rr.condition];
+    json j{{"id", r.id},
+           {"quantity", quantity_name(r.quantity)},
+           {"metric", r.metric},
+           {"unit", r.unit},
+           {"paper", r.paper},
+           {"model", num(rr.model)},
+           {"ratio", num(rr.ratio)},
+           {"kind", rr.kind},
+           {"damper", r.damper},
+           {"source", r.source},
+           {"condition", condition_json(r.condition)},
+           {"model_gaps", r.model_gaps}};
+    if (r.control) j["control"] = condition_json(*r.control);
+    if (!rr.note.empty()) j["note"] = rr.note;
+    if (!c.level.empty()) {
+      j["level"] = c.level;
+      j["slip_number"] = num(c.slip_number);
+      j["lift_number"] = num(c.lift_number);
+    }
+    rows.push_back(std::move(j));
+  }
+  json conds = json::array();
+  for (const auto& c : result.conditions) {
+    json m = json::object();
+    for (const auto& [n, v] : c.metrics) m[n] = num(v);
+    json j{{"key", c.condition.key()},
+           {"rpm", c.condition.rpm},
+           {"set", c.condition.scene_set},
+           {"damper_set", c.condition.damper_set},
+           {"damper_kind", c.damper_kind},
+           {"bead_mass_kg", c.bead_mass_kg},
+           {"ok", c.status.ok()},
+           {"wall_time_s", c.wall_time_s},
+           {"metrics", m}};
+    if (!c.status.ok()) j["status"] = c.status.message();
+    if (!c.level.empty()) {
+      j["level"] = c.level;
+      j["level_reasons"] = c.level_reasons;
+      j["slip_number"] = num(c.slip_number);
+      j["lift_number"] = num(c.lift_number);
+      j["damper_dissipated_j"] = c.damper_dissipated_j;
+    }
+    conds.push_back(std::move(j));
+  }
+  const json doc{{"validation", spec.name},
+                 {"description", spec.description},
+                 {"file", spec.source},
+                 {"scene", spec.scene.filename().string()},
+                 {"duration_s", spec.duration_s},
+                 {"seed", spec.seed},
+                 {"rows", rows},
+                 {"conditions", conds},
+                 {"identified_from", result.identified_from},
+                 {"wall_time_s", result.wall_time_s}};
+  return doc.dump(indent);
+}
+
+std::string to_table(const ValidationSpec& spec, const ValidationResult& result) {
+  std::size_t w = 4;
+  for (const auto& rr : result.rows) w = std::max(w, rr.id.size());
+  std::string out = fmt::format("{:<{}}  {:<9}  {:<10}  {:>9}  {:>9}  {:>7}  {:<10}  {}\n", "row",
+                                w, "quantity", "unit", "paper", "model", "ratio", "kind", "level");
+  const auto cell = [](double x, int prec) {
+    return std::isfinite(x) ? fmt::format("{:.{}f}", x, prec) : std::string("—");
+  };
+  for (const auto& rr : result.rows) {
+    const Row& r = *std::find_if(spec.rows.begin(), spec.rows.end(),
+                                 [&](const Row& x) { return x.id == rr.id; });
+    const ConditionResult& c = result.conditions[rr.condition];
+    const int prec = r.quantity == Quantity::kReduction ? 1 : (r.quantity == Quantity::kRatio ? 3 : 2);
+    out += fmt::format("{:<{}}  {:<9}  {:<10}  {:>9}  {:>9}  {:>7}  {:<10}  {}\n", r.id, w,
+                       quantity_name(r.quantity), r.unit, cell(r.paper, prec), cell(rr.model, prec),
+                       cell(rr.ratio, 3), rr.kind,
+                       c.level.empty() ? c.damper_kind : c.level);
+  }
+  bool header = false;
+  for (const auto& rr : result.rows) {
+    const Row& r = *std::find_if(spec.rows.begin(), spec.rows.end(),
+                                 [&](const Row& x) { return x.id == rr.id; });
+    const ConditionResult& c = result.conditions[rr.condition];
+    if (!r.damper || c.level.empty()) continue;
+    if (!header) {
+      out +=
+          "\nbeads (selector's locked-bed probe): S = slip number (bed slips when S > 1), "
+          "L = lift number (beads leave the wall when L > 1)\n";
+      header = true;
+    }
+    out += fmt::format("  {:<{}}  S {:.3g}, L {:.3g}, {:.3g} kg of beads, dissipated {:.3g} J\n",
+                       r.id, w, c.slip_number, c.lift_number, c.bead_mass_kg,
+                       c.damper_dissipated_j);
+  }
+  for (const auto& rr : result.rows) {
+    if (!rr.note.empty()) out += fmt::format("  {}: {}\n", rr.id, rr.note);
+  }
+  header = false;
+  for (const auto& rr : result.rows) {
+    const Row& r = *std::find_if(spec.rows.begin(), spec.rows.end(),
+                                 [&](const Row& x) { return x.id == rr.id; });
+    if (r.model_gaps.empty()) continue;
+    if (!header) {
+      out += "\nwhat the scene does not represent of the experiment:\n";
+      header = true;
+    }
+    for (const auto& g : r.model_gaps) out += fmt::format("  {:<{}}  {}\n", r.id, w, g);
+  }
+  out += fmt::format("\nidentified from: {}\n",
+                     result.identified_from.empty()
+                         ? std::string("no row (the scene's structure is assumed, not identified)")
+                         : fmt::format("{}", fmt::join(result.identified_from, ", ")));
+  return out;
+}
+
+}  // namespace damprig::validation
