@@ -1,14 +1,15 @@
 #!/usr/bin/env bash
 # Configures and builds damprig. Usage: scripts/build.sh [release|sanitize] [cmake args...]
 # release  -> build/release (Release, warnings as errors)
-# sanitize -> build/sanitize (Debug with ASan + UBSan, warnings as errors)
+# sanitize -> build/sanitize (Debug, line tables only, with ASan + UBSan, warnings as errors)
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 kind="${1:-release}"
 shift || true
 case "$kind" in
   release) dir="$here/build/release"; args=(-DCMAKE_BUILD_TYPE=Release) ;;
-  sanitize) dir="$here/build/sanitize"; args=(-DCMAKE_BUILD_TYPE=Debug -DDAMPRIG_SANITIZE=ON -DDAMPRIG_BUILD_BENCH=OFF) ;;
+  # -g1: line tables are all a sanitizer report needs; full debug info costs a tenth of the build.
+  sanitize) dir="$here/build/sanitize"; args=(-DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG=-g1 -DDAMPRIG_SANITIZE=ON -DDAMPRIG_BUILD_BENCH=OFF) ;;
   *) echo "usage: scripts/build.sh [release|sanitize]" >&2; exit 2 ;;
 esac
 jobs="${DAMPRIG_JOBS:-$(nproc)}"

@@ -30,7 +30,7 @@ std::string read_text(const std::filesystem::path& p) {
 }  // namespace
 
 TEST_CASE("calibrate recovers the truth of a synthetic twin and writes the report fields",
-          "[cli][io]") {
+          "[cli][io][slow]") {
   TempDir dir;
   const auto measured = (dir / "measured.json").string();
   auto r = run_process({cli_path().string(), "calibrate", "--scene", scene(), "--emit-measured",

@@ -40,7 +40,8 @@ TEST_CASE("cli simulate: writes a recording with the scene as provenance", "[cli
   CHECK(dump.find("rpm = 700") != std::string::npos);
 }
 
-TEST_CASE("cli simulate: a particle-damper scene runs coupled at the chosen level", "[cli][io]") {
+TEST_CASE("cli simulate: a particle-damper scene runs coupled at the chosen level",
+          "[cli][io][slow]") {
   TempDir dir("simulate-particles");
   const auto out = dir / "beads.h5";
   auto r = run_process({cli_path().string(), "--json", "simulate", scene("chung2023.toml"),
