@@ -31,6 +31,7 @@ struct ReportCliOptions {
   std::vector<std::string> overrides;
   std::string calibration;
   std::string speed_vs_error;
+  std::string validation;
   std::string png_dir;
   int png_width = 900;
   int png_height = 320;
@@ -61,15 +62,16 @@ void write_atomically(const fs::path& path, const std::string& text) {
 void run(const ReportCliOptions& o, const GlobalOptions& global) {
   const auto files = expand_recordings(o.inputs);
   const auto base = expand_recordings(o.baseline);
-  if (files.empty() && base.empty() && o.calibration.empty() && o.speed_vs_error.empty()) {
+  if (files.empty() && base.empty() && o.calibration.empty() && o.speed_vs_error.empty() &&
+      o.validation.empty()) {
     throw ConfigError(
-        "report: give recordings, a campaign folder, --calibration or "
-        "--speed-vs-error");
+        "report: give recordings, a campaign folder, --calibration, --speed-vs-error or "
+        "--validation");
   }
   {
     std::vector<fs::path> inputs(files.begin(), files.end());
     inputs.insert(inputs.end(), base.begin(), base.end());
-    for (const auto* p : {&o.calibration, &o.speed_vs_error, &o.profile})
+    for (const auto* p : {&o.calibration, &o.speed_vs_error, &o.validation, &o.profile})
       if (!p->empty()) inputs.emplace_back(*p);
     for (const auto& p : o.inputs) inputs.emplace_back(p);
     guard_output(o.output, OutputKind::kDocument, inputs, o.force);
@@ -106,6 +108,7 @@ void run(const ReportCliOptions& o, const GlobalOptions& global) {
     builder.set_calibration(report::load_calibration_result(o.calibration));
   if (!o.speed_vs_error.empty())
     builder.set_speed_vs_error(report::load_speed_error_table(o.speed_vs_error));
+  if (!o.validation.empty()) builder.set_validation(report::load_validation_table(o.validation));
   const auto report = std::move(builder).finish();
   const std::string html = report::render_report_html(report);
   const fs::path out(o.output);
@@ -156,6 +159,8 @@ void add_report_command(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--calibration", o->calibration, "Calibration RESULT.json to present");
   cmd->add_option("--speed-vs-error", o->speed_vs_error,
                   "Speed-vs-error table of model runs (.json or markdown .md)");
+  cmd->add_option("--validation", o->validation,
+                  "Result of damprig validate (-o FILE.json): the model against the rig");
   cmd->add_option("--png", o->png_dir, "Also render every chart to PNG in this folder");
   cmd->add_option("--png-width", o->png_width, "PNG chart width in CSS px")
       ->check(CLI::Range(200, 4000))

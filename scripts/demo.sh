@@ -45,8 +45,17 @@ step "5. Simulate the rig from the calibrated scene (the fitted friction written
 "$damprig" simulate "$out/calibrated_scene.toml" --rpm 600 --duration 2 --level pendulum \
   -o "$out/calibrated_600.h5"
 
-step "6. Report: tables, traces, spectra with mesh orders, RMS against speed, the calibration"
+step "6. The model against the published rig (Chung et al. 2023): the committed table, two rows live"
+# The whole file runs in about 11 minutes on 2 cores (most of it the soft NBR beads at dem3d);
+# its result is committed (docs/validation.md, docs/examples/validation_chung2023.json) and goes
+# into the report. Two rows are run here.
+sed -n '/^<!-- validation table -->$/,/^<!-- end validation table -->$/p' "$here/docs/validation.md" | sed '1d;$d'
+(cd "$here" && "$damprig" validate configs/validation/chung2023.toml --rows em_rms_600,red_600_locked \
+  -o "$out/validation_live.json")
+
+step "7. Report: tables, traces, spectra with mesh orders, RMS against speed, the calibration, the validation"
 "$damprig" report "$out/bench/campaign.json" "${profile[@]}" --calibration "$out/calibration.json" \
-  --speed-vs-error "$here/docs/speed-vs-error.md" -o "$out/report.html"
+  --speed-vs-error "$here/docs/speed-vs-error.md" \
+  --validation "$here/docs/examples/validation_chung2023.json" -o "$out/report.html"
 
 printf '\nDone. Open %s in a browser (it works offline).\n' "$out/report.html"

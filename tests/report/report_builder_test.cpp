@@ -245,6 +245,22 @@ TEST_CASE("report builder: calibration and speed-vs-error sections", "[io]") {
         std::string::npos);
   CHECK(html.find("no (flat posterior)") != std::string::npos);
   CHECK_THROWS_AS(ReportBuilder(test_profile()).finish(), DataError);
+
+  // A validation result alone makes a report: its table, notes and paper-against-model chart.
+  ReportBuilder v(test_profile());
+  v.set_validation(parse_validation_json(
+      R"({"validation": "t", "rows": [{"id": "a", "unit": "m/s^2", "paper": 2, "model": 3,
+          "ratio": 1.5, "kind": "predicted"}], "identified_from": ["a"]})",
+      "v.json"));
+  const auto vr = std::move(v).finish();
+  const auto vp = report_plots(vr);
+  REQUIRE(vp.size() == 1);
+  CHECK(vp[0].id == "validation");
+  const auto vhtml = render_report_html(vr);
+  CHECK(vhtml.find("<section id=\"validation\">") != std::string::npos);
+  CHECK(vhtml.find("href=\"#validation\"") != std::string::npos);
+  CHECK(vhtml.find("Identified from: a.") != std::string::npos);
+  CHECK(vhtml.find("<td class=\"num\">3.00</td>") != std::string::npos);
 }
 
 TEST_CASE("report builder: the PSD subtitle gives the Welch segment the record used") {

@@ -50,3 +50,40 @@ TEST_CASE("report speed-vs-error: malformed tables are refused") {
   REQUIRE(t.columns.size() == 2);
   CHECK(t.columns[0].key == "z");
 }
+
+TEST_CASE("report validation: a damprig validate result as a table, notes and a chart", "[io]") {
+  const char* text = R"({"validation": "chung2023", "identified_from": [],
+    "rows": [
+      {"id": "em_rms_800", "quantity": "metric", "metric": "radial_rms", "unit": "m/s^2",
+       "paper": 12.48, "model": 31.48, "ratio": 2.5224, "kind": "predicted", "damper": false},
+      {"id": "red_600", "quantity": "reduction", "unit": "%", "paper": 30.4, "model": -11.72,
+       "ratio": -0.3855, "kind": "predicted", "damper": true, "level": "pendulum",
+       "slip_number": 0.59, "lift_number": 0.265, "mechanism_bound_pct": 0.0,
+       "verdict": "model-form discrepancy"},
+      {"id": "dia6", "quantity": "reduction", "unit": "%", "paper": 29.8, "model": null,
+       "ratio": null, "kind": "predicted", "damper": true, "note": "cannot be modelled (x): y"}
+    ]})";
+  const auto t = parse_validation_json(text, "v.json");
+  CHECK(t.title == "Model against the published rig: chung2023");
+  REQUIRE(t.columns.size() == 8);
+  REQUIRE(t.rows.size() == 3);
+  CHECK(t.rows[0][0].text == "em_rms_800");
+  CHECK(t.rows[0][1].text == "radial_rms");
+  CHECK(t.rows[0][3].number == 12.48);
+  CHECK(t.rows[0][4].text == "31.48");
+  CHECK(t.rows[1][1].text == "reduction");
+  CHECK(t.rows[1][4].text == "-11.7");
+  CHECK(t.rows[1][5].text == "-0.386");
+  CHECK_FALSE(t.rows[2][4].is_number);
+  CHECK(t.rows[2][4].text == "—");
+  CHECK(t.plot_x == "paper");
+  CHECK(t.plot_y == "model");
+  REQUIRE(t.notes.size() == 3);
+  CHECK(t.notes[0].find("Every row is predicted") != std::string::npos);
+  CHECK(t.notes[1] == "dia6: cannot be modelled (x): y");
+  CHECK(t.notes[2].find("red_600 S 0.59 L 0.265 bound 0 % (model-form discrepancy)") !=
+        std::string::npos);
+  CHECK_THROWS_WITH(parse_validation_json(R"({"rows": [{"paper": 1}]})", "v.json"),
+                    Catch::Contains("v.json: $.rows[0]"));
+  CHECK_THROWS_WITH(parse_validation_json("[1]", "v.json"), Catch::Contains("$.rows"));
+}

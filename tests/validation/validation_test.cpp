@@ -1,6 +1,8 @@
 #include "damprig/validation/validation.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 #include <fstream>
 #include <string>
 
@@ -138,6 +140,13 @@ TEST_CASE("validation: rows share runs, reductions read condition against contro
   CHECK(red.model == 100.0 * (1.0 - beads.metric("radial_rms") / em.metric("radial_rms")));
   // Beads in the driven gear only against equivalent mass in both gears: not zero.
   CHECK(red.model != 0.0);
+  // The mechanism's share of the dissipation and the one-mode bound it implies.
+  REQUIRE(beads.structure_dissipated_j > 0);
+  CHECK(red.dissipation_ratio == beads.damper_dissipated_j / beads.structure_dissipated_j);
+  CHECK(red.mechanism_bound_pct ==
+        100.0 * red.dissipation_ratio / (1.0 + red.dissipation_ratio));
+  CHECK(red.verdict == (30.0 > red.mechanism_bound_pct ? "model-form discrepancy" : ""));
+  CHECK(std::isnan(res.rows[0].mechanism_bound_pct));  // a baseline row has none
   const RowResult& same = res.rows[2];
   CHECK(same.model == 1.0);
   CHECK(res.rows[0].model == em.metric("radial_rms"));
@@ -160,6 +169,46 @@ TEST_CASE("validation: rows share runs, reductions read condition against contro
   RunOptions only;
   only.only = {"em"};
   CHECK(run_validation(spec, only).conditions.size() == 1);
+}
+
+TEST_CASE("validation: an argmin row sweeps a key and reports the value of the lowest metric",
+          "[validation]") {
+  TempDir dir("validation");
+  const ValidationSpec spec = load_validation_file(write_file(dir, R"(
+[[rows]]
+id = "best_fill"
+quantity = "argmin"
+unit = "1"
+paper = 0.3
+source = "test"
+condition = { rpm = 600, set = ["damper.kind=\"equivalent_mass\""] }
+sweep = { key = "damper.fill_ratio", in = "scene", values = [0.1, 0.3, 0.6] }
+)"));
+  const ValidationResult res = run_validation(spec);
+  REQUIRE(res.conditions.size() == 3);
+  const RowResult& row = res.rows[0];
+  REQUIRE(row.sweep.size() == 3);
+  std::size_t best = 0;
+  double lo = 1e300, hi = 0;
+  for (std::size_t i = 0; i < 3; ++i) {
+    const ConditionResult& c = res.conditions[row.sweep[i]];
+    REQUIRE(c.status.ok());
+    CHECK(c.condition.scene_set.back() ==
+          std::string("damper.fill_ratio=") + (i == 0 ? "0.1" : i == 1 ? "0.3" : "0.6"));
+    const double m = c.metric("radial_rms");
+    if (m < lo) {
+      lo = m;
+      best = i;
+    }
+    hi = std::max(hi, m);
+  }
+  CHECK(row.model == std::vector<double>{0.1, 0.3, 0.6}[best]);
+  CHECK(row.sweep_spread == (hi - lo) / lo);
+  CHECK(hi > lo);  // the added mass changes the response
+  const auto j = nlohmann::json::parse(to_json(spec, res));
+  CHECK(j["rows"][0]["sweep"]["points"].size() == 3);
+  CHECK(j["rows"][0]["sweep"]["in"] == "scene");
+  CHECK(to_table(spec, res).find("sweeps (value: metric)") != std::string::npos);
 }
 
 TEST_CASE("validation: damper rows never identify structure", "[validation]") {
@@ -211,6 +260,29 @@ source = "s"
 condition = { rpm = -5 }
 )"));
     CHECK_THAT(e, Catch::Contains("rpm") && Catch::Contains("must be > 0"));
+  }
+  SECTION("an argmin row without its sweep, a sweep of one value") {
+    CHECK_THAT(error_of(write_file(dir, R"(
+[[rows]]
+id = "r"
+quantity = "argmin"
+unit = "1"
+paper = 1
+source = "s"
+condition = { rpm = 600 }
+)")),
+               Catch::Contains("needs a [rows.sweep]"));
+    CHECK_THAT(error_of(write_file(dir, R"(
+[[rows]]
+id = "r"
+quantity = "argmin"
+unit = "1"
+paper = 1
+source = "s"
+condition = { rpm = 600 }
+sweep = { key = "a", values = [1] }
+)")),
+               Catch::Contains("at least two values"));
   }
   SECTION("no rows") {
     CHECK_THAT(error_of(write_file(dir, "")), Catch::Contains("at least one [[rows]]"));

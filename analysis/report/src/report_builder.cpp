@@ -123,7 +123,10 @@ class DocumentBuilder {
     }
     doc["conditions"] = conds;
     doc["calibration"] = calibration();
-    doc["speed_vs_error"] = speed_vs_error();
+    doc["speed_vs_error"] = table_plots(rep_.speed_vs_error, "speed-error", "Speed against error",
+                                        "one point per row of the table");
+    doc["validation"] = table_plots(rep_.validation, "validation", "Model against the rig",
+                                    "one point per row: the paper's number against the model's");
     doc["plots"] = plots_;
     return doc;
   }
@@ -572,9 +575,11 @@ class DocumentBuilder {
     return out;
   }
 
-  json speed_vs_error() {
-    if (!rep_.speed_vs_error) return nullptr;
-    const auto& t = *rep_.speed_vs_error;
+  // A table section's chart: plot_x against plot_y, one series per plot_series value.
+  json table_plots(const std::optional<SpeedErrorTable>& table, const std::string& id_prefix,
+                   const std::string& default_title, const std::string& subtitle) {
+    if (!table) return nullptr;
+    const auto& t = *table;
     json out = {{"plots", json::array()}};
     if (t.plot_x.empty() || t.plot_y.empty()) return out;
     auto col = [&](const std::string& key) {
@@ -594,12 +599,12 @@ class DocumentBuilder {
                  ? t.columns[i].label
                  : fmt::format("{} ({})", t.columns[i].label, t.columns[i].unit);
     };
-    const std::string id = group_plot(
-        "speed-error", t.title.empty() ? "Speed against error" : t.title, label(cx), label(cy), g);
+    const std::string id =
+        group_plot(id_prefix, t.title.empty() ? default_title : t.title, label(cx), label(cy), g);
     plots_.back()["x_log"] = t.log_x;
     plots_.back()["y_log"] = t.log_y;
     plots_.back()["log_toggle"] = true;
-    plots_.back()["subtitle"] = "one point per row of the table";
+    plots_.back()["subtitle"] = subtitle;
     out["plots"].push_back(id);
     return out;
   }
@@ -743,8 +748,9 @@ void ReportBuilder::add(Recording rec, std::string label, bool baseline) {
 }
 
 Report ReportBuilder::finish() && {
-  if (results_.empty() && !calibration_ && !speed_vs_error_) {
-    throw DataError("report: no recording, calibration result or speed-vs-error table given");
+  if (results_.empty() && !calibration_ && !speed_vs_error_ && !validation_) {
+    throw DataError(
+        "report: no recording, calibration result, speed-vs-error or validation table given");
   }
   Report r;
   r.options = options_;
@@ -753,6 +759,7 @@ Report ReportBuilder::finish() && {
   r.plots = std::move(plots_);
   r.calibration = std::move(calibration_);
   r.speed_vs_error = std::move(speed_vs_error_);
+  r.validation = std::move(validation_);
   r.generated_utc = utc_now().first;
   return r;
 }

@@ -127,7 +127,9 @@ class Page {
     body += trends();
     for (std::size_t i = 0; i < rep_.analysis.conditions.size(); ++i) body += condition(i);
     body += calibration();
-    body += speed_vs_error();
+    body += table_section(rep_.speed_vs_error, "speed-vs-error", "speed_vs_error",
+                          "Speed against error");
+    body += table_section(rep_.validation, "validation", "validation", "Model against the rig");
     std::string data = doc_.dump();
     // "</" would end the script element early; JSON allows the escaped slash.
     for (std::size_t p = data.find("</"); p != std::string::npos; p = data.find("</", p + 2))
@@ -184,6 +186,7 @@ class Page {
     }
     if (rep_.calibration) o += "<li><a href=\"#calibration\">Calibration</a></li>";
     if (rep_.speed_vs_error) o += "<li><a href=\"#speed-vs-error\">Speed vs error</a></li>";
+    if (rep_.validation) o += "<li><a href=\"#validation\">Validation</a></li>";
     return o + "</ul></nav>\n";
   }
 
@@ -515,13 +518,15 @@ class Page {
     return o + "</section>\n";
   }
 
-  std::string speed_vs_error() const {
-    if (!rep_.speed_vs_error) return {};
-    const auto& t = *rep_.speed_vs_error;
+  // A table read from a file (speed against error, validation), its notes and its chart.
+  std::string table_section(const std::optional<SpeedErrorTable>& table, const char* section_id,
+                            const char* doc_key, const char* default_title) const {
+    if (!table) return {};
+    const auto& t = *table;
     std::string o = fmt::format(
-        "<section id=\"speed-vs-error\"><h2>{}</h2><p class=\"muted\">"
+        "<section id=\"{}\"><h2>{}</h2><p class=\"muted\">"
         "from {}</p><table class=\"data\"><thead><tr>",
-        esc(t.title.empty() ? "Speed against error" : t.title), esc(t.source));
+        section_id, esc(t.title.empty() ? default_title : t.title), esc(t.source));
     for (const auto& c : t.columns) {
       o += "<th>" + esc(c.label) + (c.unit.empty() ? "" : " (" + esc(c.unit) + ")") + "</th>";
     }
@@ -535,7 +540,8 @@ class Page {
       o += "</tr>";
     }
     o += "</tbody></table>";
-    for (const auto& id : doc_["speed_vs_error"]["plots"]) o += figure(id.get<std::string>());
+    for (const auto& n : t.notes) o += "<p class=\"muted\">" + esc(n) + "</p>";
+    for (const auto& id : doc_[doc_key]["plots"]) o += figure(id.get<std::string>());
     return o + "</section>\n";
   }
 

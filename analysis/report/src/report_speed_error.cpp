@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 
 #include "damprig/common/errors.hpp"
@@ -197,6 +198,109 @@ SpeedErrorTable load_speed_error_table(const std::filesystem::path& path) {
   ss << in.rdbuf();
   return ext == ".json" ? parse_speed_error_json(ss.str(), path.string())
                         : parse_speed_error_markdown(ss.str(), path.string());
+}
+
+namespace {
+
+SpeedErrorCell number_cell(const ojson& v, int precision) {
+  SpeedErrorCell c;
+  if (v.is_number()) {
+    c.is_number = true;
+    c.number = v.get<double>();
+    c.text = fmt::format("{:.{}f}", c.number, precision);
+  } else {
+    c.text = "—";
+  }
+  return c;
+}
+
+}  // namespace
+
+SpeedErrorTable parse_validation_json(std::string_view text, const std::string& source) {
+  ojson j;
+  try {
+    j = ojson::parse(text);
+  } catch (const nlohmann::json::exception& e) {
+    fail(source, "$", fmt::format("not JSON ({})", e.what()));
+  }
+  if (!j.is_object() || !j.contains("rows") || !j["rows"].is_array()) {
+    fail(source, "$.rows", "a validation result has an array of rows (damprig validate -o)");
+  }
+  SpeedErrorTable t;
+  t.source = source;
+  t.title = fmt::format("Model against the published rig: {}", j.value("validation", "?"));
+  t.columns = {{"row", "row", ""},     {"quantity", "quantity", ""}, {"unit", "unit", ""},
+               {"paper", "paper", ""}, {"model", "model", ""},       {"ratio", "model / paper", ""},
+               {"kind", "kind", ""},   {"level", "level", ""}};
+  t.plot_x = "paper";
+  t.plot_y = "model";
+  t.plot_series = "quantity";
+  std::vector<std::string> slip;
+  for (std::size_t i = 0; i < j["rows"].size(); ++i) {
+    const ojson& r = j["rows"][i];
+    const std::string path = fmt::format("$.rows[{}]", i);
+    if (!r.is_object() || !r.contains("id") || !r["id"].is_string() || !r.contains("paper") ||
+        !r["paper"].is_number()) {
+      fail(source, path, "a row has a string id and a numeric paper value");
+    }
+    const std::string q = r.value("quantity", "metric");
+    const int prec = q == "reduction" ? 1 : (q == "ratio" ? 3 : 2);
+    std::vector<SpeedErrorCell> row;
+    row.push_back(text_cell(r["id"].get<std::string>()));
+    row.back().is_number = false;
+    row.push_back({false, 0.0, q == "metric" ? r.value("metric", "metric") : q});
+    row.push_back({false, 0.0, r.value("unit", "")});
+    row.push_back(number_cell(r["paper"], prec));
+    row.push_back(number_cell(r.contains("model") ? r["model"] : ojson(), prec));
+    row.push_back(number_cell(r.contains("ratio") ? r["ratio"] : ojson(), 3));
+    row.push_back({false, 0.0, r.value("kind", "")});
+    row.push_back({false, 0.0, r.value("level", "")});
+    t.rows.push_back(std::move(row));
+    if (r.contains("slip_number") && r["slip_number"].is_number() && r.value("damper", false)) {
+      std::string b = fmt::format("{} S {:.3g} L {:.3g}", r["id"].get<std::string>(),
+                                  r["slip_number"].get<double>(),
+                                  r.contains("lift_number") && r["lift_number"].is_number()
+                                      ? r["lift_number"].get<double>()
+                                      : std::nan(""));
+      if (r.contains("mechanism_bound_pct") && r["mechanism_bound_pct"].is_number()) {
+        b += fmt::format(" bound {:.3g} %", r["mechanism_bound_pct"].get<double>());
+      }
+      if (r.contains("verdict") && r["verdict"].is_string()) {
+        b += " (" + r["verdict"].get<std::string>() + ")";
+      }
+      slip.push_back(std::move(b));
+    }
+    if (r.contains("note") && r["note"].is_string()) {
+      t.notes.push_back(fmt::format("{}: {}", r["id"].get<std::string>(),
+                                    r["note"].get<std::string>()));
+    }
+  }
+  std::vector<std::string> identified;
+  if (j.contains("identified_from") && j["identified_from"].is_array()) {
+    for (const auto& id : j["identified_from"]) {
+      if (id.is_string()) identified.push_back(id.get<std::string>());
+    }
+  }
+  t.notes.insert(t.notes.begin(),
+                 identified.empty()
+                     ? std::string("Every row is predicted: the scene's structure is assumed, "
+                                   "not identified from the baseline rows.")
+                     : fmt::format("Identified from: {}.", fmt::join(identified, ", ")));
+  if (!slip.empty()) {
+    t.notes.push_back("Beads (slip S and lift L numbers of the selector's probe: the bed slips when "
+                      "S > 1, lifts when L > 1; bound: the largest reduction the beads' share of "
+                      "the dissipation gives one resonant mode, an estimate): " +
+                      fmt::format("{}", fmt::join(slip, "; ")) + ".");
+  }
+  return t;
+}
+
+SpeedErrorTable load_validation_table(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw IoError(fmt::format("{}: cannot open the validation result", path.string()));
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return parse_validation_json(ss.str(), path.string());
 }
 
 }  // namespace damprig::report

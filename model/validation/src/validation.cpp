@@ -30,9 +30,11 @@ namespace {
 using nlohmann::json;
 
 Quantity parse_quantity(ConfigReader& r) {
-  const std::string q = r.choice_or("quantity", {"metric", "reduction", "ratio"}, "metric");
+  const std::string q =
+      r.choice_or("quantity", {"metric", "reduction", "ratio", "argmin"}, "metric");
   if (q == "reduction") return Quantity::kReduction;
   if (q == "ratio") return Quantity::kRatio;
+  if (q == "argmin") return Quantity::kArgmin;
   return Quantity::kMetric;
 }
 
@@ -61,7 +63,18 @@ std::filesystem::path resolve(const std::string& source, const std::string& p) {
 json num(double x) { return std::isfinite(x) ? json(x) : json(nullptr); }
 
 json condition_json(const Condition& c) {
-  return {{"rpm", c.rpm}, {"set", c.scene_set}, {"damper_set", c.damper_set}};
+  return {{"rpm", c.rpm},
+          {"set", c.scene_set},
+          {"damper_set", c.damper_set},
+          {"needs_restitution", c.needs_restitution}};
+}
+
+// The condition at one value of the row's sweep.
+Condition swept(const Condition& base, const Sweep& sw, double value) {
+  Condition c = base;
+  const std::string a = fmt::format("{}={}", sw.key, value);  // shortest form that round-trips
+  (sw.in_scene ? c.scene_set : c.damper_set).push_back(a);
+  return c;
 }
 
 // One condition: the scene with its overrides, run from rest for the settle plus the record,
@@ -82,6 +95,7 @@ ConditionResult run_condition(const ValidationSpec& spec, const analysis::Analys
   const gear::SceneSpec s = gear::load_scene(doc);
   res.damper_kind = s.damper.kind;
   scene::CoupledSceneOptions copt;
+  copt.needs_restitution = cond.needs_restitution;
   if (!cond.damper_set.empty()) {
     if (s.damper.kind != "particles") {
       throw ConfigError(fmt::format(
@@ -122,6 +136,7 @@ ConditionResult run_condition(const ValidationSpec& spec, const analysis::Analys
   scene::SceneRun run(*model);
   gear::SimulationResult r = run.run();
   res.damper_dissipated_j = run.damper_energy().dissipated();
+  res.structure_dissipated_j = r.energy.dissipated;
   if (!r.status.ok()) {
     res.status = r.status;
     return res;
@@ -142,6 +157,7 @@ std::string Condition::key() const {
   std::string k = fmt::format("rpm={:.17g}", rpm);
   for (const auto& a : scene_set) k += " | " + a;
   for (const auto& a : damper_set) k += " | dem:" + a;
+  if (needs_restitution) k += " | needs restitution";
   return k;
 }
 
@@ -151,6 +167,8 @@ std::string quantity_name(Quantity q) {
       return "reduction";
     case Quantity::kRatio:
       return "ratio";
+    case Quantity::kArgmin:
+      return "argmin";
     case Quantity::kMetric:
       break;
   }
@@ -195,7 +213,25 @@ ValidationSpec load_validation_file(const std::filesystem::path& path) {
     row.model_gaps = r.strings_or("model_gaps", {});
     row.condition = read_condition(r.table("condition"));
     if (auto c = r.optional_table("control")) row.control = read_condition(*c);
-    if (row.quantity != Quantity::kMetric && !row.control) {
+    if (auto sw = r.optional_table("sweep")) {
+      Sweep x;
+      x.key = sw->string("key");
+      x.in_scene = sw->choice_or("in", {"damper", "scene"}, "damper") == "scene";
+      x.values = sw->numbers("values");
+      if (x.values.size() < 2) sw->fail("values", "a sweep needs at least two values");
+      row.condition.needs_restitution = sw->boolean_or("needs_restitution", false);
+      sw->finish();
+      row.sweep = std::move(x);
+    }
+    if ((row.quantity == Quantity::kArgmin) != row.sweep.has_value()) {
+      r.fail("sweep", row.sweep ? "only quantity = \"argmin\" takes a [rows.sweep]"
+                                : "quantity = \"argmin\" needs a [rows.sweep] (key, values)");
+    }
+    if (row.quantity == Quantity::kArgmin && row.control) {
+      r.fail("control", "quantity = \"argmin\" has no control run");
+    }
+    if ((row.quantity == Quantity::kReduction || row.quantity == Quantity::kRatio) &&
+        !row.control) {
       r.fail("control", fmt::format("quantity = \"{}\" compares against a [rows.control] run",
                                     quantity_name(row.quantity)));
     }
@@ -254,7 +290,12 @@ ValidationResult run_validation(const ValidationSpec& spec, const RunOptions& op
   for (const Row* r : rows) {
     RowResult rr;
     rr.id = r->id;
-    rr.condition = add(r->condition);
+    if (r->sweep) {
+      for (double v : r->sweep->values) rr.sweep.push_back(add(swept(r->condition, *r->sweep, v)));
+      rr.condition = rr.sweep.front();
+    } else {
+      rr.condition = add(r->condition);
+    }
     if (r->control) rr.control = add(*r->control);
     out.rows.push_back(rr);
   }
@@ -314,7 +355,9 @@ ValidationResult run_validation(const ValidationSpec& spec, const RunOptions& op
     const ConditionResult& c = out.conditions[rr.condition];
     const ConditionResult* ctl = rr.control ? &out.conditions[*rr.control] : nullptr;
     rr.model = kNaN;
-    for (const ConditionResult* x : {&c, ctl}) {
+    std::vector<const ConditionResult*> used{&c, ctl};
+    for (std::size_t i : rr.sweep) used.push_back(&out.conditions[i]);
+    for (const ConditionResult* x : used) {
       if (x == nullptr) continue;
       if (!x->status.ok()) {
         rr.note = fmt::format(
@@ -341,9 +384,33 @@ ValidationResult run_validation(const ValidationSpec& spec, const RunOptions& op
         case Quantity::kRatio:
           rr.model = std::pow(a / ctl->metric(r.metric), r.exponent);
           break;
+        case Quantity::kArgmin: {
+          std::size_t best = 0;
+          double lo = out.conditions[rr.sweep[0]].metric(r.metric), hi = lo;
+          for (std::size_t i = 1; i < rr.sweep.size(); ++i) {
+            const double m = out.conditions[rr.sweep[i]].metric(r.metric);
+            if (m < lo) {
+              lo = m;
+              best = i;
+            }
+            hi = std::max(hi, m);
+          }
+          rr.model = r.sweep->values[best];
+          rr.sweep_spread = (hi - lo) / lo;
+          if (rr.sweep_spread < 0.005) rr.verdict = "flat";
+          break;
+        }
       }
     }
     rr.ratio = rr.model / r.paper;
+    if (r.damper && r.quantity != Quantity::kArgmin && c.status.ok() &&
+        c.damper_kind == "particles" && c.structure_dissipated_j > 0) {
+      rr.dissipation_ratio = c.damper_dissipated_j / c.structure_dissipated_j;
+      rr.mechanism_bound_pct = 100.0 * rr.dissipation_ratio / (1.0 + rr.dissipation_ratio);
+      if (r.quantity == Quantity::kReduction && r.paper > rr.mechanism_bound_pct) {
+        rr.verdict = "model-form discrepancy";
+      }
+    }
   }
   out.identified_from = options.identified_from;
   out.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -375,6 +442,22 @@ std::string to_json(const ValidationSpec& spec, const ValidationResult& result, 
       j["slip_number"] = num(c.slip_number);
       j["lift_number"] = num(c.lift_number);
     }
+    if (std::isfinite(rr.dissipation_ratio)) {
+      j["dissipation_ratio"] = rr.dissipation_ratio;
+      j["mechanism_bound_pct"] = rr.mechanism_bound_pct;
+    }
+    if (!rr.verdict.empty()) j["verdict"] = rr.verdict;
+    if (r.sweep) {
+      json pts = json::array();
+      for (std::size_t i = 0; i < rr.sweep.size(); ++i) {
+        pts.push_back({{"value", r.sweep->values[i]},
+                       {"metric", num(result.conditions[rr.sweep[i]].metric(r.metric))}});
+      }
+      j["sweep"] = {{"key", r.sweep->key},
+                    {"in", r.sweep->in_scene ? "scene" : "damper"},
+                    {"points", pts},
+                    {"spread", num(rr.sweep_spread)}};
+    }
     rows.push_back(std::move(j));
   }
   json conds = json::array();
@@ -398,6 +481,7 @@ std::string to_json(const ValidationSpec& spec, const ValidationResult& result, 
       j["lift_number"] = num(c.lift_number);
       j["damper_dissipated_j"] = c.damper_dissipated_j;
     }
+    j["structure_dissipated_j"] = c.structure_dissipated_j;
     conds.push_back(std::move(j));
   }
   const json doc{{"validation", spec.name},
@@ -439,13 +523,37 @@ std::string to_table(const ValidationSpec& spec, const ValidationResult& result)
     if (!r.damper || c.level.empty()) continue;
     if (!header) {
       out +=
-          "\nbeads (selector's locked-bed probe): S = slip number (bed slips when S > 1), "
-          "L = lift number (beads leave the wall when L > 1)\n";
+          "\nbeads: S = slip number (bed slips when S > 1), L = lift number (beads leave the "
+          "wall when L > 1), from the selector's locked-bed probe; r = energy the beads dissipate "
+          "over the structure's, in the run; bound = 100 r/(1 + r) %, the largest reduction r "
+          "gives one resonant mode (an estimate)\n";
       header = true;
     }
-    out += fmt::format("  {:<{}}  S {:.3g}, L {:.3g}, {:.3g} kg of beads, dissipated {:.3g} J\n",
-                       r.id, w, c.slip_number, c.lift_number, c.bead_mass_kg,
-                       c.damper_dissipated_j);
+    out += fmt::format(
+        "  {:<{}}  S {:.3g}, L {:.3g}, {:.3g} kg of beads, {:.3g} J of {:.3g} J: r {:.3g}, bound "
+        "{:.3g} %{}\n",
+        r.id, w, c.slip_number, c.lift_number, c.bead_mass_kg, c.damper_dissipated_j,
+        c.structure_dissipated_j, rr.dissipation_ratio, rr.mechanism_bound_pct,
+        rr.verdict.empty() ? std::string()
+                           : fmt::format(" < {:.3g} %: {}", r.paper, rr.verdict));
+  }
+  header = false;
+  for (const auto& rr : result.rows) {
+    const Row& r = *std::find_if(spec.rows.begin(), spec.rows.end(),
+                                 [&](const Row& x) { return x.id == rr.id; });
+    if (!r.sweep) continue;
+    if (!header) {
+      out += "\nsweeps (value: metric):\n";
+      header = true;
+    }
+    std::string pts;
+    for (std::size_t i = 0; i < rr.sweep.size(); ++i) {
+      pts += fmt::format("{}{:g}: {:.4g}", i ? ", " : "", r.sweep->values[i],
+                         result.conditions[rr.sweep[i]].metric(r.metric));
+    }
+    out += fmt::format("  {:<{}}  {} over {} ({}): {}; spread {:.3g} %{}\n", rr.id, w, r.metric,
+                       r.sweep->key, result.conditions[rr.condition].level, pts,
+                       100.0 * rr.sweep_spread, rr.verdict.empty() ? "" : ", " + rr.verdict);
   }
   for (const auto& rr : result.rows) {
     if (!rr.note.empty()) out += fmt::format("  {}: {}\n", rr.id, rr.note);

@@ -68,6 +68,7 @@ struct Report {
   std::vector<RecordingPlots> plots;  ///< parallel to analysis.recordings
   std::optional<CalibrationResult> calibration;
   std::optional<SpeedErrorTable> speed_vs_error;
+  std::optional<SpeedErrorTable> validation;  ///< `damprig validate` result (parse_validation_json)
   std::string generated_utc;  ///< ISO-8601 time the report was assembled
 };
 
@@ -87,12 +88,15 @@ class ReportBuilder {
   void set_calibration(CalibrationResult result) { calibration_ = std::move(result); }
   /// Adds the speed-vs-error section.
   void set_speed_vs_error(SpeedErrorTable table) { speed_vs_error_ = std::move(table); }
+  /// Adds the validation section (the model against a published rig).
+  void set_validation(SpeedErrorTable table) { validation_ = std::move(table); }
 
   /// Number of recordings added so far.
   std::size_t size() const noexcept { return results_.size(); }
 
   /// Groups trials into conditions with summarize() (same baseline rules as the analysis).
-  /// Throws DataError if no recording and no calibration or speed-vs-error table was added.
+  /// Throws DataError if no recording and no calibration, speed-vs-error or validation table
+  /// was added.
   Report finish() &&;
 
  private:
@@ -103,6 +107,7 @@ class ReportBuilder {
   std::vector<bool> baseline_;
   std::optional<CalibrationResult> calibration_;
   std::optional<SpeedErrorTable> speed_vs_error_;
+  std::optional<SpeedErrorTable> validation_;
 };
 
 /// One chart of the report, as listed in its data document.

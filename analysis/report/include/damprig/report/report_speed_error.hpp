@@ -31,6 +31,7 @@ struct SpeedErrorTable {
   std::string plot_x, plot_y;                     ///< column keys; empty: no chart
   std::string plot_series;  ///< column key grouping rows into series; may be empty
   bool log_x = false, log_y = false;
+  std::vector<std::string> notes;  ///< lines printed under the table
 };
 
 /// Parses JSON text (schema in docs/report.md). Throws DataError naming source and JSON path.
@@ -40,5 +41,13 @@ SpeedErrorTable parse_speed_error_json(std::string_view text, const std::string&
 SpeedErrorTable parse_speed_error_markdown(std::string_view text, const std::string& source);
 /// Reads a .json or .md file. Throws IoError if unreadable or of another extension.
 SpeedErrorTable load_speed_error_table(const std::filesystem::path& path);
+
+/// The result of `damprig validate` (docs/validation.md) as a table: row, quantity, unit,
+/// paper, model, ratio, kind, level, with paper against model charted per quantity; the notes
+/// say which rows identified the scene, the beads' slip and lift numbers, and why a row has no
+/// model value. Throws DataError naming source and JSON path.
+SpeedErrorTable parse_validation_json(std::string_view text, const std::string& source);
+/// Reads a validation result (.json). Throws IoError if unreadable.
+SpeedErrorTable load_validation_table(const std::filesystem::path& path);
 
 }  // namespace damprig::report

@@ -12,6 +12,7 @@
 #include <utility>
 #include <vector>
 
+#include "damprig/common/numbers.hpp"
 #include "damprig/common/status.hpp"
 
 namespace damprig::validation {
@@ -21,6 +22,9 @@ struct Condition {
   double rpm = 0.0;
   std::vector<std::string> scene_set;   ///< `key=value` overrides of the scene file
   std::vector<std::string> damper_set;  ///< overrides of the scene's DEM damper file
+  /// The output depends on restitution (a restitution sweep): the selector then picks a
+  /// level that models impacts.
+  bool needs_restitution = false;
   /// Identity of the run: equal conditions are simulated once and shared between rows.
   std::string key() const;
 };
@@ -30,6 +34,14 @@ enum class Quantity {
   kMetric,     ///< an analysis metric of the condition (metric = "radial_rms", ...)
   kReduction,  ///< 100 (1 - metric(condition) / metric(control)), in %
   kRatio,      ///< (metric(condition) / metric(control))^exponent
+  kArgmin,     ///< the swept value at which the metric is lowest (an optimum the paper reports)
+};
+
+/// A parameter swept over the condition (Quantity::kArgmin).
+struct Sweep {
+  std::string key;            ///< key path in the damper file (or the scene, `in_scene`)
+  bool in_scene = false;
+  std::vector<double> values;
 };
 
 /// One published number and the experiment behind it.
@@ -43,6 +55,7 @@ struct Row {
   std::string source;  ///< section, figure or table, and the sentence
   Condition condition;
   std::optional<Condition> control;     ///< kReduction and kRatio
+  std::optional<Sweep> sweep;           ///< kArgmin
   std::vector<std::string> model_gaps;  ///< what the scene cannot represent of the experiment
   bool damper = false;                  ///< the row measures the beads' effect (never identified)
 };
@@ -74,7 +87,8 @@ struct ConditionResult {
   double slip_number = 0.0;     ///< of the selector's locked-bed probe (particles only)
   double lift_number = 0.0;
   double bead_mass_kg = 0.0;    ///< particles or equivalent mass
-  double damper_dissipated_j = 0.0;
+  double damper_dissipated_j = 0.0;     ///< by the beads over the run (their energy audit)
+  double structure_dissipated_j = 0.0;  ///< viscous: mesh, bearings, mounts, coupling
   double wall_time_s = 0.0;
   std::vector<std::pair<std::string, double>> metrics;
   /// The named metric, or NaN when the run stopped or the metric is unknown.
@@ -88,8 +102,22 @@ struct RowResult {
   double ratio = 0.0;  ///< model / paper
   std::string kind;    ///< "identified" or "predicted"
   std::string note;    ///< why model is NaN, when it is
+  /// Damper rows: beads' over the structure's dissipation in the condition's run, r, and the
+  /// reduction it could give at most if the response were one resonant mode whose damping the
+  /// beads raise by r: 100 r / (1 + r) %. An estimate, not a proof: a mode the beads act on
+  /// alone could get more; off resonance, damping lowers the response less.
+  double dissipation_ratio = kNaN;
+  double mechanism_bound_pct = kNaN;
+  /// "model-form discrepancy" when the paper's reduction exceeds mechanism_bound_pct (the
+  /// modelled friction and impacts cannot reach it at the vibration the model predicts);
+  /// "flat" for a sweep whose metric barely changes.
+  std::string verdict;
   std::size_t condition = 0;                ///< index into ValidationResult::conditions
   std::optional<std::size_t> control;       ///< the same for the control run
+  std::vector<std::size_t> sweep;           ///< kArgmin: the run of each swept value
+  /// kArgmin: (max - min) / min of the metric over the sweep; below 0.5 % the optimum is
+  /// flat (verdict "flat").
+  double sweep_spread = kNaN;
 };
 
 struct ValidationResult {
