@@ -315,3 +315,17 @@ TEST_CASE("validation: the shipped Chung file loads and cites every row", "[vali
   }
   CHECK(baseline == 4);
 }
+
+TEST_CASE("validation: the shipped Xiao file sweeps Table 4's restitutions", "[validation]") {
+  const ValidationSpec spec = load_validation_file(damprig::test::source_dir() / "configs" /
+                                                   "validation" / "xiao2021.toml");
+  REQUIRE(spec.rows.size() == 2);
+  for (const auto& r : spec.rows) {
+    INFO(r.id);
+    CHECK(r.quantity == Quantity::kArgmin);
+    REQUIRE(r.sweep);
+    CHECK(r.sweep->values == std::vector<double>{0.80, 0.70, 0.56, 0.4, 0.21, 0.10});
+    CHECK(r.condition.needs_restitution);
+    CHECK(r.damper);
+  }
+}

@@ -529,13 +529,17 @@ std::string to_table(const ValidationSpec& spec, const ValidationResult& result)
           "gives one resonant mode (an estimate)\n";
       header = true;
     }
-    out += fmt::format(
-        "  {:<{}}  S {:.3g}, L {:.3g}, {:.3g} kg of beads, {:.3g} J of {:.3g} J: r {:.3g}, bound "
-        "{:.3g} %{}\n",
-        r.id, w, c.slip_number, c.lift_number, c.bead_mass_kg, c.damper_dissipated_j,
-        c.structure_dissipated_j, rr.dissipation_ratio, rr.mechanism_bound_pct,
-        rr.verdict.empty() ? std::string()
-                           : fmt::format(" < {:.3g} %: {}", r.paper, rr.verdict));
+    std::string bound;
+    if (std::isfinite(rr.dissipation_ratio)) {
+      bound = fmt::format(": r {:.3g}, bound {:.3g} %", rr.dissipation_ratio,
+                          rr.mechanism_bound_pct);
+      if (rr.verdict == "model-form discrepancy") {
+        bound += fmt::format(" < {:.3g} %: {}", r.paper, rr.verdict);
+      }
+    }
+    out += fmt::format("  {:<{}}  S {:.3g}, L {:.3g}, {:.3g} kg of beads, {:.3g} J of {:.3g} J{}\n",
+                       r.id, w, c.slip_number, c.lift_number, c.bead_mass_kg,
+                       c.damper_dissipated_j, c.structure_dissipated_j, bound);
   }
   header = false;
   for (const auto& rr : result.rows) {
