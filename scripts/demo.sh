@@ -49,7 +49,8 @@ step "6. The model against the published rig (Chung et al. 2023): the committed 
 # The whole file runs in about 11 minutes on 2 cores (most of it the soft NBR beads at dem3d);
 # its result is committed (docs/validation.md, docs/examples/validation_chung2023.json) and goes
 # into the report. Two rows are run here.
-sed -n '/^<!-- validation table -->$/,/^<!-- end validation table -->$/p' "$here/docs/validation.md" | sed '1d;$d'
+sed -n '/^<!-- validation table -->$/,/^<!-- end validation table -->$/p' "$here/docs/validation.md" |
+  grep -v -e '^<!--' -e '^```$'
 (cd "$here" && "$damprig" validate configs/validation/chung2023.toml --rows em_rms_600,red_600_locked \
   -o "$out/validation_live.json")
 
