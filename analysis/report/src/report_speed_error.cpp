@@ -24,6 +24,14 @@ using ojson = nlohmann::ordered_json;
   throw DataError(fmt::format("{}: {}: {}", source, path, m));
 }
 
+std::string read_text(const std::filesystem::path& path, const char* what) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw IoError(fmt::format("{}: cannot open {}", path.string(), what));
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
 std::string trim(std::string_view s) {
   std::size_t b = 0, e = s.size();
   while (b < e && std::isspace(static_cast<unsigned char>(s[b]))) ++b;
@@ -192,12 +200,9 @@ SpeedErrorTable load_speed_error_table(const std::filesystem::path& path) {
   if (ext != ".json" && ext != ".md") {
     throw IoError(fmt::format("{}: speed-vs-error table must be .json or .md", path.string()));
   }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw IoError(fmt::format("{}: cannot open the speed-vs-error table", path.string()));
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ext == ".json" ? parse_speed_error_json(ss.str(), path.string())
-                        : parse_speed_error_markdown(ss.str(), path.string());
+  const std::string text = read_text(path, "the speed-vs-error table");
+  return ext == ".json" ? parse_speed_error_json(text, path.string())
+                        : parse_speed_error_markdown(text, path.string());
 }
 
 namespace {
@@ -246,8 +251,7 @@ SpeedErrorTable parse_validation_json(std::string_view text, const std::string& 
     const std::string q = r.value("quantity", "metric");
     const int prec = q == "reduction" ? 1 : (q == "ratio" ? 3 : 2);
     std::vector<SpeedErrorCell> row;
-    row.push_back(text_cell(r["id"].get<std::string>()));
-    row.back().is_number = false;
+    row.push_back({false, 0.0, r["id"].get<std::string>()});
     row.push_back({false, 0.0, q == "metric" ? r.value("metric", "metric") : q});
     row.push_back({false, 0.0, r.value("unit", "")});
     row.push_back(number_cell(r["paper"], prec));
@@ -296,11 +300,7 @@ SpeedErrorTable parse_validation_json(std::string_view text, const std::string& 
 }
 
 SpeedErrorTable load_validation_table(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw IoError(fmt::format("{}: cannot open the validation result", path.string()));
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return parse_validation_json(ss.str(), path.string());
+  return parse_validation_json(read_text(path, "the validation result"), path.string());
 }
 
 }  // namespace damprig::report

@@ -133,8 +133,11 @@ void set_contact_parameter(DamperSpec& d, const std::string& name, double value)
   }
 }
 
-DamperSpec scene_damper_spec(const SceneSpec& spec) {
-  DamperSpec d = load_damper_scene(spec.damper.dem).damper;
+DamperSpec scene_damper_spec(const SceneSpec& spec,
+                             const std::vector<std::string>& dem_overrides) {
+  ConfigDocument doc = load_config_file(spec.damper.dem);
+  for (const auto& a : dem_overrides) apply_override(doc, a);
+  DamperSpec d = damper::read_damper_scene(doc).damper;
   for (const auto& [name, value] : spec.damper.contact_overrides) {
     set_contact_parameter(d, name, value);
   }

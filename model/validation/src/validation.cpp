@@ -20,7 +20,6 @@
 #include "damprig/common/errors.hpp"
 #include "damprig/common/numbers.hpp"
 #include "damprig/common/recording.hpp"
-#include "damprig/damper/dem_damper_spec.hpp"
 #include "damprig/gear/scene_spec.hpp"
 #include "damprig/scene/coupled_scene.hpp"
 
@@ -80,12 +79,12 @@ Condition swept(const Condition& base, const Sweep& sw, double value) {
 // One condition: the scene with its overrides, run from rest for the settle plus the record,
 // analysed with the paper's procedure. ConfigError propagates (a file or override that does not
 // load is the user's to fix); a run that stops is a result.
-ConditionResult run_condition(const ValidationSpec& spec, const analysis::AnalysisProfile& profile,
-                              const Condition& cond) {
+ConditionResult run_condition(const ValidationSpec& spec, const ConfigDocument& scene_doc,
+                              const analysis::AnalysisProfile& profile, const Condition& cond) {
   const auto t0 = std::chrono::steady_clock::now();
   ConditionResult res;
   res.condition = cond;
-  ConfigDocument doc = load_config_file(spec.scene);
+  ConfigDocument doc = scene_doc;
   gear::SceneOverrides ov;
   ov.set = cond.scene_set;
   ov.rpm = cond.rpm;
@@ -102,13 +101,7 @@ ConditionResult run_condition(const ValidationSpec& spec, const analysis::Analys
           "{}: a condition with damper_set needs damper.kind = \"particles\" (it is \"{}\")",
           spec.source, s.damper.kind));
     }
-    ConfigDocument dd = load_config_file(s.damper.dem);
-    for (const auto& a : cond.damper_set) apply_override(dd, a);
-    damper::DamperSpec ds = damper::read_damper_scene(dd).damper;
-    for (const auto& [name, value] : s.damper.contact_overrides) {
-      scene::set_contact_parameter(ds, name, value);
-    }
-    copt.damper = std::move(ds);
+    copt.damper = scene::scene_damper_spec(s, cond.damper_set);
   }
   // The files loaded; what can still fail is building this experiment (a bed the initial
   // lattice cannot hold, the selector's probe stopping). That is a finding about the model
@@ -290,6 +283,7 @@ ValidationResult run_validation(const ValidationSpec& spec, const RunOptions& op
   for (const Row* r : rows) {
     RowResult rr;
     rr.id = r->id;
+    rr.row = static_cast<std::size_t>(r - spec.rows.data());
     if (r->sweep) {
       for (double v : r->sweep->values) rr.sweep.push_back(add(swept(r->condition, *r->sweep, v)));
       rr.condition = rr.sweep.front();
@@ -300,16 +294,33 @@ ValidationResult run_validation(const ValidationSpec& spec, const RunOptions& op
     out.rows.push_back(rr);
   }
 
-  analysis::AnalysisProfile profile;
-  if (spec.profile.empty()) {
-    ConfigDocument pd = parse_config(analysis::builtin_chung2023_text(), "chung2023 (built in)");
-    for (const auto& a : spec.profile_set) apply_override(pd, a);
-    profile = analysis::load_profile(pd);
-  } else {
-    ConfigDocument pd = load_config_file(spec.profile);
-    for (const auto& a : spec.profile_set) apply_override(pd, a);
-    profile = analysis::load_profile(pd);
+  ConfigDocument pd = spec.profile.empty() ? parse_config(analysis::builtin_chung2023_text(),
+                                                          "chung2023 (built in)")
+                                           : load_config_file(spec.profile);
+  for (const auto& a : spec.profile_set) apply_override(pd, a);
+  const analysis::AnalysisProfile profile = analysis::load_profile(pd);
+  const ConfigDocument scene_doc = load_config_file(spec.scene);
+
+  // The metrics each run must produce, checked as soon as it is analysed: a misspelt metric
+  // stops the validation after its first run, not after all of them.
+  std::vector<std::vector<const Row*>> readers(conds.size());
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    const RowResult& rr = out.rows[k];
+    readers[rr.condition].push_back(rows[k]);
+    if (rr.control) readers[*rr.control].push_back(rows[k]);
+    for (std::size_t i : rr.sweep) readers[i].push_back(rows[k]);
   }
+  const auto check_metrics = [&](const ConditionResult& c, std::size_t i) {
+    if (!c.status.ok()) return;
+    for (const Row* r : readers[i]) {
+      if (std::none_of(c.metrics.begin(), c.metrics.end(),
+                       [&](const auto& p) { return p.first == r->metric; })) {
+        throw ConfigError(fmt::format("{}: row '{}': metric '{}' is not a metric of the analysis "
+                                      "profile '{}' (e.g. radial_rms, gmf.h1.band_rms.radial)",
+                                      spec.source, r->id, r->metric, profile.name));
+      }
+    }
+  };
 
   out.conditions.resize(conds.size());
   std::atomic<std::size_t> next{0};
@@ -322,7 +333,8 @@ ValidationResult run_validation(const ValidationSpec& spec, const RunOptions& op
       const std::size_t i = next.fetch_add(1);
       if (i >= conds.size()) return;
       try {
-        ConditionResult res = run_condition(spec, profile, conds[i]);
+        ConditionResult res = run_condition(spec, scene_doc, profile, conds[i]);
+        check_metrics(res, i);
         const std::lock_guard<std::mutex> lock(mu);
         out.conditions[i] = std::move(res);
         ++done;
@@ -364,12 +376,6 @@ ValidationResult run_validation(const ValidationSpec& spec, const RunOptions& op
             "{} ({}): {}",
             x->status.cause() == "not_buildable" ? "cannot be modelled" : "run stopped",
             x->condition.key(), x->status.message());
-      } else if (!std::isfinite(x->metric(r.metric)) &&
-                 std::none_of(x->metrics.begin(), x->metrics.end(),
-                              [&](const auto& p) { return p.first == r.metric; })) {
-        throw ConfigError(fmt::format("{}: row '{}': metric '{}' is not a metric of the analysis "
-                                      "profile '{}' (e.g. radial_rms, gmf.h1.band_rms.radial)",
-                                      spec.source, r.id, r.metric, profile.name));
       }
     }
     if (rr.note.empty()) {
@@ -420,8 +426,7 @@ ValidationResult run_validation(const ValidationSpec& spec, const RunOptions& op
 std::string to_json(const ValidationSpec& spec, const ValidationResult& result, int indent) {
   json rows = json::array();
   for (const auto& rr : result.rows) {
-    const Row& r = *std::find_if(spec.rows.begin(), spec.rows.end(),
-                                 [&](const Row& x) { return x.id == rr.id; });
+    const Row& r = spec.rows[rr.row];
     const ConditionResult& c = result.conditions[rr.condition];
     json j{{"id", r.id},
            {"quantity", quantity_name(r.quantity)},
@@ -506,8 +511,7 @@ std::string to_table(const ValidationSpec& spec, const ValidationResult& result)
     return std::isfinite(x) ? fmt::format("{:.{}f}", x, prec) : std::string("—");
   };
   for (const auto& rr : result.rows) {
-    const Row& r = *std::find_if(spec.rows.begin(), spec.rows.end(),
-                                 [&](const Row& x) { return x.id == rr.id; });
+    const Row& r = spec.rows[rr.row];
     const ConditionResult& c = result.conditions[rr.condition];
     const int prec = r.quantity == Quantity::kReduction ? 1 : (r.quantity == Quantity::kRatio ? 3 : 2);
     out += fmt::format("{:<{}}  {:<9}  {:<10}  {:>9}  {:>9}  {:>7}  {:<10}  {}\n", r.id, w,
@@ -517,8 +521,7 @@ std::string to_table(const ValidationSpec& spec, const ValidationResult& result)
   }
   bool header = false;
   for (const auto& rr : result.rows) {
-    const Row& r = *std::find_if(spec.rows.begin(), spec.rows.end(),
-                                 [&](const Row& x) { return x.id == rr.id; });
+    const Row& r = spec.rows[rr.row];
     const ConditionResult& c = result.conditions[rr.condition];
     if (!r.damper || c.level.empty()) continue;
     if (!header) {
@@ -543,8 +546,7 @@ std::string to_table(const ValidationSpec& spec, const ValidationResult& result)
   }
   header = false;
   for (const auto& rr : result.rows) {
-    const Row& r = *std::find_if(spec.rows.begin(), spec.rows.end(),
-                                 [&](const Row& x) { return x.id == rr.id; });
+    const Row& r = spec.rows[rr.row];
     if (!r.sweep) continue;
     if (!header) {
       out += "\nsweeps (value: metric):\n";
@@ -564,8 +566,7 @@ std::string to_table(const ValidationSpec& spec, const ValidationResult& result)
   }
   header = false;
   for (const auto& rr : result.rows) {
-    const Row& r = *std::find_if(spec.rows.begin(), spec.rows.end(),
-                                 [&](const Row& x) { return x.id == rr.id; });
+    const Row& r = spec.rows[rr.row];
     if (r.model_gaps.empty()) continue;
     if (!header) {
       out += "\nwhat the scene does not represent of the experiment:\n";

@@ -65,9 +65,11 @@ using gear::to_toml_text;
 /// the name is unknown or no interaction of that kind exists.
 void set_contact_parameter(DamperSpec& damper, const std::string& name, double value);
 
-/// The scene's DEM damper as its runs see it: damper.dem loaded, with the scene's contact
-/// overrides (damper.friction_pw etc.) applied. Throws IoError / ConfigError naming the file.
-DamperSpec scene_damper_spec(const SceneSpec& spec);
+/// The scene's DEM damper as its runs see it: damper.dem loaded, `dem_overrides` (`key=value`
+/// on the damper file, as --set) applied to it, then the scene's contact overrides
+/// (damper.friction_pw etc.). Throws IoError / ConfigError naming the file.
+DamperSpec scene_damper_spec(const SceneSpec& spec,
+                             const std::vector<std::string>& dem_overrides = {});
 
 /// Speed (rpm) of the body the beads ride on (damper.body) when the input shaft turns at
 /// `input_rpm`.

@@ -98,6 +98,7 @@ struct ConditionResult {
 /// One row compared.
 struct RowResult {
   std::string id;
+  std::size_t row = 0;  ///< index into ValidationSpec::rows
   double model = 0.0;  ///< NaN when a run behind the row stopped
   double ratio = 0.0;  ///< model / paper
   std::string kind;    ///< "identified" or "predicted"
