@@ -38,6 +38,8 @@ void write_tables_h5(const std::filesystem::path& path, const std::vector<DataTa
       h5::write_strings(d.get(), "columns", t.columns, where);
       h5::write_strings(d.get(), "units", t.units, where);
       h5::write_string(d.get(), "description", t.description, where);
+      for (const auto& [k, v] : t.numbers) h5::write_f64(d.get(), k.c_str(), v, where);
+      for (const auto& [k, v] : t.texts) h5::write_string(d.get(), k.c_str(), v, where);
     }
   } catch (...) {
     std::error_code rm;

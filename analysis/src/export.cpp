@@ -5,6 +5,7 @@
 #include <limits>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "damprig/analysis/trial_stats.hpp"
 #include "damprig/common/numbers.hpp"
@@ -16,16 +17,52 @@ std::string power_unit(const std::string& u, bool density) {
   return fmt::format("({})^2{}", u, density ? "/Hz" : "");
 }
 
+// The speed the record's orders were read at, as a table's attributes, and an order column
+// (frequency over the shaft's rotation frequency at that speed) after the frequency column.
+struct SpeedColumn {
+  double shaft_hz = kNaN;
+  std::string shaft;
+};
+
+SpeedColumn speed_column(const RecordingResult& r) {
+  SpeedColumn s;
+  s.shaft = r.meta.gears.rpm_shaft;
+  if (r.speed.source != "none" && std::isfinite(r.speed.rpm) && r.speed.rpm > 0)
+    s.shaft_hz = r.meta.gears.shaft_frequency_hz(r.speed.rpm, s.shaft);
+  return s;
+}
+
+void add_speed(ExportTable& t, const RecordingResult& r, const SpeedColumn& sc,
+               bool order_column = true) {
+  t.numbers.emplace_back("rpm", r.speed.source == "none" ? kNaN : r.speed.rpm);
+  t.numbers.emplace_back("rpm_sigma", r.speed.source == "none" ? kNaN : r.speed.rpm_sigma);
+  t.numbers.emplace_back("nominal_rpm", r.speed.nominal_rpm);
+  t.texts.emplace_back("speed_source", r.speed.source);
+  t.texts.emplace_back("rpm_shaft", sc.shaft);
+  if (order_column && std::isfinite(sc.shaft_hz)) {
+    const auto& f = t.data.front();
+    std::vector<double> ord(f.size());
+    for (std::size_t k = 0; k < f.size(); ++k) ord[k] = f[k] / sc.shaft_hz;
+    t.columns.insert(t.columns.begin() + 1, "order_" + sc.shaft);
+    t.units.insert(t.units.begin() + 1, "1/rev");
+    t.data.insert(t.data.begin() + 1, std::move(ord));
+    t.description += fmt::format("; order_{0}: frequency in orders of the {0} shaft at the speed "
+                                 "the mesh orders were read at (attribute rpm)",
+                                 sc.shaft);
+  }
+}
+
 // The tables of one recording.
 std::vector<ExportTable> recording_tables(const RecordingResult& r, const std::string& group) {
   std::vector<ExportTable> out;
   if (r.channels.empty()) return out;
+  const SpeedColumn sc = speed_column(r);
   // Amplitude spectrum, when kept for every channel with the same length.
   const auto& c0 = r.channels.front();
   bool amp = !c0.amplitude.empty();
   for (const auto& c : r.channels) amp = amp && c.amplitude.size() == c0.amplitude.size();
   if (amp) {
-    ExportTable t{group, "amplitude", {"frequency"}, {"Hz"}, {}, ""};
+    ExportTable t{group, "amplitude", {"frequency"}, {"Hz"}, {}, "", {}, {}};
     const double df = r.sample_rate_hz / static_cast<double>(c0.spectrum_length);
     std::vector<double> f(c0.amplitude.size());
     for (std::size_t k = 0; k < f.size(); ++k) f[k] = static_cast<double>(k) * df;
@@ -38,10 +75,11 @@ std::vector<ExportTable> recording_tables(const RecordingResult& r, const std::s
     t.description = fmt::format(
         "peak amplitude spectrum of the segment [{:g}, {:g}) s, periodic window, {} points",
         r.segment_start_s, r.segment_end_s, c0.spectrum_length);
+    add_speed(t, r, sc);
     out.push_back(std::move(t));
   }
   {
-    ExportTable t{group, "psd", {"frequency"}, {"Hz"}, {}, ""};
+    ExportTable t{group, "psd", {"frequency"}, {"Hz"}, {}, "", {}, {}};
     std::vector<double> f(c0.psd.values.size());
     for (std::size_t k = 0; k < f.size(); ++k) f[k] = static_cast<double>(k) * c0.psd.df_hz;
     t.data.push_back(std::move(f));
@@ -54,10 +92,35 @@ std::vector<ExportTable> recording_tables(const RecordingResult& r, const std::s
     }
     t.description =
         fmt::format("Welch PSD, {} segments, df = {:g} Hz", c0.psd.n_segments, c0.psd.df_hz);
+    add_speed(t, r, sc);
+    out.push_back(std::move(t));
+  }
+  // Envelope spectrum, when every channel has one of the same length.
+  bool env = c0.envelope.computed && !c0.envelope.spectrum.amplitude.empty();
+  for (const auto& c : r.channels)
+    env = env && c.envelope.spectrum.amplitude.size() == c0.envelope.spectrum.amplitude.size();
+  if (env) {
+    const auto& e0 = c0.envelope.spectrum;
+    ExportTable t{group, "envelope", {"frequency"}, {"Hz"}, {}, "", {}, {}};
+    std::vector<double> f(e0.amplitude.size());
+    for (std::size_t k = 0; k < f.size(); ++k) f[k] = static_cast<double>(k) * e0.df_hz;
+    t.data.push_back(std::move(f));
+    for (const auto& c : r.channels) {
+      t.columns.push_back(channel_key(c));
+      t.units.push_back(c.unit);
+      t.data.push_back(c.envelope.spectrum.amplitude);
+    }
+    t.description = fmt::format(
+        "envelope spectrum (peak amplitude) of the band [{:g}, {:g}] Hz, {} blocks of {:g} s "
+        "power-averaged, df = {:g} Hz",
+        c0.envelope.band_lo_hz, c0.envelope.band_hi_hz, e0.n_blocks, 1.0 / e0.df_hz, e0.df_hz);
+    t.numbers.emplace_back("band_lo_hz", c0.envelope.band_lo_hz);
+    t.numbers.emplace_back("band_hi_hz", c0.envelope.band_hi_hz);
+    add_speed(t, r, sc);
     out.push_back(std::move(t));
   }
   if (!c0.bands.empty()) {
-    ExportTable t{group, "third_octave", {"center", "lower", "upper"}, {"Hz", "Hz", "Hz"}, {}, ""};
+    ExportTable t{group, "third_octave", {"center", "lower", "upper"}, {"Hz", "Hz", "Hz"}, {}, "", {}, {}};
     std::vector<double> fc, lo, hi;
     for (const auto& b : c0.bands) {
       fc.push_back(b.center_hz);
@@ -79,12 +142,13 @@ std::vector<ExportTable> recording_tables(const RecordingResult& r, const std::s
       t.data.push_back(std::move(db));
     }
     t.description = "IEC 61260-1 base-10 1/3-octave bands of the Welch PSD";
+    add_speed(t, r, sc, false);
     out.push_back(std::move(t));
   }
   if (r.orders && !r.orders->channels.empty() &&
       !r.orders->channels.front().order_spectrum.empty()) {
     const auto& o = *r.orders;
-    ExportTable t{group, "orders", {"order"}, {"1/rev"}, {}, ""};
+    ExportTable t{group, "orders", {"order"}, {"1/rev"}, {}, "", {}, {}};
     const std::size_t n = o.channels.front().order_spectrum.size();
     std::vector<double> ord(n);
     for (std::size_t k = 0; k < n; ++k) ord[k] = static_cast<double>(k) / o.revolutions;
@@ -100,6 +164,9 @@ std::vector<ExportTable> recording_tables(const RecordingResult& r, const std::s
         "order spectrum of the {} shaft over {} revolutions ({:.1f}-{:.1f} rpm), {} samples per "
         "revolution, peak amplitude",
         o.shaft, o.revolutions, o.rpm_min, o.rpm_max, o.samples_per_rev);
+    t.numbers.emplace_back("rpm_min", o.rpm_min);
+    t.numbers.emplace_back("rpm_max", o.rpm_max);
+    t.texts.emplace_back("speed_source", o.source);
     out.push_back(std::move(t));
   }
   return out;
@@ -157,6 +224,20 @@ std::vector<ExportTable> export_tables(const AnalysisReport& report) {
       }
       t.description = fmt::format("trimmed mean over {} of {} trials, bin by bin, of: {}",
                                   trials.size(), c.recordings.size(), first.description);
+      // The trials' speeds: their trimmed mean, and each one.
+      t.numbers.clear();
+      t.texts.clear();
+      std::vector<double> rpms;
+      std::vector<std::string> sources;
+      for (std::size_t i : c.recordings) {
+        const auto& rr = report.recordings[i];
+        rpms.push_back(rr.speed.source == "none" ? kNaN : rr.speed.rpm);
+        if (std::find(sources.begin(), sources.end(), rr.speed.source) == sources.end())
+          sources.push_back(rr.speed.source);
+      }
+      t.numbers.emplace_back("rpm", trial_stats(rpms).trimmed_mean);
+      t.texts.emplace_back("speed_source", fmt::format("{}", fmt::join(sources, ", ")));
+      t.texts.emplace_back("trial_rpm", fmt::format("{:.4f}", fmt::join(rpms, ", ")));
       out.push_back(std::move(t));
     }
   }

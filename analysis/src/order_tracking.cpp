@@ -8,6 +8,7 @@
 
 #include "damprig/analysis/mesh_speed.hpp"
 #include "damprig/analysis/real_fft.hpp"
+#include "damprig/analysis/spectrum.hpp"
 #include "damprig/analysis/window.hpp"
 #include "damprig/common/errors.hpp"
 #include "damprig/common/numbers.hpp"
@@ -360,6 +361,90 @@ std::vector<double> envelope_spectrum(std::span<const double> x, double fs) {
   AngleSignal as;
   as.values = std::move(e);
   return order_amplitude_spectrum(as);
+}
+
+struct EnvelopeEstimator::Impl {
+  Impl(std::size_t n, double fs)
+      : fwd(n), inv(n), hann(n, WindowKind::kHann, true, fs), envelope(n) {}
+  RealFft fwd;
+  ComplexInverseFft inv;
+  SegmentSpectrum hann;
+  std::vector<double> envelope;
+};
+
+EnvelopeEstimator::EnvelopeEstimator(const EnvelopeSpec& spec, double fs) : spec_(spec), fs_(fs) {
+  if (!(fs > 0)) throw ConfigError(fmt::format("envelope: sample rate {:g} Hz must be > 0", fs));
+  if (!(spec.band_lo_hz > 0) || !(spec.band_hi_hz > spec.band_lo_hz) ||
+      spec.band_hi_hz > 0.5 * fs * (1.0 + 1e-12)) {
+    throw ConfigError(fmt::format(
+        "envelope: band [{:g}, {:g}] Hz must satisfy 0 < band_lo_hz < band_hi_hz <= fs/2 = {:g}",
+        spec.band_lo_hz, spec.band_hi_hz, 0.5 * fs));
+  }
+  if (spec.nperseg < 16 || spec.noverlap >= spec.nperseg) {
+    throw ConfigError(fmt::format(
+        "envelope: block of {} samples with {} overlapping: need >= 16 and overlap < block",
+        spec.nperseg, spec.noverlap));
+  }
+  if (!(spec.f_max_hz > 0)) {
+    throw ConfigError(fmt::format("envelope: f_max_hz {:g} must be > 0", spec.f_max_hz));
+  }
+  impl_ = std::make_unique<Impl>(spec.nperseg, fs);
+}
+
+EnvelopeEstimator::~EnvelopeEstimator() = default;
+
+EnvelopeSpectrum EnvelopeEstimator::compute(std::span<const double> x,
+                                            std::span<const std::uint8_t> mask) noexcept {
+  EnvelopeSpectrum out;
+  const std::size_t n = spec_.nperseg;
+  const std::size_t step = n - spec_.noverlap;
+  out.df_hz = fs_ / static_cast<double>(n);
+  const std::size_t bins = std::min<std::size_t>(
+      n / 2, static_cast<std::size_t>(std::floor(spec_.f_max_hz / out.df_hz + 1e-9)));
+  // Band edges as bins: a bin is kept when its frequency lies in [lo, hi].
+  const auto k_lo = static_cast<std::size_t>(std::ceil(spec_.band_lo_hz / out.df_hz - 1e-9));
+  const auto k_hi = std::min<std::size_t>(
+      n / 2, static_cast<std::size_t>(std::floor(spec_.band_hi_hz / out.df_hz + 1e-9)));
+  std::vector<double> power(bins + 1, 0.0);
+  double mean_sum = 0.0;
+  Impl& w = *impl_;
+  for (std::size_t b = 0; x.size() >= n && b + n <= x.size(); b += step) {
+    if (!mask.empty() &&
+        std::any_of(mask.begin() + static_cast<std::ptrdiff_t>(b),
+                    mask.begin() + static_cast<std::ptrdiff_t>(b + n),
+                    [](std::uint8_t m) { return m != 0; })) {
+      ++out.n_blocks_skipped;
+      continue;
+    }
+    const auto X = w.fwd.forward(x.subspan(b, n));
+    auto z = w.inv.data();
+    std::fill(z.begin(), z.end(), std::complex<double>{});
+    for (std::size_t k = std::max<std::size_t>(k_lo, 1); k <= k_hi; ++k) {
+      // scipy.signal.hilbert's h: 2 for 0 < k < N/2, 1 at N/2 of an even N.
+      z[k] = (2 * k == n ? 1.0 : 2.0) * X[k];
+    }
+    w.inv.execute();
+    double mean = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      w.envelope[i] = std::abs(z[i]) / static_cast<double>(n);
+      mean += w.envelope[i];
+    }
+    mean /= static_cast<double>(n);
+    for (auto& v : w.envelope) v -= mean;
+    w.hann.transform(w.envelope);
+    for (std::size_t k = 0; k <= bins; ++k) {
+      const double a = w.hann.amplitude(k);
+      power[k] += a * a;
+    }
+    mean_sum += mean;
+    ++out.n_blocks;
+  }
+  if (out.n_blocks == 0) return out;
+  out.amplitude.resize(bins + 1);
+  for (std::size_t k = 0; k <= bins; ++k)
+    out.amplitude[k] = std::sqrt(power[k] / static_cast<double>(out.n_blocks));
+  out.mean = mean_sum / static_cast<double>(out.n_blocks);
+  return out;
 }
 
 }  // namespace damprig::analysis

@@ -161,6 +161,8 @@ struct ProfileRunner::Cache {
   WelchSpec welch_spec;                                 // the profile's, scaled to fs
   std::vector<std::unique_ptr<WelchEstimator>> welch;   // one per worker thread
   std::vector<std::unique_ptr<SegmentSpectrum>> whole;  // one per worker thread
+  EnvelopeSpec envelope_spec;                              // the profile's, at fs
+  std::vector<std::unique_ptr<EnvelopeEstimator>> envelope;  // one per worker thread
 };
 
 ProfileRunner::ProfileRunner(AnalysisProfile profile, AnalyzeOptions options)
@@ -244,7 +246,23 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
     cache.welch_spec = welch_spec;
     cache.welch.clear();
     cache.whole.clear();
+    cache.envelope.clear();
     cache.fs = fs;
+    if (profile.envelope_enabled) {
+      EnvelopeSpec& es = cache.envelope_spec;
+      es.band_lo_hz = profile.envelope_band_lo_hz;
+      es.band_hi_hz = profile.envelope_band_hi_hz > 0 ? profile.envelope_band_hi_hz : f_max;
+      es.nperseg = static_cast<std::size_t>(std::llround(fs / profile.envelope_resolution_hz));
+      es.noverlap = static_cast<std::size_t>(
+          std::llround(profile.envelope_overlap * static_cast<double>(es.nperseg)));
+      es.f_max_hz = profile.envelope_f_max_hz;
+      if (!(es.band_hi_hz <= f_max * (1 + 1e-12)) || !(es.band_lo_hz < es.band_hi_hz)) {
+        throw ConfigError(fmt::format(
+            "profile '{}': envelope band [{:g}, {:g}] Hz must lie inside the {:g} Hz analysis "
+            "band (envelope.band_lo_hz < band_hi_hz <= f_max)",
+            profile.name, es.band_lo_hz, es.band_hi_hz, f_max));
+      }
+    }
   }
   r.filters = cache.filters;
   std::size_t settle = 0;
@@ -488,6 +506,13 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
   for (int t = 0; t < threads; ++t) {
     if (!cache.welch[t]) cache.welch[t] = std::make_unique<WelchEstimator>(cache.welch_spec, fs);
   }
+  if (profile.envelope_enabled) {
+    if (cache.envelope.size() < static_cast<std::size_t>(threads)) cache.envelope.resize(threads);
+    for (int t = 0; t < threads; ++t) {
+      if (!cache.envelope[t])
+        cache.envelope[t] = std::make_unique<EnvelopeEstimator>(cache.envelope_spec, fs);
+    }
+  }
   std::vector<std::vector<std::string>> channel_notes(nch);
   const auto per_channel = [&](int worker, std::size_t c) {
     ChannelResult& cr = r.channels[c];
@@ -521,6 +546,32 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
     cr.welch_mean_square = pairwise_sum(cr.psd.values) * cr.psd.df_hz;
     cr.velocity_rms_mm_s = velocity_rms_mm_s(cr.psd.values, cr.psd.df_hz, profile.velocity_f_lo_hz,
                                              profile.velocity_f_hi_hz);
+    if (profile.envelope_enabled) {
+      EnvelopeEstimator& env = *cache.envelope[static_cast<std::size_t>(worker)];
+      cr.envelope.computed = true;
+      cr.envelope.band_lo_hz = env.spec().band_lo_hz;
+      cr.envelope.band_hi_hz = env.spec().band_hi_hz;
+      cr.envelope.spectrum = env.compute(seg, mask);
+      const auto& es = cr.envelope.spectrum;
+      if (es.n_blocks == 0) {
+        notes.push_back(fmt::format(
+            "channel {}: no envelope spectrum: the segment ({} samples) is shorter than one "
+            "envelope block of {} samples (envelope.resolution_hz = {:g})",
+            cr.name, m, env.spec().nperseg, profile.envelope_resolution_hz));
+      } else if (es.n_blocks_skipped) {
+        notes.push_back(fmt::format("channel {}: envelope spectrum from {} of {} blocks (others "
+                                    "hold bad data)",
+                                    cr.name, es.n_blocks, es.n_blocks + es.n_blocks_skipped));
+      }
+      cr.envelope.peak_freq_hz = cr.envelope.peak_amplitude = kNaN;
+      for (std::size_t k = 0; k < es.amplitude.size(); ++k) {
+        if (static_cast<double>(k) * es.df_hz < 1.0) continue;
+        if (!(es.amplitude[k] <= cr.envelope.peak_amplitude)) {
+          cr.envelope.peak_amplitude = es.amplitude[k];
+          cr.envelope.peak_freq_hz = static_cast<double>(k) * es.df_hz;
+        }
+      }
+    }
     if (profile.third_octave) {
       cr.bands = third_octave_bands(cr.psd.values, cr.psd.df_hz, profile.bands_f_lo_hz,
                                     profile.bands_f_hi_hz, profile.band_reference);
@@ -670,6 +721,35 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
           l.nominal_freq_hz = it->freq_hz;
           l.nominal_amplitude = it->bin_amplitude;
           l.nominal_band_rms = it->band_rms;
+        }
+      }
+    }
+  }
+
+  // Envelope lines at the shaft orders, at the speed the mesh orders were read at.
+  if (have_gmf && profile.envelope_shaft_orders > 0) {
+    for (auto& c : r.channels) {
+      auto& env = c.envelope;
+      if (!env.computed || env.spectrum.n_blocks == 0) continue;
+      const double df = env.spectrum.df_hz;
+      for (const char* shaft : {"input", "output"}) {
+        const double f1 = rec.meta.gears.shaft_frequency_hz(r.speed.rpm, shaft);
+        if (!(f1 > 0)) continue;
+        for (int k = 1; k <= profile.envelope_shaft_orders; ++k) {
+          EnvelopeLine l;
+          l.shaft = shaft;
+          l.order = k;
+          l.freq_hz = k * f1;
+          const double x = l.freq_hz / df;
+          const auto bin = static_cast<std::size_t>(std::llround(x));
+          if (bin >= env.spectrum.amplitude.size()) {
+            l.outside = true;
+            l.amplitude = kNaN;
+          } else {
+            l.amplitude = env.spectrum.amplitude[bin] /
+                          window_kernel(WindowKind::kHann, x - static_cast<double>(bin));
+          }
+          env.lines.push_back(l);
         }
       }
     }

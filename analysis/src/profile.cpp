@@ -119,6 +119,19 @@ AnalysisProfile load_profile(const ConfigDocument& doc) {
     p.orders_first_search = r->number_or("first_search", 0.3, Range::closed(0.001, 0.9));
     r->finish();
   }
+  if (auto r = root.optional_table("envelope")) {
+    p.envelope_enabled = r->boolean_or("enabled", true);
+    p.envelope_band_lo_hz = r->number_or("band_lo_hz", 500.0, Range::positive());
+    p.envelope_band_hi_hz = r->number_or("band_hi_hz", 0.0, Range::non_negative());
+    if (p.envelope_band_hi_hz > 0 && !(p.envelope_band_hi_hz > p.envelope_band_lo_hz))
+      r->fail("band_hi_hz", "must be > band_lo_hz (or 0 for the analysis band's f_max)");
+    p.envelope_resolution_hz = r->number_or("resolution_hz", 0.25, Range::closed(1e-3, 100.0));
+    p.envelope_overlap = r->number_or("overlap", 0.5, Range::closed(0.0, 0.95));
+    p.envelope_f_max_hz = r->number_or("f_max_hz", 500.0, Range::positive());
+    p.envelope_shaft_orders =
+        static_cast<int>(r->integer_or("shaft_orders", 3, Range::closed(0, 50)));
+    r->finish();
+  }
   if (auto r = root.optional_table("velocity")) {
     p.velocity_f_lo_hz = r->number_or("f_lo_hz", 10.0, Range::positive());
     p.velocity_f_hi_hz = r->number_or("f_hi_hz", 1000.0, Range::positive());

@@ -104,6 +104,27 @@ json recording_json(const RecordingResult& r) {
                      {"nominal_band_rms", num(l.nominal_band_rms)},
                      {"outside_band", l.outside_band}});
     }
+    json envelope = nullptr;
+    if (c.envelope.computed) {
+      json lines = json::array();
+      for (const auto& l : c.envelope.lines) {
+        lines.push_back({{"shaft", l.shaft},
+                         {"order", l.order},
+                         {"freq_hz", l.freq_hz},
+                         {"amplitude", num(l.amplitude)},
+                         {"outside", l.outside}});
+      }
+      const auto& es = c.envelope.spectrum;
+      envelope = {{"band_lo_hz", c.envelope.band_lo_hz},
+                  {"band_hi_hz", c.envelope.band_hi_hz},
+                  {"df_hz", es.df_hz},
+                  {"blocks", es.n_blocks},
+                  {"blocks_skipped", es.n_blocks_skipped},
+                  {"mean", es.n_blocks ? num(es.mean) : json(nullptr)},
+                  {"peak_freq_hz", num(c.envelope.peak_freq_hz)},
+                  {"peak_amplitude", num(c.envelope.peak_amplitude)},
+                  {"shaft_lines", lines}};
+    }
     ch[channel_key(c)] = {{"name", c.name},
                      {"unit", c.unit},
                      {"rms", num(c.filtered.rms)},
@@ -119,7 +140,8 @@ json recording_json(const RecordingResult& r) {
                      {"spectrum_length", c.spectrum_length},
                      {"welch_segments", c.psd.n_segments},
                      {"gmf_harmonics", gmf},
-                     {"third_octave", bands}};
+                     {"third_octave", bands},
+                     {"envelope", envelope}};
     vel[channel_key(c)] = num(c.velocity_rms_mm_s);
     quality[channel_key(c)] = {
         {"nan", c.quality.n_nan},         {"inf", c.quality.n_inf},
@@ -174,6 +196,9 @@ std::string report_to_json(const AnalysisReport& rep, int indent) {
       {"gmf_band", "band_rms = sqrt(df * sum of the whole-segment density over +-band_bins)"},
       {"velocity", "sqrt(df * sum S/(2 pi f)^2) over the profile band, edges included, mm/s"},
       {"third_octave", "IEC 61260-1 base-10 mid-bands, bins in [lower, upper)"},
+      {"envelope",
+       "|analytic signal| of the band, per block of fs/resolution samples, block mean removed, "
+       "periodic-Hann peak amplitude, power-averaged; lines kernel-corrected at k x shaft speed"},
       {"zero_phase", "forward-backward filtering squares |H|: per_pass corners are -6 dB"},
       {"trimmed_mean", "per metric, drop one max and one min (n >= 3)"},
       {"reduction", "100 (1 - T/T_base); u = 100 (T/T_base) sqrt((u_T/T)^2 + (u_B/T_B)^2)"}};

@@ -251,3 +251,131 @@ TEST_CASE("procedure: orders tracked through a run-up without a tacho, from the 
   CHECK(x.mesh_amplitude[0] == Approx(1.0).epsilon(2e-3));
   CHECK(x.mesh_amplitude[1] == Approx(0.5).epsilon(2e-3));
 }
+
+TEST_CASE("envelope spectrum: a bin-centred modulation reads its depth, the carrier its mean") {
+  // (1 + 0.5 cos 2 pi 10 t) cos 2 pi 1000 t: the envelope is 1 + 0.5 cos 2 pi 10 t exactly, and
+  // 4 s blocks hold whole cycles of both, so bin 40 (10 Hz / 0.25 Hz) reads 0.5.
+  const std::size_t n = 20 * static_cast<std::size_t>(kFs);
+  std::vector<double> x(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double t = static_cast<double>(i) / kFs;
+    x[i] = (1.0 + 0.5 * std::cos(2 * kPi * 10 * t)) * std::cos(2 * kPi * 1000 * t);
+  }
+  EnvelopeSpec spec;  // 500-2000 Hz, 20480-sample blocks, half overlap, kept to 500 Hz
+  EnvelopeEstimator est(spec, kFs);
+  const auto e = est.compute(x);
+  CHECK(e.n_blocks == 9);  // starts 0, 10240, ..., 81920: the last ends at sample 102400
+  CHECK(e.df_hz == 0.25);
+  REQUIRE(e.amplitude.size() == 2001);
+  CHECK(e.amplitude[40] == Approx(0.5).epsilon(1e-10));
+  CHECK(e.mean == Approx(1.0).epsilon(1e-10));
+  double off = 0.0;
+  for (std::size_t k = 0; k < e.amplitude.size(); ++k)
+    if (k < 38 || k > 42) off = std::max(off, e.amplitude[k]);
+  CHECK(off < 1e-10);
+  // A carrier outside the band leaves nothing to demodulate.
+  EnvelopeSpec low = spec;
+  low.band_lo_hz = 1200.0;
+  EnvelopeEstimator est_low(low, kFs);
+  CHECK(est_low.compute(x).mean < 1e-10);
+  // A masked sample drops the blocks that hold it.
+  std::vector<std::uint8_t> mask(n, 0);
+  mask[15000] = 1;
+  const auto m = est.compute(x, mask);
+  CHECK(m.n_blocks == 7);
+  CHECK(m.n_blocks_skipped == 2);
+  CHECK(m.amplitude[40] == Approx(0.5).epsilon(1e-10));
+  // Too short for a block: no spectrum, and no exception.
+  CHECK(est.compute(std::span<const double>(x).first(20479)).n_blocks == 0);
+  CHECK_THROWS_AS(EnvelopeEstimator(EnvelopeSpec{500.0, 3000.0, 20480, 10240, 500.0}, kFs),
+                  ConfigError);
+  CHECK_THROWS_AS(EnvelopeEstimator(EnvelopeSpec{500.0, 2000.0, 1024, 1024, 500.0}, kFs),
+                  ConfigError);
+}
+
+TEST_CASE("envelope spectrum: impacts at 7.3 Hz on a 1500 Hz resonance match scipy") {
+  // Decaying 1500 Hz bursts at a non-bin rate plus noise: every bin of every block counts.
+  const std::size_t n = 12 * static_cast<std::size_t>(kFs);
+  std::vector<double> x(n, 0.0);
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> g(0.0, 0.05);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double t = static_cast<double>(i) / kFs;
+    const double since = std::fmod(t, 1.0 / 7.3);
+    x[i] = std::exp(-since * 60.0) * std::sin(2 * kPi * 1500 * t) +
+           0.3 * std::sin(2 * kPi * 310 * t) + g(rng);
+  }
+  EnvelopeSpec spec{800.0, 2000.0, 8192, 6144, 400.0};
+  EnvelopeEstimator est(spec, kFs);
+  const auto e = est.compute(x);
+  test::ScipyJob job;
+  job.input("x", x);
+  job.task({{"op", "envelope_spectrum"},
+            {"x", "x"},
+            {"fs", kFs},
+            {"nperseg", 8192},
+            {"noverlap", 6144},
+            {"band_lo_hz", 800.0},
+            {"band_hi_hz", 2000.0},
+            {"f_max_hz", 400.0},
+            {"out", "es"}});
+  job.run();
+  const auto ref = job.output("es");
+  REQUIRE(ref.size() == e.amplitude.size());
+  double worst = 0.0, top = 0.0;
+  for (std::size_t k = 0; k < ref.size(); ++k) {
+    worst = std::max(worst, std::fabs(e.amplitude[k] - ref[k]));
+    top = std::max(top, ref[k]);
+  }
+  // FFTW against numpy's pocketfft on 8192 points, three transforms deep: 1e-12 of the peak.
+  CHECK(worst < 1e-12 * top);
+  // The 7.3 Hz impact rate is the strongest line (bin 11.7 of 0.625 Hz).
+  std::size_t kmax = 1;
+  for (std::size_t k = 2; k < e.amplitude.size(); ++k)
+    if (e.amplitude[k] > e.amplitude[kmax]) kmax = k;
+  CHECK(std::fabs(static_cast<double>(kmax) * e.df_hz - 7.3) < e.df_hz);
+}
+
+TEST_CASE("procedure: envelope lines at the shaft orders of the speed the orders were read at") {
+  // The second mesh harmonic (620 Hz) modulated 20 % by the input shaft and 10 % by twice the
+  // output shaft, on a rig at 600.4 rpm stamped 600: the lines sit at the found speed, off the
+  // bins, and read their depths through the kernel correction.
+  const double rpm = 600.4, f_in = rpm / 60, f_out = f_in * 31.0 / 37.0;
+  const std::size_t n = 20 * static_cast<std::size_t>(kFs);
+  Recording rec;
+  rec.data = SignalBlock(triaxial_channels(), n, kFs);
+  rec.meta.operating_point.rpm = 600;
+  rec.meta.gears.pinion_teeth = 31;
+  rec.meta.gears.gear_teeth = 37;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double t = static_cast<double>(i) / kFs;
+    const double env =
+        1.0 + 0.2 * std::cos(2 * kPi * f_in * t) + 0.1 * std::cos(2 * kPi * 2 * f_out * t);
+    const double s = std::sin(2 * kPi * 31 * f_in * t) + env * std::sin(2 * kPi * 62 * f_in * t);
+    rec.data.channel(0)[i] = s;
+    rec.data.channel(1)[i] = 0.5 * s;
+    rec.data.channel(2)[i] = 0.0;
+  }
+  const auto r = analyze_recording(chung2023_profile(), std::move(rec), "am.h5");
+  REQUIRE(r.speed.source == "signal");
+  CHECK(r.speed.rpm == Approx(rpm).margin(1e-4));
+  const auto& e = r.channels[0].envelope;
+  REQUIRE(e.computed);
+  CHECK(e.band_lo_hz == 500.0);
+  CHECK(e.band_hi_hz == 2000.0);
+  REQUIRE(e.lines.size() == 6);
+  const auto at = [&](const std::string& shaft, int k) {
+    for (const auto& l : e.lines)
+      if (l.shaft == shaft && l.order == k) return l;
+    FAIL("no line " << shaft << " x" << k);
+    return e.lines.front();
+  };
+  CHECK(at("input", 1).freq_hz == Approx(f_in).epsilon(1e-6));
+  // 10.0067 Hz is 0.027 bins off bin 40; without the kernel it would read 0.4 % low.
+  CHECK(at("input", 1).amplitude == Approx(0.2).epsilon(2e-3));
+  CHECK(at("output", 2).amplitude == Approx(0.1).epsilon(5e-3));
+  CHECK(at("output", 1).amplitude < 0.01);
+  CHECK(e.spectrum.mean == Approx(1.0).epsilon(1e-3));
+  CHECK(e.peak_freq_hz == Approx(f_in).margin(e.spectrum.df_hz));
+  CHECK(r.channels[1].envelope.lines[0].amplitude == Approx(0.1).epsilon(2e-3));  // 0.5 x s
+}

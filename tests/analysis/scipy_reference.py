@@ -64,6 +64,30 @@ def run(task, folder):
         return signal.detrend(x, type=task["type"])
     if op == "hilbert_envelope":
         return np.abs(signal.hilbert(load(folder, task["x"])))
+    if op == "envelope_spectrum":
+        # Independent of damprig's code path: band pass by masking rfft bins, then
+        # scipy.signal.hilbert of the band-limited block, then a periodic-Hann peak amplitude.
+        x = load(folder, task["x"])
+        n, fs = task["nperseg"], task["fs"]
+        step = n - task["noverlap"]
+        f = np.fft.rfftfreq(n, 1.0 / fs)
+        keep = (f >= task["band_lo_hz"]) & (f <= task["band_hi_hz"])
+        w = signal.get_window("hann", n)
+        acc = np.zeros(n // 2 + 1)
+        blocks = 0
+        for b in range(0, len(x) - n + 1, step):
+            X = np.fft.rfft(x[b:b + n])
+            X[~keep] = 0
+            e = np.abs(signal.hilbert(np.fft.irfft(X, n)))
+            e -= e.mean()
+            a = 2 * np.abs(np.fft.rfft(e * w)) / w.sum()
+            a[0] /= 2
+            if n % 2 == 0:
+                a[-1] /= 2
+            acc += a * a
+            blocks += 1
+        kmax = int(np.floor(task["f_max_hz"] / (fs / n) + 1e-9))
+        return np.sqrt(acc / blocks)[:kmax + 1]
     raise ValueError("unknown op " + op)
 
 

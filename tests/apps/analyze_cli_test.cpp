@@ -187,7 +187,10 @@ TEST_CASE("cli analyze --export: spectra per recording and condition, CSV with u
   INFO(r.err);
   REQUIRE(r.exit_code == 0);
   const auto psd = slurp(out / "conditions_c1_psd.csv");
-  CHECK(psd.rfind("frequency [Hz],x [(m/s^2)^2/Hz]", 0) == 0);
+  // The order column is the frequency over the input shaft's rate at the measured speed.
+  CHECK(psd.rfind("frequency [Hz],order_input [1/rev],x [(m/s^2)^2/Hz]", 0) == 0);
+  CHECK(std::filesystem::exists(out / "recordings_p1_envelope.csv"));
+  CHECK(std::filesystem::exists(out / "conditions_c1_envelope.csv"));
   CHECK(std::filesystem::exists(out / "recordings_p1_amplitude.csv"));
   CHECK(std::filesystem::exists(out / "recordings_p2_orders.csv"));
   CHECK(std::filesystem::exists(out / "conditions_c1_third_octave.csv"));
@@ -195,10 +198,21 @@ TEST_CASE("cli analyze --export: spectra per recording and condition, CSV with u
   const char* check = R"(
 import h5py, numpy as np, sys
 f = h5py.File(sys.argv[1], "r")
-trials = np.stack([f["recordings/p%d/psd" % t][:, 1] for t in (1, 2, 3)])
-cond = f["conditions/c1/psd"][:, 1]
+trials = np.stack([f["recordings/p%d/psd" % t][:, 2] for t in (1, 2, 3)])
+cond = f["conditions/c1/psd"][:, 2]
 assert np.array_equal(np.median(trials, axis=0), cond), "trimmed mean of 3 is the median"
 assert list(f["conditions/c1/orders"].attrs["units"])[0] == "1/rev"
+# The speed travels with every table: the tacho's, 600 rpm to its 1-sigma, and the order
+# column is frequency / 10 Hz at that speed.
+a = f["recordings/p1/amplitude"]
+assert a.attrs["speed_source"] == "tacho", a.attrs["speed_source"]
+rpm = a.attrs["rpm"]
+assert abs(rpm - 600) < 5 * a.attrs["rpm_sigma"] + 1e-9, (rpm, a.attrs["rpm_sigma"])
+assert np.allclose(a[:, 1], a[:, 0] / (rpm / 60), rtol=1e-14, atol=0)
+e = f["recordings/p1/envelope"]
+assert list(e.attrs["columns"])[:2] == ["frequency", "order_input"], list(e.attrs["columns"])
+assert e.attrs["band_lo_hz"] == 500.0 and e.attrs["band_hi_hz"] == 2000.0
+assert abs(f["conditions/c1/psd"].attrs["rpm"] - 600) < 0.01
 print("ok")
 )";
   std::ofstream(dir / "check.py") << check;

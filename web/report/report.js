@@ -119,16 +119,18 @@
       const x = u.valToPos(m.x, 'x', true);
       if (!(x >= b.left && x <= b.left + b.width)) return;
       // Thin, dashed and translucent, so that a marker never hides the peak it marks.
-      ctx.strokeStyle = m.kind === 'gmf' ? 'rgba(230,120,0,0.45)' : 'rgba(120,120,120,0.35)';
-      ctx.setLineDash(m.kind === 'gmf' ? [6 * devicePixelRatio, 4 * devicePixelRatio]
-                                       : [2 * devicePixelRatio, 4 * devicePixelRatio]);
+      const named = m.kind === 'gmf' || m.kind === 'shaft';
+      ctx.strokeStyle = m.kind === 'gmf' ? 'rgba(230,120,0,0.45)'
+        : m.kind === 'shaft' ? 'rgba(0,110,160,0.45)' : 'rgba(120,120,120,0.35)';
+      ctx.setLineDash(named ? [6 * devicePixelRatio, 4 * devicePixelRatio]
+                            : [2 * devicePixelRatio, 4 * devicePixelRatio]);
       ctx.lineWidth = 0.75 * devicePixelRatio;
       ctx.beginPath();
       ctx.moveTo(x, b.top);
       ctx.lineTo(x, b.top + b.height);
       ctx.stroke();
-      if (m.kind === 'gmf') {
-        ctx.fillStyle = 'rgba(200,100,0,1)';
+      if (named) {
+        ctx.fillStyle = m.kind === 'gmf' ? 'rgba(200,100,0,1)' : 'rgba(0,90,140,1)';
         ctx.fillText(m.label, x + 3 * devicePixelRatio, b.top + 12 * devicePixelRatio);
       }
     });

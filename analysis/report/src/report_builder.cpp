@@ -167,6 +167,8 @@ class DocumentBuilder {
     if (const auto id = amplitude(pre, r, base, c.baseline_id); !id.empty())
       out["plots"].push_back(id);
     if (const auto id = psd(pre, r); !id.empty()) out["plots"].push_back(id);
+    if (const auto id = envelope_chart(pre, r, base, c.baseline_id); !id.empty())
+      out["plots"].push_back(id);
     if (pl.has_spectrogram) out["plots"].push_back(spectrogram(pre, r, pl));
     return out;
   }
@@ -367,6 +369,68 @@ class DocumentBuilder {
                           : std::string());
     add(p);
     return pre + "-psd";
+  }
+
+  // The envelope spectrum (what repeats: shaft orders, impacts), over the baseline's.
+  std::string envelope_chart(const std::string& pre, const RecordingResult& r,
+                             const RecordingResult* base, const std::string& base_id) {
+    std::vector<std::span<const double>> s;
+    std::vector<std::string> labels;
+    const analysis::ChannelEnvelope* e0 = nullptr;
+    for (const auto& ch : r.channels) {
+      const auto& a = ch.envelope.spectrum.amplitude;
+      if (!ch.envelope.computed || a.empty()) continue;
+      if (!s.empty() && a.size() != s.front().size()) continue;
+      if (!e0) e0 = &ch.envelope;
+      s.emplace_back(a);
+      labels.push_back(ch.name);
+    }
+    if (s.empty()) return {};
+    const std::size_t own = s.size();
+    bool overlaid = false;
+    if (base != nullptr && base != &r) {
+      for (const auto& ch : base->channels) {
+        const auto& a = ch.envelope.spectrum.amplitude;
+        if (a.size() != s.front().size() || ch.envelope.spectrum.df_hz != e0->spectrum.df_hz)
+          continue;
+        s.emplace_back(a);
+        labels.push_back(fmt::format("{} baseline", ch.name));
+        overlaid = true;
+      }
+    }
+    const double df = e0->spectrum.df_hz;
+    const double fm = static_cast<double>(s.front().size() - 1) * df;
+    const auto d = peak_decimate(s, df, fm, rep_.options.spectrum_points);
+    json p = new_plot(pre + "-envelope", "xy",
+                      fmt::format("Envelope spectrum: {}", detail::display_name(r.label)));
+    if (overlaid) {
+      p["title"] =
+          fmt::format("Envelope spectrum: {} over baseline {} ({}, dashed)",
+                      detail::display_name(r.label), base_id, detail::display_name(base->label));
+    }
+    p["x"] = arr6(d.freq_hz);
+    for (std::size_t i = 0; i < labels.size(); ++i)
+      p["series"].push_back(series(labels[i], d.values[i], i < own ? "line" : "dash"));
+    p["x_label"] = "frequency (Hz)";
+    p["y_label"] = fmt::format("envelope peak amplitude ({})", r.channels[0].unit);
+    p["log_toggle"] = true;
+    json m = json::array();
+    for (const auto& l : e0->lines) {
+      if (l.outside || !(l.freq_hz <= fm)) continue;
+      m.push_back({{"x", l.freq_hz},
+                   {"label", fmt::format("{}×f{}", l.order, l.shaft == "output" ? "out" : "in")},
+                   {"kind", "shaft"}});
+    }
+    p["markers"] = m;
+    p["subtitle"] = fmt::format(
+        "band {:g}-{:g} Hz demodulated (|analytic signal|), {} blocks of {:g} s power-averaged, "
+        "df = {:g} Hz; markers: shaft orders at {:.2f} rpm ({}){}",
+        e0->band_lo_hz, e0->band_hi_hz, e0->spectrum.n_blocks, 1.0 / df, df, r.speed.rpm,
+        r.speed.source,
+        d.bucket_bins > 1 ? fmt::format("; each point is the largest of {} bins", d.bucket_bins)
+                          : std::string());
+    add(p);
+    return pre + "-envelope";
   }
 
   std::string spectrogram(const std::string& pre, const RecordingResult& r,

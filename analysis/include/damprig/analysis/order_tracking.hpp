@@ -22,7 +22,18 @@
 //  * Envelope: |x + j H{x}| with the FFT Hilbert transform of scipy.signal.hilbert (the
 //    analytic signal's spectrum doubled for 0 < k < N/2, zeroed above), after an optional band
 //    pass; its spectrum shows the rate of repeated impacts.
+//  * Envelope spectrum of a record (EnvelopeEstimator): Welch-style blocks of nperseg samples
+//    every nperseg - noverlap, the first at sample 0 (scipy.signal.welch's placement). In each
+//    block the band [f_lo, f_hi] is kept by the same FFT that forms the analytic signal (bins
+//    outside it zeroed, the two-sided doubling of scipy.signal.hilbert inside), the magnitude
+//    is the envelope, its block mean is removed, and a periodic Hann gives a peak-amplitude
+//    spectrum (2 |E_k| / sum w). Blocks are averaged in power, so a steady modulation line
+//    keeps its amplitude: (1 + a cos 2 pi f_m t) cos 2 pi f_c t with f_c in the band reads a
+//    at f_m and a mean envelope of 1. The Hann taper also hides the block ends, where the
+//    FFT's periodic Hilbert transform is wrong. Blocks that hold a masked sample are skipped.
 #include <cstddef>
+#include <cstdint>
+#include <memory>
 #include <span>
 #include <utility>
 #include <vector>
@@ -105,5 +116,48 @@ std::vector<double> envelope(std::span<const double> x);
 /// Peak amplitude spectrum (periodic Hann, mean removed) of the envelope of x; bin k is at
 /// k fs / N.
 std::vector<double> envelope_spectrum(std::span<const double> x, double sample_rate_hz);
+
+/// How the envelope spectrum of a record is cut (see the header comment).
+struct EnvelopeSpec {
+  double band_lo_hz = 500.0;   ///< demodulated band, 0 < lo < hi <= fs / 2
+  double band_hi_hz = 2000.0;
+  std::size_t nperseg = 20480;  ///< block length, samples (resolution fs / nperseg)
+  std::size_t noverlap = 10240;
+  double f_max_hz = 500.0;  ///< bins kept: 0 .. f_max
+};
+
+/// The averaged envelope spectrum of one channel.
+struct EnvelopeSpectrum {
+  double df_hz = 0.0;
+  std::vector<double> amplitude;  ///< peak amplitude of bin k at k df, k = 0 .. f_max / df
+  double mean = 0.0;              ///< mean envelope over the blocks (the band's mean amplitude)
+  std::size_t n_blocks = 0;
+  std::size_t n_blocks_skipped = 0;  ///< blocks holding a masked sample
+};
+
+/// Plans once for a block length and rate, then runs on any number of records of that rate.
+/// Not thread-safe: one estimator per thread.
+class EnvelopeEstimator {
+ public:
+  /// Throws ConfigError if the band is empty or beyond fs / 2, or nperseg < 16, or
+  /// noverlap >= nperseg.
+  EnvelopeEstimator(const EnvelopeSpec& spec, double sample_rate_hz);
+  ~EnvelopeEstimator();
+  EnvelopeEstimator(const EnvelopeEstimator&) = delete;
+  EnvelopeEstimator& operator=(const EnvelopeEstimator&) = delete;
+
+  const EnvelopeSpec& spec() const noexcept { return spec_; }
+  /// The spectrum of x. `mask` is empty or x.size() long (non-zero = a sample to avoid).
+  /// A record shorter than one block gives n_blocks = 0 and an empty amplitude. Never throws
+  /// once constructed (the buffers are planned).
+  EnvelopeSpectrum compute(std::span<const double> x,
+                           std::span<const std::uint8_t> mask = {}) noexcept;
+
+ private:
+  struct Impl;
+  EnvelopeSpec spec_;
+  double fs_ = 0.0;
+  std::unique_ptr<Impl> impl_;
+};
 
 }  // namespace damprig::analysis

@@ -12,6 +12,7 @@
 
 #include "damprig/analysis/data_quality.hpp"
 #include "damprig/analysis/mesh_speed.hpp"
+#include "damprig/analysis/order_tracking.hpp"
 #include "damprig/analysis/profile.hpp"
 #include "damprig/analysis/spectral_metrics.hpp"
 #include "damprig/analysis/spectrum.hpp"
@@ -20,6 +21,26 @@
 #include "damprig/common/recording.hpp"
 
 namespace damprig::analysis {
+
+/// A line of a channel's envelope spectrum: order k of a shaft, at the speed the mesh orders
+/// were read at (RecordingResult::speed).
+struct EnvelopeLine {
+  std::string shaft;       ///< "input" | "output"
+  int order = 0;           ///< k in k x shaft speed
+  double freq_hz = 0.0;
+  double amplitude = 0.0;  ///< nearest bin divided by the Hann kernel at the offset, unit
+  bool outside = false;    ///< above the kept bins (EnvelopeSpec::f_max_hz): NaN
+};
+
+/// Envelope analysis of one channel (profile [envelope]).
+struct ChannelEnvelope {
+  bool computed = false;
+  double band_lo_hz = 0.0, band_hi_hz = 0.0;  ///< demodulated band
+  EnvelopeSpectrum spectrum;                  ///< always kept: f_max / df bins
+  std::vector<EnvelopeLine> lines;            ///< empty when the speed or teeth are unknown
+  double peak_freq_hz = 0.0;    ///< strongest bin above 1 Hz (NaN without a block)
+  double peak_amplitude = 0.0;
+};
 
 /// Results of one channel over the analysis segment (after filtering).
 struct ChannelResult {
@@ -35,6 +56,7 @@ struct ChannelResult {
   std::vector<OctaveBand> bands;    ///< from the Welch PSD
   PowerSpectrum psd;                ///< Welch PSD (unit^2/Hz)
   std::vector<double> amplitude;    ///< whole-segment peak amplitude spectrum (if kept)
+  ChannelEnvelope envelope;         ///< envelope spectrum and shaft-order lines
   ChannelQuality quality;           ///< scan of the whole record
   std::size_t n_used = 0;           ///< segment samples that entered the time metrics
   std::size_t spectrum_length = 0;  ///< samples in the whole-segment FFT

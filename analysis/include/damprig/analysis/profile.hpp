@@ -78,6 +78,17 @@ struct AnalysisProfile {
   std::string orders_speed_track = "tacho";
   double orders_window_s = 1.0;
   double orders_first_search = 0.3;
+  /// Envelope spectrum per channel (order_tracking.hpp, EnvelopeEstimator): the band
+  /// [envelope_band_lo_hz, envelope_band_hi_hz] (0 = the analysis band's f_max) demodulated
+  /// in blocks of fs / envelope_resolution_hz samples overlapping by envelope_overlap, bins
+  /// kept up to envelope_f_max_hz, lines read at orders 1..envelope_shaft_orders of both shafts.
+  bool envelope_enabled = true;
+  double envelope_band_lo_hz = 500.0;
+  double envelope_band_hi_hz = 0.0;
+  double envelope_resolution_hz = 0.25;
+  double envelope_overlap = 0.5;
+  double envelope_f_max_hz = 500.0;
+  int envelope_shaft_orders = 3;
   double velocity_f_lo_hz = 10.0;
   double velocity_f_hi_hz = 1000.0;
   bool third_octave = true;

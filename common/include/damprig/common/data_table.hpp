@@ -2,6 +2,7 @@
 // A named table of equal-length columns with units: the form in which spectra leave damprig
 // (analysis builds them, acquisition writes them as HDF5, the CLI as CSV).
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace damprig {
@@ -13,6 +14,10 @@ struct DataTable {
   std::vector<std::string> units;         ///< one per column
   std::vector<std::vector<double>> data;  ///< data[column][row]
   std::string description;                ///< one sentence: what the rows are
+  /// Facts about the whole table (e.g. the shaft speed the order column was computed at):
+  /// HDF5 attributes, and the description's tail in CSV-only tools.
+  std::vector<std::pair<std::string, double>> numbers;
+  std::vector<std::pair<std::string, std::string>> texts;
 };
 
 }  // namespace damprig
