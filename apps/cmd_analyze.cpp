@@ -164,7 +164,8 @@ void add_analyze_command(CLI::App& app, GlobalOptions& global) {
       ->check(CLI::ExistingPath);
   cmd->add_option("--profile", o->profile,
                   "Analysis profile (configs/analysis/*.toml); default: built-in chung2023");
-  cmd->add_option("--set", o->overrides, "Override a profile key: key.path=value (repeatable)");
+  cmd->add_option("--set", o->overrides, "Override a profile key: key.path=value (repeatable)")
+      ->allow_extra_args(false);
   cmd->add_option("-o,--output", o->outputs,
                   "Write the report to FILE, .json or .csv by extension (repeatable). An input, "
                   "a recording or (without --force) any existing file is never written over");

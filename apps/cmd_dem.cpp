@@ -124,7 +124,8 @@ void add_dem_command(CLI::App& app, GlobalOptions& global) {
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--dim", o->dim, "2 or 3 (replaces damper.dimension)")
       ->check(CLI::IsMember({2, 3}));
-  cmd->add_option("--set", o->set, "Override a key: key.path=value (repeatable)");
+  cmd->add_option("--set", o->set, "Override a key: key.path=value (repeatable)")
+      ->allow_extra_args(false);
   cmd->callback([o, &global] { run(*o, global); });
 }
 

@@ -324,7 +324,8 @@ void add_model_command(CLI::App& app, GlobalOptions& global) {
   conv->add_option("scene", o->scene, "Scene file")->required()->check(CLI::ExistingFile);
   conv->add_option("--duration", o->duration, "Recorded duration in s")->check(CLI::PositiveNumber);
   conv->add_option("--rpm", o->rpm, "Constant input speed in rpm")->check(CLI::NonNegativeNumber);
-  conv->add_option("--set", o->set, "Override a scene key: key.path=value (repeatable)");
+  conv->add_option("--set", o->set, "Override a scene key: key.path=value (repeatable)")
+      ->allow_extra_args(false);
   conv->add_flag("--damper", o->damper,
                  "Sweep the particle damper's knobs and ladder levels instead (damper.kind = "
                  "particles): against 3D DEM at the real modulus and 100 steps per contact");
@@ -347,7 +348,8 @@ void add_model_command(CLI::App& app, GlobalOptions& global) {
   sel->add_option("--reference-steps", o->reference_steps,
                   "Steps per contact of the 3D reference (>= 10)")
       ->check(CLI::Range(10.0, 1000.0));
-  sel->add_option("--set", o->set, "Override a scene key: key.path=value (repeatable)");
+  sel->add_option("--set", o->set, "Override a scene key: key.path=value (repeatable)")
+      ->allow_extra_args(false);
   sel->callback([o, &global] { run_selector_check(*o, global); });
 }
 

@@ -205,7 +205,8 @@ void add_record_command(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--campaign", a->campaign, "Campaign file (configs/campaigns/*.toml)")
       ->excludes("source");
   cmd->add_option("-o,--output", a->output, "Output file (single trial) or directory (campaign)");
-  cmd->add_option("--set", a->overrides, "Override a campaign key: key.path=value");
+  cmd->add_option("--set", a->overrides, "Override a campaign key: key.path=value")
+      ->allow_extra_args(false);
   cmd->add_option("--duration", a->duration_s, "Trial length in s (0 = until stopped)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--rpm", a->rpm, "Operating speed, rev/min")->check(CLI::PositiveNumber);

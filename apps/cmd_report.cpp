@@ -43,6 +43,8 @@ struct ReportCliOptions {
   std::size_t spectrum_points = 6000;
   double spectrum_max_hz = 0.0;
   bool no_spectrogram = false;
+  std::vector<std::string> overlays;  // each "a.h5,b.h5[,...]"
+  std::string overlay_channel;
 };
 
 void write_atomically(const fs::path& path, const std::string& text) {
@@ -76,6 +78,41 @@ void run(const ReportCliOptions& o, const GlobalOptions& global) {
     for (const auto& p : o.inputs) inputs.emplace_back(p);
     guard_output(o.output, OutputKind::kDocument, inputs, o.force);
   }
+  // Overlays name recordings of this report: checked before anything is analysed.
+  std::vector<report::OverlaySpec> overlays;
+  for (const auto& list : o.overlays) {
+    report::OverlaySpec ov;
+    ov.channel = o.overlay_channel;
+    std::size_t b = 0;
+    while (b <= list.size()) {
+      const auto e = std::min(list.find(',', b), list.size());
+      if (e > b) ov.recordings.push_back(list.substr(b, e - b));
+      b = e + 1;
+    }
+    if (ov.recordings.size() < 2) {
+      throw Error(fmt::format("--overlay {}: give two or more recordings, comma-separated", list),
+                  ExitCode::kUsage);
+    }
+    for (const auto& name : ov.recordings) {
+      std::size_t hits = 0;
+      for (const auto* group : {&files, &base})
+        for (const auto& f : *group)
+          hits += f.string() == name || f.filename().string() == name || f.stem().string() == name;
+      if (hits != 1) {
+        throw Error(
+            fmt::format("--overlay {}: '{}' {} (name a recording of the report by its path, file "
+                        "name or file stem)",
+                        list, name,
+                        hits == 0 ? "is none of the report's recordings"
+                                  : fmt::format("matches {} recordings", hits)),
+            ExitCode::kUsage);
+      }
+    }
+    overlays.push_back(std::move(ov));
+  }
+  if (!o.overlay_channel.empty() && o.overlays.empty()) {
+    throw Error("--overlay-channel: only with --overlay", ExitCode::kUsage);
+  }
   // The profile is read exactly as `damprig analyze` reads it, so the tables equal its JSON.
   analysis::AnalysisProfile profile = cli::load_analysis_profile(o.profile, o.overrides);
   report::ReportOptions ro;
@@ -84,6 +121,7 @@ void run(const ReportCliOptions& o, const GlobalOptions& global) {
   ro.spectrum_points = o.spectrum_points;
   ro.spectrum_max_hz = o.spectrum_max_hz;
   ro.spectrograms = !o.no_spectrogram;
+  ro.overlays = std::move(overlays);
   report::ReportBuilder builder(std::move(profile), ro);
 
   const bool progress = !global.quiet && !global.json && stderr_is_terminal();
@@ -155,7 +193,8 @@ void add_report_command(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--baseline", o->baseline, "Recordings (or folders) of the baseline condition");
   cmd->add_option("--profile", o->profile,
                   "Analysis profile (configs/analysis/*.toml); default: built-in chung2023");
-  cmd->add_option("--set", o->overrides, "Override a profile key: key.path=value (repeatable)");
+  cmd->add_option("--set", o->overrides, "Override a profile key: key.path=value (repeatable)")
+      ->allow_extra_args(false);
   cmd->add_option("--calibration", o->calibration, "Calibration RESULT.json to present");
   cmd->add_option("--speed-vs-error", o->speed_vs_error,
                   "Speed-vs-error table of model runs (.json or markdown .md)");
@@ -184,6 +223,12 @@ void add_report_command(CLI::App& app, GlobalOptions& global) {
                   "Highest plotted frequency (0 = Nyquist)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--no-spectrogram", o->no_spectrogram, "Leave out the spectrograms");
+  cmd->add_option("--overlay", o->overlays,
+                  "Draw these recordings' spectra over each other: a.h5,b.h5[,...] by path, file "
+                  "name or stem (repeatable)")
+      ->allow_extra_args(false);
+  cmd->add_option("--overlay-channel", o->overlay_channel,
+                  "Only this channel (name or axis letter) in the overlays");
   cmd->footer(
       "Exit codes: 0 ok, 2 usage, 3 bad profile, 4 unreadable or unwritable file "
       "(also a failed --png rendering), 5 data the profile refuses.");

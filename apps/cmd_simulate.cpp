@@ -184,7 +184,8 @@ void add_simulate_command(CLI::App& app, GlobalOptions& global) {
       ->check(CLI::PositiveNumber);
   cmd->add_option("--rpm", o->rpm, "Constant input speed in rpm (replaces the profile)")
       ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--set", o->set, "Override a scene key: key.path=value (repeatable)");
+  cmd->add_option("--set", o->set, "Override a scene key: key.path=value (repeatable)")
+      ->allow_extra_args(false);
   cmd->add_option("--seed", o->seed, "Sensor-noise seed (sensor.noise_seed)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--level", o->level,

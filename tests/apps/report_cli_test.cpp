@@ -37,7 +37,7 @@ TEST_CASE("cli report: a campaign folder to one self-contained page", "[cli][io]
   CHECK(j["report"] == out.string());
   CHECK(j["recordings"] == 3);
   CHECK(j["conditions"] == 1);
-  CHECK(j["plots"] == 5 + 2);  // one condition's five charts, landscape and features
+  CHECK(j["plots"] == 6 + 2);  // one condition's six charts, landscape and features
   CHECK(j["png"].empty());
   const auto html = slurp(out);
   CHECK(j["bytes"] == html.size());
@@ -54,6 +54,22 @@ TEST_CASE("cli report: a campaign folder to one self-contained page", "[cli][io]
   const auto speed = html.find("data-field=\"speed\">600 ");
   REQUIRE(speed != std::string::npos);
   CHECK(html.find("(mesh lines, ", speed) < html.find("</td>", speed));
+
+  // Overlays name recordings by path, file name or stem, one list per --overlay (positional
+  // inputs may follow it); a name that is not an input is a usage error before any analysis.
+  const auto ov = run_process({cli_path().string(), "--json", "report", "--overlay", "em_1,em_3.h5",
+                               rec.string(), "--set", "trials.expected=3", "--overlay-channel",
+                               "x", "-o", (dir / "ov.html").string()});
+  INFO(ov.err);
+  REQUIRE(ov.exit_code == 0);
+  CHECK(nlohmann::json::parse(ov.out)["plots"] == 6 + 3);
+  CHECK(slurp(dir / "ov.html").find("Amplitude spectrum: em_1.h5 vs em_3.h5") !=
+        std::string::npos);
+  const auto unknown = run_process({cli_path().string(), "report", rec.string(), "--overlay",
+                                    "em_1,em_9", "-o", (dir / "ov2.html").string()});
+  CHECK(unknown.exit_code == 2);
+  CHECK(unknown.err.find("'em_9' is none of the report's recordings") != std::string::npos);
+  CHECK_FALSE(std::filesystem::exists(dir / "ov2.html"));
 
   // Exit codes: usage, missing file, malformed calibration, bad profile key.
   CHECK(run_process({cli_path().string(), "report", rec.string()}).exit_code == 2);

@@ -141,8 +141,9 @@ TEST_CASE("report builder: charts, markers and the self-contained page") {
   const auto report = std::move(b).finish();
   const auto doc = json::parse(report_data_json(report));
   const auto plots = report_plots(report);
-  // 4 conditions x (trials, trace, amplitude, PSD, spectrogram) + RMS and reduction vs speed.
-  REQUIRE(plots.size() == 4 * 5 + 2);
+  // 4 conditions x (trials, trace, amplitude, PSD, envelope, spectrogram) + RMS and reduction
+  // vs speed.
+  REQUIRE(plots.size() == 4 * 6 + 2);
   CHECK(plots[0].id == "trend-rms-rpm");
   std::set<std::string> ids;
   for (const auto& p : doc["plots"]) {
@@ -185,6 +186,67 @@ TEST_CASE("report builder: charts, markers and the self-contained page") {
     ++placeholders;
   CHECK(placeholders == plots.size());
   CHECK(html.find("−6 dB") != std::string::npos);  // the filter convention is stated
+}
+
+TEST_CASE("report builder: envelope spectra over the baseline, and overlays of chosen trials") {
+  ReportOptions ro;
+  ro.overlays.push_back({{"equivalent_mass_600_1.h5", "particles_600_1"}, "x"});
+  ro.overlays.push_back({{"particles_600_2.h5", "particles_600_3.h5", "equivalent_mass_600_3"}, ""});
+  ReportBuilder b(test_profile(), ro);
+  for (auto& [rec, label] : campaign({600})) b.add(std::move(rec), label, false);
+  const auto report = std::move(b).finish();
+  REQUIRE(report.overlay_recordings.size() == 2);
+  CHECK(report.overlay_recordings[0] == std::vector<std::size_t>{0, 3});
+  const auto doc = json::parse(report_data_json(report));
+  const auto plot = [&](const std::string& id) -> const json& {
+    const auto it = std::find_if(doc["plots"].begin(), doc["plots"].end(),
+                                 [&](const json& p) { return p["id"] == id; });
+    REQUIRE(it != doc["plots"].end());
+    return *it;
+  };
+  // The damper condition's envelope over its baseline's: 3 channels each, baseline dashed, and
+  // the shaft-order markers at 10 Hz (input) and 10 Hz (output: 31/31 teeth).
+  const auto& env = plot("c1-envelope");
+  REQUIRE(env["series"].size() == 6);
+  CHECK(env["series"][3]["style"] == "dash");
+  CHECK(env["series"][3]["label"] == "acc_x baseline");
+  CHECK(env["markers"][0]["x"].get<double>() == Approx(10.0).margin(1e-3));
+  CHECK(env["markers"][0]["label"] == "1×fin");
+  CHECK(env["x"].back().get<double>() == Approx(500.0));
+  // Overlay 0: channel x of two trials of different conditions, on one grid.
+  REQUIRE(doc["overlays"].size() == 2);
+  CHECK(doc["overlays"][0]["plots"] == json::array({"ov0-amplitude", "ov0-psd", "ov0-envelope"}));
+  const auto& amp = plot("ov0-amplitude");
+  REQUIRE(amp["series"].size() == 2);
+  CHECK(amp["series"][0]["label"] == "equivalent_mass_600_1.h5 acc_x");
+  const auto top = [](const json& s) {
+    double m = 0;
+    for (const auto& v : s["values"])
+      if (!v.is_null()) m = std::max(m, v.get<double>());
+    return m;
+  };
+  // Tone amplitudes 1.6 x 1.05 and 1.0 x 1.05 (trial 1 of each), as in the condition charts.
+  CHECK(top(amp["series"][0]) == Approx(1.68).epsilon(2e-3));
+  CHECK(top(amp["series"][1]) == Approx(1.05).epsilon(2e-3));
+  CHECK(plot("ov1-psd")["series"].size() == 9);  // every channel of three recordings
+  const auto html = render_report_html(report);
+  CHECK(html.find("<section id=\"overlays\"><h2>Overlays</h2>") != std::string::npos);
+  CHECK(html.find("href=\"#overlays\"") != std::string::npos);
+
+  // Names that are not in the report, a lone recording and an unknown channel are refused.
+  for (const OverlaySpec& bad :
+       {OverlaySpec{{"equivalent_mass_600_1", "nope.h5"}, ""},
+        OverlaySpec{{"equivalent_mass_600_1"}, ""},
+        OverlaySpec{{"equivalent_mass_600_1", "particles_600_1"}, "q"}}) {
+    ReportOptions o;
+    o.overlays = {bad};
+    auto one_trial = test_profile();
+    one_trial.expected_trials = 1;
+    ReportBuilder bb(one_trial, o);
+    bb.add(make_trial(600, "equivalent_mass", 1, 1), "equivalent_mass_600_1.h5", false);
+    bb.add(make_trial(600, "particles", 1, 4), "particles_600_1.h5", false);
+    CHECK_THROWS_AS(std::move(bb).finish(), ConfigError);
+  }
 }
 
 TEST_CASE("report builder: data quality findings stand at the affected trace") {

@@ -146,10 +146,11 @@ async function main() {
   console.log(`report ${html}: ${(bytes / KB).toFixed(0)} kB, ${made.plots} charts, written in ${reportSeconds.toFixed(1)} s`);
   check(made.bytes === bytes, `--json bytes ${made.bytes} equal the file size ${bytes}`);
 
-  // Charts expected from the campaign alone: per condition trials, trace, amplitude, PSD and
-  // spectrogram; RMS and reduction against speed; calibration landscape and features; speed-error.
+  // Charts expected from the campaign alone: per condition trials, trace, amplitude, PSD,
+  // envelope and spectrogram; RMS and reduction against speed; calibration landscape and
+  // features; speed-error.
   const nConditions = hour ? 1 : 4;
-  const expectedCharts = hour ? 5 : nConditions * 5 + 2 + 2 + 1;
+  const expectedCharts = hour ? 6 : nConditions * 6 + 2 + 2 + 1;
   check(made.plots === expectedCharts, `report lists ${made.plots} charts, expected ${expectedCharts}`);
 
   const { context, close } = await launch({ viewport: { width: 1400, height: 1000 } });

@@ -4,9 +4,11 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <functional>
 #include <limits>
 #include <map>
 #include <set>
+#include <span>
 
 #include <fmt/format.h>
 
@@ -122,6 +124,9 @@ class DocumentBuilder {
       conds.push_back(condition(ci));
     }
     doc["conditions"] = conds;
+    json ovs = json::array();
+    for (std::size_t k = 0; k < rep_.overlay_recordings.size(); ++k) ovs.push_back(overlay(k));
+    doc["overlays"] = ovs;
     doc["calibration"] = calibration();
     doc["speed_vs_error"] = table_plots(rep_.speed_vs_error, "speed-error", "Speed against error",
                                         "one point per row of the table");
@@ -369,6 +374,105 @@ class DocumentBuilder {
                           : std::string());
     add(p);
     return pre + "-psd";
+  }
+
+  // Chosen recordings over each other: one chart per spectrum kind, a line per recording and
+  // channel, on the first recording's bins (recordings on other bins are left out, named).
+  json overlay(std::size_t k) {
+    const auto& idx = rep_.overlay_recordings[k];
+    const auto& spec = rep_.options.overlays[k];
+    const auto& recs = rep_.analysis.recordings;
+    std::vector<std::string> names;
+    for (std::size_t i : idx) names.push_back(detail::display_name(recs[i].label));
+    json out = {{"title", fmt::format("{}", fmt::join(names, " vs "))},
+                {"channel", spec.channel},
+                {"plots", json::array()}};
+    const std::string pre = fmt::format("ov{}", k);
+    const auto keep = [&](const ChannelResult& c) {
+      return spec.channel.empty() || c.name == spec.channel ||
+             analysis::channel_key(c) == spec.channel;
+    };
+    struct Kind {
+      const char* id;
+      const char* title;
+      std::function<std::span<const double>(const ChannelResult&)> values;
+      std::function<double(const RecordingResult&)> df;
+    };
+    const std::vector<Kind> kinds = {
+        {"amplitude", "Amplitude spectrum",
+         [](const ChannelResult& c) { return std::span<const double>(c.amplitude); },
+         [](const RecordingResult& r) { return r.spectrum_df_hz; }},
+        {"psd", "Welch PSD",
+         [](const ChannelResult& c) { return std::span<const double>(c.psd.values); },
+         [](const RecordingResult& r) { return r.welch_df_hz; }},
+        {"envelope", "Envelope spectrum",
+         [](const ChannelResult& c) {
+           return std::span<const double>(c.envelope.spectrum.amplitude);
+         },
+         [](const RecordingResult& r) {
+           for (const auto& c : r.channels)
+             if (c.envelope.computed) return c.envelope.spectrum.df_hz;
+           return 0.0;
+         }},
+    };
+    const auto& first = recs[idx.front()];
+    for (const auto& kind : kinds) {
+      std::vector<std::span<const double>> s;
+      std::vector<std::string> labels;
+      std::vector<std::string> left_out;
+      const double df = kind.df(first);
+      std::size_t len = 0;
+      for (std::size_t i : idx) {
+        const auto& r = recs[i];
+        bool any = false, other_grid = false;
+        for (const auto& c : r.channels) {
+          if (!keep(c)) continue;
+          const auto v = kind.values(c);
+          if (v.empty()) continue;
+          if (len == 0) len = v.size();
+          if (v.size() != len || kind.df(r) != df) {
+            other_grid = true;
+            continue;
+          }
+          s.push_back(v);
+          labels.push_back(fmt::format("{} {}", detail::display_name(r.label), c.name));
+          any = true;
+        }
+        if (other_grid && !any)
+          left_out.push_back(detail::display_name(r.label));
+      }
+      if (s.empty() || !(df > 0)) continue;
+      const double fm = kind.id == std::string("envelope")
+                            ? static_cast<double>(len - 1) * df
+                            : f_max(first.sample_rate_hz / 2);
+      const auto d = peak_decimate(s, df, fm, rep_.options.spectrum_points);
+      const std::string id = pre + "-" + kind.id;
+      json p = new_plot(id, "xy", fmt::format("{}: {}", kind.title, fmt::join(names, " vs ")));
+      p["x"] = arr6(d.freq_hz);
+      for (std::size_t i = 0; i < labels.size(); ++i)
+        p["series"].push_back(series(labels[i], d.values[i], "line"));
+      p["x_label"] = "frequency (Hz)";
+      const std::string unit = first.channels.empty() ? "" : first.channels[0].unit;
+      p["y_label"] = kind.id == std::string("psd")
+                         ? fmt::format("PSD (({})²/Hz)", unit)
+                         : fmt::format("peak amplitude ({})", unit);
+      if (kind.id == std::string("psd")) p["y_log"] = true;
+      p["log_toggle"] = true;
+      if (kind.id != std::string("envelope")) p["markers"] = mesh_markers(rep_.profile, first, fm);
+      p["subtitle"] = fmt::format(
+          "chosen recordings on the bins of {} (df = {:g} Hz){}{}", names.front(), df,
+          kind.id == std::string("envelope") ? "" : "; mesh markers at its speed",
+          d.bucket_bins > 1 ? fmt::format("; each point is the largest of {} bins", d.bucket_bins)
+                            : std::string());
+      if (!left_out.empty()) {
+        p["warnings"].push_back(fmt::format(
+            "{}: another frequency grid (segment length or rate), not drawn here",
+            fmt::join(left_out, ", ")));
+      }
+      add(p);
+      out["plots"].push_back(id);
+    }
+    return out;
   }
 
   // The envelope spectrum (what repeats: shaft orders, impacts), over the baseline's.
@@ -824,6 +928,48 @@ Report ReportBuilder::finish() && {
   r.calibration = std::move(calibration_);
   r.speed_vs_error = std::move(speed_vs_error_);
   r.validation = std::move(validation_);
+  for (std::size_t k = 0; k < r.options.overlays.size(); ++k) {
+    const auto& ov = r.options.overlays[k];
+    std::vector<std::size_t> idx;
+    for (const auto& name : ov.recordings) {
+      std::vector<std::size_t> hits;
+      for (std::size_t i = 0; i < r.analysis.recordings.size(); ++i) {
+        const auto& label = r.analysis.recordings[i].label;
+        const std::filesystem::path lp(label);
+        if (label == name || lp.filename().string() == name || lp.stem().string() == name)
+          hits.push_back(i);
+      }
+      if (hits.empty()) {
+        std::vector<std::string> have;
+        for (const auto& rr : r.analysis.recordings)
+          have.push_back(std::filesystem::path(rr.label).filename().string());
+        throw ConfigError(fmt::format("--overlay {}: no recording '{}' in the report (it holds: {})",
+                                      fmt::join(ov.recordings, ","), name,
+                                      fmt::join(have, ", ")));
+      }
+      if (hits.size() > 1) {
+        throw ConfigError(fmt::format(
+            "--overlay: '{}' names {} recordings ({}, ...); give the path as on the command line",
+            name, hits.size(), r.analysis.recordings[hits[0]].label));
+      }
+      idx.push_back(hits.front());
+    }
+    if (idx.size() < 2) {
+      throw ConfigError(fmt::format("--overlay {}: needs two or more recordings, comma-separated",
+                                    fmt::join(ov.recordings, ",")));
+    }
+    if (!ov.channel.empty()) {
+      bool found = false;
+      for (std::size_t i : idx)
+        for (const auto& c : r.analysis.recordings[i].channels)
+          found = found || c.name == ov.channel || analysis::channel_key(c) == ov.channel;
+      if (!found) {
+        throw ConfigError(fmt::format("--overlay-channel {}: none of {} has such a channel",
+                                      ov.channel, fmt::join(ov.recordings, ", ")));
+      }
+    }
+    r.overlay_recordings.push_back(std::move(idx));
+  }
   r.generated_utc = utc_now().first;
   return r;
 }

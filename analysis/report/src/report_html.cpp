@@ -126,6 +126,7 @@ class Page {
     body += recordings();
     body += trends();
     for (std::size_t i = 0; i < rep_.analysis.conditions.size(); ++i) body += condition(i);
+    body += overlays();
     body += calibration();
     body += table_section(rep_.speed_vs_error, "speed-vs-error", "speed_vs_error",
                           "Speed against error");
@@ -184,6 +185,7 @@ class Page {
       o += fmt::format("<li><a href=\"#cond-{}\">{}</a></li>", i,
                        esc(rep_.analysis.conditions[i].id));
     }
+    if (!doc_["overlays"].empty()) o += "<li><a href=\"#overlays\">Overlays</a></li>";
     if (rep_.calibration) o += "<li><a href=\"#calibration\">Calibration</a></li>";
     if (rep_.speed_vs_error) o += "<li><a href=\"#speed-vs-error\">Speed vs error</a></li>";
     if (rep_.validation) o += "<li><a href=\"#validation\">Validation</a></li>";
@@ -514,6 +516,19 @@ class Page {
             show(f.measured_sd), show(f.simulated), show(f.simulated / f.measured));
       }
       o += "</tbody></table>";
+    }
+    return o + "</section>\n";
+  }
+
+  // Recordings chosen with --overlay, drawn over each other.
+  std::string overlays() const {
+    if (doc_["overlays"].empty()) return {};
+    std::string o = "<section id=\"overlays\"><h2>Overlays</h2>";
+    for (const auto& ov : doc_["overlays"]) {
+      const auto ch = ov["channel"].get<std::string>();
+      o += fmt::format("<h3>{}</h3><p class=\"muted\">{}</p>", esc(ov["title"].get<std::string>()),
+                       ch.empty() ? "every channel" : "channel " + esc(ch));
+      for (const auto& id : ov["plots"]) o += figure(id.get<std::string>());
     }
     return o + "</section>\n";
   }

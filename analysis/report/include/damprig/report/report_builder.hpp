@@ -39,6 +39,14 @@ using analysis::Reduction;
 using analysis::summarize;
 using analysis::velocity_rms_mm_s;
 
+/// Recordings drawn over each other in the Overlays section: amplitude spectrum, PSD and
+/// envelope spectrum. Each name is a recording's label, file name or file stem; `channel`
+/// (a channel name or axis letter) keeps one channel, empty keeps all.
+struct OverlaySpec {
+  std::vector<std::string> recordings;
+  std::string channel;
+};
+
 /// What the report keeps for drawing; none of these change a number in a table.
 struct ReportOptions {
   std::string title = "damprig vibration report";
@@ -47,6 +55,7 @@ struct ReportOptions {
   double spectrum_max_hz = 0.0;        ///< highest plotted frequency; <= 0 = Nyquist
   bool spectrograms = true;            ///< compute a spectrogram of every recording
   SpectrogramSpec spectrogram;         ///< how it is cut
+  std::vector<OverlaySpec> overlays;   ///< resolved by ReportBuilder::finish()
 };
 
 /// Chart data of one recording, kept after its samples are released.
@@ -66,6 +75,8 @@ struct Report {
   AnalysisProfile profile;
   AnalysisReport analysis;
   std::vector<RecordingPlots> plots;  ///< parallel to analysis.recordings
+  /// options.overlays resolved: indices into analysis.recordings, per overlay.
+  std::vector<std::vector<std::size_t>> overlay_recordings;
   std::optional<CalibrationResult> calibration;
   std::optional<SpeedErrorTable> speed_vs_error;
   std::optional<SpeedErrorTable> validation;  ///< `damprig validate` result (parse_validation_json)
@@ -96,7 +107,8 @@ class ReportBuilder {
 
   /// Groups trials into conditions with summarize() (same baseline rules as the analysis).
   /// Throws DataError if no recording and no calibration, speed-vs-error or validation table
-  /// was added.
+  /// was added, and ConfigError if an overlay names a recording that was not added, a channel
+  /// none of its recordings has, or fewer than two recordings.
   Report finish() &&;
 
  private:
