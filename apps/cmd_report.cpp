@@ -33,6 +33,7 @@ struct ReportCliOptions {
   std::string speed_vs_error;
   std::string validation;
   std::string png_dir;
+  std::string svg_dir;
   int png_width = 900;
   int png_height = 320;
   double png_scale = 2.0;
@@ -163,6 +164,17 @@ void run(const ReportCliOptions& o, const GlobalOptions& global) {
     po.device_scale = o.png_scale;
     pngs = report::render_report_pngs(out, o.png_dir, po);
   }
+  std::vector<fs::path> svgs;
+  if (!o.svg_dir.empty()) {
+    if (progress)
+      std::fprintf(stderr, "damprig report: writing %zu charts as SVG\n", plots.size());
+    report::PngOptions po;
+    po.width_px = o.png_width;
+    po.height_px = o.png_height;
+    po.device_scale = 1.0;
+    po.format = "svg";
+    svgs = report::render_report_pngs(out, o.svg_dir, po);
+  }
   if (global.json) {
     nlohmann::json j = {{"report", out.string()},
                         {"bytes", html.size()},
@@ -171,6 +183,8 @@ void run(const ReportCliOptions& o, const GlobalOptions& global) {
                         {"plots", plots.size()},
                         {"png", nlohmann::json::array()}};
     for (const auto& p : pngs) j["png"].push_back(p.string());
+    j["svg"] = nlohmann::json::array();
+    for (const auto& p : svgs) j["svg"].push_back(p.string());
     if (!o.png_dir.empty()) {
       j["png_size"] = {
           {"width_px", o.png_width}, {"height_px", o.png_height}, {"device_scale", o.png_scale}};
@@ -181,6 +195,7 @@ void run(const ReportCliOptions& o, const GlobalOptions& global) {
                static_cast<double>(html.size()) / 1e3, report.analysis.recordings.size(),
                report.analysis.conditions.size(), plots.size());
     if (!pngs.empty()) fmt::print("wrote {} PNGs to {}\n", pngs.size(), o.png_dir);
+    if (!svgs.empty()) fmt::print("wrote {} SVGs to {}\n", svgs.size(), o.svg_dir);
   }
 }
 
@@ -201,6 +216,9 @@ void add_report_command(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--validation", o->validation,
                   "Result of damprig validate (-o FILE.json): the model against the rig");
   cmd->add_option("--png", o->png_dir, "Also render every chart to PNG in this folder");
+  cmd->add_option("--svg", o->svg_dir,
+                  "Also write every chart as an SVG vector figure in this folder (--png-width and "
+                  "--png-height set its size)");
   cmd->add_option("--png-width", o->png_width, "PNG chart width in CSS px")
       ->check(CLI::Range(200, 4000))
       ->capture_default_str();

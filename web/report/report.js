@@ -115,7 +115,11 @@
     ctx.rect(b.left, b.top, b.width, b.height);
     ctx.clip();
     ctx.font = Math.round(10 * devicePixelRatio) + 'px sans-serif';
-    (p.markers || []).forEach((m) => {
+    // Labels go on the first of three rows where they do not run into the previous label of
+    // that row; a label with no room is left out (its line stays, and the hover names it).
+    const rowEnd = [-Infinity, -Infinity, -Infinity];
+    const markers = (p.markers || []).slice().sort((a, c) => a.x - c.x);
+    markers.forEach((m) => {
       const x = u.valToPos(m.x, 'x', true);
       if (!(x >= b.left && x <= b.left + b.width)) return;
       // Thin, dashed and translucent, so that a marker never hides the peak it marks.
@@ -130,8 +134,13 @@
       ctx.lineTo(x, b.top + b.height);
       ctx.stroke();
       if (named) {
+        const w = ctx.measureText(m.label).width;
+        const x0 = x + 3 * devicePixelRatio;
+        const row = rowEnd.findIndex((end) => x0 > end + 4 * devicePixelRatio);
+        if (row < 0) return;
+        rowEnd[row] = x0 + w;
         ctx.fillStyle = m.kind === 'gmf' ? 'rgba(200,100,0,1)' : 'rgba(0,90,140,1)';
-        ctx.fillText(m.label, x + 3 * devicePixelRatio, b.top + 12 * devicePixelRatio);
+        ctx.fillText(m.label, x0, b.top + (12 + 12 * row) * devicePixelRatio);
       }
     });
     ctx.restore();
@@ -191,6 +200,8 @@
         o.points = { show: false };
       }
       series.push(o);
+      opts.colours = opts.colours || [];
+      opts.colours[i] = c;
     });
     const finiteX = x.filter((v) => v !== null && isFinite(v));
     // uPlot's log axes know decades 1e-16..1e16 only, and a PSD may reach 1e-24 above the
@@ -440,6 +451,166 @@
       }
     });
   }
+
+  // ---- SVG figures (damprig report --svg) ----------------------------------------------------
+  // A vector copy of an x-y chart as it is drawn now (its scales, log axes and visible series),
+  // built from the chart's own data, not from the canvas: title, axes with ticks and grid,
+  // shaded spans, series (lines, dashes, points), markers, legend and subtitle. A heatmap's
+  // raster is embedded as an image inside the same frame.
+  function esc(t) {
+    return String(t).replace(/&/g, '&amp;').replace(/</g, '&lt;').replace(/>/g, '&gt;').replace(/"/g, '&quot;');
+  }
+  function niceTicks(mn, mx, n) {
+    const span = mx - mn;
+    if (!(span > 0)) return [mn];
+    const raw = span / n, mag = Math.pow(10, Math.floor(Math.log10(raw)));
+    const step = [1, 2, 2.5, 5, 10].map((m) => m * mag).find((st) => span / st <= n) || 10 * mag;
+    const out = [];
+    for (let v = Math.ceil(mn / step - 1e-9) * step; v <= mx + 1e-9 * step; v += step) out.push(Math.abs(v) < 1e-12 * step ? 0 : v);
+    return out;
+  }
+  function decadeTicks(mn, mx) {
+    const a = Math.ceil(Math.log10(mn) - 1e-9), b = Math.floor(Math.log10(mx) + 1e-9);
+    const step = Math.max(1, Math.ceil((b - a + 1) / 7));
+    const out = [];
+    for (let k = a; k <= b; k += step) out.push(Math.pow(10, k));
+    return out;
+  }
+  function tickLabel(v, log) {
+    if (log) return v >= 0.01 && v <= 1e4 ? String(Number(v.toPrecision(1))) : '1e' + Math.round(Math.log10(v));
+    return fmt(v, 4);
+  }
+  function svgFigure(id) {
+    const p = plots[id], entry = state.charts[id];
+    if (!p || !entry || !entry.u) return null;
+    const u = entry.u;
+    const W = Math.round(u.width), PH = Math.round(u.height);
+    const L = 78, R = 16, T = 34, PW = W - L - R, plotH = PH - 60;
+    const f2 = (v) => (Math.round(v * 100) / 100).toString();
+    const parts = [];
+    const xs = u.scales.x, ys = u.scales.y;
+    const xLog = entry.xLog && p.kind === 'xy', yLog = entry.yLog && p.kind === 'xy';
+    const map = (v, sc, log, a, len, flip) => {
+      const t = log ? (Math.log10(v) - Math.log10(sc.min)) / (Math.log10(sc.max) - Math.log10(sc.min))
+        : (v - sc.min) / (sc.max - sc.min);
+      return flip ? a + len - t * len : a + t * len;
+    };
+    const X = (v) => map(v, xs, xLog, L, PW, false);
+    const Y = (v) => map(v, ys, yLog, T, plotH, true);
+    parts.push(`<rect width="100%" height="100%" fill="#fff"/>`);
+    parts.push(`<text x="0" y="16" font-size="15" font-weight="bold" fill="#1a202c">${esc(p.title)}</text>`);
+    parts.push(`<defs><clipPath id="plot-${esc(id)}"><rect x="${L}" y="${T}" width="${PW}" height="${plotH}"/></clipPath></defs>`);
+    // Axes, grid and tick labels.
+    const xt = p.x_ticks ? p.x_ticks.map((_, i) => i + 1) : xLog ? decadeTicks(xs.min, xs.max) : niceTicks(xs.min, xs.max, 8);
+    const yt = yLog ? decadeTicks(ys.min, ys.max) : niceTicks(ys.min, ys.max, 6);
+    xt.forEach((v) => {
+      const x = X(v);
+      if (!(x >= L - 0.5 && x <= L + PW + 0.5)) return;
+      if (p.kind === 'xy') parts.push(`<line x1="${f2(x)}" y1="${T}" x2="${f2(x)}" y2="${T + plotH}" stroke="#eee"/>`);
+      const lab = p.x_ticks ? p.x_ticks[v - 1] : tickLabel(v, xLog);
+      parts.push(`<text x="${f2(x)}" y="${T + plotH + 16}" font-size="11" text-anchor="middle" fill="#333">${esc(lab)}</text>`);
+    });
+    yt.forEach((v) => {
+      const y = Y(v);
+      if (!(y >= T - 0.5 && y <= T + plotH + 0.5)) return;
+      if (p.kind === 'xy') parts.push(`<line x1="${L}" y1="${f2(y)}" x2="${L + PW}" y2="${f2(y)}" stroke="#eee"/>`);
+      parts.push(`<text x="${L - 6}" y="${f2(y + 4)}" font-size="11" text-anchor="end" fill="#333">${esc(tickLabel(v, yLog))}</text>`);
+    });
+    parts.push(`<rect x="${L}" y="${T}" width="${PW}" height="${plotH}" fill="none" stroke="#333" stroke-width="0.75"/>`);
+    parts.push(`<text x="${L + PW / 2}" y="${T + plotH + 36}" font-size="12" font-weight="bold" text-anchor="middle" fill="#333">${esc(p.x_label || '')}</text>`);
+    parts.push(`<text transform="translate(14 ${T + plotH / 2}) rotate(-90)" font-size="12" font-weight="bold" text-anchor="middle" fill="#333">${esc(p.y_label || '')}</text>`);
+    const body = [];
+    if (p.kind === 'heatmap') {
+      const canvas = u.root.querySelector('canvas');
+      const b = u.bbox;
+      const crop = document.createElement('canvas');
+      crop.width = Math.round(b.width);
+      crop.height = Math.round(b.height);
+      crop.getContext('2d').drawImage(canvas, b.left, b.top, b.width, b.height, 0, 0, crop.width, crop.height);
+      body.push(`<image x="${L}" y="${T}" width="${PW}" height="${plotH}" preserveAspectRatio="none" href="${crop.toDataURL('image/png')}"/>`);
+    } else {
+      (p.shades || []).forEach((sh) => {
+        const x0 = Math.max(L, X(sh.x0)), x1 = Math.min(L + PW, X(sh.x1));
+        if (x1 > x0) body.push(`<rect x="${f2(x0)}" y="${T}" width="${f2(x1 - x0)}" height="${plotH}" fill="${sh.kind === 'bad' ? 'rgba(220,40,40,0.15)' : 'rgba(60,120,200,0.08)'}"/>`);
+      });
+      const data = u.data;
+      p.series.forEach((s, i) => {
+        if (!u.series[i + 1].show) return;
+        const c = (entry.colours || [])[i] || colour(i);
+        const vals = data[i + 1];
+        const pts = [];
+        if (s.style === 'points' || s.style === 'hollow' || s.style === 'tick') {
+          for (let k = 0; k < vals.length; k++) {
+            if (vals[k] == null || data[0][k] == null) continue;
+            const r = s.style === 'hollow' ? 5 : s.style === 'tick' ? 2.5 : 3.5;
+            body.push(`<circle cx="${f2(X(data[0][k]))}" cy="${f2(Y(vals[k]))}" r="${r}" fill="${s.style === 'hollow' ? 'none' : c}" stroke="${c}" stroke-width="${s.style === 'hollow' ? 1.5 : 1}"/>`);
+          }
+          return;
+        }
+        const span = s.style === 'dash' || s.style === 'linepoints';
+        let run = [];
+        const flush = () => { if (run.length > 1) pts.push(run.join(' ')); run = []; };
+        for (let k = 0; k < vals.length; k++) {
+          if (vals[k] == null || data[0][k] == null || (yLog && !(vals[k] > 0))) { if (!span) flush(); continue; }
+          run.push(f2(X(data[0][k])) + ',' + f2(Y(vals[k])));
+        }
+        flush();
+        const dash = s.style === 'dash' ? ' stroke-dasharray="6 4"' : '';
+        pts.forEach((q) => body.push(`<polyline points="${q}" fill="none" stroke="${c}" stroke-width="1.25"${dash} stroke-linejoin="round"/>`));
+        if (s.style === 'linepoints') {
+          for (let k = 0; k < vals.length; k++) {
+            if (vals[k] == null) continue;
+            body.push(`<circle cx="${f2(X(data[0][k]))}" cy="${f2(Y(vals[k]))}" r="3" fill="${c}"/>`);
+          }
+        }
+      });
+      // Markers, labelled on three rows as on the canvas.
+      const rowEnd = [-Infinity, -Infinity, -Infinity];
+      (p.markers || []).slice().sort((a, b) => a.x - b.x).forEach((m) => {
+        const x = X(m.x);
+        if (!(x >= L && x <= L + PW)) return;
+        const named = m.kind === 'gmf' || m.kind === 'shaft';
+        const stroke = m.kind === 'gmf' ? 'rgba(230,120,0,0.45)' : m.kind === 'shaft' ? 'rgba(0,110,160,0.45)' : 'rgba(120,120,120,0.35)';
+        body.push(`<line x1="${f2(x)}" y1="${T}" x2="${f2(x)}" y2="${T + plotH}" stroke="${stroke}" stroke-width="0.75" stroke-dasharray="${named ? '6 4' : '2 4'}"/>`);
+        if (!named) return;
+        const x0 = x + 3, w = 6 * m.label.length;
+        const row = rowEnd.findIndex((end) => x0 > end + 4);
+        if (row < 0) return;
+        rowEnd[row] = x0 + w;
+        body.push(`<text x="${f2(x0)}" y="${T + 12 + 12 * row}" font-size="10" fill="${m.kind === 'gmf' ? 'rgb(200,100,0)' : 'rgb(0,90,140)'}">${esc(m.label)}</text>`);
+      });
+    }
+    parts.push(`<g clip-path="url(#plot-${esc(id)})">${body.join('')}</g>`);
+    // Legend rows below the axis label, then the subtitle.
+    let y = T + plotH + 58, x = L;
+    if (p.kind === 'xy') {
+      p.series.forEach((s, i) => {
+        if (!u.series[i + 1].show) return;
+        const w = 26 + 7 * s.label.length;
+        if (x + w > W && x > L) { x = L; y += 18; }
+        const c = (entry.colours || [])[i] || colour(i);
+        const dash = s.style === 'dash' ? ' stroke-dasharray="6 4"' : '';
+        parts.push(s.style === 'points' || s.style === 'hollow' || s.style === 'tick'
+          ? `<circle cx="${x + 8}" cy="${y - 4}" r="4" fill="${s.style === 'hollow' ? 'none' : c}" stroke="${c}"/>`
+          : `<line x1="${x}" y1="${y - 4}" x2="${x + 16}" y2="${y - 4}" stroke="${c}" stroke-width="2"${dash}/>`);
+        parts.push(`<text x="${x + 22}" y="${y}" font-size="12" fill="#1a202c">${esc(s.label)}</text>`);
+        x += w + 12;
+      });
+      y += 22;
+    }
+    // The subtitle wraps at the figure's width (about 6.2 px per character at 11 px).
+    const words = String(p.subtitle || '').split(' ');
+    const perLine = Math.max(20, Math.floor(W / 6.2));
+    let line = '';
+    const lines = [];
+    words.forEach((wd) => { if ((line + ' ' + wd).length > perLine && line) { lines.push(line); line = wd; } else line = line ? line + ' ' + wd : wd; });
+    if (line) lines.push(line);
+    lines.forEach((ln) => { parts.push(`<text x="0" y="${y}" font-size="11" fill="#4a5568">${esc(ln)}</text>`); y += 15; });
+    const H = Math.ceil(y + 4);
+    return `<svg xmlns="http://www.w3.org/2000/svg" width="${W}" height="${H}" viewBox="0 0 ${W} ${H}" font-family="DejaVu Sans, Helvetica, Arial, sans-serif">` +
+      `<title>${esc(p.title)}</title>${parts.join('')}</svg>\n`;
+  }
+  state.svg = svgFigure;
 
   // Fixed chart size (the PNG renderer and screenshots use it); null restores the page width.
   state.resize = function (width, height) {

@@ -137,7 +137,8 @@ async function main() {
   const extra = [];
   if (!hour && dataDir) {
     extra.push('--calibration', path.join(dataDir, 'calibration_result.json'),
-      '--speed-vs-error', path.join(dataDir, 'speed_vs_error.json'), '--png', pngDir);
+      '--speed-vs-error', path.join(dataDir, 'speed_vs_error.json'), '--png', pngDir,
+      '--svg', path.join(work, 'svg'));
   }
   const t1 = Date.now();
   const made = run(['--json', 'report', ...files, ...extra, '-o', html], { json: true, timeoutMs: 900000 });
@@ -199,6 +200,34 @@ async function main() {
         const w = b.readUInt32BE(16);
         check(b.slice(1, 4).toString() === 'PNG' && w === 900 * 2, `${f}: width ${w}, expected 1800`);
       }
+      // SVGs: one per chart, well-formed, 900 px wide, a line per drawn series of every x-y
+      // chart (a gap splits a line, so at least that many), the raster of a heatmap inside.
+      const svgs = made.svg || [];
+      check(svgs.length === expectedCharts, `${svgs.length} SVGs, expected ${expectedCharts}`);
+      const svgPage = await context.newPage();
+      for (const f of svgs) {
+        const text = fs.readFileSync(f, 'utf8');
+        const parsed = await svgPage.evaluate((t) => {
+          const d = new DOMParser().parseFromString(t, 'image/svg+xml');
+          if (d.querySelector('parsererror')) return { error: d.querySelector('parsererror').textContent };
+          const r = d.documentElement;
+          return { width: r.getAttribute('width'), lines: r.querySelectorAll('polyline').length,
+            circles: r.querySelectorAll('circle').length, images: r.querySelectorAll('image').length };
+        }, text);
+        check(!parsed.error, `${f}: not well-formed SVG: ${parsed.error}`);
+        check(parsed.width === '900', `${f}: width ${parsed.width}, expected 900`);
+        check(parsed.lines + parsed.circles + parsed.images > 0, `${f}: draws nothing`);
+      }
+      const ampSvg = svgs.find((f) => path.basename(f).startsWith('c0-amplitude'));
+      if (ampSvg) {
+        const text = fs.readFileSync(ampSvg, 'utf8');
+        const series = await page.evaluate(() => JSON.parse(document.getElementById('damprig-data').textContent).plots.find((q) => q.id === 'c0-amplitude').series.length);
+        const lines = (text.match(/<polyline /g) || []).length;
+        check(lines >= series, `c0-amplitude SVG: ${lines} lines for ${series} series`);
+      }
+      const heat = svgs.find((f) => path.basename(f).startsWith('c0-spectrogram'));
+      check(heat && fs.readFileSync(heat, 'utf8').includes('href="data:image/png;base64,'), 'spectrogram SVG embeds its raster');
+      await svgPage.close();
     } else {
       check(bytes < MAX_HOUR_REPORT_BYTES, `one-hour report is ${bytes} bytes, limit ${MAX_HOUR_REPORT_BYTES}`);
       check(openMs < MAX_HOUR_OPEN_MS, `one-hour report opened in ${openMs} ms, limit ${MAX_HOUR_OPEN_MS}`);

@@ -47,24 +47,25 @@ std::vector<std::filesystem::path> render_report_pngs(const std::filesystem::pat
   const fs::path script = web / "render_png.mjs";
   if (!fs::exists(script)) {
     throw IoError(
-        fmt::format("--png: renderer {} not found (set DAMPRIG_WEB_DIR to the web/ "
+        fmt::format("--{}: renderer {} not found (set DAMPRIG_WEB_DIR to the web/ "
                     "folder of the damprig sources)",
-                    script.string()));
+                    o.format, script.string()));
   }
   if (!fs::exists(web / "node_modules" / "playwright-core")) {
-    throw IoError(fmt::format("--png: {} is missing; run scripts/setup.sh (npm ci in web/)",
-                              (web / "node_modules" / "playwright-core").string()));
+    throw IoError(fmt::format("--{}: {} is missing; run scripts/setup.sh (npm ci in web/)",
+                              o.format, (web / "node_modules" / "playwright-core").string()));
   }
   if (!fs::exists(o.chromium)) {
     throw IoError(
-        fmt::format("--png: Chromium not found at {} (apt-get install chromium)", o.chromium));
+        fmt::format("--{}: Chromium not found at {} (apt-get install chromium)", o.format,
+                    o.chromium));
   }
   std::error_code ec;
   fs::create_directories(out_dir, ec);
   if (ec) throw IoError(fmt::format("{}: cannot create: {}", out_dir.string(), ec.message()));
 
-  const fs::path log_out = out_dir / ".render_png.stdout";
-  const fs::path log_err = out_dir / ".render_png.stderr";
+  const fs::path log_out = out_dir / (".render_" + o.format + ".stdout");
+  const fs::path log_err = out_dir / (".render_" + o.format + ".stderr");
   std::vector<std::string> args = {o.node,       script.string(),
                                    "--html",     fs::absolute(html).string(),
                                    "--out",      fs::absolute(out_dir).string(),
@@ -72,7 +73,8 @@ std::vector<std::filesystem::path> render_report_pngs(const std::filesystem::pat
                                    "--height",   std::to_string(o.height_px),
                                    "--scale",    fmt::format("{:g}", o.device_scale),
                                    "--chromium", o.chromium,
-                                   "--timeout",  fmt::format("{:g}", o.timeout_s)};
+                                   "--timeout",  fmt::format("{:g}", o.timeout_s),
+                                   "--format",   o.format};
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
@@ -86,7 +88,7 @@ std::vector<std::filesystem::path> render_report_pngs(const std::filesystem::pat
   const int rc = posix_spawnp(&pid, o.node.c_str(), &fa, nullptr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&fa);
   if (rc != 0) {
-    throw IoError(fmt::format("--png: cannot run {}: {} (apt-get install nodejs)", o.node,
+    throw IoError(fmt::format("--{}: cannot run {}: {} (apt-get install nodejs)", o.format, o.node,
                               std::strerror(rc)));
   }
   // The script keeps its own per-step timeouts; this bound catches a hung browser.
@@ -96,11 +98,11 @@ std::vector<std::filesystem::path> render_report_pngs(const std::filesystem::pat
   for (;;) {
     const pid_t w = waitpid(pid, &status, WNOHANG);
     if (w == pid) break;
-    if (w < 0 && errno != EINTR) throw IoError("--png: lost the renderer process");
+    if (w < 0 && errno != EINTR) throw IoError(fmt::format("--{}: lost the renderer process", o.format));
     if (std::chrono::steady_clock::now() > deadline) {
       kill(pid, SIGKILL);
       waitpid(pid, &status, 0);
-      throw IoError(fmt::format("--png: renderer timed out after {:g} s", o.timeout_s + 30));
+      throw IoError(fmt::format("--{}: renderer timed out after {:g} s", o.format, o.timeout_s + 30));
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
@@ -108,7 +110,7 @@ std::vector<std::filesystem::path> render_report_pngs(const std::filesystem::pat
   fs::remove(log_out, ec);
   fs::remove(log_err, ec);
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-    throw IoError(fmt::format("--png: rendering {} failed (status {}): {}", html.string(),
+    throw IoError(fmt::format("--{}: rendering {} failed (status {}): {}", o.format, html.string(),
                               WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status),
                               err.empty() ? out : err));
   }

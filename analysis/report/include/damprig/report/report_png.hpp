@@ -18,10 +18,13 @@ struct PngOptions {
   /// web/ folder of the source tree the library was built from.
   std::filesystem::path web_dir;
   double timeout_s = 120.0;  ///< whole rendering, s
+  /// "png": screenshots of each figure; "svg": vector figures drawn from the chart data by the
+  /// report's script (heatmaps keep their raster, embedded).
+  std::string format = "png";
 };
 
-/// Renders every chart of `html` into `out_dir` (created if missing) as <plot id>.png and
-/// returns the files written, in page order. Throws IoError if node, the script, its
+/// Renders every chart of `html` into `out_dir` (created if missing) as
+/// <plot id>-<caption>.<format> and returns the files written, in page order. Throws IoError if node, the script, its
 /// node_modules or Chromium is missing, if the page logs an error, or if rendering fails or
 /// times out; the message carries the renderer's own error output.
 std::vector<std::filesystem::path> render_report_pngs(const std::filesystem::path& html,
