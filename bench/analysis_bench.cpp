@@ -68,6 +68,8 @@ int main(int argc, char** argv) {
   ConfigDocument doc = parse_config(analysis::builtin_chung2023_text(), "builtin:chung2023");
   apply_override(doc, "segment.duration_s=" + std::to_string(segment));
   apply_override(doc, "spectrum.length=\"" + length + "\"");
+  // The published procedure's kernels only; the envelope spectrum is timed by analysis_bench.sh.
+  apply_override(doc, "envelope.enabled=false");
   const auto profile = analysis::load_profile(doc);
 
   const Recording base = make(duration);

@@ -5,6 +5,8 @@
 #   * a 1 h record (middle 3590 s: the exact 18,380,800-point spectrum has the prime factor
 #     359 on both sides), damprig at --threads 1 and 2, scipy on one core;
 #   * the demo's 20-trial campaign (2 s trials, middle 1 s), damprig at --threads 1 and 2.
+# damprig runs the published procedure only (--set envelope.enabled=false), which is what the
+# peer computes; one line per record also times the envelope spectrum on top of it.
 # Each line is the median of REPEATS runs (default 3) of wall time and of peak RSS
 # (/usr/bin/time). Also runs the in-memory kernel benchmark (bench/analysis_bench.cpp).
 # Usage: bench/analysis_bench.sh [BUILD_DIR] [REPEATS]   (default build/release, 3)
@@ -46,20 +48,23 @@ echo "== files"
 ls -l "$work/trial.h5" "$work/hour.h5"
 
 echo "== 20 s trial, middle 10 s, one core"
-measure "damprig analyze --threads 1" taskset -c 0 "$damprig" -q analyze "$work/trial.h5" --threads 1
+noenv=(--set envelope.enabled=false)
+measure "damprig analyze --threads 1" taskset -c 0 "$damprig" -q analyze "$work/trial.h5" "${noenv[@]}" --threads 1
+measure "damprig analyze --threads 1, envelope on" taskset -c 0 "$damprig" -q analyze "$work/trial.h5" --threads 1
 measure "scipy peer" taskset -c 0 "$py" "$here/bench/analysis_peer.py" "$work/trial.h5" 10
 
 echo "== 1 h record, middle 3590 s"
-hour=(--set segment.duration_s=3590)
+hour=(--set segment.duration_s=3590 "${noenv[@]}")
 measure "damprig analyze --threads 1 (one core)" taskset -c 0 "$damprig" -q analyze "$work/hour.h5" "${hour[@]}" --threads 1
 measure "damprig analyze --threads 2" "$damprig" -q analyze "$work/hour.h5" "${hour[@]}" --threads 2
+measure "damprig analyze --threads 1, envelope on" taskset -c 0 "$damprig" -q analyze "$work/hour.h5" --set segment.duration_s=3590 --threads 1
 measure "scipy peer (one core)" taskset -c 0 "$py" "$here/bench/analysis_peer.py" "$work/hour.h5" 3590
 "$damprig" --json analyze "$work/hour.h5" "${hour[@]}" | "$py" -c \
   'import json,sys; print("damprig radial rms %.12g" % json.load(sys.stdin)["recordings"][0]["radial_rms"])'
 "$py" "$here/bench/analysis_peer.py" "$work/hour.h5" 3590
 
 echo "== the demo's 20-trial campaign (2 s trials, middle 1 s)"
-camp=(--set segment.duration_s=1.0 --set welch.nperseg=2048 --set welch.noverlap=1024)
+camp=(--set segment.duration_s=1.0 --set welch.nperseg=2048 --set welch.noverlap=1024 "${noenv[@]}")
 measure "damprig analyze --threads 1" "$damprig" -q analyze "$work/campaign/campaign.json" "${camp[@]}" --threads 1
 measure "damprig analyze --threads 2" "$damprig" -q analyze "$work/campaign/campaign.json" "${camp[@]}" --threads 2
 

@@ -15,8 +15,10 @@ mkdir -p "$out"
 step() { printf '\n== %s\n' "$*"; }
 
 # The simulated rig's trials are 2 s (the published procedure records 20 s and analyses the
-# middle 10 s): the analysis takes the middle 1 s with 2048-sample Welch segments.
-profile=(--set segment.duration_s=1.0 --set welch.nperseg=2048 --set welch.noverlap=1024)
+# middle 10 s): the analysis takes the middle 1 s with 2048-sample Welch segments and 0.5 s
+# envelope blocks.
+profile=(--set segment.duration_s=1.0 --set welch.nperseg=2048 --set welch.noverlap=1024
+  --set envelope.resolution_hz=2)
 
 step "1. Record a 5-trial bench campaign on the simulated rig (rig://: gear model + steel beads)"
 # 400 and 600 rpm, beads locked (the equivalent-mass baseline) and free, 5 trials of 2 s each;

@@ -8,7 +8,6 @@
 
 #include "damprig/analysis/mesh_speed.hpp"
 #include "damprig/analysis/real_fft.hpp"
-#include "damprig/analysis/spectrum.hpp"
 #include "damprig/analysis/window.hpp"
 #include "damprig/common/errors.hpp"
 #include "damprig/common/numbers.hpp"
@@ -364,12 +363,17 @@ std::vector<double> envelope_spectrum(std::span<const double> x, double fs) {
 }
 
 struct EnvelopeEstimator::Impl {
-  Impl(std::size_t n, double fs)
-      : fwd(n), inv(n), hann(n, WindowKind::kHann, true, fs), envelope(n) {}
-  RealFft fwd;
-  ComplexInverseFft inv;
-  SegmentSpectrum hann;
-  std::vector<double> envelope;
+  Impl(std::size_t n, double /*fs*/)
+      : fwd(n), inv(n), spec(n), window(make_window(WindowKind::kHann, n, true)) {
+    double sum = 0.0;
+    for (const double w : window) sum += w;
+    scale = 2.0 / sum;
+  }
+  RealFft fwd;            // block -> spectrum
+  ComplexInverseFft inv;  // band's analytic spectrum -> analytic signal
+  RealFft spec;           // windowed envelope -> its spectrum
+  std::vector<double> window;
+  double scale = 0.0;  // 2 / sum w: one-sided peak amplitude
 };
 
 EnvelopeEstimator::EnvelopeEstimator(const EnvelopeSpec& spec, double fs) : spec_(spec), fs_(fs) {
@@ -424,16 +428,21 @@ EnvelopeSpectrum EnvelopeEstimator::compute(std::span<const double> x,
       z[k] = (2 * k == n ? 1.0 : 2.0) * X[k];
     }
     w.inv.execute();
+    // |z| / n without std::abs: hypot's overflow guard costs more than the transforms here.
+    auto e = w.spec.input();
     double mean = 0.0;
     for (std::size_t i = 0; i < n; ++i) {
-      w.envelope[i] = std::abs(z[i]) / static_cast<double>(n);
-      mean += w.envelope[i];
+      const double re = z[i].real(), im = z[i].imag();
+      e[i] = std::sqrt(re * re + im * im) / static_cast<double>(n);
+      mean += e[i];
     }
     mean /= static_cast<double>(n);
-    for (auto& v : w.envelope) v -= mean;
-    w.hann.transform(w.envelope);
+    for (std::size_t i = 0; i < n; ++i) e[i] = (e[i] - mean) * w.window[i];
+    w.spec.execute();
+    const auto E = w.spec.spectrum();
     for (std::size_t k = 0; k <= bins; ++k) {
-      const double a = w.hann.amplitude(k);
+      // One-sided: the DC and Nyquist bins are not doubled.
+      const double a = (k == 0 || 2 * k == n ? 0.5 : 1.0) * w.scale * std::abs(E[k]);
       power[k] += a * a;
     }
     mean_sum += mean;

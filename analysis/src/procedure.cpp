@@ -553,12 +553,8 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
       cr.envelope.band_hi_hz = env.spec().band_hi_hz;
       cr.envelope.spectrum = env.compute(seg, mask);
       const auto& es = cr.envelope.spectrum;
-      if (es.n_blocks == 0) {
-        notes.push_back(fmt::format(
-            "channel {}: no envelope spectrum: the segment ({} samples) is shorter than one "
-            "envelope block of {} samples (envelope.resolution_hz = {:g})",
-            cr.name, m, env.spec().nperseg, profile.envelope_resolution_hz));
-      } else if (es.n_blocks_skipped) {
+      // A segment shorter than one block is said once for the record, below.
+      if (es.n_blocks_skipped) {
         notes.push_back(fmt::format("channel {}: envelope spectrum from {} of {} blocks (others "
                                     "hold bad data)",
                                     cr.name, es.n_blocks, es.n_blocks + es.n_blocks_skipped));
@@ -634,6 +630,14 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
   };
   parallel_channels(threads, nch, per_channel);
   for (const auto& cn : channel_notes) r.notes.insert(r.notes.end(), cn.begin(), cn.end());
+  if (profile.envelope_enabled && nch > 0 && r.channels[0].envelope.spectrum.n_blocks == 0 &&
+      r.channels[0].envelope.spectrum.n_blocks_skipped == 0) {
+    r.notes.push_back(fmt::format(
+        "no envelope spectrum: the {:g} s segment is shorter than one envelope block of {:g} s "
+        "(set envelope.resolution_hz >= {:.3g}, or envelope.enabled = false)",
+        static_cast<double>(m) / fs, static_cast<double>(cache.envelope_spec.nperseg) / fs,
+        fs / static_cast<double>(m)));
+  }
   for (std::size_t c = 0; c < nch; ++c) {
     if (spectrum_shape[c].second > 0) r.spectrum_df_hz = spectrum_shape[c].second;
   }

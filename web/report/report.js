@@ -115,6 +115,9 @@
     ctx.rect(b.left, b.top, b.width, b.height);
     ctx.clip();
     ctx.font = Math.round(10 * devicePixelRatio) + 'px sans-serif';
+    // uPlot leaves the y axis' right alignment on the context.
+    ctx.textAlign = 'left';
+    ctx.textBaseline = 'alphabetic';
     // Labels go on the first of three rows where they do not run into the previous label of
     // that row; a label with no room is left out (its line stays, and the hover names it).
     const rowEnd = [-Infinity, -Infinity, -Infinity];

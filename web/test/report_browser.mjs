@@ -257,6 +257,7 @@ async function main() {
       await page.evaluate(() => window.damprigReport.resize(900, 300));
       for (const [id, name] of [['trend-rms-rpm', 'report-rms-vs-speed'], ['c0-trials', 'report-trials'],
         ['c0-trace', 'report-trace'], ['c0-amplitude', 'report-amplitude'], ['c0-psd', 'report-psd'],
+        ['c1-envelope', 'report-envelope'],
         ['c0-spectrogram', 'report-spectrogram'], ['cal-landscape', 'report-calibration-landscape']]) {
         await page.locator('#fig-' + id).screenshot({ path: path.join(shots, name + '.png') });
       }
