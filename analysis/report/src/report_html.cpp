@@ -458,6 +458,17 @@ class Page {
         esc(detail::damper_label(rep_.analysis.recordings[c.recordings.front()].meta)),
         c.baseline_id.empty() ? std::string() : ", reduction against " + esc(c.baseline_id));
     o += metric_table(c, true);
+    if (rep_.profile.gmf_speed_source != "nominal") {
+      // The table and the amplitude chart read the same line in two ways; say how they differ.
+      const double worst = 1.0 / analysis::window_kernel(rep_.profile.spectrum_window, 0.5);
+      o += fmt::format(
+          "<p class=\"muted\">GMF peak amplitudes are read at the speed found for each trial and "
+          "divided by the {} window's kernel at the line's offset from its bin (the scalloping "
+          "correction), so they can exceed the nearest bin drawn in the amplitude chart by up "
+          "to {:.2f} dB ({:.0f} %); the radial value is sqrt(h² + v²).</p>",
+          analysis::to_string(rep_.profile.spectrum_window), 20 * std::log10(worst),
+          100 * (worst - 1));
+    }
     o += "<details><summary>Peak, crest factor, kurtosis, GMF band RMS</summary>" +
          metric_table(c, false) + "</details>";
     for (const auto& id : jc["plots"]) o += figure(id.get<std::string>());
