@@ -87,7 +87,9 @@ TEST_CASE("calibrate recovers the truth of a synthetic twin and writes the repor
   CHECK(r.exit_code == 0);
 }
 
-TEST_CASE("calibrate stops, resumes from its log and redoes nothing", "[cli][io]") {
+// [slow]: it runs the coupled rig model for real (about 3 min under the sanitizers); the resume
+// logic itself is checked under them by the calibrator's own resume test.
+TEST_CASE("calibrate stops, resumes from its log and redoes nothing", "[cli][io][slow]") {
   TempDir dir;
   const auto measured = (dir / "measured.json").string();
   REQUIRE(run_process({cli_path().string(), "-q", "calibrate", "--scene", scene(),
