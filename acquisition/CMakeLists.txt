@@ -7,6 +7,7 @@ damprig_library(acquisition
     src/channel_summary.cpp
     src/h5_support.cpp
     src/hdf5_recording.cpp
+    src/hdf5_foreign.cpp
     src/table_io.cpp
     src/recording_writer.cpp
     src/sidecar.cpp

@@ -61,4 +61,35 @@ analysis::AnalysisProfile load_analysis_profile(const std::string& file,
   return profile;
 }
 
+void add_read_options(CLI::App* cmd, acquisition::ReadOptions& o) {
+  const char* group = "Metadata for files from other software (override the file)";
+  cmd->add_option("--rate", o.sample_rate_hz, "Sample rate, Hz")
+      ->check(CLI::PositiveNumber)
+      ->group(group);
+  cmd->add_option("--rpm", o.rpm, "Shaft speed, rev/min (the input shaft's)")
+      ->check(CLI::PositiveNumber)
+      ->group(group);
+  cmd->add_option("--pinion-teeth", o.pinion_teeth, "Teeth of the driving gear")
+      ->check(CLI::Range(1, 100000))
+      ->group(group);
+  cmd->add_option("--gear-teeth", o.gear_teeth, "Teeth of the driven gear")
+      ->check(CLI::Range(1, 100000))
+      ->group(group);
+  cmd->add_option("--channels", o.channels,
+                  "Axis role per channel, in order: x,y,z,t (t: a once-per-rev tacho) or -")
+      ->group(group);
+  cmd->add_option("--unit", o.unit, "Unit of the values: m/s^2, g or mV (mV needs --sensitivity)")
+      ->check(CLI::IsMember({"m/s^2", "g", "mV"}))
+      ->group(group);
+  cmd->add_option("--sensitivity", o.sensitivity_mv_per_g, "Accelerometer sensitivity, mV/g")
+      ->check(CLI::PositiveNumber)
+      ->group(group);
+  cmd->add_option("--sensor-range", o.sensor_range,
+                  "|value| at which the input clips, in --unit (counted as clipping)")
+      ->check(CLI::PositiveNumber)
+      ->group(group);
+  cmd->add_option("--dataset", o.dataset, "HDF5 from other software: the samples dataset")
+      ->group(group);
+}
+
 }  // namespace damprig::cli

@@ -5,6 +5,9 @@
 #include <string>
 #include <vector>
 
+#include <CLI/CLI.hpp>
+
+#include "damprig/acquisition/recording_io.hpp"
 #include "damprig/analysis/profile.hpp"
 
 namespace damprig::cli {
@@ -18,5 +21,10 @@ std::vector<std::filesystem::path> expand_recordings(const std::vector<std::stri
 /// and the description (the file's prose, which no override rewrites) says it was changed.
 analysis::AnalysisProfile load_analysis_profile(const std::string& file,
                                                 const std::vector<std::string>& overrides);
+
+/// The metadata a person may give for files from other software, on every command that
+/// reads recordings: --rate, --rpm, --pinion-teeth, --gear-teeth, --channels, --unit,
+/// --sensitivity, --sensor-range, --dataset (acquisition::ReadOptions).
+void add_read_options(CLI::App* cmd, acquisition::ReadOptions& options);
 
 }  // namespace damprig::cli

@@ -34,6 +34,7 @@ struct AnalyzeOptions {
   bool force = false;
   int threads = 0;  ///< 0 = all cores
   std::string export_dir;
+  acquisition::ReadOptions read;
 };
 
 void write_text(const std::string& path, const std::string& text) {
@@ -113,7 +114,7 @@ void run(const AnalyzeOptions& o, const GlobalOptions& global) {
       profile, ao, paths.size(),
       [&](std::size_t i) {
         const std::lock_guard<std::mutex> lock(read_mutex);
-        return acquisition::read_recording(paths[i]);
+        return acquisition::read_recording(paths[i], o.read);
       },
       [&](std::size_t i) { return paths[i]; }, threads);
   const auto report = analysis::summarize(profile, std::move(results), flags);
@@ -170,6 +171,7 @@ void add_analyze_command(CLI::App& app, GlobalOptions& global) {
                   "Write the report to FILE, .json or .csv by extension (repeatable). An input, "
                   "a recording or (without --force) any existing file is never written over");
   cmd->add_flag("-f,--force", o->force, "Replace an existing report file of the same kind");
+  add_read_options(cmd, o->read);
   cmd->add_option("--export", o->export_dir,
                   "Write spectra to this folder: amplitude, PSD, 1/3-octave and order spectra per "
                   "recording and per condition (trimmed mean), as CSV and one spectra.h5");

@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include "cli_outputs.hpp"
+#include "cli_inputs.hpp"
 #include "cli_support.hpp"
 #include "damprig/acquisition/recording_io.hpp"
 #include "damprig/common/errors.hpp"
@@ -19,13 +20,14 @@ struct ConvertOptions {
   double full_scale = 0.0;
   bool no_time_column = false;
   bool force = false;
+  acquisition::ReadOptions read;
 };
 
 void run(const ConvertOptions& o, const GlobalOptions& global) {
   const auto out_format = acquisition::format_from_path(o.output);
   guard_output(o.output, OutputKind::kRecording,
                {o.input, std::filesystem::path(o.input).string() + ".json"}, o.force);
-  const Recording rec = acquisition::read_recording(o.input);
+  const Recording rec = acquisition::read_recording(o.input, o.read);
   acquisition::WriteOptions wo;
   const bool audio =
       out_format == acquisition::FileFormat::kWav || out_format == acquisition::FileFormat::kFlac;
@@ -63,6 +65,7 @@ void add_convert_command(CLI::App& app, GlobalOptions& global) {
                   "PCM full scale in the channel unit (0 = from the peak, rounded up)");
   cmd->add_flag("--no-time-column", o->no_time_column, "CSV: no leading t_s column");
   cmd->add_flag("-f,--force", o->force, "Replace an existing output");
+  add_read_options(cmd, o->read);
   cmd->footer("WAV/FLAC/CSV outputs get a <file>.json sidecar with the full metadata.");
   cmd->callback([o, &global] { run(*o, global); });
 }

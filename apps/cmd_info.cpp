@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "cli_inputs.hpp"
 #include "cli_support.hpp"
 #include "damprig/acquisition/block_table.hpp"
 #include "damprig/acquisition/channel_summary.hpp"
@@ -70,9 +71,10 @@ std::string block_line(const acquisition::BlockTable& t, const acquisition::Rate
   return s;
 }
 
-void run(const std::string& path, const GlobalOptions& global) {
+void run(const std::string& path, const acquisition::ReadOptions& read,
+         const GlobalOptions& global) {
   const auto format = acquisition::format_from_path(path);
-  const Recording rec = acquisition::read_recording(path);
+  const Recording rec = acquisition::read_recording(path, read);
   const auto& d = rec.data;
   const auto summaries = acquisition::summarize(d);
   std::int64_t nan_total = 0, inf_total = 0;
@@ -162,13 +164,15 @@ void run(const std::string& path, const GlobalOptions& global) {
 
 void add_info_command(CLI::App& app, GlobalOptions& global) {
   auto path = std::make_shared<std::string>();
+  auto read = std::make_shared<acquisition::ReadOptions>();
   auto* cmd = app.add_subcommand(
       "info", "Print a recording's metadata, duration, channel summary and gaps");
   cmd->add_option("file", *path, "Recording (.h5, .wav, .flac, .csv)")->required();
   cmd->footer(
       "A recording whose writer was killed is read up to its last committed sample.\n"
       "Never run `h5clear -s` on such a file: it truncates SWMR files and loses the data.");
-  cmd->callback([path, &global] { run(*path, global); });
+  add_read_options(cmd, *read);
+  cmd->callback([path, read, &global] { run(*path, *read, global); });
 }
 
 }  // namespace

@@ -46,6 +46,7 @@ struct ReportCliOptions {
   bool no_spectrogram = false;
   std::vector<std::string> overlays;  // each "a.h5,b.h5[,...]"
   std::string overlay_channel;
+  acquisition::ReadOptions read;
 };
 
 void write_atomically(const fs::path& path, const std::string& text) {
@@ -134,7 +135,7 @@ void run(const ReportCliOptions& o, const GlobalOptions& global) {
                    f.filename().string().c_str());
       std::fflush(stderr);
     }
-    builder.add(acquisition::read_recording(f), f.string(), is_base);
+    builder.add(acquisition::read_recording(f, o.read), f.string(), is_base);
     ++done;
   };
   // Same order as `damprig analyze` (files, then baseline), so sums run in the same order.
@@ -241,6 +242,7 @@ void add_report_command(CLI::App& app, GlobalOptions& global) {
                   "Highest plotted frequency (0 = Nyquist)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--no-spectrogram", o->no_spectrogram, "Leave out the spectrograms");
+  add_read_options(cmd, o->read);
   cmd->add_option("--overlay", o->overlays,
                   "Draw these recordings' spectra over each other: a.h5,b.h5[,...] by path, file "
                   "name or stem (repeatable)")

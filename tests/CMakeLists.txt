@@ -20,6 +20,16 @@ function(damprig_test name)
   if(DAMPRIG_SANITIZE AND "slow" IN_LIST ARG_LABELS)
     return()
   endif()
+  # catch_discover_tests splits a test name at ';' (a CMake list separator): the case would be
+  # registered under a truncated name that matches nothing, and pass without running. Each
+  # registered test also runs with --warn NoTests, so a name that matches no case fails.
+  foreach(_src ${ARG_SOURCES})
+    file(READ ${_src} _text)
+    string(REGEX MATCH "TEST_CASE\\([ \t\r\n]*\"[^\"]*;[^\"]*\"" _bad "${_text}")
+    if(_bad)
+      message(FATAL_ERROR "${_src}: a TEST_CASE name holds ';', which CTest cannot register: ${_bad}")
+    endif()
+  endforeach()
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE damprig_test_support damprig::warnings ${ARG_DEPS})
   # GCC 12 reports -Wmaybe-uninitialized for vectors inside temporaries built in Catch2
@@ -37,9 +47,11 @@ function(damprig_test name)
   endif()
   if(ARG_LABELS)
     catch_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_BINARY_DIR} ${_spec}
+      EXTRA_ARGS --warn NoTests
       PROPERTIES ENVIRONMENT "DAMPRIG_CLI=$<TARGET_FILE:damprig>" LABELS "${ARG_LABELS}")
   else()
     catch_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_BINARY_DIR} ${_spec}
+      EXTRA_ARGS --warn NoTests
       PROPERTIES ENVIRONMENT "DAMPRIG_CLI=$<TARGET_FILE:damprig>")
   endif()
 endfunction()

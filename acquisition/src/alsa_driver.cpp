@@ -8,11 +8,11 @@
 #include <fmt/format.h>
 
 #include "damprig/common/errors.hpp"
+#include "damprig/common/numbers.hpp"
 
 namespace damprig::acquisition {
 namespace {
 
-constexpr double kStandardGravity = 9.80665;  // m/s^2 per g
 
 std::vector<double> parse_list(const Uri& uri, const std::string& key, std::size_t n,
                                double fallback) {

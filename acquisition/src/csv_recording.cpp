@@ -187,7 +187,7 @@ std::string write_csv(const std::filesystem::path& tmp_csv, const Recording& rec
   return sidecar::to_json(sc).dump(2);
 }
 
-Recording read_csv(const std::filesystem::path& path) {
+Recording read_csv(const std::filesystem::path& path, double given_rate_hz) {
   const std::string where = path.string();
   std::ifstream in(path, std::ios::binary);
   if (!in) throw IoError(fmt::format("{}: cannot open", where));
@@ -337,10 +337,12 @@ Recording read_csv(const std::filesystem::path& path) {
       first = std::llround(t0 * rate);
     } else if (comment_rate > 0) {
       rate = comment_rate;
+    } else if (given_rate_hz > 0) {
+      rate = given_rate_hz;
     } else {
       throw DataError(fmt::format(
           "{}: sample rate unknown: no sidecar, no time column (Time, t_s, Time (s)) and no "
-          "'# sample_rate_hz = ...' comment",
+          "'# sample_rate_hz = ...' comment; give --rate",
           where));
     }
     if (channels.size() == 3 && std::all_of(channels.begin(), channels.end(),

@@ -13,7 +13,7 @@ std::string write_sndfile(const std::filesystem::path& tmp_audio,
                           const std::filesystem::path& final_path, FileFormat format,
                           const Recording& recording, const WriteOptions& options);
 
-Recording read_csv(const std::filesystem::path& path);
+Recording read_csv(const std::filesystem::path& path, double given_rate_hz = 0.0);
 /// Writes text to `tmp_csv` and returns the sidecar JSON text.
 std::string write_csv(const std::filesystem::path& tmp_csv, const Recording& recording,
                       const WriteOptions& options);

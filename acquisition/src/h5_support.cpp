@@ -218,6 +218,9 @@ std::vector<std::string> read_strings(hid_t loc, const char* name, const std::st
   out.reserve(n);
   if (H5Tis_variable_str(ftype.get()) > 0) {
     Hid mtype = vlen_string_type();
+    // HDF5 converts no string between character sets: read in the file's (h5py writes
+    // ASCII for bytes, UTF-8 for str).
+    H5Tset_cset(mtype.get(), H5Tget_cset(ftype.get()));
     std::vector<char*> ptrs(n, nullptr);
     if (n > 0) {
       check(H5Aread(a.get(), mtype.get(), ptrs.data()), where,

@@ -66,6 +66,22 @@ MetaRead read_meta(hid_t file, hid_t samples, std::size_t n_channels, const std:
 /// Reads a recording file (plain, or a crashed/live SWMR file up to its committed rows).
 Recording read(const std::filesystem::path& path);
 
+/// What a person may say about a foreign HDF5 file.
+struct ForeignOptions {
+  std::string dataset;         ///< the samples dataset; empty = the only 2-D numeric one
+  double sample_rate_hz = 0;  ///< overrides the file's attributes; 0 = from the file
+};
+
+/// Reads an HDF5 file that is not a damprig recording: a 2-D numeric dataset (channels the
+/// short dimension; or a lone 1-D one), its rate from fs / sample_rate / sampling_rate /
+/// rate / dt attributes on it or the root, or a time dataset, the names from a columns
+/// attribute. What was assumed is listed in meta.extra under "import.*". Throws IoError
+/// naming the candidates when the choice is ambiguous.
+Recording read_foreign(const std::filesystem::path& path, const ForeignOptions& options);
+
+/// True unless the file is a readable HDF5 file without damprig's format attribute.
+bool is_damprig_file(const std::filesystem::path& path);
+
 /// Reads /acq/blocks up to its committed rows (empty for a file without the table).
 BlockTable read_blocks(const std::filesystem::path& path);
 

@@ -2,11 +2,14 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "damprig/acquisition/recording_writer.hpp"
 #include "damprig/common/errors.hpp"
+#include "damprig/common/numbers.hpp"
 #include "formats.hpp"
 #include "hdf5_layout.hpp"
 #include "sidecar.hpp"
@@ -27,7 +30,16 @@ FileFormat format_from_path(const std::filesystem::path& path) {
                   path.string(), ext));
 }
 
-Recording read_recording(const std::filesystem::path& path) {
+bool ReadOptions::any() const noexcept {
+  return !dataset.empty() || sample_rate_hz > 0 || std::isfinite(rpm) || pinion_teeth > 0 ||
+         gear_teeth > 0 || !channels.empty() || !unit.empty() || sensitivity_mv_per_g > 0 ||
+         sensor_range > 0;
+}
+
+namespace {
+
+
+Recording read_file(const std::filesystem::path& path, const ReadOptions& options) {
   const FileFormat format = format_from_path(path);
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) {
@@ -36,16 +48,135 @@ Recording read_recording(const std::filesystem::path& path) {
   if (!std::filesystem::is_regular_file(path, ec)) {
     throw IoError(fmt::format("{}: not a regular file", path.string()));
   }
+  if (!options.dataset.empty() && format != FileFormat::kHdf5) {
+    throw ConfigError(fmt::format("{}: --dataset applies to HDF5 files only", path.string()));
+  }
   switch (format) {
     case FileFormat::kHdf5:
+      if (!options.dataset.empty() || !hdf5::is_damprig_file(path))
+        return hdf5::read_foreign(path, {options.dataset, options.sample_rate_hz});
       return hdf5::read(path);
     case FileFormat::kWav:
     case FileFormat::kFlac:
       return formats::read_sndfile(path);
     case FileFormat::kCsv:
-      return formats::read_csv(path);
+      return formats::read_csv(path, options.sample_rate_hz);
   }
   throw IoError("unreachable");
+}
+
+std::string normalised_unit(const std::string& u) {
+  if (u == "m/s^2" || u == "m/s2" || u == "m/s²" || u == "m s^-2") return "m/s^2";
+  if (u == "g" || u == "G") return "g";
+  if (u == "mV" || u == "mv") return "mV";
+  return u;
+}
+
+}  // namespace
+
+void apply_read_options(Recording& rec, const ReadOptions& o, const std::string& where) {
+  auto& extra = rec.meta.extra;
+  std::vector<ChannelInfo> ch = rec.data.channels();
+  const std::size_t nch = ch.size();
+  std::vector<std::string> given;
+  if (o.sample_rate_hz > 0) {
+    given.push_back(o.sample_rate_hz == rec.data.sample_rate_hz()
+                        ? fmt::format("rate {:g} Hz", o.sample_rate_hz)
+                        : fmt::format("rate {:g} Hz (the file says {:g})", o.sample_rate_hz,
+                                      rec.data.sample_rate_hz()));
+  }
+  if (std::isfinite(o.rpm)) {
+    if (!(o.rpm > 0)) throw ConfigError(fmt::format("--rpm {:g}: must be > 0", o.rpm));
+    rec.meta.operating_point.rpm = o.rpm;
+    given.push_back(fmt::format("rpm {:g}", o.rpm));
+  }
+  if (o.pinion_teeth > 0) {
+    rec.meta.gears.pinion_teeth = o.pinion_teeth;
+    given.push_back(fmt::format("pinion teeth {}", o.pinion_teeth));
+  }
+  if (o.gear_teeth > 0) {
+    rec.meta.gears.gear_teeth = o.gear_teeth;
+    given.push_back(fmt::format("gear teeth {}", o.gear_teeth));
+  }
+  if (!o.channels.empty()) {
+    std::vector<std::string> roles;
+    std::size_t b = 0;
+    while (b <= o.channels.size()) {
+      const auto e = std::min(o.channels.find(',', b), o.channels.size());
+      roles.push_back(o.channels.substr(b, e - b));
+      b = e + 1;
+    }
+    if (roles.size() != nch) {
+      throw ConfigError(fmt::format("{}: --channels {} names {} roles for {} channels", where,
+                                    o.channels, roles.size(), nch));
+    }
+    for (std::size_t c = 0; c < nch; ++c) {
+      const auto& r = roles[c];
+      if (r != "x" && r != "y" && r != "z" && r != "t" && r != "-") {
+        throw ConfigError(fmt::format("--channels {}: '{}' is not one of x, y, z, t, -",
+                                      o.channels, r));
+      }
+      ch[c].axis = r[0];
+      if (r == "t" && !(ch[c].pulses_per_rev > 0)) ch[c].pulses_per_rev = 1.0;
+      if (r != "t") ch[c].pulses_per_rev = 0.0;
+    }
+    extra.erase("import.axes");
+    given.push_back("channels " + o.channels);
+  }
+  std::string unit = o.unit.empty() ? std::string() : normalised_unit(o.unit);
+  if (!unit.empty() && unit != "m/s^2" && unit != "g" && unit != "mV") {
+    throw ConfigError(fmt::format("--unit {}: must be m/s^2, g or mV", o.unit));
+  }
+  if (!unit.empty()) {
+    extra.erase("import.unit");
+    given.push_back("unit " + unit);
+  }
+  if (o.sensitivity_mv_per_g > 0) given.push_back(fmt::format("sensitivity {:g} mV/g", o.sensitivity_mv_per_g));
+  if (o.sensor_range > 0) given.push_back(fmt::format("sensor range {:g}", o.sensor_range));
+  // Values to m/s^2: g by standard gravity, mV through the sensitivity. A tacho keeps its unit.
+  std::vector<std::string> converted;
+  std::vector<double> factor(nch, 1.0);
+  for (std::size_t c = 0; c < nch; ++c) {
+    if (ch[c].axis == 't') continue;
+    const std::string u = unit.empty() ? normalised_unit(ch[c].unit) : unit;
+    const double sens = o.sensitivity_mv_per_g > 0 ? o.sensitivity_mv_per_g : ch[c].sensitivity_mv_per_g;
+    if (o.sensitivity_mv_per_g > 0) ch[c].sensitivity_mv_per_g = o.sensitivity_mv_per_g;
+    if (u == "g") {
+      factor[c] = kStandardGravity;
+    } else if (u == "mV") {
+      if (!(sens > 0)) {
+        throw ConfigError(fmt::format(
+            "{}: channel {} is in mV and no sensitivity is known; give --sensitivity MV_PER_G",
+            where, ch[c].name));
+      }
+      factor[c] = kStandardGravity / sens;
+    }
+    if (o.sensor_range > 0) ch[c].full_scale = o.sensor_range;
+    if (factor[c] != 1.0) {
+      converted.push_back(fmt::format("{} from {} (x {:.6g})", ch[c].name, u, factor[c]));
+      ch[c].full_scale *= factor[c];
+      ch[c].unit = "m/s^2";
+    } else if (u == "m/s^2") {
+      ch[c].unit = "m/s^2";
+    }
+  }
+  const double fs = o.sample_rate_hz > 0 ? o.sample_rate_hz : rec.data.sample_rate_hz();
+  SignalBlock out(ch, rec.data.n_samples(), fs, rec.data.first_sample_index());
+  for (std::size_t c = 0; c < nch; ++c) {
+    const auto src = rec.data.channel(c);
+    auto dst = out.channel(c);
+    for (std::size_t i = 0; i < src.size(); ++i) dst[i] = factor[c] * src[i];
+  }
+  rec.data = std::move(out);
+  if (!converted.empty())
+    extra["import.converted"] = fmt::format("{} to m/s^2", fmt::join(converted, ", "));
+  if (!given.empty()) extra["given"] = fmt::format("{}", fmt::join(given, "; "));
+}
+
+Recording read_recording(const std::filesystem::path& path, const ReadOptions& options) {
+  Recording rec = read_file(path, options);
+  apply_read_options(rec, options, path.string());
+  return rec;
 }
 
 BlockTable read_block_table(const std::filesystem::path& path) {
@@ -56,6 +187,8 @@ BlockTable read_block_table(const std::filesystem::path& path) {
     }
     return {};
   }
+  // A file from other software has no block table.
+  if (!hdf5::is_damprig_file(path)) return {};
   return hdf5::read_blocks(path);
 }
 

@@ -214,6 +214,11 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
   if (data.n_channels() == 0 || n == 0) {
     throw DataError(fmt::format("{}: the recording holds no samples", r.label));
   }
+  // What the reader assumed, converted or was told on the command line stands with the result.
+  for (const auto& [key, value] : rec.meta.extra) {
+    if (key == "given") r.notes.push_back("metadata given on the command line: " + value);
+    if (key.rfind("import.", 0) == 0) r.notes.push_back(fmt::format("import: {}", value));
+  }
 
   // Analysis segment, in samples of the record.
   std::size_t seg_b = 0, seg_e = 0;

@@ -227,7 +227,7 @@ TEST_CASE("PCM WAV and FLAC round trip within half an LSB of the stored full sca
   }
 }
 
-TEST_CASE("FLAC refuses float storage; PCM refuses NaN; nothing is left behind",
+TEST_CASE("FLAC refuses float storage, PCM refuses NaN, nothing is left behind",
           "[acquisition][io]") {
   TempDir dir;
   const Recording with_nan = damprig::test::sample_recording();

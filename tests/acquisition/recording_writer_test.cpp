@@ -82,7 +82,7 @@ TEST_CASE("streamed blocks of any size read back as one float32 recording", "[ac
   CHECK(loader_digest(path)["clean_close"] == true);
 }
 
-TEST_CASE("gaps are NaN rows plus a gap-table entry; time stays index-true", "[acquisition][io]") {
+TEST_CASE("gaps are NaN rows plus a gap-table entry, time stays index-true", "[acquisition][io]") {
   TempDir dir;
   const auto path = dir / "g.h5";
   SignalGenerator gen(noisy_spec());
@@ -118,7 +118,7 @@ TEST_CASE("gaps are NaN rows plus a gap-table entry; time stays index-true", "[a
   CHECK(r.frames_lost() == 25);
 }
 
-TEST_CASE("fdatasync follows its cadence; bad options are ConfigError", "[acquisition][io]") {
+TEST_CASE("fdatasync follows its cadence, bad options are ConfigError", "[acquisition][io]") {
   TempDir dir;
   SignalGenerator gen(noisy_spec());
   RecordingWriterOptions opt;

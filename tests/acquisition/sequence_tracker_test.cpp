@@ -61,7 +61,7 @@ TEST_CASE("tracker: loss becomes an exact gap once the window is full", "[tracke
   CHECK(t.counters().frames_lost == 10);
 }
 
-TEST_CASE("tracker: reordering within the window loses nothing; duplicates are dropped",
+TEST_CASE("tracker: reordering within the window loses nothing, duplicates are dropped",
           "[tracker]") {
   SequenceTracker t(4);
   std::vector<TrackedEvent> ev;

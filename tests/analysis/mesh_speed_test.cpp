@@ -156,7 +156,7 @@ TEST_CASE("procedure: gmf.speed_source = nominal keeps the nominal-bin reading")
   CHECK(l.amplitude < 0.05);
 }
 
-TEST_CASE("procedure: speed found within +-1 %, not beyond; noise alone keeps the nominal") {
+TEST_CASE("procedure: speed found within +-1 %, not beyond, noise alone keeps the nominal") {
   const auto p = chung2023_profile();
   // 0.9 % fast: inside the default search window.
   const auto in = analyze_recording(p, gear_record(605.4, 600, 1.0, 0.05, 3), "fast.h5");

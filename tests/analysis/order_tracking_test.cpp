@@ -112,7 +112,7 @@ TEST_CASE(
         Approx(std::sqrt(0.5 + 0.045)).epsilon(1e-3));
 }
 
-TEST_CASE("envelope equals scipy.signal.hilbert's magnitude; an AM tone's envelope spectrum") {
+TEST_CASE("envelope equals scipy.signal.hilbert's magnitude, an AM tone's envelope spectrum") {
   const std::size_t n = 10240;  // 2 s
   std::vector<double> x(n);
   for (std::size_t i = 0; i < n; ++i) {

@@ -249,7 +249,7 @@ TEST_CASE("procedure: baselines at another speed are noted, no rpm gets no reduc
   }
 }
 
-TEST_CASE("procedure: rpm <= 0 is refused; harmonics outside the band are listed empty") {
+TEST_CASE("procedure: rpm <= 0 is refused, harmonics outside the band are listed empty") {
   const auto p = chung2023_profile();
   CHECK_THROWS_AS(analyze_recording(p, tone_record(5120, 0.0, "particles", 1.0), "zero"),
                   DataError);
@@ -278,7 +278,7 @@ TEST_CASE("procedure: rpm <= 0 is refused; harmonics outside the band are listed
   CHECK(noted);
 }
 
-TEST_CASE("procedure: any rate carrying the band; Welch keeps its resolution") {
+TEST_CASE("procedure: any rate carrying the band, Welch keeps its resolution") {
   const auto p = chung2023_profile();
   for (const double fs : {10240.0, 25600.0}) {
     const auto r = analyze_recording(p, tone_record(fs, 600, "particles", 1.0), "fast.h5");

@@ -25,7 +25,7 @@ int convert(std::vector<std::string> args) {
 
 }  // namespace
 
-TEST_CASE("cli: convert through every format keeps metadata; float paths keep samples",
+TEST_CASE("cli: convert through every format keeps metadata, float paths keep samples",
           "[cli][io]") {
   TempDir dir;
   const auto h5 = dir / "a.h5";

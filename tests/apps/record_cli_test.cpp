@@ -112,7 +112,7 @@ TEST_CASE("cli: a file-size limit ends the recording with a message and a valid 
   CHECK(info.exit_code == 0);
 }
 
-TEST_CASE("cli: sensor-sim over UDP with injected loss; the gap table matches",
+TEST_CASE("cli: sensor-sim over UDP with injected loss, the gap table matches",
           "[cli][acquisition][udp]") {
   TempDir dir;
   const auto out = (dir / "udp.h5").string();

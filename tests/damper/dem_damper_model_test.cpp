@@ -106,7 +106,7 @@ material = "steel"
   CHECK_THROWS_WITH(load(other), Contains("gear_material") && Contains("unknown material"));
 }
 
-TEST_CASE("Time step: from the shortest contact; a too-coarse dt_s is refused",
+TEST_CASE("Time step: from the shortest contact, a too-coarse dt_s is refused",
           "[damper][config]") {
   auto s = demtest::steel_spec(3, 0.06, 0.01, 0.02, 0.003, 5, 0.5, 0.3);
   const DamperModel m = compile(s);

@@ -38,7 +38,7 @@ TEST_CASE("Selector: smooth mesh vibration at 1000 rpm locks the bed", "[damper]
   CHECK_THAT(joined(s), Contains("locked_bed") && Contains("no damping expected"));
 }
 
-TEST_CASE("Selector: intermittent slip -> pendulum; strong slip -> DEM; low speed -> slug",
+TEST_CASE("Selector: intermittent slip -> pendulum, strong slip -> DEM, low speed -> slug",
           "[damper][selector]") {
   const DamperModel m = chung();
   DamperSelectorInput in;
@@ -58,7 +58,7 @@ TEST_CASE("Selector: intermittent slip -> pendulum; strong slip -> DEM; low spee
   CHECK_THAT(joined(s), Contains("gravity tumbling"));
 }
 
-TEST_CASE("Selector: rubber beads and calibration force dem3d; override wins",
+TEST_CASE("Selector: rubber beads and calibration force dem3d, override wins",
           "[damper][selector]") {
   const DamperModel nbr = compile(
       load_damper_scene(damprig::test::source_dir() / "configs/dampers/nbr_single_hole.toml")

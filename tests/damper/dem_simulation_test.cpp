@@ -79,7 +79,7 @@ TEST_CASE("DEM wall impact returns the input restitution for each law (T2 via th
   }
 }
 
-TEST_CASE("Clamped end of contact raises restitution; Thornton restores it", "[damper][dem]") {
+TEST_CASE("Clamped end of contact raises restitution, Thornton restores it", "[damper][dem]") {
   auto spec = one_bead(0.5, 0.3);
   spec.contact_end = ContactEnd::kClamped;
   // e_clamp(0.5) = 0.5503 (model research T2b), velocity-independent.
@@ -313,7 +313,7 @@ TEST_CASE("Centrifugal pendulum order: sqrt(r_c/rho) sliding, sqrt(5 r_c/(7 rho)
 }
 
 TEST_CASE(
-    "The largest step the law allows runs; beyond it the run stops with a "
+    "The largest step the law allows runs, beyond it the run stops with a "
     "SimulationError",
     "[damper][dem][timestep]") {
   // Step at exactly 10 steps per contact for a 0.5 m/s impact: runs, restitution within 5 %.

@@ -19,7 +19,7 @@ using namespace damprig::scene;
 using damprig::scene::test_support::light_scene;
 
 TEST_CASE(
-    "damper sweep: the reference's own settings reproduce it; bead-free levels dissipate "
+    "damper sweep: the reference's own settings reproduce it, bead-free levels dissipate "
     "nothing",
     "[scene][convergence]") {
   test::TempDir dir;

@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "damprig/acquisition/block_table.hpp"
+#include "damprig/common/numbers.hpp"
 #include "damprig/common/recording.hpp"
 
 namespace damprig::acquisition {
@@ -26,10 +27,35 @@ struct WriteOptions {
   bool csv_time_column = true;
 };
 
+/// What a person states about a file on the command line (`--rate`, `--rpm`, ...). Every set
+/// field overrides what the file or its sidecar says; unset fields change nothing.
+struct ReadOptions {
+  std::string dataset;              ///< HDF5 from other software: the samples dataset
+  double sample_rate_hz = 0.0;      ///< samples per second; 0 = the file's
+  double rpm = kNaN;                ///< speed of the shaft the rpm refers to (the input's)
+  int pinion_teeth = 0;             ///< teeth of the driving gear; 0 = the file's
+  int gear_teeth = 0;               ///< teeth of the driven gear; 0 = the file's
+  /// Axis role per channel in channel order, comma-separated: x, y, z, t (a once-per-rev
+  /// tacho) or - (none). Empty = the file's.
+  std::string channels;
+  /// Unit the values are in: m/s^2, g or mV (with a sensitivity). Empty = the file's.
+  std::string unit;
+  double sensitivity_mv_per_g = 0.0;  ///< for mV values; 0 = the file's
+  double sensor_range = 0.0;          ///< |value| at which the input clips, in `unit`; 0 = the file's
+  bool any() const noexcept;
+};
+
 /// Reads any supported recording. A crashed or still-growing HDF5 recording is read up to
-/// its last committed sample. Throws IoError (missing, truncated, corrupt) or DataError
-/// (inconsistent channel counts, non-numeric cells, bad sample rate) naming file and location.
-Recording read_recording(const std::filesystem::path& path);
+/// its last committed sample; an HDF5 file from other software is read from its samples
+/// dataset (hdf5 import, docs/file-format.md). Values in g, or in mV with a sensitivity, are
+/// converted to m/s^2. `options` then override the metadata; what was given or converted is
+/// kept in meta.extra under "given.*" and "import.*". Throws IoError (missing, truncated,
+/// corrupt), DataError (inconsistent channel counts, non-numeric cells, bad sample rate) and
+/// ConfigError (options that do not fit the file) naming file and location.
+Recording read_recording(const std::filesystem::path& path, const ReadOptions& options = {});
+
+/// The conversion and overrides of read_recording on a recording already in memory.
+void apply_read_options(Recording& recording, const ReadOptions& options, const std::string& where);
 
 /// Reads the block table `/acq/blocks` of an HDF5 recording: one row per block the
 /// recorder read from its driver, with host (and device) read times. Only rows whose samples
