@@ -18,10 +18,12 @@ using namespace damprig::damper;
 using namespace damprig::scene;
 using damprig::scene::test_support::light_scene;
 
+// [slow]: 3D DEM runs, 8 s in a release build and 5 min under the sanitizers, whose suite
+// covers the same DEM kernels through the damper tests.
 TEST_CASE(
     "damper sweep: the reference's own settings reproduce it, bead-free levels dissipate "
     "nothing",
-    "[scene][convergence]") {
+    "[scene][convergence][slow]") {
   test::TempDir dir;
   DamperConvergenceCase same = damper_reference_case();
   same.label = "reference again";
