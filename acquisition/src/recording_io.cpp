@@ -160,14 +160,22 @@ void apply_read_options(Recording& rec, const ReadOptions& o, const std::string&
       ch[c].unit = "m/s^2";
     }
   }
-  const double fs = o.sample_rate_hz > 0 ? o.sample_rate_hz : rec.data.sample_rate_hz();
-  SignalBlock out(ch, rec.data.n_samples(), fs, rec.data.first_sample_index());
+  // In place: a read recording can be an hour of samples, and a copy would double its memory.
   for (std::size_t c = 0; c < nch; ++c) {
-    const auto src = rec.data.channel(c);
-    auto dst = out.channel(c);
-    for (std::size_t i = 0; i < src.size(); ++i) dst[i] = factor[c] * src[i];
+    rec.data.info(c) = ch[c];
+    if (factor[c] != 1.0) {
+      for (double& v : rec.data.channel(c)) v *= factor[c];
+    }
   }
-  rec.data = std::move(out);
+  if (o.sample_rate_hz > 0 && o.sample_rate_hz != rec.data.sample_rate_hz()) {
+    // The one change that needs a new block (the rate is fixed at construction).
+    SignalBlock out(ch, rec.data.n_samples(), o.sample_rate_hz, rec.data.first_sample_index());
+    for (std::size_t c = 0; c < nch; ++c) {
+      const auto src = rec.data.channel(c);
+      std::copy(src.begin(), src.end(), out.channel(c).begin());
+    }
+    rec.data = std::move(out);
+  }
   if (!converted.empty())
     extra["import.converted"] = fmt::format("{} to m/s^2", fmt::join(converted, ", "));
   if (!given.empty()) extra["given"] = fmt::format("{}", fmt::join(given, "; "));
