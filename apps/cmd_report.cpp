@@ -155,27 +155,20 @@ void run(const ReportCliOptions& o, const GlobalOptions& global) {
   write_atomically(out, html);
   const auto plots = report::report_plots(report);
 
-  std::vector<fs::path> pngs;
-  if (!o.png_dir.empty()) {
+  // Figures from the written page: PNG screenshots and SVG drawings share one renderer.
+  const auto render = [&](const std::string& dir, const char* format, double scale) {
+    if (dir.empty()) return std::vector<fs::path>{};
     if (progress)
-      std::fprintf(stderr, "damprig report: rendering %zu charts to PNG\n", plots.size());
+      std::fprintf(stderr, "damprig report: rendering %zu charts as %s\n", plots.size(), format);
     report::PngOptions po;
     po.width_px = o.png_width;
     po.height_px = o.png_height;
-    po.device_scale = o.png_scale;
-    pngs = report::render_report_pngs(out, o.png_dir, po);
-  }
-  std::vector<fs::path> svgs;
-  if (!o.svg_dir.empty()) {
-    if (progress)
-      std::fprintf(stderr, "damprig report: writing %zu charts as SVG\n", plots.size());
-    report::PngOptions po;
-    po.width_px = o.png_width;
-    po.height_px = o.png_height;
-    po.device_scale = 1.0;
-    po.format = "svg";
-    svgs = report::render_report_pngs(out, o.svg_dir, po);
-  }
+    po.device_scale = scale;
+    po.format = format;
+    return report::render_report_pngs(out, dir, po);
+  };
+  const auto pngs = render(o.png_dir, "png", o.png_scale);
+  const auto svgs = render(o.svg_dir, "svg", 1.0);
   if (global.json) {
     nlohmann::json j = {{"report", out.string()},
                         {"bytes", html.size()},

@@ -4,7 +4,6 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
-#include <functional>
 #include <limits>
 #include <map>
 #include <set>
@@ -107,6 +106,56 @@ const MetricSummary* find_metric(const ConditionResult& c, const std::string& na
   for (const auto& m : c.metrics)
     if (m.name == name) return &m;
   return nullptr;
+}
+
+// What a spectrum chart draws, per channel, and the bin width it is drawn on.
+std::span<const double> amplitude_of(const ChannelResult& c) { return c.amplitude; }
+std::span<const double> psd_of(const ChannelResult& c) { return c.psd.values; }
+std::span<const double> envelope_of(const ChannelResult& c) { return c.envelope.spectrum.amplitude; }
+double amplitude_df(const RecordingResult& r) { return r.spectrum_df_hz; }
+double psd_df(const RecordingResult& r) { return r.welch_df_hz; }
+double envelope_df(const RecordingResult& r) {
+  for (const auto& c : r.channels)
+    if (c.envelope.computed) return c.envelope.spectrum.df_hz;
+  return 0.0;
+}
+using ValuesOf = std::span<const double> (*)(const ChannelResult&);
+using BinOf = double (*)(const RecordingResult&);
+
+// The series of a condition's spectrum chart: each channel of `r` on the first one's bins
+// (channels of another length named in `omitted`), then, dashed, the baseline's channels on
+// the same bins.
+struct ChannelSeries {
+  std::vector<std::span<const double>> values;
+  std::vector<std::string> labels;
+  std::vector<std::string> omitted;
+  std::size_t own = 0;  // the first `own` series are r's
+  bool overlaid = false;
+};
+
+ChannelSeries own_and_baseline(const RecordingResult& r, const RecordingResult* base,
+                               ValuesOf values_of, BinOf df_of) {
+  ChannelSeries out;
+  for (const auto& ch : r.channels) {
+    const auto v = values_of(ch);
+    if (v.empty()) continue;
+    if (!out.values.empty() && v.size() != out.values.front().size()) {
+      out.omitted.push_back(ch.name);
+      continue;
+    }
+    out.values.push_back(v);
+    out.labels.push_back(ch.name);
+  }
+  out.own = out.values.size();
+  if (out.values.empty() || base == nullptr || base == &r || df_of(*base) != df_of(r)) return out;
+  for (const auto& ch : base->channels) {
+    const auto v = values_of(ch);
+    if (v.size() != out.values.front().size()) continue;
+    out.values.push_back(v);
+    out.labels.push_back(fmt::format("{} baseline", ch.name));
+    out.overlaid = true;
+  }
+  return out;
 }
 
 class DocumentBuilder {
@@ -284,31 +333,13 @@ class DocumentBuilder {
 
   std::string amplitude(const std::string& pre, const RecordingResult& r,
                         const RecordingResult* base = nullptr, const std::string& base_id = {}) {
-    std::vector<std::span<const double>> s;
-    std::vector<std::string> labels;
-    std::vector<std::string> omitted;
-    for (const auto& ch : r.channels) {
-      if (ch.amplitude.empty()) continue;
-      if (!s.empty() && ch.amplitude.size() != s.front().size()) {
-        omitted.push_back(ch.name);
-        continue;
-      }
-      s.emplace_back(ch.amplitude);
-      labels.push_back(ch.name);
-    }
-    if (s.empty()) return {};
-    const std::size_t own = s.size();
-    bool overlaid = false;
-    if (base != nullptr && base != &r) {
-      // Same bins only: the overlay is drawn on this spectrum's frequency grid.
-      for (const auto& ch : base->channels) {
-        if (ch.amplitude.size() != s.front().size() || base->spectrum_df_hz != r.spectrum_df_hz)
-          continue;
-        s.emplace_back(ch.amplitude);
-        labels.push_back(fmt::format("{} baseline", ch.name));
-        overlaid = true;
-      }
-    }
+    const auto cs = own_and_baseline(r, base, amplitude_of, amplitude_df);
+    if (cs.values.empty()) return {};
+    const auto& s = cs.values;
+    const auto& labels = cs.labels;
+    const auto& omitted = cs.omitted;
+    const std::size_t own = cs.own;
+    const bool overlaid = cs.overlaid;
     const double fm = f_max(r.sample_rate_hz / 2);
     const auto d = peak_decimate(s, r.spectrum_df_hz, fm, rep_.options.spectrum_points);
     json p = new_plot(pre + "-amplitude", "xy",
@@ -395,25 +426,13 @@ class DocumentBuilder {
     struct Kind {
       const char* id;
       const char* title;
-      std::function<std::span<const double>(const ChannelResult&)> values;
-      std::function<double(const RecordingResult&)> df;
+      ValuesOf values;
+      BinOf df;
     };
     const std::vector<Kind> kinds = {
-        {"amplitude", "Amplitude spectrum",
-         [](const ChannelResult& c) { return std::span<const double>(c.amplitude); },
-         [](const RecordingResult& r) { return r.spectrum_df_hz; }},
-        {"psd", "Welch PSD",
-         [](const ChannelResult& c) { return std::span<const double>(c.psd.values); },
-         [](const RecordingResult& r) { return r.welch_df_hz; }},
-        {"envelope", "Envelope spectrum",
-         [](const ChannelResult& c) {
-           return std::span<const double>(c.envelope.spectrum.amplitude);
-         },
-         [](const RecordingResult& r) {
-           for (const auto& c : r.channels)
-             if (c.envelope.computed) return c.envelope.spectrum.df_hz;
-           return 0.0;
-         }},
+        {"amplitude", "Amplitude spectrum", amplitude_of, amplitude_df},
+        {"psd", "Welch PSD", psd_of, psd_df},
+        {"envelope", "Envelope spectrum", envelope_of, envelope_df},
     };
     const auto& first = recs[idx.front()];
     for (const auto& kind : kinds) {
@@ -478,30 +497,15 @@ class DocumentBuilder {
   // The envelope spectrum (what repeats: shaft orders, impacts), over the baseline's.
   std::string envelope_chart(const std::string& pre, const RecordingResult& r,
                              const RecordingResult* base, const std::string& base_id) {
-    std::vector<std::span<const double>> s;
-    std::vector<std::string> labels;
+    const auto cs = own_and_baseline(r, base, envelope_of, envelope_df);
+    if (cs.values.empty()) return {};
+    const auto& s = cs.values;
+    const auto& labels = cs.labels;
+    const std::size_t own = cs.own;
+    const bool overlaid = cs.overlaid;
     const analysis::ChannelEnvelope* e0 = nullptr;
-    for (const auto& ch : r.channels) {
-      const auto& a = ch.envelope.spectrum.amplitude;
-      if (!ch.envelope.computed || a.empty()) continue;
-      if (!s.empty() && a.size() != s.front().size()) continue;
-      if (!e0) e0 = &ch.envelope;
-      s.emplace_back(a);
-      labels.push_back(ch.name);
-    }
-    if (s.empty()) return {};
-    const std::size_t own = s.size();
-    bool overlaid = false;
-    if (base != nullptr && base != &r) {
-      for (const auto& ch : base->channels) {
-        const auto& a = ch.envelope.spectrum.amplitude;
-        if (a.size() != s.front().size() || ch.envelope.spectrum.df_hz != e0->spectrum.df_hz)
-          continue;
-        s.emplace_back(a);
-        labels.push_back(fmt::format("{} baseline", ch.name));
-        overlaid = true;
-      }
-    }
+    for (const auto& ch : r.channels)
+      if (!e0 && !envelope_of(ch).empty()) e0 = &ch.envelope;
     const double df = e0->spectrum.df_hz;
     const double fm = static_cast<double>(s.front().size() - 1) * df;
     const auto d = peak_decimate(s, df, fm, rep_.options.spectrum_points);
