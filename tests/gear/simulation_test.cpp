@@ -245,7 +245,7 @@ TEST_CASE("simulator: energy conservation of the undamped lateral model", "[gear
     st.y[kTheta1] += 1e-6 / m.rb1;
     st.y[kY2] += 1e-6;
     refresh(m, st);
-    const double e_vib0 = 0.5 * 6e8 * 1e-12 + 0.5 * (m.k_bearing2 + 6e8 * m.ny * m.ny) * 1e-12;
+    const double e_vib0 = 0.5 * 6e8 * 1e-12 + 0.5 * (m.support[1].k_linear + 6e8 * m.ny * m.ny) * 1e-12;
     for (int i = 0; i < 3000; ++i) step(m, st);
     const EnergyBalance e = energy_balance(m, st);
     INFO(integ);

@@ -40,6 +40,88 @@ void body_properties(const SceneSpec& s, const GearSpec& g, double pitch_radius,
   }
 }
 
+// One shaft's support compiled from its gear's keys: the bearings in series with the shaft's
+// bending, and where the seat is.
+void compile_supports(const SceneSpec& s, const GearPairGeometry& g, Model& m) {
+  for (int i = 0; i < 2; ++i) {
+    const GearSpec& gs = i == 0 ? s.pinion : s.gear;
+    const std::string key = i == 0 ? "pinion" : "gear";
+    ShaftSupport& b = m.support[static_cast<std::size_t>(i)];
+    b.damping = gs.bearing_damping_n_s_per_m;
+    b.seat_x = i == 0 ? 0.0 : g.center_distance_m;
+    b.seat_y = 0.0;
+    // Lever rule: a load at a from bearing A and b from bearing B puts b/L of it on A.
+    double wa = 0.5, wb = 0.5;
+    if (gs.shaft_diameter_m > 0.0) {
+      const double L = gs.bearing_span_m, a = gs.gear_offset_m, bb = L - a;
+      const double I = kPi * std::pow(gs.shaft_diameter_m, 4) / 64.0;
+      b.shaft_compliance = a * a * bb * bb / (3.0 * s.material.youngs_modulus_pa * I * L);
+      wa = bb / L;
+      wb = a / L;
+    }
+    if (gs.bearing.law == "ball") {
+      const auto& bl = gs.bearing;
+      b.ball = true;
+      b.balls = bl.balls;
+      b.ball_step_cos = std::cos(2.0 * kPi / bl.balls);
+      b.ball_step_sin = std::sin(2.0 * kPi / bl.balls);
+      b.clearance = bl.radial_clearance_m;
+      b.cage_ratio = 0.5 * (1.0 - bl.ball_diameter_m / bl.pitch_diameter_m);
+      // Two equal bearings at the lever weights wa, wb, seen at the gear plane: with
+      // F = K d^1.5 each, d_gear = wa d_A + wb d_B gives K_eq = K / (wa^5/3 + wb^5/3)^1.5
+      // (exact without clearance; the clearance carries over unchanged).
+      b.hertz_k = bl.contact_stiffness_n_per_m1p5 /
+                  std::pow(std::pow(wa, 5.0 / 3.0) + std::pow(wb, 5.0 / 3.0), 1.5);
+      if (b.shaft_compliance > 0.0) {
+        b.journal = true;
+        b.k_shaft = 1.0 / b.shaft_compliance;
+        // Half the shaft between the bearings moves with them; the gear's mass key carries
+        // the rest.
+        b.journal_mass_kg = 0.5 * s.material.density_kg_per_m3 * kPi * 0.25 *
+                            gs.shaft_diameter_m * gs.shaft_diameter_m * gs.bearing_span_m;
+      }
+    } else {
+      b.bearing_compliance = 1.0 / gs.bearing_stiffness_n_per_m;
+      b.k_linear = 1.0 / (b.bearing_compliance + b.shaft_compliance);
+    }
+    (void)key;
+  }
+}
+
+// Relative displacement across shaft i's bearing (inner minus seat) and across its shaft
+// (centre minus journal) as linear maps of q.
+struct SupportMap {
+  Eigen::Matrix<double, 2, kNumDof> bearing = Eigen::Matrix<double, 2, kNumDof>::Zero();
+  Eigen::Matrix<double, 2, kNumDof> shaft = Eigen::Matrix<double, 2, kNumDof>::Zero();
+};
+
+SupportMap support_map(const Model& m, int i) {
+  SupportMap s;
+  const auto& b = m.support[static_cast<std::size_t>(i)];
+  const int cx = i == 0 ? kX1 : kX2;
+  const int jx = b.journal ? (i == 0 ? kXj1 : kXj2) : cx;
+  s.bearing(0, jx) = 1.0;
+  s.bearing(1, jx + 1) = 1.0;
+  if (m.structure == Structure::kHousings) {
+    const int h = i == 0 ? kXh1 : kXh2;
+    s.bearing(0, h) = -1.0;
+    s.bearing(1, h + 1) = -1.0;
+  } else {
+    const double rx = b.seat_x - m.box_cx, ry = b.seat_y - m.box_cy;
+    s.bearing(0, kXb) = -1.0;
+    s.bearing(0, kPhib) = ry;
+    s.bearing(1, kYb) = -1.0;
+    s.bearing(1, kPhib) = -rx;
+  }
+  if (b.journal) {
+    s.shaft(0, cx) = 1.0;
+    s.shaft(0, jx) = -1.0;
+    s.shaft(1, cx + 1) = 1.0;
+    s.shaft(1, jx + 1) = -1.0;
+  }
+  return s;
+}
+
 }  // namespace
 
 SpeedProfile::SpeedProfile(std::vector<double> times_s, std::vector<double> omegas)
@@ -119,6 +201,7 @@ Model compile(const SceneSpec& s) {
   m.rb2 = g.rb2;
   m.nx = std::sin(g.working_pressure_angle_rad);
   m.ny = std::cos(g.working_pressure_angle_rad);
+  if (s.drive.pinion_rotation == "clockwise") m.ny = -m.ny;
   m.z1 = s.pinion.teeth;
 
   // Mesh stiffness.
@@ -228,18 +311,23 @@ Model compile(const SceneSpec& s) {
   Jg += m.added_gear.inertia_kg_m2;
   if (mp <= 0 || Jp <= 0) fail("pinion", "the holes remove more than the body: mass <= 0");
   if (mg <= 0 || Jg <= 0) fail("gear", "the holes remove more than the body: mass <= 0");
-  m.mass = {Jp,
-            Jg,
-            mp,
-            mp,
-            mg,
-            mg,
-            s.housing.mass_kg,
-            s.housing.mass_kg,
-            s.housing.mass_kg,
-            s.housing.mass_kg};
-  for (int i = 0; i < kNumDof; ++i)
-    m.active[static_cast<std::size_t>(i)] = s.lateral || i <= kTheta2;
+  m.structure = s.gearbox.enabled ? Structure::kGearbox : Structure::kHousings;
+  m.gravity = s.gravity ? kStandardGravity : 0.0;
+  compile_supports(s, g, m);
+  const double mh = s.housing.mass_kg, mb = s.gearbox.mass_kg;
+  m.mass = {Jp, Jg, mp, mp, mg, mg, mh, mh, mh, mh,
+            m.support[0].journal_mass_kg, m.support[0].journal_mass_kg,
+            m.support[1].journal_mass_kg, m.support[1].journal_mass_kg,
+            mb, mb, s.gearbox.inertia_kg_m2};
+  const bool box = m.structure == Structure::kGearbox;
+  for (int i = 0; i < kNumDof; ++i) {
+    bool on = i <= kTheta2 || (s.lateral && i <= kY2);
+    if (s.lateral && i >= kXh1 && i <= kYh2) on = !box;
+    if (s.lateral && (i == kXj1 || i == kYj1)) on = m.support[0].journal;
+    if (s.lateral && (i == kXj2 || i == kYj2)) on = m.support[1].journal;
+    if (s.lateral && i >= kXb) on = box;
+    m.active[static_cast<std::size_t>(i)] = on;
+  }
   for (int i = 0; i < kNumDof; ++i) {
     const auto u = static_cast<std::size_t>(i);
     m.inv_mass[u] = m.active[u] ? 1.0 / m.mass[u] : 0.0;
@@ -247,12 +335,16 @@ Model compile(const SceneSpec& s) {
   m.effective_mass = Jp * Jg / (Jp * g.rb2 * g.rb2 + Jg * g.rb1 * g.rb1);
   m.mesh_damping = 2.0 * s.mesh.damping_ratio * std::sqrt(k_mean * m.effective_mass);
   m.half_backlash = 0.5 * s.mesh.backlash_m;
-  m.k_bearing1 = s.pinion.bearing_stiffness_n_per_m;
-  m.c_bearing1 = s.pinion.bearing_damping_n_s_per_m;
-  m.k_bearing2 = s.gear.bearing_stiffness_n_per_m;
-  m.c_bearing2 = s.gear.bearing_damping_n_s_per_m;
   m.k_mount = s.housing.mount_stiffness_n_per_m;
   m.c_mount = s.housing.mount_damping_n_s_per_m;
+  m.box_cx = s.gearbox.centre_x_m;
+  m.box_cy = s.gearbox.centre_y_m;
+  m.k_iso_x = s.gearbox.isolator_stiffness_x_n_per_m;
+  m.k_iso_y = s.gearbox.isolator_stiffness_y_n_per_m;
+  m.k_iso_phi = s.gearbox.isolator_stiffness_rocking_n_m_per_rad;
+  m.c_iso_x = s.gearbox.isolator_damping_x_n_s_per_m;
+  m.c_iso_y = s.gearbox.isolator_damping_y_n_s_per_m;
+  m.c_iso_phi = s.gearbox.isolator_damping_rocking_n_m_s_per_rad;
   m.drive = s.drive.kind == "speed" ? DriveKind::kSpeed : DriveKind::kTorque;
   m.k_coupling = s.drive.coupling_stiffness_n_m_per_rad;
   m.c_coupling = s.drive.coupling_damping_n_m_s_per_rad;
@@ -300,25 +392,56 @@ Model compile(const SceneSpec& s) {
   m.ecc2 = er.gear_eccentricity_m;
   m.ecc_phase = er.eccentricity_phase_rad;
 
-  // Linear stiffness matrix at mesh stiffness k (contact closed) for modes and statics.
-  const std::array<double, kNumDof> gvec = {g.rb1, -g.rb2, m.nx, m.ny, -m.nx, -m.ny, 0, 0, 0, 0};
-  auto stiffness_matrix = [&](double k) {
-    Eigen::Matrix<double, kNumDof, kNumDof> K = Eigen::Matrix<double, kNumDof, kNumDof>::Zero();
+  // Stiffness about a configuration q at mesh stiffness k (contact closed), for the modes
+  // and the statics: the linear springs, plus each ball bearing's tangent at q.
+  const std::array<double, kNumDof> gvec = {g.rb1, -g.rb2, m.nx, m.ny, -m.nx, -m.ny, 0, 0, 0,
+                                            0,     0,      0,    0,    0,     0,     0, 0};
+  using Mat = Eigen::Matrix<double, kNumDof, kNumDof>;
+  using Vec = Eigen::Matrix<double, kNumDof, 1>;
+  const std::array<SupportMap, 2> maps = {support_map(m, 0), support_map(m, 1)};
+  // Ball-bearing forces and tangents at q (cage at its t = 0 angle).
+  auto ball_terms = [&](const Vec& q, Mat& K, Vec& f) {
+    for (int i = 0; i < 2; ++i) {
+      const auto& b = m.support[static_cast<std::size_t>(i)];
+      if (!b.ball || !m.active[kX1]) continue;
+      const auto& G = maps[static_cast<std::size_t>(i)].bearing;
+      const Eigen::Vector2d d = G * q;
+      double fx, fy, kt[3];
+      ball_bearing_force(b, d(0), d(1), 0.0, fx, fy, kt);
+      Eigen::Matrix2d Kb;
+      Kb << kt[0], kt[1], kt[1], kt[2];
+      K += G.transpose() * Kb * G;
+      f += G.transpose() * Eigen::Vector2d(fx, fy);
+    }
+  };
+  auto linear_matrix = [&](double k) {
+    Mat K = Mat::Zero();
     for (int i = 0; i < kNumDof; ++i)
       for (int j = 0; j < kNumDof; ++j)
         K(i, j) = k * gvec[static_cast<std::size_t>(i)] * gvec[static_cast<std::size_t>(j)];
-    auto link = [&](int a, int b, double kk) {
-      K(a, a) += kk;
-      K(b, b) += kk;
-      K(a, b) -= kk;
-      K(b, a) -= kk;
-    };
-    link(kX1, kXh1, m.k_bearing1);
-    link(kY1, kYh1, m.k_bearing1);
-    link(kX2, kXh2, m.k_bearing2);
-    link(kY2, kYh2, m.k_bearing2);
-    for (int i : {kXh1, kYh1, kXh2, kYh2}) K(i, i) += m.k_mount;
+    if (m.active[kX1]) {
+      for (int i = 0; i < 2; ++i) {
+        const auto& b = m.support[static_cast<std::size_t>(i)];
+        const auto& mp2 = maps[static_cast<std::size_t>(i)];
+        if (!b.ball) K += b.k_linear * mp2.bearing.transpose() * mp2.bearing;
+        if (b.journal) K += b.k_shaft * mp2.shaft.transpose() * mp2.shaft;
+      }
+      if (m.structure == Structure::kHousings) {
+        for (int i : {kXh1, kYh1, kXh2, kYh2}) K(i, i) += m.k_mount;
+      } else {
+        K(kXb, kXb) += m.k_iso_x;
+        K(kYb, kYb) += m.k_iso_y;
+        K(kPhib, kPhib) += m.k_iso_phi;
+      }
+    }
     if (m.drive == DriveKind::kSpeed) K(kTheta1, kTheta1) += m.k_coupling;
+    return K;
+  };
+  Vec q_static = Vec::Zero();
+  auto stiffness_matrix = [&](double k) {
+    Mat K = linear_matrix(k);
+    Vec f = Vec::Zero();
+    ball_terms(q_static, K, f);
     return K;
   };
   std::vector<int> act;
@@ -336,6 +459,72 @@ Model compile(const SceneSpec& s) {
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(S, Eigen::EigenvaluesOnly);
     return Eigen::VectorXd(es.eigenvalues());
   };
+  // Static equilibrium at t = 0 under the initial load and gravity, mesh closed on the drive
+  // side: Newton on the active DOFs (one step when every spring is linear).
+  {
+    const double T_load = m.load_torque_at(0.0);
+    double e0 = m.ecc1 * std::sin(m.ecc_phase) + m.ecc2 * std::sin(m.ecc_phase);
+    for (int h = 0; h < m.te_count; ++h)
+      e0 +=
+          m.te_amp[static_cast<std::size_t>(h)] * std::sin(m.te_phase[static_cast<std::size_t>(h)]);
+    const double k0 = m.stiffness.eval(0, 0.5 * m.stiffness.segment_end(0)).k;
+    const Mat K_lin = linear_matrix(k0);
+    Vec F;
+    for (int i = 0; i < kNumDof; ++i)
+      F(i) = k0 * (m.half_backlash + e0) * gvec[static_cast<std::size_t>(i)];
+    F(kTheta2) -= T_load;
+    if (m.gravity != 0.0 && m.active[kX1]) {
+      for (int d : {kY1, kY2, kYh1, kYh2, kYj1, kYj2, kYb})
+        if (m.active[static_cast<std::size_t>(d)]) F(d) -= m.mass[static_cast<std::size_t>(d)] * m.gravity;
+    }
+    std::vector<int> solve_dofs;
+    for (int i : act) {
+      if (m.drive == DriveKind::kTorque && i == kTheta1) continue;  // rigid-body mode pinned
+      solve_dofs.push_back(i);
+    }
+    const int ns = static_cast<int>(solve_dofs.size());
+    const bool nonlinear = (m.support[0].ball || m.support[1].ball) && m.active[kX1];
+    // Inside a clearance a ball bearing has no stiffness; a small spring (1e-4 of the lightest
+    // linear support) keeps the Newton matrix regular until the balls take the load.
+    double k_reg = 0.0;
+    if (nonlinear) {
+      k_reg = 1e-4 * std::min(m.k_iso_x > 0 ? m.k_iso_x : m.k_mount,
+                              m.k_iso_y > 0 ? m.k_iso_y : m.k_mount);
+    }
+    double scale = 0.0;
+    for (int i = 0; i < ns; ++i) scale = std::max(scale, std::abs(F(solve_dofs[static_cast<std::size_t>(i)])));
+    bool converged = !nonlinear;
+    for (int it = 0; it < 200; ++it) {
+      Mat K = K_lin;
+      Vec f = K_lin * q_static;
+      ball_terms(q_static, K, f);
+      Eigen::MatrixXd Ks(ns, ns);
+      Eigen::VectorXd r(ns);
+      for (int i = 0; i < ns; ++i) {
+        const int a = solve_dofs[static_cast<std::size_t>(i)];
+        r(i) = F(a) - f(a);
+        for (int j = 0; j < ns; ++j) Ks(i, j) = K(a, solve_dofs[static_cast<std::size_t>(j)]);
+        if (nonlinear) Ks(i, i) += k_reg;
+      }
+      ++m.static_iterations;
+      if (nonlinear && r.cwiseAbs().maxCoeff() <= 1e-11 * std::max(scale, 1.0)) {
+        converged = true;
+        break;
+      }
+      const Eigen::VectorXd x = Ks.colPivHouseholderQr().solve(r);
+      for (int i = 0; i < ns; ++i) q_static(solve_dofs[static_cast<std::size_t>(i)]) += x(i);
+      if (!nonlinear) break;
+    }
+    if (!converged) {
+      fail("pinion.bearing_law", "the static equilibrium with the ball bearings did not "
+                                 "converge in 200 Newton steps");
+    }
+    for (int i = 0; i < kNumDof; ++i) m.q0[static_cast<std::size_t>(i)] = q_static(i);
+    const double w0 = m.profile.omega(0.0);
+    m.v0[kTheta1] = w0;
+    m.v0[kTheta2] = w0 * g.rb1 / g.rb2;
+    m.static_deflection = T_load / g.rb2 / k0;
+  }
   {
     const Eigen::VectorXd ev = modal(k_mean);
     const double lmax = ev.maxCoeff();
@@ -412,44 +601,35 @@ Model compile(const SceneSpec& s) {
     const char a = m.channels[c].axis;
     m.channel_source[c] = a == sen.horizontal_axis ? 0 : a == sen.vertical_axis ? 1 : 2;
   }
+  if (m.structure == Structure::kGearbox) {
+    const std::string point = sen.point.empty() ? sen.housing + "_seat" : sen.point;
+    std::string names = "input_seat, output_seat";
+    bool found = false;
+    if (point == "input_seat" || point == "output_seat") {
+      const auto& b = m.support[point == "input_seat" ? 0 : 1];
+      m.sensor_x = b.seat_x;
+      m.sensor_y = b.seat_y;
+      found = true;
+    }
+    for (const auto& [name, xy] : s.gearbox.points) {
+      names += ", " + name;
+      if (name == point) {
+        m.sensor_x = xy[0];
+        m.sensor_y = xy[1];
+        found = true;
+      }
+    }
+    if (!found) {
+      fail("sensor.point", fmt::format("= \"{}\": not a point of the gearbox (one of {})", point,
+                                       names));
+    }
+  } else if (!sen.point.empty()) {
+    fail("sensor.point", "names a point of a [gearbox]; with [housing] the sensor sits on the "
+                         "housing named by sensor.housing");
+  }
   m.noise_rms = sen.noise_rms_m_per_s2;
   m.noise_seed = sen.noise_seed;
 
-  // Static equilibrium at t = 0 under the initial load, mesh closed on the drive side.
-  {
-    const double T_load = m.load_torque_at(0.0);
-    double e0 = m.ecc1 * std::sin(m.ecc_phase) + m.ecc2 * std::sin(m.ecc_phase);
-    for (int h = 0; h < m.te_count; ++h)
-      e0 +=
-          m.te_amp[static_cast<std::size_t>(h)] * std::sin(m.te_phase[static_cast<std::size_t>(h)]);
-    const double k0 = m.stiffness.eval(0, 0.5 * m.stiffness.segment_end(0)).k;
-    const auto K = stiffness_matrix(k0);
-    Eigen::Matrix<double, kNumDof, 1> F;
-    for (int i = 0; i < kNumDof; ++i)
-      F(i) = k0 * (m.half_backlash + e0) * gvec[static_cast<std::size_t>(i)];
-    F(kTheta2) -= T_load;
-    std::vector<int> solve_dofs;
-    for (int i : act) {
-      if (m.drive == DriveKind::kTorque && i == kTheta1) continue;  // rigid-body mode pinned
-      solve_dofs.push_back(i);
-    }
-    const int ns = static_cast<int>(solve_dofs.size());
-    Eigen::MatrixXd Ks(ns, ns);
-    Eigen::VectorXd Fs(ns);
-    for (int i = 0; i < ns; ++i) {
-      Fs(i) = F(solve_dofs[static_cast<std::size_t>(i)]);
-      for (int j = 0; j < ns; ++j)
-        Ks(i, j) =
-            K(solve_dofs[static_cast<std::size_t>(i)], solve_dofs[static_cast<std::size_t>(j)]);
-    }
-    const Eigen::VectorXd x = Ks.colPivHouseholderQr().solve(Fs);
-    for (int i = 0; i < ns; ++i)
-      m.q0[static_cast<std::size_t>(solve_dofs[static_cast<std::size_t>(i)])] = x(i);
-    const double w0 = m.profile.omega(0.0);
-    m.v0[kTheta1] = w0;
-    m.v0[kTheta2] = w0 * g.rb1 / g.rb2;
-    m.static_deflection = T_load / g.rb2 / k0;
-  }
   return m;
 }
 

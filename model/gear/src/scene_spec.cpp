@@ -27,6 +27,36 @@ GearSpec read_gear(ConfigReader t, GearSpec g) {
       t.number_or("bearing_stiffness_n_per_m", g.bearing_stiffness_n_per_m, Range::positive());
   g.bearing_damping_n_s_per_m =
       t.number_or("bearing_damping_n_s_per_m", g.bearing_damping_n_s_per_m, Range::non_negative());
+  BearingLawSpec& b = g.bearing;
+  b.law = t.choice_or("bearing_law", {"linear", "ball"}, b.law);
+  if (b.law == "ball") {
+    b.balls = static_cast<int>(t.integer("bearing_balls", Range::closed(3, 64)));
+    b.ball_diameter_m = t.number("bearing_ball_diameter_mm", Range::positive()) * kMm;
+    b.pitch_diameter_m = t.number("bearing_pitch_diameter_mm", Range::positive()) * kMm;
+    if (b.ball_diameter_m >= b.pitch_diameter_m) {
+      t.fail("bearing_ball_diameter_mm",
+             fmt::format("= {:.3f}: must be smaller than bearing_pitch_diameter_mm = {:.3f}",
+                         b.ball_diameter_m / kMm, b.pitch_diameter_m / kMm));
+    }
+    b.contact_stiffness_n_per_m1p5 =
+        t.number("bearing_contact_stiffness_n_per_m1p5", Range::positive());
+    b.radial_clearance_m =
+        t.number_or("bearing_radial_clearance_um", 0.0, Range::closed(0.0, 1000.0)) * 1e-6;
+  }
+  g.shaft_diameter_m = t.number_or("shaft_diameter_mm", 0.0, Range::non_negative()) * kMm;
+  if (g.shaft_diameter_m > 0.0) {
+    g.bearing_span_m = t.number("bearing_span_mm", Range::positive()) * kMm;
+    if (g.bearing_span_m <= g.face_width_m) {
+      t.fail("bearing_span_mm",
+             fmt::format("= {:.2f}: the bearings must lie outside the gear, so the span must be "
+                         "longer than face_width_mm = {:.2f}",
+                         g.bearing_span_m / kMm, g.face_width_m / kMm));
+    }
+    const double half = 0.5 * g.face_width_m / kMm;
+    g.gear_offset_m = t.number_or("gear_offset_mm", 0.5 * g.bearing_span_m / kMm,
+                                  Range::closed(half, g.bearing_span_m / kMm - half)) *
+                      kMm;
+  }
   t.finish();
   return g;
 }
@@ -46,6 +76,7 @@ SceneSpec load_scene(const ConfigDocument& doc) {
     s.name = t->string_or("name", s.name);
     s.description = t->string_or("description", "");
     s.lateral = t->boolean_or("lateral", s.lateral);
+    s.gravity = t->boolean_or("gravity", s.gravity);
     t->finish();
   }
   s.pinion = read_gear(root.table("pinion"), s.pinion);
@@ -102,9 +133,47 @@ SceneSpec load_scene(const ConfigDocument& doc) {
         t->number_or("mount_damping_n_s_per_m", h.mount_damping_n_s_per_m, Range::non_negative());
     t->finish();
   }
+  if (auto t = root.optional_table("gearbox")) {
+    if (root.has("housing")) {
+      root.fail("gearbox", "a scene has either [housing] (a housing per bearing) or [gearbox] "
+                           "(one body carrying both seats), not both");
+    }
+    GearboxSpec& b = s.gearbox;
+    b.enabled = true;
+    b.mass_kg = t->number("mass_kg", Range::positive());
+    b.inertia_kg_m2 = t->number("inertia_kg_m2", Range::positive());
+    const auto c = t->numbers_or("centre_mm", {0.0, 0.0});
+    if (c.size() != 2) t->fail("centre_mm", "must be [x, y] in mm");
+    b.centre_x_m = c[0] * kMm;
+    b.centre_y_m = c[1] * kMm;
+    b.isolator_stiffness_x_n_per_m =
+        t->number("isolator_stiffness_x_n_per_m", Range::positive());
+    b.isolator_stiffness_y_n_per_m =
+        t->number("isolator_stiffness_y_n_per_m", Range::positive());
+    b.isolator_stiffness_rocking_n_m_per_rad =
+        t->number("isolator_stiffness_rocking_n_m_per_rad", Range::positive());
+    b.isolator_damping_x_n_s_per_m =
+        t->number_or("isolator_damping_x_n_s_per_m", 0.0, Range::non_negative());
+    b.isolator_damping_y_n_s_per_m =
+        t->number_or("isolator_damping_y_n_s_per_m", 0.0, Range::non_negative());
+    b.isolator_damping_rocking_n_m_s_per_rad =
+        t->number_or("isolator_damping_rocking_n_m_s_per_rad", 0.0, Range::non_negative());
+    for (ConfigReader p : t->tables("points")) {
+      const std::string name = p.string("name");
+      if (name == "input_seat" || name == "output_seat") {
+        p.fail("name", fmt::format("= \"{}\": the seats are named already", name));
+      }
+      b.points.push_back(
+          {name, {p.number("x_mm") * kMm, p.number("y_mm") * kMm}});
+      p.finish();
+    }
+    t->finish();
+  }
   if (auto t = root.optional_table("drive")) {
     DriveSpec& d = s.drive;
     d.kind = t->choice_or("kind", {"speed", "torque"}, d.kind);
+    d.pinion_rotation =
+        t->choice_or("pinion_rotation", {"counterclockwise", "clockwise"}, d.pinion_rotation);
     d.coupling_stiffness_n_m_per_rad = t->number_or(
         "coupling_stiffness_n_m_per_rad", d.coupling_stiffness_n_m_per_rad, Range::positive());
     d.coupling_damping_n_m_s_per_rad = t->number_or(
@@ -184,6 +253,7 @@ SceneSpec load_scene(const ConfigDocument& doc) {
   if (auto t = root.optional_table("sensor")) {
     SensorSpec& x = s.sensor;
     x.housing = t->choice_or("housing", {"output", "input"}, x.housing);
+    x.point = t->string_or("point", "");
     x.horizontal_axis = axis_char(*t, "horizontal_axis", x.horizontal_axis);
     x.vertical_axis = axis_char(*t, "vertical_axis", x.vertical_axis);
     x.axial_axis = axis_char(*t, "axial_axis", x.axial_axis);

@@ -394,10 +394,20 @@ struct Outputs {
 };
 
 void sample_now(const Model& m, const State& s, std::array<double, 4>& v) noexcept {
-  const int hx = m.output_housing_is_gear ? kXh2 : kXh1;
-  const int hy = m.output_housing_is_gear ? kYh2 : kYh1;
-  v[0] = s.dy[static_cast<std::size_t>(kNumDof + hx)];
-  v[1] = s.dy[static_cast<std::size_t>(kNumDof + hy)];
+  if (m.structure == Structure::kGearbox) {
+    // The point's acceleration (small rocking angles) in the box's own axes. A piezo sensor
+    // does not see gravity's static part, but it does see gravity's component along its
+    // horizontal axis change as the box rocks, g (phi - phi0).
+    const double* a = s.dy.data() + kNumDof;
+    const double phi = s.y[kPhib] - m.q0[kPhib];
+    v[0] = a[kXb] - a[kPhib] * (m.sensor_y - m.box_cy) + m.gravity * phi;
+    v[1] = a[kYb] + a[kPhib] * (m.sensor_x - m.box_cx);
+  } else {
+    const int hx = m.output_housing_is_gear ? kXh2 : kXh1;
+    const int hy = m.output_housing_is_gear ? kYh2 : kYh1;
+    v[0] = s.dy[static_cast<std::size_t>(kNumDof + hx)];
+    v[1] = s.dy[static_cast<std::size_t>(kNumDof + hy)];
+  }
   v[2] = s.mesh.force;
   v[3] = s.mesh.deflection;
 }

@@ -73,7 +73,140 @@ double mesh_deflection(const Model& m, const double* y, double e) noexcept {
          m.ny * (y[kY1] - y[kY2]) - e;
 }
 
+constexpr std::array<int, 7> kVerticalDofs = {kY1, kY2, kYh1, kYh2, kYj1, kYj2, kYb};
+
+// Displacement and velocity of shaft i's bearing seat.
+struct Seat {
+  double ux, uy, vx, vy;
+  double rx, ry;  // gearbox: seat position relative to the centre of mass
+};
+
+Seat seat_motion(const Model& m, int i, const double* y, const double* v) noexcept {
+  Seat s{};
+  if (m.structure == Structure::kHousings) {
+    const int h = i == 0 ? kXh1 : kXh2;
+    s.ux = y[h];
+    s.uy = y[h + 1];
+    s.vx = v[h];
+    s.vy = v[h + 1];
+    return s;
+  }
+  const auto& b = m.support[static_cast<std::size_t>(i)];
+  s.rx = b.seat_x - m.box_cx;
+  s.ry = b.seat_y - m.box_cy;
+  s.ux = y[kXb] - y[kPhib] * s.ry;
+  s.uy = y[kYb] + y[kPhib] * s.rx;
+  s.vx = v[kXb] - v[kPhib] * s.ry;
+  s.vy = v[kYb] + v[kPhib] * s.rx;
+  return s;
+}
+
+int inner_dof(const Model& m, int i) noexcept {
+  if (m.support[static_cast<std::size_t>(i)].journal) return i == 0 ? kXj1 : kXj2;
+  return i == 0 ? kX1 : kX2;
+}
+
+// Generalised forces of shaft i's support (bearing, shaft, seat) added to F; its viscous
+// dissipation and the explicit work of the rolling balls added to the power integrands.
+void support_forces(const Model& m, int i, const double* y, const double* v, double* F,
+                    double& dissipated, double& excitation) noexcept {
+  const auto& b = m.support[static_cast<std::size_t>(i)];
+  const int jx = inner_dof(m, i);
+  const Seat st = seat_motion(m, i, y, v);
+  const double dx = y[jx] - st.ux, dy = y[jx + 1] - st.uy;
+  const double dvx = v[jx] - st.vx, dvy = v[jx + 1] - st.vy;
+  double fx, fy;
+  if (b.ball) {
+    const int th = i == 0 ? kTheta1 : kTheta2;
+    double dv_dpsi = 0.0;
+    ball_bearing_force(b, dx, dy, b.cage_ratio * y[th], fx, fy, nullptr, &dv_dpsi);
+    excitation += dv_dpsi * b.cage_ratio * v[th];
+  } else {
+    fx = b.k_linear * dx;
+    fy = b.k_linear * dy;
+  }
+  fx += b.damping * dvx;
+  fy += b.damping * dvy;
+  dissipated += b.damping * (dvx * dvx + dvy * dvy);
+  F[jx] -= fx;
+  F[jx + 1] -= fy;
+  if (b.journal) {
+    const int cx = i == 0 ? kX1 : kX2;
+    const double sx = b.k_shaft * (y[cx] - y[jx]), sy = b.k_shaft * (y[cx + 1] - y[jx + 1]);
+    F[cx] -= sx;
+    F[cx + 1] -= sy;
+    F[jx] += sx;
+    F[jx + 1] += sy;
+  }
+  if (m.structure == Structure::kHousings) {
+    const int h = i == 0 ? kXh1 : kXh2;
+    F[h] += fx;
+    F[h + 1] += fy;
+  } else {
+    F[kXb] += fx;
+    F[kYb] += fy;
+    F[kPhib] += st.rx * fy - st.ry * fx;
+  }
+}
+
+// Elastic energy of shaft i's support.
+double support_energy(const Model& m, int i, const double* y) noexcept {
+  const auto& b = m.support[static_cast<std::size_t>(i)];
+  const int jx = inner_dof(m, i);
+  const Seat st = seat_motion(m, i, y, y + kNumDof);
+  const double dx = y[jx] - st.ux, dy = y[jx + 1] - st.uy;
+  double E = 0.0;
+  if (b.ball) {
+    double fx, fy, e = 0.0;
+    ball_bearing_force(b, dx, dy, b.cage_ratio * y[i == 0 ? kTheta1 : kTheta2], fx, fy,
+                       nullptr, nullptr, &e);
+    E += e;
+  } else {
+    E += 0.5 * b.k_linear * (dx * dx + dy * dy);
+  }
+  if (b.journal) {
+    const int cx = i == 0 ? kX1 : kX2;
+    const double sx = y[cx] - y[jx], sy = y[cx + 1] - y[jx + 1];
+    E += 0.5 * b.k_shaft * (sx * sx + sy * sy);
+  }
+  return E;
+}
+
 }  // namespace
+
+int ball_bearing_force(const ShaftSupport& b, double dx, double dy, double psi, double& fx,
+                       double& fy, double* tangent, double* dv_dpsi, double* energy) noexcept {
+  fx = 0.0;
+  fy = 0.0;
+  if (tangent != nullptr) tangent[0] = tangent[1] = tangent[2] = 0.0;
+  double dv = 0.0, e = 0.0;
+  int loaded = 0;
+  double c = std::cos(psi), s = std::sin(psi);
+  for (int j = 0; j < b.balls; ++j) {
+    const double d = dx * c + dy * s - b.clearance;
+    if (d > 0.0) {
+      const double root = std::sqrt(d);
+      const double f = b.hertz_k * d * root;
+      fx += f * c;
+      fy += f * s;
+      dv += f * (-dx * s + dy * c);
+      e += 0.4 * f * d;
+      if (tangent != nullptr) {
+        const double kt = 1.5 * b.hertz_k * root;
+        tangent[0] += kt * c * c;
+        tangent[1] += kt * c * s;
+        tangent[2] += kt * s * s;
+      }
+      ++loaded;
+    }
+    const double cn = c * b.ball_step_cos - s * b.ball_step_sin;
+    s = s * b.ball_step_cos + c * b.ball_step_sin;
+    c = cn;
+  }
+  if (dv_dpsi != nullptr) *dv_dpsi = dv;
+  if (energy != nullptr) *energy = e;
+  return loaded;
+}
 
 const char* to_string(Anomaly a) noexcept {
   switch (a) {
@@ -131,7 +264,7 @@ void derivatives(const Model& m, const State& s, double t, const double* y, cons
       contact == 1 ? delta - m.half_backlash : (contact == -1 ? delta + m.half_backlash : 0.0);
   const double W = contact != 0 ? ks.k * f + m.mesh_damping * delta_dot : 0.0;
   double dissipated = contact != 0 ? m.mesh_damping * delta_dot * delta_dot : 0.0;
-  const double excitation = contact != 0 ? 0.5 * ks.dk_dp * pk.p_dot * f * f - W * e_dot : 0.0;
+  double excitation = contact != 0 ? 0.5 * ks.dk_dp * pk.p_dot * f * f - W * e_dot : 0.0;
 
   // Drive and load.
   double T_drive, P_in;
@@ -159,32 +292,38 @@ void derivatives(const Model& m, const State& s, double t, const double* y, cons
   }
   const bool ext_gear = s.load_body == Body::kGear;
 
-  a[kTheta1] = (T_drive - m.rb1 * W + (ext_gear ? 0.0 : ext.torque)) * m.inv_mass[kTheta1];
-  a[kTheta2] = (m.rb2 * W - T_load + (ext_gear ? ext.torque : 0.0)) * m.inv_mass[kTheta2];
-
-  // Bearings between each gear centre and its housing, mounts from housing to ground.
-  const double fb1x = m.k_bearing1 * (y[kX1] - y[kXh1]) + m.c_bearing1 * (v[kX1] - v[kXh1]);
-  const double fb1y = m.k_bearing1 * (y[kY1] - y[kYh1]) + m.c_bearing1 * (v[kY1] - v[kYh1]);
-  const double fb2x = m.k_bearing2 * (y[kX2] - y[kXh2]) + m.c_bearing2 * (v[kX2] - v[kXh2]);
-  const double fb2y = m.k_bearing2 * (y[kY2] - y[kYh2]) + m.c_bearing2 * (v[kY2] - v[kYh2]);
-  const double fm1x = m.k_mount * y[kXh1] + m.c_mount * v[kXh1];
-  const double fm1y = m.k_mount * y[kYh1] + m.c_mount * v[kYh1];
-  const double fm2x = m.k_mount * y[kXh2] + m.c_mount * v[kXh2];
-  const double fm2y = m.k_mount * y[kYh2] + m.c_mount * v[kYh2];
-  a[kX1] = (-W * m.nx - fb1x + (ext_gear ? 0.0 : ext.fx)) * m.inv_mass[kX1];
-  a[kY1] = (-W * m.ny - fb1y + (ext_gear ? 0.0 : ext.fy)) * m.inv_mass[kY1];
-  a[kX2] = (W * m.nx - fb2x + (ext_gear ? ext.fx : 0.0)) * m.inv_mass[kX2];
-  a[kY2] = (W * m.ny - fb2y + (ext_gear ? ext.fy : 0.0)) * m.inv_mass[kY2];
-  a[kXh1] = (fb1x - fm1x) * m.inv_mass[kXh1];
-  a[kYh1] = (fb1y - fm1y) * m.inv_mass[kYh1];
-  a[kXh2] = (fb2x - fm2x) * m.inv_mass[kXh2];
-  a[kYh2] = (fb2y - fm2y) * m.inv_mass[kYh2];
+  std::array<double, kNumDof> F{};
+  F[kTheta1] = T_drive - m.rb1 * W + (ext_gear ? 0.0 : ext.torque);
+  F[kTheta2] = m.rb2 * W - T_load + (ext_gear ? ext.torque : 0.0);
+  F[kX1] = -W * m.nx + (ext_gear ? 0.0 : ext.fx);
+  F[kY1] = -W * m.ny + (ext_gear ? 0.0 : ext.fy);
+  F[kX2] = W * m.nx + (ext_gear ? ext.fx : 0.0);
+  F[kY2] = W * m.ny + (ext_gear ? ext.fy : 0.0);
   if (m.active[kX1]) {
-    const double d1x = v[kX1] - v[kXh1], d1y = v[kY1] - v[kYh1];
-    const double d2x = v[kX2] - v[kXh2], d2y = v[kY2] - v[kYh2];
-    dissipated +=
-        m.c_bearing1 * (d1x * d1x + d1y * d1y) + m.c_bearing2 * (d2x * d2x + d2y * d2y) +
-        m.c_mount * (v[kXh1] * v[kXh1] + v[kYh1] * v[kYh1] + v[kXh2] * v[kXh2] + v[kYh2] * v[kYh2]);
+    support_forces(m, 0, y, v, F.data(), dissipated, excitation);
+    support_forces(m, 1, y, v, F.data(), dissipated, excitation);
+    if (m.structure == Structure::kHousings) {
+      for (int h : {kXh1, kYh1, kXh2, kYh2}) {
+        F[static_cast<std::size_t>(h)] -= m.k_mount * y[h] + m.c_mount * v[h];
+        dissipated += m.c_mount * v[h] * v[h];
+      }
+    } else {
+      F[kXb] -= m.k_iso_x * y[kXb] + m.c_iso_x * v[kXb];
+      F[kYb] -= m.k_iso_y * y[kYb] + m.c_iso_y * v[kYb];
+      F[kPhib] -= m.k_iso_phi * y[kPhib] + m.c_iso_phi * v[kPhib];
+      dissipated += m.c_iso_x * v[kXb] * v[kXb] + m.c_iso_y * v[kYb] * v[kYb] +
+                    m.c_iso_phi * v[kPhib] * v[kPhib];
+    }
+    if (m.gravity != 0.0) {
+      for (int d : kVerticalDofs) {
+        const auto u = static_cast<std::size_t>(d);
+        F[u] -= m.mass[u] * m.gravity;
+      }
+    }
+  }
+  for (int i = 0; i < kNumDof; ++i) {
+    const auto u = static_cast<std::size_t>(i);
+    a[i] = F[u] * m.inv_mass[u];
   }
   for (int i = 0; i < kNumDof; ++i) dy[i] = m.active[static_cast<std::size_t>(i)] ? v[i] : 0.0;
 
@@ -214,10 +353,19 @@ double stored_energy(const Model& m, const State& s) {
     E += 0.5 * m.k_coupling * tw * tw;
   }
   if (m.active[kX1]) {
-    auto sq = [](double a, double b) { return a * a + b * b; };
-    E += 0.5 * m.k_bearing1 * sq(y[kX1] - y[kXh1], y[kY1] - y[kYh1]);
-    E += 0.5 * m.k_bearing2 * sq(y[kX2] - y[kXh2], y[kY2] - y[kYh2]);
-    E += 0.5 * m.k_mount * (sq(y[kXh1], y[kYh1]) + sq(y[kXh2], y[kYh2]));
+    E += support_energy(m, 0, y) + support_energy(m, 1, y);
+    if (m.structure == Structure::kHousings) {
+      for (int h : {kXh1, kYh1, kXh2, kYh2}) E += 0.5 * m.k_mount * y[h] * y[h];
+    } else {
+      E += 0.5 * (m.k_iso_x * y[kXb] * y[kXb] + m.k_iso_y * y[kYb] * y[kYb] +
+                  m.k_iso_phi * y[kPhib] * y[kPhib]);
+    }
+    if (m.gravity != 0.0) {
+      for (int d : kVerticalDofs) {
+        const auto u = static_cast<std::size_t>(d);
+        if (m.active[u]) E += m.mass[u] * m.gravity * y[d];
+      }
+    }
   }
   // Mesh spring energy in the state's current mode (the mode's stiffness segment).
   MeshSample ms;

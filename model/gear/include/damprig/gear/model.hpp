@@ -5,20 +5,32 @@
 // that is const forever. Everything that changes during a run lives in State (state.hpp).
 //
 // clang-format off
-// Degrees of freedom (lab frame, X horizontal from pinion to gear centre, Y vertical):
-//   q = [theta1, theta2, X1, Y1, X2, Y2, Xh1, Yh1, Xh2, Yh2]
+// Degrees of freedom (lab frame: origin at the pinion axis, X horizontal from pinion to gear
+// centre, Y up):
+//   q = [theta1, theta2, X1, Y1, X2, Y2, Xh1, Yh1, Xh2, Yh2, Xj1, Yj1, Xj2, Yj2, Xb, Yb, phib]
 // theta2 is positive in the driven sense, so rb1 theta1 = rb2 theta2 under rigid kinematics.
-// Mesh deflection along the line of action n = (sin a_w, cos a_w):
+// A scene activates only the DOFs its structure has: the per-bearing housings (h) or one
+// gearbox body (b: translation of its centre of mass and rocking about the axial axis); the
+// journals (j) exist where a ball bearing acts in series with an elastic shaft.
+// Mesh deflection along the line of action n = (sin a_w, +-cos a_w):
 //   delta = rb1 theta1 - rb2 theta2 + n.(u1 - u2) - e(p, theta)
 //   f(delta) = delta - b (delta > b),   0 (|delta| <= b),   delta + b (delta < -b);   2b = backlash
 //   W = k(p) f(delta) + c_m d(delta)/dt in contact, 0 when the teeth are separated.
 //   J1 theta1'' = T_drive - rb1 W          J2 theta2'' = rb2 W - T_load
-//   m1 u1'' = -W n - F_b1                  m2 u2'' = +W n - F_b2
-//   mh uh_i'' = F_bi - k_mount uh_i - c_mount uh_i'
-//   F_bi = k_bi (u_i - uh_i) + c_bi (u_i' - uh_i')
+//   m1 u1'' = -W n - F_b1 - m1 g           m2 u2'' = +W n - F_b2 - m2 g
+// Each shaft's support carries F_bi from the gear centre (or its journal) to its seat:
+//   linear: F = k_i (u_i - u_seat) + c_i (u_i' - u_seat'), k_i the bearings in series with
+//           the shaft's bending;
+//   ball:   F = K sum_j <(u_i - u_seat).n_j - c>^1.5 n_j + c_i (u_i' - u_seat'), n_j the
+//           direction of ball j at cage angle psi = kappa theta_shaft + 2 pi j / Z;
+//           with a journal, k_shaft (u_centre - u_journal) loads the journal instead.
+// Seats: housings:  mh uh_i'' = F_bi - k_mount uh_i - c_mount uh_i' - mh g
+//        gearbox:   u_seat,i = (Xb - phib (y_i - y_c), Yb + phib (x_i - x_c)); the box takes
+//                   every F_bi at its seat, and its isolators act at its centre of mass.
 // clang-format on
 // This is the classical (Newtonian) form: the energy balance carries the parametric work
-// of the time-varying stiffness (Oh, Grosh & Barber 2005) as "excitation work".
+// of the time-varying stiffness (Oh, Grosh & Barber 2005) and of the rolling balls as
+// "excitation work".
 #include <array>
 #include <cstdint>
 #include <string>
@@ -33,7 +45,26 @@
 namespace damprig::gear {
 
 /// Indices into the position / velocity vectors.
-enum Dof : int { kTheta1 = 0, kTheta2, kX1, kY1, kX2, kY2, kXh1, kYh1, kXh2, kYh2, kNumDof };
+enum Dof : int {
+  kTheta1 = 0,
+  kTheta2,
+  kX1,
+  kY1,
+  kX2,
+  kY2,
+  kXh1,
+  kYh1,
+  kXh2,
+  kYh2,
+  kXj1,
+  kYj1,
+  kXj2,
+  kYj2,
+  kXb,
+  kYb,
+  kPhib,
+  kNumDof
+};
 /// Energy integrals carried with the state: motor input work, work taken by the load,
 /// mesh excitation (parametric + transmission-error) work, viscous dissipation, work of
 /// external loads on the gear bodies.
@@ -74,6 +105,33 @@ struct AddedMass {
   double inertia_kg_m2 = 0;  ///< about the gear axis: n m_b (r_c^2 + R_h^2 / 2)
 };
 
+enum class Structure { kHousings, kGearbox };
+
+/// One shaft's support between its gear (or journal) and its seat, compiled.
+struct ShaftSupport {
+  bool ball = false;     ///< Hertzian ball law, else linear
+  bool journal = false;  ///< ball law in series with an elastic shaft: a journal node carries it
+  double k_linear = 0;   ///< linear: bearings in series with the shaft, N/m
+  double damping = 0;    ///< viscous, on the relative velocity across the bearing, N s/m
+  double k_shaft = 0;    ///< shaft bending at the gear (journal only), N/m
+  double hertz_k = 0;    ///< ball: equivalent K at the gear plane, N/m^1.5
+  double clearance = 0;  ///< ball: radial clearance c, m
+  int balls = 0;
+  double ball_step_cos = 1, ball_step_sin = 0;  ///< of 2 pi / Z
+  double cage_ratio = 0;           ///< cage angle / shaft angle (outer ring fixed)
+  double seat_x = 0, seat_y = 0;   ///< seat position in the lab frame, m
+  double journal_mass_kg = 0;      ///< the shaft's share at its bearings
+  double shaft_compliance = 0;     ///< a^2 b^2 / (3 E I L), m/N (0 = rigid shaft)
+  double bearing_compliance = 0;   ///< linear: 1 / bearing_stiffness, m/N
+};
+
+/// Force of a ball bearing for relative displacement (dx, dy) at cage angle psi; fills the
+/// tangent stiffness (kxx, kxy, kyy) and the explicit rate dV/dpsi if asked. Returns the
+/// number of loaded balls.
+int ball_bearing_force(const ShaftSupport& b, double dx, double dy, double psi, double& fx,
+                       double& fy, double* tangent = nullptr, double* dv_dpsi = nullptr,
+                       double* energy = nullptr) noexcept;
+
 /// Linearised modes at the mean mesh stiffness (contact closed).
 struct ModalSummary {
   std::vector<double> frequencies_hz;  ///< undamped, ascending, rigid-body modes excluded
@@ -99,8 +157,13 @@ struct Model {
   // Elements.
   double mesh_damping = 0;   ///< c_m = 2 zeta sqrt(k_mean m_e), N s/m
   double half_backlash = 0;  ///< b, m
-  double k_bearing1 = 0, c_bearing1 = 0, k_bearing2 = 0, c_bearing2 = 0;
-  double k_mount = 0, c_mount = 0;
+  Structure structure = Structure::kHousings;
+  std::array<ShaftSupport, 2> support{};  ///< pinion, gear
+  double k_mount = 0, c_mount = 0;        ///< housings
+  // Gearbox: centre of mass, isolators at it (x, y, rocking), seats in support[i].
+  double box_cx = 0, box_cy = 0;
+  double k_iso_x = 0, k_iso_y = 0, k_iso_phi = 0, c_iso_x = 0, c_iso_y = 0, c_iso_phi = 0;
+  double gravity = 0;  ///< m/s^2 along -Y, 0 without gravity
   DriveKind drive = DriveKind::kSpeed;
   double k_coupling = 0, c_coupling = 0;
   PhaseSource phase_source = PhaseSource::kPinionAngle;
@@ -137,6 +200,7 @@ struct Model {
   std::int64_t settle_samples = 0;  ///< output samples simulated before recording
   std::int64_t record_samples = 0;
   bool output_housing_is_gear = true;   ///< sensor on the output (gear) bearing housing
+  double sensor_x = 0, sensor_y = 0;    ///< gearbox: the sensor's point in the lab frame, m
   std::vector<ChannelInfo> channels;    ///< acc_x, acc_y, acc_z
   std::array<int, 3> channel_source{};  ///< per channel: 0 horizontal, 1 vertical, 2 axial
   double noise_rms = 0;
@@ -146,6 +210,7 @@ struct Model {
   std::array<double, kNumDof> q0{}, v0{};
   double k_iso_mean = 0;         ///< ISO 6336 c_gamma_alpha * b, N/m (check only)
   double static_deflection = 0;  ///< F_m / k_mean at t = 0, m
+  int static_iterations = 0;     ///< Newton iterations of the static equilibrium
 
   /// Load torque on the output shaft at time t (N m).
   double load_torque_at(double t) const noexcept;

@@ -4,6 +4,7 @@
 // (model.hpp) validates every field, converts to SI and derives the coefficients.
 // Config keys carry their unit (`module_mm`, `face_width_mm`, `rpm`); fields here are SI
 // except where the name says otherwise.
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <optional>
@@ -15,6 +16,19 @@
 
 namespace damprig::gear {
 
+/// The rolling-element law of a shaft's bearings. `linear`: one isotropic spring at the gear
+/// plane (bearing_stiffness_n_per_m). `ball`: Hertzian point contacts summed over the balls
+/// that are loaded, F = K sum_j <d.n_j - c>^1.5 n_j, with the balls carried round by the cage
+/// (varying compliance) and contact lost inside the radial clearance c.
+struct BearingLawSpec {
+  std::string law = "linear";  ///< linear | ball
+  int balls = 9;
+  double ball_diameter_m = 0.0;            ///< ball: for the cage speed
+  double pitch_diameter_m = 0.0;           ///< ball: for the cage speed
+  double contact_stiffness_n_per_m1p5 = 0.0;  ///< ball: K of one ball, both races in series
+  double radial_clearance_m = 0.0;         ///< ball: c, between the balls and the races
+};
+
 /// One gear body: tooth count, face, profile shift, bore and its bearing support.
 struct GearSpec {
   int teeth = 31;
@@ -25,6 +39,13 @@ struct GearSpec {
   double inertia_kg_m2 = 0.0;              ///< polar inertia; 0 = from the same disc
   double bearing_stiffness_n_per_m = 3e8;  ///< radial, isotropic (x and y)
   double bearing_damping_n_s_per_m = 3e3;  ///< radial viscous damping
+  BearingLawSpec bearing;
+  /// The shaft between its two bearings. A diameter of 0 leaves the shaft rigid. Otherwise its
+  /// bending at the gear, a^2 b^2 / (3 E I L) for a load at a from one bearing and b = L - a
+  /// from the other, acts in series with the bearings.
+  double shaft_diameter_m = 0.0;
+  double bearing_span_m = 0.0;  ///< L, between the two bearings' mid-planes
+  double gear_offset_m = 0.0;   ///< a, first bearing to the gear's mid-plane; 0 = L / 2
 };
 
 /// Tooth geometry shared by the pair, and the mesh stiffness / damping / backlash choices.
@@ -46,6 +67,14 @@ struct MeshSpec {
   int table_points = 64;                       ///< samples per contact zone (potential_energy)
 };
 
+/// The driven gear's defaults: 37 teeth, 30 mm face.
+inline GearSpec gear_defaults() {
+  GearSpec g;
+  g.teeth = 37;
+  g.face_width_m = 0.030;
+  return g;
+}
+
 /// Elastic properties shared by both gears.
 struct MaterialSpec {
   double youngs_modulus_pa = 206e9;
@@ -60,9 +89,31 @@ struct HousingSpec {
   double mount_damping_n_s_per_m = 2e3;
 };
 
+/// One gearbox body carrying both bearing seats, on isolators. Lab frame: origin at the
+/// pinion axis, X towards the gear axis, Y up. The pinion seat is at (0, 0), the gear seat at
+/// (a_w, 0). The isolators act at the centre of mass in x, y and rocking about the axial axis.
+struct GearboxSpec {
+  bool enabled = false;  ///< a [gearbox] table replaces the per-bearing housings
+  double mass_kg = 30.0;
+  double inertia_kg_m2 = 0.0;  ///< about the axial axis through the centre of mass
+  double centre_x_m = 0.0;     ///< centre of mass
+  double centre_y_m = 0.0;
+  double isolator_stiffness_x_n_per_m = 5e6;
+  double isolator_stiffness_y_n_per_m = 5e6;
+  double isolator_stiffness_rocking_n_m_per_rad = 1e5;
+  double isolator_damping_x_n_s_per_m = 1e3;
+  double isolator_damping_y_n_s_per_m = 1e3;
+  double isolator_damping_rocking_n_m_s_per_rad = 20.0;
+  /// Named points of the body (a sensor's place), besides input_seat and output_seat.
+  std::vector<std::pair<std::string, std::array<double, 2>>> points;
+};
+
 /// How the pinion is driven.
 struct DriveSpec {
   std::string kind = "speed";  ///< speed: motor angle prescribed through a coupling | torque
+  /// Seen from the motor: counterclockwise puts the line of action (sin a_w, cos a_w), so the
+  /// mesh force lifts the driven gear; clockwise mirrors it, (sin a_w, -cos a_w).
+  std::string pinion_rotation = "counterclockwise";
   double coupling_stiffness_n_m_per_rad = 2e3;
   double coupling_damping_n_m_s_per_rad = 2.0;
 };
@@ -126,7 +177,8 @@ struct SceneDamperSpec {
 
 /// The accelerometer on a bearing housing and the acquisition chain in front of it.
 struct SensorSpec {
-  std::string housing = "output";  ///< output | input
+  std::string housing = "output";  ///< output | input (the seat, with a gearbox)
+  std::string point;               ///< gearbox: a named point; empty = the seat of `housing`
   char horizontal_axis = 'x';      ///< sensor axis along the housing horizontal
   char vertical_axis = 'y';
   char axial_axis = 'z';
@@ -164,11 +216,13 @@ struct SceneSpec {
   std::string name = "scene";
   std::string description;
   bool lateral = true;  ///< false: torsional DOFs only (bearings rigid, no housing)
+  bool gravity = false;  ///< gravity (9.80665 m/s^2, -Y) on gears, shafts and housings or gearbox
   GearSpec pinion;
-  GearSpec gear{37, 0.030};
+  GearSpec gear = gear_defaults();
   MeshSpec mesh;
   MaterialSpec material;
   HousingSpec housing;
+  GearboxSpec gearbox;
   DriveSpec drive;
   OperatingSpec operating;
   ErrorSpec errors;
