@@ -229,6 +229,8 @@ TEST_CASE("simulator: energy conservation of the undamped lateral model", "[gear
   s.mesh.backlash_m = 0;
   s.pinion.bearing_damping_n_s_per_m = s.gear.bearing_damping_n_s_per_m = 0;
   s.housing.mount_damping_n_s_per_m = 0;
+  s.gearbox.isolator_damping_x_n_s_per_m = s.gearbox.isolator_damping_y_n_s_per_m = 0;
+  s.gearbox.isolator_damping_rocking_n_m_s_per_rad = 0;
   s.drive.kind = "torque";
   s.operating.power_w = 0;
   s.operating.load_torque_n_m = 0;
@@ -382,6 +384,7 @@ TEST_CASE("simulator hard case: run-up through the mesh resonance", "[gear][slow
 TEST_CASE("simulator hard case: very stiff bearings and near-zero damping", "[gear]") {
   SceneSpec s = chung_short();
   s.pinion.bearing_stiffness_n_per_m = s.gear.bearing_stiffness_n_per_m = 1e11;
+  s.pinion.shaft_diameter_m = s.gear.shaft_diameter_m = 0.0;  // rigid shafts: the bearings alone
   const Model stiff = compile(s);
   // The step follows the highest mode, so RK4 stays inside its stability limit.
   CHECK(stiff.modes.max_frequency_hz > 2e4);
@@ -393,6 +396,8 @@ TEST_CASE("simulator hard case: very stiff bearings and near-zero damping", "[ge
   low.mesh.damping_ratio = 1e-5;
   low.pinion.bearing_damping_n_s_per_m = low.gear.bearing_damping_n_s_per_m = 1e-3;
   low.housing.mount_damping_n_s_per_m = 1e-3;
+  low.gearbox.isolator_damping_x_n_s_per_m = low.gearbox.isolator_damping_y_n_s_per_m = 1e-3;
+  low.gearbox.isolator_damping_rocking_n_m_s_per_rad = 1e-5;
   const SimulationResult q = simulate(compile(low));
   for (double v : q.acceleration.channel(1)) REQUIRE(std::isfinite(v));
 }
