@@ -1,7 +1,7 @@
 # The damprig CLI: wiring only. Each subcommand is one cmd_<name>.cpp that registers itself
 # with DAMPRIG_COMMAND; logic belongs in the libraries.
 file(GLOB DAMPRIG_CLI_COMMANDS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
-add_executable(damprig main.cpp cli_support.cpp cli_progress.cpp cli_drivers.cpp cli_inputs.cpp cli_outputs.cpp
+add_executable(damprig main.cpp cli_support.cpp cli_progress.cpp cli_drivers.cpp cli_inputs.cpp cli_outputs.cpp cli_measured.cpp
   ${DAMPRIG_CLI_COMMANDS})
 target_link_libraries(damprig PRIVATE damprig::common CLI11::CLI11 nlohmann_json::nlohmann_json
   fmt::fmt Threads::Threads damprig::warnings)

@@ -16,6 +16,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "cli_measured.hpp"
 #include "cli_outputs.hpp"
 #include "cli_support.hpp"
 #include "damprig/acquisition/recording_io.hpp"
@@ -79,63 +80,6 @@ cal::ParameterValues parse_truth(const std::string& text) {
     start = end + 1;
   }
   return v;
-}
-
-// Measured inputs: damprig-features files are read as they are; recordings and campaigns go
-// through the analysis profile into the same features the rig simulator produces.
-cal::MeasuredData load_measured(const std::vector<std::string>& paths, const cal::Simulator& sim) {
-  cal::MeasuredData all;
-  std::vector<std::string> recordings;
-  for (const auto& p : paths) {
-    if (cal::is_features_file(p)) {
-      auto d = cal::read_measured_features(p);
-      for (auto& f : d.features) all.features.push_back(std::move(f));
-      all.sources.push_back({p, cal::sha256_file(p)});
-    } else {
-      recordings.push_back(p);
-    }
-  }
-  if (!recordings.empty()) {
-    const auto* source = dynamic_cast<const cal::RecordingFeatureSource*>(&sim);
-    if (source == nullptr) {
-      throw ConfigError(
-          fmt::format("calibrate: {}: the scene's simulator ({}) takes measured "
-                      "features files, not recordings",
-                      recordings.front(), sim.description()));
-    }
-    // A campaign manifest stands for its trial files.
-    std::vector<fs::path> files;
-    for (const auto& p : recordings) {
-      if (fs::path(p).extension() == ".json") {
-        std::ifstream in(p);
-        nlohmann::json j;
-        try {
-          in >> j;
-        } catch (const nlohmann::json::exception& e) {
-          throw IoError(fmt::format("{}: not valid JSON: {}", p, e.what()));
-        }
-        if (j.value("format", std::string()) != "damprig-campaign") {
-          throw IoError(
-              fmt::format("{}: neither a damprig-features file nor a campaign manifest", p));
-        }
-        all.sources.push_back({p, cal::sha256_file(p)});
-        for (const auto& t : j.at("trials")) {
-          files.push_back(fs::path(p).parent_path() / t.at("file").get<std::string>());
-        }
-      } else {
-        files.emplace_back(p);
-      }
-    }
-    std::vector<cal::TrialMetrics> trials;
-    for (const auto& f : files) {
-      all.sources.push_back({f.string(), cal::sha256_file(f)});
-      trials.push_back(source->trial_metrics(acquisition::read_recording(f), f.string()));
-    }
-    auto from_recordings = cal::assemble_measured(trials, source->ratio_to_baseline());
-    for (auto& f : from_recordings.features) all.features.push_back(std::move(f));
-  }
-  cal::compute_statistics(all);
-  return all;
 }
 
 std::string format_duration(double s) {

@@ -90,6 +90,27 @@ void apply_override(ConfigDocument& doc, std::string_view assignment) {
     }
     if (seg.empty()) throw ConfigError(fmt::format("--set '{}': empty key segment", assignment));
     const bool last = dot == std::string_view::npos;
+    if (index && last) {
+      // An element of an array of values, e.g. errors.te_amplitudes_um[0]=2.5.
+      auto* arr = cur->get_as<toml::array>(seg);
+      if (!arr || *index >= arr->size() || (*arr)[*index].is_table()) {
+        throw ConfigError(fmt::format("--set '{}': {}[{}] is not an existing array value",
+                                      assignment, seg, *index));
+      }
+      const auto at = arr->cbegin() + static_cast<std::ptrdiff_t>(*index);
+      if (const auto d = v->value<double>(); d && (v->is_integer() || v->is_floating_point())) {
+        arr->replace(at, *d);
+      } else if (const auto str = v->value<std::string>()) {
+        arr->replace(at, *str);
+      } else if (const auto b = v->value<bool>()) {
+        arr->replace(at, *b);
+      } else {
+        throw ConfigError(fmt::format("--set '{}': an array element takes a number, a string "
+                                      "or a boolean",
+                                      assignment));
+      }
+      return;
+    }
     if (index) {
       auto* arr = cur->get_as<toml::array>(seg);
       if (!arr || *index >= arr->size() || !(*arr)[*index].is_table()) {

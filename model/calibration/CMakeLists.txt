@@ -15,7 +15,8 @@ set(DAMPRIG_CALIBRATION_SOURCES
   src/synthetic_simulator.cpp
   src/scene_simulator.cpp
   src/recording_features.cpp
-  src/rig_simulator.cpp)
+  src/rig_simulator.cpp
+  src/structure_simulator.cpp)
 
 # The MPI transport is a small optional source; MPI never appears in a public header.
 if(MPI_CXX_FOUND)

@@ -21,8 +21,8 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 void validate(const CalibrationOptions& o) {
-  if (o.parameters.empty() || o.parameters.size() > 4) {
-    throw ConfigError("calibration: 1 to 4 parameters must be fitted");
+  if (o.parameters.empty() || o.parameters.size() > 6) {
+    throw ConfigError("calibration: 1 to 6 parameters must be fitted");
   }
   for (const auto& p : o.parameters) {
     if (!(p.lo < p.hi))

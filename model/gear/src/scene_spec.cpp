@@ -295,6 +295,30 @@ SceneSpec load_scene(const ConfigDocument& doc) {
     r.trial = static_cast<int>(t->integer_or("trial", r.trial, Range::at_least(1)));
     t->finish();
   }
+  if (auto t = root.optional_table("identify")) {
+    for (ConfigReader u : t->tables("unknowns")) {
+      UnknownSpec x;
+      x.name = u.string("name");
+      if (u.has("key")) {
+        x.keys = {u.string("key")};
+      } else {
+        x.keys = u.strings_or("keys", {});
+      }
+      if (x.keys.empty()) u.fail("keys", "give the scene key (key = \"...\") or keys it sets");
+      x.mode = u.choice_or("mode", {"value", "scale"}, x.mode);
+      x.lo = u.number("lo");
+      x.hi = u.number("hi");
+      if (!(x.lo < x.hi)) u.fail("hi", fmt::format("= {}: must be > lo = {}", x.hi, x.lo));
+      if (x.mode == "scale" && !(x.lo > 0.0)) u.fail("lo", "a scale must be > 0");
+      x.note = u.string_or("note", "");
+      u.finish();
+      for (const auto& other : s.unknowns) {
+        if (other.name == x.name) u.fail("name", fmt::format("\"{}\" is named twice", x.name));
+      }
+      s.unknowns.push_back(std::move(x));
+    }
+    t->finish();
+  }
   root.finish();
   return s;
 }

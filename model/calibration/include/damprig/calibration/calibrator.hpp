@@ -1,5 +1,6 @@
 #pragma once
-// Bayesian calibration of 1-4 damper contact parameters against measured features.
+// Bayesian calibration of 1-6 parameters (bead contact values, or a rig's structural unknowns)
+// against measured features.
 //
 // Likelihood. For each measured feature j (working space: ln of the value for positive
 // features, see MeasuredFeature), with trial mean ybar_j and standard error se_j,
@@ -19,7 +20,7 @@
 // `max_evaluations` or until every 90 % interval moves by less than `stop_change` of its
 // width in two successive stages.
 //
-// Posterior on the surrogate: a grid (1-2 parameters) or adaptive Metropolis MCMC (3-4).
+// Posterior on the surrogate: a grid (1-2 parameters) or adaptive Metropolis MCMC (3-6).
 // Identifiability: contraction c = 1 - sd_post / sd_prior per parameter (prior sd =
 // width / sqrt 12); c < identifiable_contraction (default 0.3) reports "not identified".
 #include <cstdint>

@@ -211,6 +211,19 @@ struct RunSpec {
   int trial = 1;
 };
 
+/// A scene value not known well enough, for `damprig identify` to fit from baseline
+/// recordings: one parameter that sets every key of `keys` (TOML key paths of the scene, an
+/// array element as `key[i]`), with a uniform prior [lo, hi]. mode "value": each key takes the
+/// parameter's value (in the key's own unit); mode "scale": each key's scene value is
+/// multiplied by it.
+struct UnknownSpec {
+  std::string name;
+  std::vector<std::string> keys;
+  std::string mode = "value";  ///< value | scale
+  double lo = 0.0, hi = 1.0;
+  std::string note;  ///< why it is unknown, or where a prior comes from
+};
+
 /// The whole scene.
 struct SceneSpec {
   std::string name = "scene";
@@ -230,6 +243,7 @@ struct SceneSpec {
   SensorSpec sensor;
   NumericsSpec numerics;
   RunSpec run;
+  std::vector<UnknownSpec> unknowns;  ///< [[identify.unknowns]]
 };
 
 /// Reads a scene from a parsed document with the strict ConfigReader: every key is read,

@@ -1,0 +1,349 @@
+// damprig identify: fit a scene's structural and excitation unknowns to baseline recordings
+// over several speeds, hold speeds out and predict them. Wiring only: the simulator is
+// damprig::calibration::StructureSimulator, the search the calibration's.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "cli_measured.hpp"
+#include "cli_outputs.hpp"
+#include "cli_support.hpp"
+#include "damprig/calibration/calibrator.hpp"
+#include "damprig/calibration/evaluator.hpp"
+#include "damprig/calibration/result_json.hpp"
+#include "damprig/calibration/sha256.hpp"
+#include "damprig/calibration/structure_simulator.hpp"
+#include "damprig/common/config.hpp"
+#include "damprig/common/errors.hpp"
+#include "damprig/common/log.hpp"
+#include "damprig/common/version.hpp"
+#include "damprig/gear/scene_spec.hpp"
+
+namespace damprig::cli {
+namespace {
+
+namespace cal = damprig::calibration;
+namespace fs = std::filesystem;
+
+struct IdentifyOptions {
+  std::string scene;
+  std::vector<std::string> measured;
+  std::string fit;
+  std::vector<double> hold_out;
+  std::string features;
+  double duration_s = 2.0;
+  std::string profile = "builtin:chung2023";
+  std::vector<std::string> profile_set;
+  int evaluations = 150;
+  int threads = 0;
+  bool resume = false;
+  std::string log;
+  std::string output;
+  std::string scene_out;
+  std::uint64_t seed = 1;
+  double discrepancy = 0.05;
+  double student_dof = 4.0;
+  int initial_points = 0;
+  int replicates = 2;
+  int batch = 10;
+  int stop_after = -1;
+  int predict_runs = 3;
+  double credible = 0.9;
+  bool force = false;
+};
+
+std::vector<std::string> split_list(const std::string& s) {
+  std::vector<std::string> out;
+  std::size_t start = 0;
+  while (start <= s.size() && !s.empty()) {
+    const auto end = std::min(s.find(',', start), s.size());
+    if (end > start) out.push_back(s.substr(start, end - start));
+    start = end + 1;
+  }
+  return out;
+}
+
+// Mean over `runs` seeds of the held-out features at `values`; NaN where every run failed.
+std::vector<double> predict(const cal::Simulator& sim, const cal::ParameterValues& values,
+                            int runs, std::uint64_t seed, std::string& failure) {
+  std::vector<double> sum;
+  int ok = 0;
+  for (int k = 0; k < runs; ++k) {
+    const auto e = sim.evaluate(values, seed + 7919u * static_cast<std::uint64_t>(k + 1));
+    if (!e.status.ok()) {
+      failure = e.status.message();
+      continue;
+    }
+    if (sum.empty()) sum.assign(e.features.size(), 0.0);
+    for (std::size_t i = 0; i < e.features.size(); ++i) sum[i] += e.features[i];
+    ++ok;
+  }
+  for (double& v : sum) v /= ok;
+  return sum;
+}
+
+void run_identify(const IdentifyOptions& o, const GlobalOptions& global) {
+  {
+    std::vector<fs::path> inputs{o.scene};
+    for (const auto& m : o.measured) inputs.emplace_back(m);
+    guard_output(o.output, OutputKind::kDocument, inputs, o.force || o.resume);
+    if (!o.scene_out.empty()) guard_output(o.scene_out, OutputKind::kDocument, inputs, true);
+  }
+  const ConfigDocument scene = load_config_file(o.scene);
+  const gear::SceneSpec spec = gear::load_scene(scene);
+  std::vector<std::string> fitted = split_list(o.fit);
+  if (fitted.empty()) {
+    for (const auto& u : spec.unknowns) fitted.push_back(u.name);
+  }
+  if (fitted.empty()) {
+    throw ConfigError(fmt::format("{}: the scene marks no unknowns ([[identify.unknowns]])",
+                                  o.scene));
+  }
+
+  const std::vector<double> speeds = cal::distinct_speeds(measured_speeds(o.measured));
+  std::vector<double> fit_speeds, held_speeds;
+  for (double h : o.hold_out) {
+    const bool known = std::any_of(speeds.begin(), speeds.end(),
+                                   [&](double r) { return std::abs(r - h) < 0.5; });
+    if (!known) {
+      throw ConfigError(fmt::format("--hold-out {:g}: no recording at that speed (the campaign "
+                                    "has {} rpm)",
+                                    h, fmt::join(speeds, ", ")));
+    }
+  }
+  for (double r : speeds) {
+    const bool held = std::any_of(o.hold_out.begin(), o.hold_out.end(),
+                                  [&](double h) { return std::abs(r - h) < 0.5; });
+    (held ? held_speeds : fit_speeds).push_back(r);
+  }
+  if (fit_speeds.empty()) throw ConfigError("--hold-out leaves no speed to identify from");
+
+  cal::StructureSimulatorOptions so;
+  so.fitted = fitted;
+  so.features = split_list(o.features);
+  so.duration_s = o.duration_s;
+  so.profile = o.profile;
+  so.profile_set = o.profile_set;
+  so.rpms = speeds;
+  const cal::StructureSimulator reader(scene, so);  // reads every measured speed
+  so.rpms = fit_speeds;
+  const cal::StructureSimulator sim(scene, so);
+  std::unique_ptr<cal::StructureSimulator> held_sim;
+  if (!held_speeds.empty()) {
+    so.rpms = held_speeds;
+    held_sim = std::make_unique<cal::StructureSimulator>(scene, so);
+  }
+
+  const cal::MeasuredData all = load_measured(o.measured, reader, true);
+  cal::MeasuredData fit_data, held_data;
+  fit_data.sources = held_data.sources = all.sources;
+  for (const auto& f : all.features) {
+    const bool fit = std::any_of(fit_speeds.begin(), fit_speeds.end(), [&](double r) {
+      return f.key.condition == fmt::format("rpm{:g}", r);
+    });
+    (fit ? fit_data : held_data).features.push_back(f);
+  }
+
+  cal::CalibrationOptions co;
+  co.parameters = sim.parameters();
+  co.likelihood.discrepancy_fraction = o.discrepancy;
+  co.likelihood.student_dof = o.student_dof;
+  co.initial_points = o.initial_points;
+  co.initial_replicates = o.replicates;
+  co.batch_size = o.batch;
+  co.max_evaluations = o.evaluations;
+  co.seed = o.seed;
+  co.resume = o.resume;
+  co.stop_after_new = o.stop_after;
+  co.credible_mass = o.credible;
+  const std::string log_path = o.log.empty() ? o.output + ".evaluations.jsonl" : o.log;
+  co.log_path = log_path;
+  const bool show = stderr_is_terminal() && !global.quiet && !global.json;
+  if (show) {
+    co.progress = [](const cal::CalibrationProgress& p) {
+      std::fprintf(stderr, "\r\033[Kidentify: %d/%d evaluations, stage %d", p.done, p.planned,
+                   p.stage);
+      std::fflush(stderr);
+    };
+  }
+  const int threads = o.threads > 0
+                          ? o.threads
+                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  auto evaluator = cal::make_thread_pool_evaluator(sim, fitted, threads);
+  log_info(fmt::format("identifying {} from {} baseline features at {} rpm ({})",
+                       fmt::join(fitted, ","), fit_data.features.size(),
+                       fmt::join(fit_speeds, ", "), evaluator->describe()));
+  const auto result = cal::calibrate(sim, fit_data, co, *evaluator);
+  if (show) std::fprintf(stderr, "\n");
+  if (!result.complete) {
+    if (!global.quiet) {
+      fmt::print(stderr,
+                 "damprig: stopped after {} new evaluations (logged in {}); rerun with --resume "
+                 "to continue\n",
+                 result.evaluations_new, log_path);
+    }
+    return;
+  }
+
+  // Held-out speeds: simulated at the estimates, never fitted; an unknown that was not
+  // identified keeps the scene's value, as in the identified scene.
+  cal::ParameterValues estimate;
+  for (const auto& p : result.parameters) {
+    if (p.identifiable) estimate.emplace_back(p.name, p.estimate);
+  }
+  nlohmann::json held = nlohmann::json::array();
+  std::string failure;
+  if (held_sim) {
+    const auto keys = held_sim->features();
+    const auto pred = predict(*held_sim, estimate, o.predict_runs, o.seed, failure);
+    for (const auto& f : held_data.features) {
+      const auto it = std::find(keys.begin(), keys.end(), f.key);
+      if (it == keys.end()) continue;
+      const auto i = static_cast<std::size_t>(it - keys.begin());
+      double mean = 0;
+      for (double t : f.trials) mean += t / static_cast<double>(f.trials.size());
+      double var = 0;
+      for (double t : f.trials) var += (t - mean) * (t - mean);
+      const double sd =
+          f.trials.size() > 1 ? std::sqrt(var / static_cast<double>(f.trials.size() - 1)) : 0.0;
+      const double model = pred.empty() ? std::nan("") : pred[i];
+      held.push_back({{"condition", f.key.condition},
+                      {"feature", f.key.name},
+                      {"unit", f.unit},
+                      {"measured", mean},
+                      {"measured_sd", sd},
+                      {"model", model},
+                      {"ratio", model / mean},
+                      {"kind", "predicted"}});
+    }
+  }
+
+  fs::path scene_out = o.scene_out;
+  if (scene_out.empty()) {
+    scene_out = fs::path(o.output).parent_path() /
+                (fs::path(o.scene).stem().string() + "_identified.toml");
+  }
+  const std::string sha = cal::sha256_file(o.scene);
+  cal::write_identified_scene(
+      sim, result, scene_out,
+      fmt::format("scene {} (sha256 {}), {} baseline features at {} rpm", o.scene, sha,
+                  fit_data.features.size(), fmt::join(fit_speeds, ", ")));
+  cal::ResultContext ctx;
+  ctx.scene_path = o.scene;
+  ctx.scene_sha256 = sha;
+  ctx.model_level = sim.level();
+  ctx.level_reasons = {"identify runs the gear model with the scene's baseline damper"};
+  ctx.evaluation_log = log_path;
+  ctx.software_version = kVersion;
+  ctx.git_hash = kGitHash;
+  ctx.command_line = "damprig identify --scene " + o.scene + " --fit " + fmt::format("{}", fmt::join(fitted, ","));
+  ctx.calibrated_scene = scene_out.string();
+  nlohmann::json j = nlohmann::json::parse(cal::result_to_json(result, co, fit_data, ctx));
+  j["kind"] = "identify";
+  j["identified_from_rpm"] = fit_speeds;
+  j["held_out_rpm"] = held_speeds;
+  j["held_out"] = held;
+  if (!failure.empty()) j["held_out_failure"] = failure;
+  {
+    std::ofstream f(o.output);
+    f << j.dump(2) << "\n";
+    if (!f) throw IoError(fmt::format("{}: cannot write the identification result", o.output));
+  }
+
+  if (global.json) {
+    fmt::print("{}\n", j.dump());
+    return;
+  }
+  if (global.quiet) return;
+  fmt::print("{} evaluations ({} reused, {} failed), {}, {:.1f} s; identified from {} rpm\n",
+             result.evaluations.size(), result.evaluations_reused, result.evaluations_failed,
+             result.evaluator, result.wall_time_s, fmt::join(fit_speeds, ", "));
+  for (const auto& p : result.parameters) {
+    fmt::print("  {:<24} {:.5g}  {:.0f} % CI [{:.5g}, {:.5g}]  {}\n", p.name, p.estimate,
+               100 * co.credible_mass, p.ci_low, p.ci_high, p.verdict);
+  }
+  fmt::print("fit at the estimate (identified speeds):\n");
+  for (const auto& f : result.features) {
+    fmt::print("  {:<34} measured {:.4g} {}  model {:.4g}  z {:+.2f}\n", f.key.label(), f.measured,
+               f.unit, f.simulated, f.z);
+  }
+  if (!held.empty()) {
+    fmt::print("held-out speeds, predicted at the estimate ({} runs each):\n", o.predict_runs);
+    for (const auto& h : held) {
+      fmt::print("  {:<34} measured {:.4g} +- {:.2g}  model {:.4g}  ratio {:.3f}\n",
+                 h["condition"].get<std::string>() + "/" + h["feature"].get<std::string>(),
+                 h["measured"].get<double>(), h["measured_sd"].get<double>(),
+                 h["model"].get<double>(), h["ratio"].get<double>());
+    }
+  }
+  fmt::print("result: {}\nidentified scene: {}\n", o.output, scene_out.string());
+}
+
+void add_identify_command(CLI::App& app, GlobalOptions& global) {
+  auto o = std::make_shared<IdentifyOptions>();
+  auto* cmd = app.add_subcommand(
+      "identify",
+      "Fit a scene's structural unknowns ([[identify.unknowns]]) to baseline recordings");
+  cmd->add_option("--scene", o->scene, "Scene file with [[identify.unknowns]]")
+      ->required()
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--measured", o->measured,
+                  "Baseline (equivalent-mass or empty) recordings, or their campaign.json")
+      ->required();
+  cmd->add_option("--fit", o->fit, "Unknowns to fit, comma-separated (default: all the scene's)");
+  cmd->add_option("--hold-out", o->hold_out,
+                  "Speeds (rpm) left out of the fit and predicted (repeatable)");
+  cmd->add_option("--features", o->features,
+                  "Analysis metrics to match, comma-separated (default radial_rms and "
+                  "gmf.h1-h3.band_rms.radial)");
+  cmd->add_option("--duration", o->duration_s, "Simulated seconds per speed and run")
+      ->check(CLI::Range(0.1, 100.0));
+  cmd->add_option("--profile", o->profile, "Analysis profile (default: built-in chung2023)");
+  cmd->add_option("--profile-set", o->profile_set, "Override a profile key (repeatable)")
+      ->allow_extra_args(false);
+  cmd->add_option("--evaluations", o->evaluations, "Budget of model runs")
+      ->check(CLI::Range(4, 100000));
+  cmd->add_option("--threads", o->threads, "Threads running the model (default: all cores)")
+      ->check(CLI::Range(1, 1024));
+  cmd->add_flag("--resume", o->resume, "Reuse every evaluation already in the log");
+  cmd->add_option("--log", o->log, "Evaluation log (default RESULT.json.evaluations.jsonl)");
+  cmd->add_option("-o,--output", o->output, "RESULT.json")->required();
+  cmd->add_flag("-f,--force", o->force, "Replace an existing result");
+  cmd->add_option("--scene-out", o->scene_out,
+                  "Identified scene (default <scene>_identified.toml next to RESULT.json)");
+  cmd->add_option("--seed", o->seed, "Seed of the design, the runs and the MCMC");
+  cmd->add_option("--discrepancy", o->discrepancy, "Model discrepancy, fraction of each feature")
+      ->check(CLI::Range(0.0, 10.0));
+  cmd->add_option("--student-dof", o->student_dof, "Student-t degrees of freedom (0 = Gaussian)")
+      ->check(CLI::Range(0.0, 1000.0));
+  cmd->add_option("--initial-points", o->initial_points,
+                  "Latin-hypercube points (0 = 15 per unknown)")
+      ->check(CLI::Range(0, 10000));
+  cmd->add_option("--replicates", o->replicates, "Seeds per initial point")
+      ->check(CLI::Range(1, 100));
+  cmd->add_option("--batch", o->batch, "New points per refinement stage")
+      ->check(CLI::Range(1, 10000));
+  cmd->add_option("--credible", o->credible, "Mass of the reported credible intervals")
+      ->check(CLI::Range(0.5, 0.999));
+  cmd->add_option("--predict-runs", o->predict_runs, "Seeds per held-out prediction")
+      ->check(CLI::Range(1, 100));
+  cmd->add_option("--stop-after", o->stop_after, "Stop after this many new runs (tests resume)")
+      ->group("");
+  cmd->footer(
+      "Exit codes: 3 bad scene/options/log, 4 unreadable files, 5 bad data (a damper "
+      "recording), 7 model failure.");
+  cmd->callback([o, &global] { run_identify(*o, global); });
+}
+
+}  // namespace
+DAMPRIG_COMMAND("56-identify", add_identify_command);
+}  // namespace damprig::cli
