@@ -11,6 +11,7 @@
 #include "damprig/common/config.hpp"
 #include "damprig/common/errors.hpp"
 #include "damprig/gear/convergence.hpp"
+#include "damprig/gear/model.hpp"
 #include "damprig/gear/scene_spec.hpp"
 #include "damprig/scene/coupled_scene.hpp"
 #include "damprig/scene/damper_convergence.hpp"
@@ -311,6 +312,71 @@ void run(const ConvergenceOptions& o, const GlobalOptions& global) {
   }
 }
 
+// The compiled structure: supports, static equilibrium under load and gravity, linearised modes.
+void run_modes(const ConvergenceOptions& o, const GlobalOptions& global) {
+  const gear::Model m = gear::compile(load(o));
+  const bool box = m.structure == gear::Structure::kGearbox;
+  nlohmann::json j;
+  j["scene"] = m.spec.name;
+  j["structure"] = box ? "gearbox" : "housings";
+  j["gravity_m_per_s2"] = m.gravity;
+  j["modes_hz"] = m.modes.frequencies_hz;
+  j["max_mode_hz"] = m.modes.max_frequency_hz;
+  j["static_newton_iterations"] = m.static_iterations;
+  for (int i = 0; i < 2; ++i) {
+    const auto& b = m.support[static_cast<std::size_t>(i)];
+    const int cx = i == 0 ? gear::kX1 : gear::kX2;
+    nlohmann::json s;
+    s["law"] = b.ball ? "ball" : "linear";
+    if (b.ball) {
+      s["hertz_k_n_per_m1p5"] = b.hertz_k;
+      s["clearance_m"] = b.clearance;
+      s["balls"] = b.balls;
+      s["cage_ratio"] = b.cage_ratio;
+    } else {
+      s["stiffness_n_per_m"] = b.k_linear;
+    }
+    s["shaft_compliance_m_per_n"] = b.shaft_compliance;
+    s["static_centre_m"] = {m.q0[static_cast<std::size_t>(cx)],
+                            m.q0[static_cast<std::size_t>(cx + 1)]};
+    j[i == 0 ? "pinion_support" : "gear_support"] = s;
+  }
+  if (box) {
+    j["static_gearbox"] = {{"x_m", m.q0[gear::kXb]}, {"y_m", m.q0[gear::kYb]},
+                           {"phi_rad", m.q0[gear::kPhib]}};
+    j["sensor_point_m"] = {m.sensor_x, m.sensor_y};
+  }
+  if (global.json) {
+    fmt::print("{}\n", j.dump());
+    return;
+  }
+  fmt::print("scene {}: {} structure, gravity {}\n", m.spec.name, j["structure"].get<std::string>(),
+             m.gravity > 0 ? "on" : "off");
+  for (int i = 0; i < 2; ++i) {
+    const auto& b = m.support[static_cast<std::size_t>(i)];
+    const int cx = i == 0 ? gear::kX1 : gear::kX2;
+    const std::string law =
+        b.ball ? fmt::format("ball law, K {:.3g} N/m^1.5 at the gear plane, {} balls, clearance "
+                             "{:.3g} um{}",
+                             b.hertz_k, b.balls, b.clearance * 1e6,
+                             b.journal ? ", journal on the shaft" : "")
+               : fmt::format("{:.4g} N/m (bearings in series with the shaft)", b.k_linear);
+    fmt::print("  {} support: {}; static centre ({:.4g}, {:.4g}) um\n",
+               i == 0 ? "pinion" : "gear", law, 1e6 * m.q0[static_cast<std::size_t>(cx)],
+               1e6 * m.q0[static_cast<std::size_t>(cx + 1)]);
+  }
+  if (box) {
+    fmt::print("  gearbox static: x {:.4g} um, y {:.4g} um, rocking {:.4g} urad; sensor at "
+               "({:.1f}, {:.1f}) mm\n",
+               1e6 * m.q0[gear::kXb], 1e6 * m.q0[gear::kYb], 1e6 * m.q0[gear::kPhib],
+               1e3 * m.sensor_x, 1e3 * m.sensor_y);
+  }
+  std::string modes;
+  for (double f : m.modes.frequencies_hz) modes += fmt::format("{}{:.1f}", modes.empty() ? "" : ", ", f);
+  fmt::print("  linearised modes (mean mesh stiffness, contact closed): {} Hz\n", modes);
+  fmt::print("  highest mode at the maximum mesh stiffness: {:.1f} Hz\n", m.modes.max_frequency_hz);
+}
+
 void add_model_command(CLI::App& app, GlobalOptions& global) {
   auto* cmd = app.add_subcommand("model",
                                  "Model numerics: convergence sweeps of the gear model and the "
@@ -351,6 +417,14 @@ void add_model_command(CLI::App& app, GlobalOptions& global) {
   sel->add_option("--set", o->set, "Override a scene key: key.path=value (repeatable)")
       ->allow_extra_args(false);
   sel->callback([o, &global] { run_selector_check(*o, global); });
+
+  auto* modes = cmd->add_subcommand(
+      "modes", "The compiled structure: supports, static equilibrium and linearised modes");
+  modes->add_option("scene", o->scene, "Scene file")->required()->check(CLI::ExistingFile);
+  modes->add_option("--rpm", o->rpm, "Constant input speed in rpm")->check(CLI::NonNegativeNumber);
+  modes->add_option("--set", o->set, "Override a scene key: key.path=value (repeatable)")
+      ->allow_extra_args(false);
+  modes->callback([o, &global] { run_modes(*o, global); });
 }
 
 }  // namespace

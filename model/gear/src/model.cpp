@@ -325,7 +325,7 @@ Model compile(const SceneSpec& s) {
     if (s.lateral && i >= kXh1 && i <= kYh2) on = !box;
     if (s.lateral && (i == kXj1 || i == kYj1)) on = m.support[0].journal;
     if (s.lateral && (i == kXj2 || i == kYj2)) on = m.support[1].journal;
-    if (s.lateral && i >= kXb) on = box;
+    if (s.lateral && i >= kXb) on = box && (i != kPhib || s.gearbox.rocking);
     m.active[static_cast<std::size_t>(i)] = on;
   }
   for (int i = 0; i < kNumDof; ++i) {

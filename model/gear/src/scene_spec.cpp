@@ -140,6 +140,7 @@ SceneSpec load_scene(const ConfigDocument& doc) {
     }
     GearboxSpec& b = s.gearbox;
     b.enabled = true;
+    b.rocking = t->boolean_or("rocking", b.rocking);
     b.mass_kg = t->number("mass_kg", Range::positive());
     b.inertia_kg_m2 = t->number("inertia_kg_m2", Range::positive());
     const auto c = t->numbers_or("centre_mm", {0.0, 0.0});

@@ -94,6 +94,7 @@ struct HousingSpec {
 /// (a_w, 0). The isolators act at the centre of mass in x, y and rocking about the axial axis.
 struct GearboxSpec {
   bool enabled = false;  ///< a [gearbox] table replaces the per-bearing housings
+  bool rocking = true;   ///< false: the box translates only (its rocking DOF is locked)
   double mass_kg = 30.0;
   double inertia_kg_m2 = 0.0;  ///< about the axial axis through the centre of mass
   double centre_x_m = 0.0;     ///< centre of mass
