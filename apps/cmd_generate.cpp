@@ -174,7 +174,7 @@ void add_generate_command(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--condition", o->condition, "Condition id (default rpm<R>)");
   cmd->add_option("--trial", o->trial, "Trial index")->capture_default_str();
   cmd->add_option("--damper", o->damper, "Damper kind: none|equivalent_mass|particles|slug")
-      ->check(CLI::IsMember({"none", "equivalent_mass", "particles", "slug"}))
+      ->check(CLI::IsMember({"none", "equivalent_mass", "bolted_mass", "particles", "slug"}))
       ->capture_default_str();
   cmd->add_option("--pcm", o->pcm, "WAV/FLAC storage: float (WAV), pcm16, pcm24")
       ->check(CLI::IsMember({"float", "pcm16", "pcm24"}));

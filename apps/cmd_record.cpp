@@ -217,7 +217,7 @@ void add_record_command(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--notes", a->notes, "Free-form notes");
   cmd->add_option("--rig", a->rig_id, "Rig id");
   cmd->add_option("--damper", a->damper_kind, "Damper kind")
-      ->check(CLI::IsMember({"none", "equivalent_mass", "particles", "slug"}));
+      ->check(CLI::IsMember({"none", "equivalent_mass", "bolted_mass", "particles", "slug"}));
   cmd->add_option("--material", a->material, "Bead material");
   cmd->add_option("--bead-diameter-m", a->bead_diameter_m, "Bead diameter, m");
   cmd->add_option("--fill-ratio", a->fill_ratio, "Fill ratio, 0..1")->check(CLI::Range(0.0, 1.0));

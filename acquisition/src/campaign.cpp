@@ -139,7 +139,7 @@ CampaignSpec parse_campaign(const ConfigDocument& doc) {
     cond.baseline = c.boolean_or("baseline", false);
     if (auto d = c.optional_table("damper")) {
       cond.damper.kind =
-          d->choice_or("kind", {"none", "equivalent_mass", "particles", "slug"}, "none");
+          d->choice_or("kind", {"none", "equivalent_mass", "bolted_mass", "particles", "slug"}, "none");
       cond.damper.material = d->string_or("material", "");
       cond.damper.bead_diameter_m = d->has("bead_diameter_m")
                                         ? d->number("bead_diameter_m", Range::open_closed(0, 0.1))

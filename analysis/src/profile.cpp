@@ -149,7 +149,7 @@ AnalysisProfile load_profile(const ConfigDocument& doc) {
   if (auto r = root.optional_table("trials")) {
     p.expected_trials = static_cast<int>(r->integer_or("expected", 5, Range::closed(1, 1000)));
     p.baseline_damper = r->choice_or(
-        "baseline_damper", {"none", "equivalent_mass", "particles", "slug"}, "equivalent_mass");
+        "baseline_damper", {"none", "equivalent_mass", "bolted_mass", "particles", "slug"}, "equivalent_mass");
     r->finish();
   }
   if (auto r = root.optional_table("quality")) {

@@ -419,3 +419,32 @@ isolator_stiffness_rocking_n_m_per_rad = 2e5
              Contains("sensor.point") && Contains("input_seat, output_seat"));
   CHECK_THAT(message("[sensor]\npoint = \"lid\"\n"), Contains("sensor.point"));
 }
+
+TEST_CASE("bolted control: the beads' mass as an annulus on each gear, holes empty",
+          "[gear][structure]") {
+  SceneSpec s = chung_scene();
+  s.damper.kind = "none";
+  const Model bare = compile(s);
+  s.damper.kind = "bolted_mass";
+  const Model bolted = compile(s);
+  s.damper.kind = "equivalent_mass";
+  const Model locked = compile(s);
+  for (const auto& c : s.damper.cavities) {
+    const double pi = std::numbers::pi;
+    const double m = c.count * s.damper.fill_ratio * pi * c.hole_radius_m * c.hole_radius_m *
+                     c.hole_depth_m * s.damper.bead_density_kg_per_m3;
+    const double ri = c.pitch_radius_m - c.hole_radius_m, ro = c.pitch_radius_m + c.hole_radius_m;
+    const int th = c.body == "pinion" ? kTheta1 : kTheta2;
+    const int x = c.body == "pinion" ? kX1 : kX2;
+    CHECK(bolted.mass[x] - bare.mass[x] == Approx(m).epsilon(1e-12));
+    CHECK(bolted.mass[th] - bare.mass[th] == Approx(0.5 * m * (ri * ri + ro * ro)).epsilon(1e-12));
+    // Same mass as the locked beads, more inertia by m R_h^2 / 2.
+    CHECK(bolted.mass[x] == Approx(locked.mass[x]).epsilon(1e-14));
+    CHECK(bolted.mass[th] - locked.mass[th] ==
+          Approx(0.5 * m * c.hole_radius_m * c.hole_radius_m).epsilon(1e-9));
+  }
+  s.damper.kind = "bolted_mass";
+  s.damper.ring_inner_radius_m = 0.07;
+  s.damper.ring_outer_radius_m = 0.06;
+  CHECK_THROWS_WITH(compile(s), Catch::Matchers::Contains("damper.ring_outer_radius_mm"));
+}

@@ -291,6 +291,25 @@ Model compile(const SceneSpec& s) {
           c.count * mb *
           (c.pitch_radius_m * c.pitch_radius_m + 0.5 * c.hole_radius_m * c.hole_radius_m);
     }
+    if (s.damper.kind == "bolted_mass") {
+      // The seed's control: the beads' mass as two semi-annular pieces bolted to the gear's
+      // faces, holes empty. The ring's radii are not published; it spans the cavities' band
+      // unless the scene gives them. A full annulus: balanced, J = m (ri^2 + ro^2) / 2.
+      const double v_hole = kPi * c.hole_radius_m * c.hole_radius_m * c.hole_depth_m;
+      const double mr = c.count * s.damper.fill_ratio * v_hole * s.damper.bead_density_kg_per_m3;
+      const double ri = s.damper.ring_inner_radius_m > 0 ? s.damper.ring_inner_radius_m
+                                                         : c.pitch_radius_m - c.hole_radius_m;
+      const double ro = s.damper.ring_outer_radius_m > 0 ? s.damper.ring_outer_radius_m
+                                                         : c.pitch_radius_m + c.hole_radius_m;
+      if (!(ro > ri)) {
+        fail("damper.ring_outer_radius_mm", fmt::format("= {:.2f}: must be > the inner radius "
+                                                        "{:.2f} mm",
+                                                        ro * 1e3, ri * 1e3));
+      }
+      AddedMass& add = c.body == "pinion" ? m.added_pinion : m.added_gear;
+      add.mass_kg += mr;
+      add.inertia_kg_m2 += 0.5 * mr * (ri * ri + ro * ro);
+    }
   }
   if (s.damper.kind == "particles") {
     if (!s.damper.bed_compiled) {
@@ -302,8 +321,10 @@ Model compile(const SceneSpec& s) {
     add.mass_kg += s.damper.carried_mass_kg;
     add.inertia_kg_m2 += s.damper.carried_inertia_kg_m2;
   }
-  if (s.damper.kind == "equivalent_mass" && s.damper.cavities.empty()) {
-    fail("damper.cavities", "kind = \"equivalent_mass\" needs at least one [[damper.cavities]]");
+  if ((s.damper.kind == "equivalent_mass" || s.damper.kind == "bolted_mass") &&
+      s.damper.cavities.empty()) {
+    fail("damper.cavities", fmt::format("kind = \"{}\" needs at least one [[damper.cavities]]",
+                                        s.damper.kind));
   }
   mp += m.added_pinion.mass_kg;
   mg += m.added_gear.mass_kg;

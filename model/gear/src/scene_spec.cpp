@@ -212,7 +212,9 @@ SceneSpec load_scene(const ConfigDocument& doc) {
   }
   if (auto t = root.optional_table("damper")) {
     SceneDamperSpec& d = s.damper;
-    d.kind = t->choice_or("kind", {"none", "equivalent_mass", "particles"}, d.kind);
+    d.kind = t->choice_or("kind", {"none", "equivalent_mass", "bolted_mass", "particles"}, d.kind);
+    d.ring_inner_radius_m = t->number_or("ring_inner_radius_mm", 0.0, Range::non_negative()) * kMm;
+    d.ring_outer_radius_m = t->number_or("ring_outer_radius_mm", 0.0, Range::non_negative()) * kMm;
     // Read whatever the kind, so a scene can switch kind with one --set and keep the rest.
     if (t->has("dem")) {
       const std::filesystem::path p(t->string("dem"));

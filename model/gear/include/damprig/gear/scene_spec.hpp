@@ -148,9 +148,12 @@ struct CavitySetSpec {
 
 /// The particle damper in the cavities.
 struct SceneDamperSpec {
-  /// none | equivalent_mass (beads locked rigidly, the seeds' control group) | particles
-  /// (the beads of the DEM damper file `dem`, coupled at the level `level`)
+  /// none | equivalent_mass (the beads locked rigidly in their holes) | bolted_mass (the
+  /// seed's control group: the beads' mass as semi-annular pieces bolted to both faces, the
+  /// holes empty) | particles (the beads of the DEM damper file `dem`, coupled at `level`)
   std::string kind = "none";
+  double ring_inner_radius_m = 0.0;  ///< bolted_mass: 0 = the cavities' pitch minus hole radius
+  double ring_outer_radius_m = 0.0;  ///< bolted_mass: 0 = pitch plus hole radius
   std::filesystem::path dem;   ///< particles: configs/dampers/*.toml, resolved
   std::string level = "auto";  ///< particles: a ladder level, or auto = the selector
   double tolerance = 0.05;     ///< particles: relative error the selector may accept
