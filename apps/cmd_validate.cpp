@@ -21,6 +21,10 @@ namespace {
 
 struct ValidateOptions {
   std::string file;
+  std::string scene;
+  std::string measured;
+  std::string profile;
+  std::vector<std::string> profile_set;
   std::string output;
   std::vector<std::string> rows;
   double duration = -1;
@@ -34,9 +38,27 @@ void run_validate(const ValidateOptions& o, const GlobalOptions& global) {
       throw ConfigError(
           fmt::format("-o {}: the validation result is written as JSON (.json)", o.output));
     }
-    guard_output(o.output, OutputKind::kDocument, {o.file}, o.force);
+    std::vector<std::filesystem::path> inputs;
+    for (const auto& p : {o.file, o.scene, o.measured})
+      if (!p.empty()) inputs.emplace_back(p);
+    guard_output(o.output, OutputKind::kDocument, inputs, o.force);
   }
-  validation::ValidationSpec spec = validation::load_validation_file(o.file);
+  if (o.file.empty() == (o.scene.empty() || o.measured.empty())) {
+    throw ConfigError(
+        "validate: give a validation file, or --scene SCENE and --measured campaign.json (not "
+        "both)");
+  }
+  validation::ValidationSpec spec;
+  if (!o.file.empty()) {
+    spec = validation::load_validation_file(o.file);
+  } else {
+    validation::CampaignValidationOptions co;
+    co.scene = o.scene;
+    co.campaign = o.measured;
+    co.profile = o.profile;
+    co.profile_set = o.profile_set;
+    spec = validation::campaign_validation(co);
+  }
   if (o.duration > 0) spec.duration_s = o.duration;
   validation::RunOptions ro;
   ro.threads = o.threads > 0 ? static_cast<unsigned>(o.threads)
@@ -69,8 +91,18 @@ void add_validate_command(CLI::App& app, GlobalOptions& global) {
   auto* cmd = app.add_subcommand(
       "validate", "Run the experiments of a validation file and print paper against model");
   cmd->add_option("file", o->file, "Validation file (configs/validation/*.toml)")
-      ->required()
       ->check(CLI::ExistingFile);
+  cmd->add_option("--scene", o->scene, "A lab's campaign instead: the rig's scene")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--measured", o->measured, "... and its campaign.json (measured against model "
+                                             "per condition)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--profile", o->profile, "With --measured: the analysis profile (default: "
+                                           "built-in chung2023)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--profile-set", o->profile_set,
+                  "With --measured: override a profile key (repeatable)")
+      ->allow_extra_args(false);
   cmd->add_option("-o,--output", o->output, "Also write the result as JSON (.json)");
   cmd->add_flag("-f,--force", o->force, "Replace an existing output");
   cmd->add_option("--rows", o->rows, "Run only these row ids (repeatable)")->delimiter(',');

@@ -22,11 +22,12 @@ const std::vector<std::string> kProfile = {
 
 // A baseline campaign at `rpms`, 3 trials of 1 s, on the Chung scene with `set` as the truth.
 std::string record_campaign(const TempDir& dir, const std::vector<int>& rpms,
-                            const std::string& set, const std::string& damper = "") {
+                            const std::string& set, const std::string& damper = "",
+                            int trials = 3) {
   const auto toml = (dir / "campaign.toml").string();
   std::ofstream f(toml);
   f << "name = \"truth\"\nsource = \"rig://" << chung() << "?rpm={rpm}&trial={trial}&seed={trial}"
-    << set << damper << "\"\ntrials = 3\ntrial_duration_s = 1\noperator = \"simulated\"\n"
+    << set << damper << "\"\ntrials = " << trials << "\ntrial_duration_s = 1\noperator = \"simulated\"\n"
     << "[rig]\nid = \"sim\"\npinion_teeth = 31\ngear_teeth = 37\nrpm_shaft = \"input\"\n"
     << "horizontal_axis = \"x\"\nvertical_axis = \"y\"\naxial_axis = \"z\"\n";
   for (int r : rpms) {
@@ -118,7 +119,7 @@ TEST_CASE("identify refuses a damper recording, an unknown name and a speed it h
           "[cli]") {
   TempDir dir;
   // One trial at one speed, locked beads reported as a particle run.
-  const auto campaign = record_campaign(dir, {600}, "", "&damper=particles&level=locked_bed");
+  const auto campaign = record_campaign(dir, {600}, "", "&damper=particles&level=locked_bed", 1);
   const auto result = (dir / "result.json").string();
   auto args = identify_args(campaign, result);
   auto r = run_process(args);
@@ -127,7 +128,7 @@ TEST_CASE("identify refuses a damper recording, an unknown name and a speed it h
   CHECK(r.err.find(".h5") != std::string::npos);
 
   TempDir dir2;
-  const auto base = record_campaign(dir2, {600}, "");
+  const auto base = record_campaign(dir2, {600}, "", "", 1);
   args = identify_args(base, result);
   args.insert(args.end(), {"--fit", "stiffness"});
   r = run_process(args);
@@ -140,4 +141,37 @@ TEST_CASE("identify refuses a damper recording, an unknown name and a speed it h
   CHECK(r.exit_code == 3);
   CHECK(r.err.find("--hold-out 900: no recording at that speed (the campaign has 600 rpm)") !=
         std::string::npos);
+}
+
+TEST_CASE("validate --scene --measured: a lab's campaign against the model, condition by "
+          "condition",
+          "[cli]") {
+  TempDir dir;
+  // Recorded with a first transmission-error harmonic of 2.5 um; the scene says 4 um.
+  const auto campaign =
+      record_campaign(dir, {400, 800}, "&set=errors.te_amplitudes_um[0]=2.5", "", 2);
+  const auto out = (dir / "val.json").string();
+  std::vector<std::string> args = {cli_path().string(), "validate", "--scene", chung(),
+                                   "--measured", campaign, "-o", out};
+  args.insert(args.end(), kProfile.begin(), kProfile.end());
+  const auto r = run_process(args);
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  CHECK(r.out.find("measured") != std::string::npos);
+  CHECK(r.out.find("eq_800.gmf.h1.band_rms.radial") != std::string::npos);
+  std::ifstream in(out);
+  const auto j = nlohmann::json::parse(in);
+  CHECK(j["reference"] == "measured");
+  REQUIRE(j["rows"].size() == 8);  // 2 conditions x 4 metrics
+  for (const auto& row : j["rows"]) {
+    CHECK(row["kind"] == "predicted");
+    if (row["id"] == "eq_800.gmf.h1.band_rms.radial") {
+      // The model's 4 um against the bench's 2.5 um shows in the first mesh harmonic.
+      CHECK(row["ratio"].get<double>() > 1.2);
+    }
+  }
+  // Neither a file nor a scene and campaign: a usage error naming both ways.
+  const auto bad = run_process({cli_path().string(), "validate", "--scene", chung()});
+  CHECK(bad.exit_code == 3);
+  CHECK(bad.err.find("--measured campaign.json") != std::string::npos);
 }

@@ -498,6 +498,7 @@ std::string to_json(const ValidationSpec& spec, const ValidationResult& result, 
                  {"rows", rows},
                  {"conditions", conds},
                  {"identified_from", result.identified_from},
+                 {"reference", spec.reference},
                  {"wall_time_s", result.wall_time_s}};
   return doc.dump(indent);
 }
@@ -506,7 +507,8 @@ std::string to_table(const ValidationSpec& spec, const ValidationResult& result)
   std::size_t w = 4;
   for (const auto& rr : result.rows) w = std::max(w, rr.id.size());
   std::string out = fmt::format("{:<{}}  {:<9}  {:<10}  {:>9}  {:>9}  {:>7}  {:<10}  {}\n", "row",
-                                w, "quantity", "unit", "paper", "model", "ratio", "kind", "level");
+                                w, "quantity", "unit", spec.reference, "model", "ratio", "kind",
+                                "level");
   const auto cell = [](double x, int prec) {
     return std::isfinite(x) ? fmt::format("{:.{}f}", x, prec) : std::string("—");
   };

@@ -71,11 +71,34 @@ struct ValidationSpec {
   double duration_s = 0.0;  ///< simulated record per condition, after the scene's settle
   std::uint64_t seed = 1;   ///< sensor-noise seed of every run
   std::vector<Row> rows;
+  /// What the `paper` numbers are: "paper" for a published rig, "measured" for a lab's campaign.
+  std::string reference = "paper";
 };
 
 /// Loads and checks a validation file. Throws IoError or ConfigError naming the file, the key
 /// and the allowed values.
 ValidationSpec load_validation_file(const std::filesystem::path& path);
+
+/// A lab's own campaign against the model: every condition of a recorded campaign simulated at
+/// its operating point.
+struct CampaignValidationOptions {
+  std::filesystem::path scene;     ///< the rig's scene
+  std::filesystem::path campaign;  ///< a damprig-campaign manifest (campaign.json)
+  std::filesystem::path profile;   ///< analysis profile; empty = the built-in chung2023
+  std::vector<std::string> profile_set;
+  std::vector<std::string> metrics = {"radial_rms", "gmf.h1.band_rms.radial",
+                                      "gmf.h2.band_rms.radial", "gmf.h3.band_rms.radial"};
+  double duration_s = 0.0;  ///< simulated per condition; 0 = the campaign's trial duration
+};
+
+/// Builds the validation of a campaign: per condition one row per metric (the trial mean of
+/// the measured recordings through the profile as the reference), and per damper condition its
+/// reduction against the baseline condition at the same speed. Each condition runs the scene
+/// at the condition's rpm with its damper kind (and, for the locked kinds, its fill and bead
+/// size); what the scene takes from elsewhere is listed as a model gap. Throws IoError,
+/// ConfigError (an unknown damper kind, a metric the profile does not produce) or DataError (a
+/// recording the profile cannot analyse, naming it).
+ValidationSpec campaign_validation(const CampaignValidationOptions& options);
 
 /// One simulated condition and what the analysis made of it.
 struct ConditionResult {
