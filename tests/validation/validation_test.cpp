@@ -313,7 +313,7 @@ TEST_CASE("validation: the shipped Chung file loads and cites every row", "[vali
     if (!r.damper) ++baseline;
     CHECK((r.quantity == Quantity::kMetric) == !r.control.has_value());
   }
-  CHECK(baseline == 4);
+  CHECK(baseline == 8);  // the speed sweep with the paper's bolted control and with locked beads
 }
 
 TEST_CASE("validation: the shipped Xiao file sweeps Table 4's restitutions", "[validation]") {
