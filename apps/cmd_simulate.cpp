@@ -173,7 +173,7 @@ void run(const SimulateOptions& o, const GlobalOptions& global) {
 void add_simulate_command(CLI::App& app, GlobalOptions& global) {
   auto o = std::make_shared<SimulateOptions>();
   auto* cmd = app.add_subcommand(
-      "simulate", "Simulate a scene (gear pair on bearings and housings) into a recording");
+      "simulate", "Simulate a scene (gear pair on bearings in a gearbox or on housings) into a recording");
   cmd->add_option("scene", o->scene, "Scene file (configs/scenes/*.toml)")
       ->required()
       ->check(CLI::ExistingFile);

@@ -36,7 +36,7 @@ struct MeshSample {
 
 /// Mutable state of one run.
 struct State {
-  std::array<double, kStateSize> y{};   ///< [q(10), v(10), energy integrals(5)]
+  std::array<double, kStateSize> y{};   ///< [q(17), v(17), energy integrals(5)]
   std::array<double, kStateSize> dy{};  ///< derivative at (t, y), kept current
   double t = 0;                         ///< s; = step_index * dt for fixed steps
   std::int64_t step_index = 0;          ///< fixed-step integrators
