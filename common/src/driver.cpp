@@ -66,7 +66,19 @@ Uri Uri::parse(const std::string& text) {
           log_warning(
               fmt::format("'{}': {} is the old spelling of {}: read as such", text, key, current));
         }
-        u.query[current] = item.substr(eq + 1);
+        const std::string value = item.substr(eq + 1);
+        if (const auto it = u.query.find(current); it != u.query.end()) {
+          // A repeated key used to overwrite the first silently; `set` collects its
+          // overrides instead (as `set=a=1;b=2` does), any other key is refused.
+          if (current != "set") {
+            throw ConfigError(
+                fmt::format("'{}': query key '{}' is given twice ({} and {})", text, current,
+                            it->second, value));
+          }
+          it->second += ";" + value;
+        } else {
+          u.query[current] = value;
+        }
       }
       if (amp == std::string::npos) break;
       pos = amp + 1;

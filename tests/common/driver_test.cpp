@@ -19,6 +19,10 @@ TEST_CASE("source URIs parse into scheme, target and query", "[driver]") {
   CHECK_THROWS_AS(Uri::parse("no-scheme"), ConfigError);
   CHECK_THROWS_AS(Uri::parse("siggen://?rpm"), ConfigError);
   CHECK_THROWS_WITH(Uri::parse("siggen://?rpm=fast").number("rpm", 0), Contains("not a number"));
+  // A repeated key overwrote the first silently: `set` collects, any other key is refused.
+  CHECK(Uri::parse("rig://s.toml?set=a=1&set=b.c[0]=2").get("set", "") == "a=1;b.c[0]=2");
+  CHECK_THROWS_WITH(Uri::parse("siggen://?rpm=600&rpm=800"),
+                    Contains("query key 'rpm' is given twice (600 and 800)"));
 }
 
 namespace {
