@@ -135,6 +135,8 @@ void run_identify(const IdentifyOptions& o, const GlobalOptions& global) {
   so.profile_set = o.profile_set;
   so.rpms = speeds;
   const cal::StructureSimulator reader(scene, so);  // reads every measured speed
+  // Read (and refuse) the recordings before the simulators of the fit are built.
+  const cal::MeasuredData all = load_measured(o.measured, reader, true);
   so.rpms = fit_speeds;
   const cal::StructureSimulator sim(scene, so);
   std::unique_ptr<cal::StructureSimulator> held_sim;
@@ -143,7 +145,6 @@ void run_identify(const IdentifyOptions& o, const GlobalOptions& global) {
     held_sim = std::make_unique<cal::StructureSimulator>(scene, so);
   }
 
-  const cal::MeasuredData all = load_measured(o.measured, reader, true);
   cal::MeasuredData fit_data, held_data;
   fit_data.sources = held_data.sources = all.sources;
   for (const auto& f : all.features) {

@@ -122,6 +122,7 @@ TEST_CASE("identify refuses a damper recording, an unknown name and a speed it h
   const auto campaign = record_campaign(dir, {600}, "", "&damper=particles&level=locked_bed", 1);
   const auto result = (dir / "result.json").string();
   auto args = identify_args(campaign, result);
+  args.insert(args.end(), {"--fit", "te_h1_um"});
   auto r = run_process(args);
   CHECK(r.exit_code == 5);
   CHECK(r.err.find("particle-damper recording") != std::string::npos);
@@ -136,7 +137,7 @@ TEST_CASE("identify refuses a damper recording, an unknown name and a speed it h
   CHECK(r.err.find("--fit stiffness: not an unknown of the scene") != std::string::npos);
   CHECK(r.err.find("te_h1_um") != std::string::npos);
   args = identify_args(base, result);
-  args.insert(args.end(), {"--hold-out", "900"});
+  args.insert(args.end(), {"--fit", "te_h1_um", "--hold-out", "900"});
   r = run_process(args);
   CHECK(r.exit_code == 3);
   CHECK(r.err.find("--hold-out 900: no recording at that speed (the campaign has 600 rpm)") !=
