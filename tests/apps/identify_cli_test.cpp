@@ -21,19 +21,20 @@ const std::vector<std::string> kProfile = {
     "--profile-set", "welch.noverlap=1024",    "--profile-set", "envelope.resolution_hz=2"};
 
 // A baseline campaign at `rpms`, 3 trials of 1 s, on the Chung scene with `set` as the truth.
+// With `particles` the conditions are logged as particle-damper runs (the model behind them
+// stays the scene's equivalent mass: only the metadata matters to what refuses them).
 std::string record_campaign(const TempDir& dir, const std::vector<int>& rpms,
-                            const std::string& set, const std::string& damper = "",
-                            int trials = 3) {
+                            const std::string& set, bool particles = false, int trials = 3) {
   const auto toml = (dir / "campaign.toml").string();
   std::ofstream f(toml);
   f << "name = \"truth\"\nsource = \"rig://" << chung() << "?rpm={rpm}&trial={trial}&seed={trial}"
-    << set << damper << "\"\ntrials = " << trials << "\ntrial_duration_s = 1\noperator = \"simulated\"\n"
+    << set << "\"\ntrials = " << trials << "\ntrial_duration_s = 1\noperator = \"simulated\"\n"
     << "[rig]\nid = \"sim\"\npinion_teeth = 31\ngear_teeth = 37\nrpm_shaft = \"input\"\n"
     << "horizontal_axis = \"x\"\nvertical_axis = \"y\"\naxial_axis = \"z\"\n";
   for (int r : rpms) {
     f << "[[conditions]]\nid = \"eq_" << r << "\"\nrpm = " << r << "\nbaseline = "
-      << (damper.empty() ? "true" : "false") << "\n"
-      << "[conditions.damper]\nkind = \"" << (damper.empty() ? "equivalent_mass" : "particles")
+      << (particles ? "false" : "true") << "\n"
+      << "[conditions.damper]\nkind = \"" << (particles ? "particles" : "equivalent_mass")
       << "\"\nmaterial = \"steel\"\n"
       << "bead_diameter_m = 0.003\nfill_ratio = 0.36\nholes = 6\n";
   }
@@ -118,8 +119,8 @@ TEST_CASE("identify recovers a hidden transmission error, says what it cannot se
 TEST_CASE("identify refuses a damper recording, an unknown name and a speed it has not got",
           "[cli]") {
   TempDir dir;
-  // One trial at one speed, locked beads reported as a particle run.
-  const auto campaign = record_campaign(dir, {600}, "", "&damper=particles&level=locked_bed", 1);
+  // One trial at one speed, logged as a particle-damper run.
+  const auto campaign = record_campaign(dir, {600}, "", true, 1);
   const auto result = (dir / "result.json").string();
   auto args = identify_args(campaign, result);
   args.insert(args.end(), {"--fit", "te_h1_um"});
@@ -129,7 +130,7 @@ TEST_CASE("identify refuses a damper recording, an unknown name and a speed it h
   CHECK(r.err.find(".h5") != std::string::npos);
 
   TempDir dir2;
-  const auto base = record_campaign(dir2, {600}, "", "", 1);
+  const auto base = record_campaign(dir2, {600}, "", false, 1);
   args = identify_args(base, result);
   args.insert(args.end(), {"--fit", "stiffness"});
   r = run_process(args);
@@ -150,7 +151,7 @@ TEST_CASE("validate --scene --measured: a lab's campaign against the model, cond
   TempDir dir;
   // Recorded with a first transmission-error harmonic of 2.5 um; the scene says 4 um.
   const auto campaign =
-      record_campaign(dir, {400, 800}, "&set=errors.te_amplitudes_um[0]=2.5", "", 2);
+      record_campaign(dir, {400, 800}, "&set=errors.te_amplitudes_um[0]=2.5", false, 2);
   const auto out = (dir / "val.json").string();
   std::vector<std::string> args = {cli_path().string(), "validate", "--scene", chung(),
                                    "--measured", campaign, "-o", out};
