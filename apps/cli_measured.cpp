@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <set>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -84,10 +85,25 @@ cal::MeasuredData load_measured(const std::vector<std::string>& paths, const cal
 }
 
 std::vector<double> measured_speeds(const std::vector<std::string>& paths) {
+  // A manifest names each condition's speed: its recordings are read once, later, for their
+  // features (which refuse a trial whose own speed matches no condition).
   std::vector<double> rpms;
   for (const auto& p : paths) {
-    for (const auto& f : measured_files(p)) {
-      rpms.push_back(acquisition::read_recording(f).meta.operating_point.rpm);
+    if (fs::path(p).extension() != ".json") {
+      rpms.push_back(acquisition::read_recording(p).meta.operating_point.rpm);
+      continue;
+    }
+    std::ifstream in(p);
+    nlohmann::json j;
+    try {
+      in >> j;
+    } catch (const nlohmann::json::exception& e) {
+      throw IoError(fmt::format("{}: not valid JSON: {}", p, e.what()));
+    }
+    std::set<std::string> recorded;
+    for (const auto& t : j.at("trials")) recorded.insert(t.at("condition_id").get<std::string>());
+    for (const auto& c : j.at("conditions")) {
+      if (recorded.count(c.at("id").get<std::string>()) != 0) rpms.push_back(c.at("rpm").get<double>());
     }
   }
   return rpms;

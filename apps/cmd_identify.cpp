@@ -37,9 +37,9 @@ namespace fs = std::filesystem;
 struct IdentifyOptions {
   std::string scene;
   std::vector<std::string> measured;
-  std::string fit;
+  std::vector<std::string> fit;
   std::vector<double> hold_out;
-  std::string features;
+  std::vector<std::string> features;
   double duration_s = 2.0;
   std::string profile = "builtin:chung2023";
   std::vector<std::string> profile_set;
@@ -60,17 +60,6 @@ struct IdentifyOptions {
   double credible = 0.9;
   bool force = false;
 };
-
-std::vector<std::string> split_list(const std::string& s) {
-  std::vector<std::string> out;
-  std::size_t start = 0;
-  while (start <= s.size() && !s.empty()) {
-    const auto end = std::min(s.find(',', start), s.size());
-    if (end > start) out.push_back(s.substr(start, end - start));
-    start = end + 1;
-  }
-  return out;
-}
 
 // Mean over `runs` seeds of the held-out features at `values`; NaN where every run failed.
 std::vector<double> predict(const cal::Simulator& sim, const cal::ParameterValues& values,
@@ -100,7 +89,7 @@ void run_identify(const IdentifyOptions& o, const GlobalOptions& global) {
   }
   const ConfigDocument scene = load_config_file(o.scene);
   const gear::SceneSpec spec = gear::load_scene(scene);
-  std::vector<std::string> fitted = split_list(o.fit);
+  std::vector<std::string> fitted = o.fit;
   if (fitted.empty()) {
     for (const auto& u : spec.unknowns) fitted.push_back(u.name);
   }
@@ -129,7 +118,7 @@ void run_identify(const IdentifyOptions& o, const GlobalOptions& global) {
 
   cal::StructureSimulatorOptions so;
   so.fitted = fitted;
-  so.features = split_list(o.features);
+  so.features = o.features;
   so.duration_s = o.duration_s;
   so.profile = o.profile;
   so.profile_set = o.profile_set;
@@ -300,12 +289,14 @@ void add_identify_command(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--measured", o->measured,
                   "Baseline (equivalent-mass or empty) recordings, or their campaign.json")
       ->required();
-  cmd->add_option("--fit", o->fit, "Unknowns to fit, comma-separated (default: all the scene's)");
+  cmd->add_option("--fit", o->fit, "Unknowns to fit, comma-separated (default: all the scene's)")
+      ->delimiter(',');
   cmd->add_option("--hold-out", o->hold_out,
                   "Speeds (rpm) left out of the fit and predicted (repeatable)");
   cmd->add_option("--features", o->features,
                   "Analysis metrics to match, comma-separated (default radial_rms and "
-                  "gmf.h1-h3.band_rms.radial)");
+                  "gmf.h1-h3.band_rms.radial)")
+      ->delimiter(',');
   cmd->add_option("--duration", o->duration_s, "Simulated seconds per speed and run")
       ->check(CLI::Range(0.1, 100.0));
   cmd->add_option("--profile", o->profile, "Analysis profile (default: built-in chung2023)");

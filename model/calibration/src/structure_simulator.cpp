@@ -233,8 +233,9 @@ std::vector<double> pick(const analysis::RecordingResult& res,
 Evaluation StructureSimulator::evaluate(const ParameterValues& values, std::uint64_t seed) const {
   const Impl& m = *impl_;
   std::vector<double> out;
+  const ConfigDocument candidate = scene_with(values);
   for (std::size_t i = 0; i < m.options.rpms.size(); ++i) {
-    ConfigDocument doc = scene_with(values);
+    ConfigDocument doc = candidate;
     gear::SceneOverrides ov;
     ov.rpm = m.options.rpms[i];
     ov.duration_s = m.options.duration_s;

@@ -45,7 +45,6 @@ void body_properties(const SceneSpec& s, const GearSpec& g, double pitch_radius,
 void compile_supports(const SceneSpec& s, const GearPairGeometry& g, Model& m) {
   for (int i = 0; i < 2; ++i) {
     const GearSpec& gs = i == 0 ? s.pinion : s.gear;
-    const std::string key = i == 0 ? "pinion" : "gear";
     ShaftSupport& b = m.support[static_cast<std::size_t>(i)];
     b.damping = gs.bearing_damping_n_s_per_m;
     b.seat_x = i == 0 ? 0.0 : g.center_distance_m;
@@ -84,7 +83,6 @@ void compile_supports(const SceneSpec& s, const GearPairGeometry& g, Model& m) {
       b.bearing_compliance = 1.0 / gs.bearing_stiffness_n_per_m;
       b.k_linear = 1.0 / (b.bearing_compliance + b.shaft_compliance);
     }
-    (void)key;
   }
 }
 
@@ -495,7 +493,7 @@ Model compile(const SceneSpec& s) {
       F(i) = k0 * (m.half_backlash + e0) * gvec[static_cast<std::size_t>(i)];
     F(kTheta2) -= T_load;
     if (m.gravity != 0.0 && m.active[kX1]) {
-      for (int d : {kY1, kY2, kYh1, kYh2, kYj1, kYj2, kYb})
+      for (int d : kVerticalDofs)
         if (m.active[static_cast<std::size_t>(d)]) F(d) -= m.mass[static_cast<std::size_t>(d)] * m.gravity;
     }
     std::vector<int> solve_dofs;

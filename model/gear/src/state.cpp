@@ -73,8 +73,6 @@ double mesh_deflection(const Model& m, const double* y, double e) noexcept {
          m.ny * (y[kY1] - y[kY2]) - e;
 }
 
-constexpr std::array<int, 7> kVerticalDofs = {kY1, kY2, kYh1, kYh2, kYj1, kYj2, kYb};
-
 // Displacement and velocity of shaft i's bearing seat.
 struct Seat {
   double ux, uy, vx, vy;

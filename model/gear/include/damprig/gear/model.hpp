@@ -65,6 +65,9 @@ enum Dof : int {
   kPhib,
   kNumDof
 };
+/// The DOFs gravity acts along (-Y), whatever the structure activates.
+inline constexpr std::array<int, 7> kVerticalDofs = {kY1, kY2, kYh1, kYh2, kYj1, kYj2, kYb};
+
 /// Energy integrals carried with the state: motor input work, work taken by the load,
 /// mesh excitation (parametric + transmission-error) work, viscous dissipation, work of
 /// external loads on the gear bodies.
