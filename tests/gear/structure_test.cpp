@@ -418,6 +418,11 @@ isolator_stiffness_rocking_n_m_per_rad = 2e5
   CHECK_THAT(message(gearbox + "[sensor]\npoint = \"lid\"\n"),
              Contains("sensor.point") && Contains("input_seat, output_seat"));
   CHECK_THAT(message("[sensor]\npoint = \"lid\"\n"), Contains("sensor.point"));
+  CHECK_THROWS_WITH(load_scene(parse_config(std::string(base).replace(
+                                                base.find("module_mm = 5"), 13,
+                                                "module_mm = 5\ntooth_friction = 0.9"),
+                                            "box.toml")),
+                    Contains("box.toml") && Contains("mesh.tooth_friction") && Contains("0.5"));
 }
 
 TEST_CASE("bolted control: the beads' mass as an annulus on each gear, holes empty",
@@ -447,4 +452,49 @@ TEST_CASE("bolted control: the beads' mass as an annulus on each gear, holes emp
   s.damper.ring_inner_radius_m = 0.07;
   s.damper.ring_outer_radius_m = 0.06;
   CHECK_THROWS_WITH(compile(s), Catch::Matchers::Contains("damper.ring_outer_radius_mm"));
+}
+
+TEST_CASE("tooth friction: its loss is mu W omega1 (1 + rb1/rb2) times the mean distance of the "
+          "pairs from the pitch point, and the energy audit still closes",
+          "[gear][structure]") {
+  // A constant mesh stiffness and no transmission error keep the rigid-body sliding of each
+  // pair exact: v_s = omega1 (1 + rb1/rb2) (rho_pitch - rho1), zero at the pitch point.
+  SceneSpec s = boxed(false);
+  s.mesh.stiffness_model = "constant";
+  s.mesh.mean_stiffness_n_per_m = 4e8;
+  s.operating.profile_rpm = {600.0};
+  s.operating.power_w = 400.0;
+  s.run.settle_s = 0.0;
+  s.run.duration_s = 0.2;
+  s.sensor.noise_rms_m_per_s2 = 0.0;
+  const SimulationResult bare = simulate(compile(s));
+  s.mesh.tooth_friction = 0.06;
+  const Model m = compile(s);
+  const SimulationResult r = simulate(m);
+  REQUIRE(bare.status.ok());
+  REQUIRE(r.status.ok());
+  CHECK(r.energy.relative_residual() < 2e-3);
+
+  const auto& g = m.geometry;
+  const double rho_pitch = g.rb1 * std::tan(g.working_pressure_angle_rad);
+  double mean_distance = 0.0;
+  constexpr int kU = 20000;
+  for (int i = 0; i < kU; ++i) {
+    const double u = (i + 0.5) / kU;
+    double sum = 0.0;
+    int n = 0;
+    for (int j = 0; g.path_start_m + (u + j) * g.base_pitch_m <= g.path_end_m; ++j, ++n) {
+      sum += std::abs(rho_pitch - (g.path_start_m + (u + j) * g.base_pitch_m));
+    }
+    mean_distance += sum / n / kU;
+  }
+  const double w1 = 600.0 * 2.0 * std::numbers::pi / 60.0, w2 = w1 * g.rb1 / g.rb2;
+  const double W = (400.0 / w2) / g.rb2;
+  const double expected = 0.06 * W * w1 * (1.0 + g.rb1 / g.rb2) * mean_distance;
+  const double T = s.run.duration_s;
+  const double measured = (r.energy.dissipated - bare.energy.dissipated) / T;
+  INFO("friction loss expected " << expected << " W, measured " << measured << " W");
+  CHECK(measured == Approx(expected).epsilon(0.01));
+  // The motor pays for it: the input work rises by the same amount.
+  CHECK((r.energy.input_work - bare.energy.input_work) / T == Approx(expected).epsilon(0.03));
 }

@@ -201,6 +201,31 @@ Model compile(const SceneSpec& s) {
   m.ny = std::cos(g.working_pressure_angle_rad);
   if (s.drive.pinion_rotation == "clockwise") m.ny = -m.ny;
   m.z1 = s.pinion.teeth;
+  m.tooth_mu = s.mesh.tooth_friction;
+  m.tooth_slip_v0 = s.mesh.tooth_friction_slip_m_per_s;
+  m.path_start = g.path_start_m;
+  m.path_end = g.path_end_m;
+  m.base_pitch = g.base_pitch_m;
+  m.action_line = g.center_distance_m * std::sin(g.working_pressure_angle_rad);
+  m.tx = std::abs(m.ny);
+  m.ty = m.ny >= 0.0 ? -m.nx : m.nx;
+  if (m.tooth_mu > 0.0) {
+    const std::string& sm = s.mesh.stiffness_model;
+    m.pairs_follow_segments =
+        sm == "potential_energy" || sm == "iso_rectangular" ||
+        (sm == "rectangular" && (s.mesh.double_pair_fraction == 0.0 ||
+                                 std::abs(s.mesh.double_pair_fraction -
+                                          (g.contact_ratio - 1.0)) < 1e-9));
+    constexpr int kShareSamples = 65;
+    m.pair_share_table.assign(kShareSamples, 1.0);
+    if (s.mesh.stiffness_model == "potential_energy") {
+      for (int i = 0; i < kShareSamples; ++i) {
+        const double rho1 =
+            g.path_start_m + (g.path_end_m - g.path_start_m) * i / (kShareSamples - 1.0);
+        m.pair_share_table[static_cast<std::size_t>(i)] = 1.0 / pair_compliance(g, rho1).total();
+      }
+    }
+  }
 
   // Mesh stiffness.
   const std::string& sm = s.mesh.stiffness_model;

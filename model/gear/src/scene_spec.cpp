@@ -114,6 +114,9 @@ SceneSpec load_scene(const ConfigDocument& doc) {
     m.phase = t.choice_or("phase", {"pinion_angle", "nominal"}, m.phase);
     m.table_points =
         static_cast<int>(t.integer_or("table_points", m.table_points, Range::closed(8, 4096)));
+    m.tooth_friction = t.number_or("tooth_friction", 0.0, Range::closed(0.0, 0.5));
+    m.tooth_friction_slip_m_per_s = t.number_or(
+        "tooth_friction_slip_m_per_s", m.tooth_friction_slip_m_per_s, Range::closed(1e-6, 1.0));
     t.finish();
   }
   if (auto t = root.optional_table("material")) {

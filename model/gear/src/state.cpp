@@ -1,5 +1,6 @@
 #include "damprig/gear/state.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include "damprig/common/numbers.hpp"
@@ -170,6 +171,50 @@ double support_energy(const Model& m, int i, const double* y) noexcept {
   return E;
 }
 
+// Coulomb friction on the drive flanks of the pairs in contact at mesh phase fraction u
+// (held inside [u_lo, u_hi], the frozen stiffness segment, while a jump is located). The
+// generalized forces are the virtual power of f_j = mu W_j tanh(v_s / v0) on both flanks, so
+// their work is exactly -sum f_j v_s, booked as dissipation.
+void tooth_friction(const Model& m, double W, double u, double u_lo, double u_hi, const double* v,
+                    double* F, double& dissipated) noexcept {
+  const double uc = std::clamp(u, u_lo, u_hi);
+  // Which pairs touch is decided inside the segment, not at its ends where they change.
+  const double u_count = m.pairs_follow_segments ? 0.5 * (u_lo + u_hi) : uc;
+  const auto& tab = m.pair_share_table;
+  const double span = m.path_end - m.path_start;
+  const auto stiffness_at = [&](double rho1) {
+    const double x = std::clamp((rho1 - m.path_start) / span, 0.0, 1.0) *
+                     static_cast<double>(tab.size() - 1);
+    const auto i = std::min(static_cast<std::size_t>(x), tab.size() - 2);
+    const double w = x - static_cast<double>(i);
+    return tab[i] * (1.0 - w) + tab[i + 1] * w;
+  };
+  std::array<double, 3> rho{}, k{};
+  int n = 0;
+  double k_sum = 0.0;
+  for (int j = 0; j < 3; ++j) {
+    if (m.path_start + (u_count + j) * m.base_pitch > m.path_end) break;
+    rho[static_cast<std::size_t>(j)] = m.path_start + (uc + j) * m.base_pitch;
+    k[static_cast<std::size_t>(j)] = stiffness_at(rho[static_cast<std::size_t>(j)]);
+    k_sum += k[static_cast<std::size_t>(j)];
+    ++n;
+  }
+  const double v_rel = m.tx * (v[kX1] - v[kX2]) + m.ty * (v[kY1] - v[kY2]);
+  for (int j = 0; j < n; ++j) {
+    const double r1 = rho[static_cast<std::size_t>(j)], r2 = m.action_line - r1;
+    const double vs = -v[kTheta1] * r1 + v[kTheta2] * r2 + v_rel;
+    const double f =
+        m.tooth_mu * W * k[static_cast<std::size_t>(j)] / k_sum * std::tanh(vs / m.tooth_slip_v0);
+    F[kTheta1] += f * r1;
+    F[kTheta2] -= f * r2;
+    F[kX1] -= f * m.tx;
+    F[kY1] -= f * m.ty;
+    F[kX2] += f * m.tx;
+    F[kY2] += f * m.ty;
+    dissipated += f * vs;
+  }
+}
+
 }  // namespace
 
 int ball_bearing_force(const ShaftSupport& b, double dx, double dy, double psi, double& fx,
@@ -297,6 +342,20 @@ void derivatives(const Model& m, const State& s, double t, const double* y, cons
   F[kY1] = -W * m.ny + (ext_gear ? 0.0 : ext.fy);
   F[kX2] = W * m.nx + (ext_gear ? ext.fx : 0.0);
   F[kY2] = W * m.ny + (ext_gear ? ext.fy : 0.0);
+  if (m.tooth_mu > 0.0 && contact == 1 && W > 0.0) {
+    double u_lo = 0.0, u_hi = 1.0, u;
+    if (frozen != nullptr) {
+      u = pk.p - static_cast<double>(frozen->cycle);
+      u_lo = m.stiffness.breakpoints()[static_cast<std::size_t>(frozen->segment)];
+      u_hi = m.stiffness.segment_end(frozen->segment);
+    } else {
+      u = pk.p - std::floor(pk.p);
+      const int seg = m.stiffness.segment_of(u);
+      u_lo = m.stiffness.breakpoints()[static_cast<std::size_t>(seg)];
+      u_hi = m.stiffness.segment_end(seg);
+    }
+    tooth_friction(m, W, u, u_lo, u_hi, v, F.data(), dissipated);
+  }
   if (m.active[kX1]) {
     support_forces(m, 0, y, v, F.data(), dissipated, excitation);
     support_forces(m, 1, y, v, F.data(), dissipated, excitation);

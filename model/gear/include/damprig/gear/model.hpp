@@ -160,6 +160,19 @@ struct Model {
   // Elements.
   double mesh_damping = 0;   ///< c_m = 2 zeta sqrt(k_mean m_e), N s/m
   double half_backlash = 0;  ///< b, m
+  // Tooth friction (mesh.tooth_friction > 0): pair j touches at rho1 = path_start + (u + j) p_b
+  // from the pinion's tangent point T1 and rho2 = T1T2 - rho1 from the gear's; the flank
+  // direction t is normal to the line of action, pointing from the pinion's centre to T1.
+  double tooth_mu = 0, tooth_slip_v0 = 0.01;
+  double path_start = 0, path_end = 0, base_pitch = 0, action_line = 0;  ///< m
+  double tx = 0, ty = 0;
+  /// One pair's stiffness over rho1 in [path_start, path_end] (uniform samples), for its share
+  /// of the load when several pairs touch; all ones for the stiffness models without geometry.
+  std::vector<double> pair_share_table;
+  /// The stiffness segments start and end where pairs enter and leave, so the pair count is
+  /// constant inside a frozen segment (false for sinusoidal, constant, or a rectangular d set
+  /// away from eps_alpha - 1).
+  bool pairs_follow_segments = false;
   Structure structure = Structure::kHousings;
   std::array<ShaftSupport, 2> support{};  ///< pinion, gear
   double k_mount = 0, c_mount = 0;        ///< housings

@@ -65,6 +65,12 @@ struct MeshSpec {
   double backlash_m = 0.0;                     ///< total circumferential backlash 2b on the LOA
   std::string phase = "pinion_angle";          ///< pinion_angle | nominal
   int table_points = 64;                       ///< samples per contact zone (potential_energy)
+  /// Coulomb friction along the flanks, mu of f = mu W_j per tooth pair j; 0 leaves it out.
+  /// Its direction follows the sliding velocity, which changes sign at the pitch point.
+  double tooth_friction = 0.0;
+  /// Sliding speed over which the friction's sign is smoothed (tanh(v_s / v0)), m/s. Below
+  /// it the flanks are treated as in micro-slip: the integrator never sees a jump.
+  double tooth_friction_slip_m_per_s = 0.01;
 };
 
 /// The driven gear's defaults: 37 teeth, 30 mm face.
