@@ -7,7 +7,7 @@ configure_file(src/builtin_profiles.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/builtin_p
 
 damprig_library(analysis
   SOURCES src/butterworth.cpp src/sos_filter.cpp src/window.cpp src/statistics.cpp
-          src/real_fft.cpp src/spectrum.cpp src/spectral_metrics.cpp src/mesh_speed.cpp src/order_tracking.cpp src/export.cpp src/data_quality.cpp
+          src/real_fft.cpp src/spectrum.cpp src/spectral_metrics.cpp src/mesh_speed.cpp src/order_tracking.cpp src/export.cpp src/data_quality.cpp src/frf.cpp
           src/trial_stats.cpp src/profile.cpp src/procedure.cpp src/report.cpp
           ${CMAKE_CURRENT_BINARY_DIR}/builtin_profiles.cpp
   DEPS damprig::common

@@ -46,6 +46,20 @@ def run(task, folder):
                             noverlap=task["noverlap"], detrend=detrend, scaling=task["scaling"],
                             average=task["average"])
         return p
+    if op == "frf":
+        # H1 = Pxy / Pxx, H2 = Pyy / Pyx, coherence, from scipy's csd / welch / coherence.
+        x = load(folder, task["x"])
+        y = load(folder, task["y"])
+        detrend = False if task["detrend"] == "none" else task["detrend"]
+        kw = dict(fs=task["fs"], window=task["window"], nperseg=task["nperseg"],
+                  noverlap=task["noverlap"], detrend=detrend)
+        _, pxy = signal.csd(x, y, **kw)
+        _, pxx = signal.welch(x, **kw)
+        _, pyy = signal.welch(y, **kw)
+        _, coh = signal.coherence(x, y, **kw)
+        h1 = pxy / pxx
+        h2 = pyy / np.conj(pxy)
+        return np.concatenate([h1.real, h1.imag, h2.real, h2.imag, coh])
     if op == "periodogram":
         x = load(folder, task["x"])
         detrend = False if task["detrend"] == "none" else task["detrend"]
