@@ -7,6 +7,7 @@ damprig_library(gear
     src/mesh_stiffness.cpp
     src/anti_alias_filter.cpp
     src/model.cpp
+    src/frf.cpp
     src/state.cpp
     src/simulation.cpp
     src/harmonics.cpp

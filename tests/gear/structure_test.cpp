@@ -9,6 +9,7 @@
 
 #include "damprig/common/errors.hpp"
 #include "damprig/common/numbers.hpp"
+#include "damprig/gear/frf.hpp"
 #include "damprig/gear/model.hpp"
 #include "damprig/gear/simulation.hpp"
 #include "damprig/gear/state.hpp"
@@ -497,4 +498,80 @@ TEST_CASE("tooth friction: its loss is mu W omega1 (1 + rb1/rb2) times the mean 
   CHECK(measured == Approx(expected).epsilon(0.01));
   // The motor pays for it: the input work rises by the same amount.
   CHECK((r.energy.input_work - bare.energy.input_work) / T == Approx(expected).epsilon(0.03));
+}
+
+TEST_CASE("linearised FRF at the sensor equals one built from the energy's Hessian and the "
+          "forces' velocity Jacobian",
+          "[gear][structure]") {
+  SceneSpec s = boxed(true);
+  s.mesh.stiffness_model = "constant";
+  s.mesh.mean_stiffness_n_per_m = 3.3e8;
+  s.sensor.point = "output_seat";
+  const Model m = compile(s);
+  State st = make_state(m);
+  for (int i = 0; i < kNumDof; ++i) st.y[static_cast<std::size_t>(kNumDof + i)] = 0.0;
+  std::vector<int> act;
+  for (int i = 0; i < kNumDof; ++i)
+    if (m.active[static_cast<std::size_t>(i)]) act.push_back(i);
+  const int n = static_cast<int>(act.size());
+  auto step_of = [](int i) { return (i == kTheta1 || i == kTheta2 || i == kPhib) ? 1e-6 : 1e-7; };
+  auto energy = [&](int i, double hi, int j, double hj) {
+    State p = st;
+    p.y[static_cast<std::size_t>(i)] += hi;
+    p.y[static_cast<std::size_t>(j)] += hj;
+    return stored_energy(m, p);
+  };
+  // C from the accelerations' response to each velocity, the contact mode frozen.
+  auto accel = [&](int j, double h) {
+    State p = st;
+    p.y[static_cast<std::size_t>(kNumDof + j)] += h;
+    std::array<double, kStateSize> dy{};
+    derivatives(m, p, p.t, p.y.data(), &p.mode, dy.data(), nullptr);
+    return dy;
+  };
+  Eigen::MatrixXd K(n, n), C(n, n), M = Eigen::MatrixXd::Zero(n, n);
+  for (int a = 0; a < n; ++a) {
+    const int i = act[static_cast<std::size_t>(a)];
+    M(a, a) = m.mass[static_cast<std::size_t>(i)];
+    for (int c = 0; c < n; ++c) {
+      const int j = act[static_cast<std::size_t>(c)];
+      const double hi = step_of(i), hj = step_of(j);
+      K(a, c) = (energy(i, hi, j, hj) - energy(i, hi, j, -hj) - energy(i, -hi, j, hj) +
+                 energy(i, -hi, j, -hj)) /
+                (4 * hi * hj);
+    }
+  }
+  for (int c = 0; c < n; ++c) {
+    const int j = act[static_cast<std::size_t>(c)];
+    const auto up = accel(j, 1e-3), down = accel(j, -1e-3);
+    for (int a = 0; a < n; ++a) {
+      const auto i = static_cast<std::size_t>(kNumDof + act[static_cast<std::size_t>(a)]);
+      C(a, c) = -M(a, a) * (up[i] - down[i]) / 2e-3;
+    }
+  }
+  K = 0.5 * (K + K.transpose());
+  // A unit vertical force at the output seat does virtual work through the box's motion.
+  const double rx = m.sensor_x - m.box_cx;
+  Eigen::VectorXcd b = Eigen::VectorXcd::Zero(n);
+  for (int a = 0; a < n; ++a) {
+    if (act[static_cast<std::size_t>(a)] == kYb) b(a) = 1.0;
+    if (act[static_cast<std::size_t>(a)] == kPhib) b(a) = rx;
+  }
+  std::vector<double> f;
+  for (double x = 5.0; x < 2500.0; x *= 1.07) f.push_back(x);
+  for (double mode : m.modes.frequencies_hz) f.push_back(mode);  // on every resonance too
+  const auto h = sensor_frf(m, 1, f);
+  double err = 0.0;
+  for (std::size_t k = 0; k < f.size(); ++k) {
+    const double w = 2 * std::numbers::pi * f[k];
+    Eigen::MatrixXcd D = K.cast<std::complex<double>>() +
+                         std::complex<double>(0, w) * C.cast<std::complex<double>>();
+    D -= (w * w * M).cast<std::complex<double>>();
+    const std::complex<double> ref = -w * w * b.dot(D.partialPivLu().solve(b));
+    err = std::max(err, std::abs(h[k] - ref) / std::abs(ref));
+  }
+  INFO("worst relative difference " << err);
+  CHECK(err < 1e-7);
+  // No response at rest: the FRF has no value at 0 Hz.
+  CHECK(std::isnan(sensor_frf(m, 1, std::vector<double>{0.0})[0].real()));
 }

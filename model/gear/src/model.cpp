@@ -570,6 +570,30 @@ Model compile(const SceneSpec& s) {
     m.static_deflection = T_load / g.rb2 / k0;
   }
   {
+    const Mat K = stiffness_matrix(k_mean);
+    Mat C = Mat::Zero();
+    for (int i = 0; i < kNumDof; ++i)
+      for (int j = 0; j < kNumDof; ++j)
+        C(i, j) = m.mesh_damping * gvec[static_cast<std::size_t>(i)] * gvec[static_cast<std::size_t>(j)];
+    if (m.active[kX1]) {
+      for (int i = 0; i < 2; ++i) {
+        const auto& b = m.support[static_cast<std::size_t>(i)];
+        C += b.damping * maps[static_cast<std::size_t>(i)].bearing.transpose() *
+             maps[static_cast<std::size_t>(i)].bearing;
+      }
+      if (m.structure == Structure::kHousings) {
+        for (int i : {kXh1, kYh1, kXh2, kYh2}) C(i, i) += m.c_mount;
+      } else {
+        C(kXb, kXb) += m.c_iso_x;
+        C(kYb, kYb) += m.c_iso_y;
+        C(kPhib, kPhib) += m.c_iso_phi;
+      }
+    }
+    if (m.drive == DriveKind::kSpeed) C(kTheta1, kTheta1) += m.c_coupling;
+    m.linear_stiffness.assign(K.data(), K.data() + kNumDof * kNumDof);  // symmetric: order moot
+    m.linear_damping.assign(C.data(), C.data() + kNumDof * kNumDof);
+  }
+  {
     const Eigen::VectorXd ev = modal(k_mean);
     const double lmax = ev.maxCoeff();
     for (int i = 0; i < ev.size(); ++i) {

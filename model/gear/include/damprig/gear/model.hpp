@@ -222,6 +222,12 @@ struct Model {
   double noise_rms = 0;
   std::uint64_t noise_seed = 1;
 
+  /// Linearisation about the static equilibrium at the mean mesh stiffness, contact closed
+  /// (the modes' and the linearised FRF's): stiffness with each ball bearing's tangent, and
+  /// the viscous damping of mesh, bearings, mounts or isolators and coupling. Row-major
+  /// kNumDof x kNumDof; rows of locked DOFs are ignored.
+  std::vector<double> linear_stiffness, linear_damping;
+
   // Initial condition (static equilibrium at t = 0) and checks.
   std::array<double, kNumDof> q0{}, v0{};
   double k_iso_mean = 0;         ///< ISO 6336 c_gamma_alpha * b, N/m (check only)
