@@ -1,5 +1,6 @@
 #include "cli_measured.hpp"
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -11,6 +12,7 @@
 #include "damprig/calibration/recording_features.hpp"
 #include "damprig/calibration/sha256.hpp"
 #include "damprig/common/errors.hpp"
+#include "damprig/common/recording.hpp"
 
 namespace damprig::cli {
 namespace {
@@ -107,6 +109,65 @@ std::vector<double> measured_speeds(const std::vector<std::string>& paths) {
     }
   }
   return rpms;
+}
+
+analysis::FrequencyResponse load_frf(const FrfInput& in) {
+  if (fs::path(in.path).extension() == ".csv") {
+    // A CSV is an FRF file when its header names the FRF's columns; a recording exported as
+    // CSV has channel columns instead and goes through the estimator like any recording.
+    std::ifstream f(in.path);
+    std::string line;
+    while (std::getline(f, line) && (line.empty() || line[0] == '#')) {
+    }
+    if (line.find("frequency_hz") != std::string::npos) return analysis::read_frf_csv(in.path);
+  }
+  const Recording rec = acquisition::read_recording(in.path);
+  const SignalBlock& d = rec.data;
+  int force = -1, response = -1;
+  for (std::size_t c = 0; c < d.n_channels(); ++c) {
+    const auto& info = d.info(c);
+    const bool match =
+        in.force_channel.empty() ? info.unit == "N" : info.name == in.force_channel;
+    if (!match) continue;
+    if (force >= 0) {
+      throw DataError(fmt::format("{}: channels {} and {} could both be the force; name one "
+                                  "with --force-channel",
+                                  in.path, d.info(static_cast<std::size_t>(force)).name,
+                                  info.name));
+    }
+    force = static_cast<int>(c);
+  }
+  if (force < 0) {
+    throw DataError(fmt::format("{}: no force channel ({}): a hammer test records the "
+                                "hammer's force beside the response",
+                                in.path,
+                                in.force_channel.empty() ? "no channel in N"
+                                                         : "no channel " + in.force_channel));
+  }
+  const std::string want =
+      in.response_channel.empty() ? std::string(1, rec.meta.axes.vertical) : in.response_channel;
+  for (std::size_t c = 0; c < d.n_channels(); ++c) {
+    const auto& info = d.info(c);
+    if (static_cast<int>(c) == force) continue;
+    if (info.name == want || (want.size() == 1 && info.axis == want[0])) {
+      response = static_cast<int>(c);
+      break;
+    }
+  }
+  if (response < 0) {
+    throw DataError(fmt::format("{}: no response channel '{}' (name or axis letter)", in.path,
+                                want));
+  }
+  analysis::FrfSpec spec = in.spec;
+  spec.record_samples =
+      static_cast<std::size_t>(std::llround(in.record_s * d.sample_rate_hz()));
+  try {
+    return analysis::estimate_frf(d.channel(static_cast<std::size_t>(force)),
+                                  d.channel(static_cast<std::size_t>(response)),
+                                  d.sample_rate_hz(), spec);
+  } catch (const DataError& e) {
+    throw DataError(fmt::format("{}: {}", in.path, e.what()));
+  }
 }
 
 }  // namespace damprig::cli

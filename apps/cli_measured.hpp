@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "damprig/analysis/frf.hpp"
 #include "damprig/calibration/features.hpp"
 #include "damprig/calibration/simulator.hpp"
 
@@ -18,5 +19,19 @@ calibration::MeasuredData load_measured(const std::vector<std::string>& paths,
 
 /// The operating speed of every recording behind `paths` (campaign manifests expanded), in rpm.
 std::vector<double> measured_speeds(const std::vector<std::string>& paths);
+
+/// Where a hammer test's FRF comes from: an FRF file (.csv), or a recording with a force
+/// channel estimated with `spec`.
+struct FrfInput {
+  std::string path;
+  std::string force_channel;     ///< channel name; empty = the one channel in N
+  std::string response_channel;  ///< channel name or axis letter; empty = the vertical axis
+  double record_s = 0.8;         ///< impacts: record per hit, s (sets spec.record_samples)
+  analysis::FrfSpec spec;
+};
+
+/// Reads or estimates the FRF. Throws DataError naming the file (no force channel, two
+/// candidates, a response channel not found), IoError, ConfigError.
+analysis::FrequencyResponse load_frf(const FrfInput& input);
 
 }  // namespace damprig::cli

@@ -40,6 +40,12 @@ struct IdentifyOptions {
   std::vector<std::string> fit;
   std::vector<double> hold_out;
   std::vector<std::string> features;
+  std::string frf;
+  std::string frf_direction = "y";
+  std::vector<double> frf_band = {20.0, 2000.0};
+  int frf_points = 24;
+  double frf_min_coherence = 0.8;
+  double frf_record_s = 0.8;
   double duration_s = 2.0;
   std::string profile = "builtin:chung2023";
   std::vector<std::string> profile_set;
@@ -80,10 +86,83 @@ std::vector<double> predict(const cal::Simulator& sim, const cal::ParameterValue
   return sum;
 }
 
+// The hammer test's features: |H| at up to `points` bins, log-spaced over the band, where
+// the coherence (when known) reaches `min_coherence`. Per-hit estimates are the trials;
+// a single estimate's scatter comes from its coherence and averages (Bendat and Piersol:
+// the random error of |H| is sqrt(1 - g^2) / (|g| sqrt(2 n_d))).
+std::vector<cal::MeasuredFeature> frf_features(const analysis::FrequencyResponse& r,
+                                               const IdentifyOptions& o,
+                                               std::vector<double>& frequencies) {
+  const double lo = o.frf_band.at(0), hi = o.frf_band.at(1);
+  if (!(hi > lo)) throw ConfigError(fmt::format("--frf-band {:g},{:g}: HI must exceed LO", lo, hi));
+  const bool coherent = r.coherence.size() == r.h1.size();
+  std::vector<std::size_t> bins;
+  for (int i = 0; i < o.frf_points; ++i) {
+    const double target =
+        o.frf_points == 1 ? lo : lo * std::pow(hi / lo, static_cast<double>(i) / (o.frf_points - 1));
+    std::size_t best = r.frequency_hz.size();
+    for (std::size_t k = 0; k < r.frequency_hz.size(); ++k) {
+      const double f = r.frequency_hz[k];
+      if (f < lo || f > hi || !std::isfinite(std::abs(r.h1[k])) || std::abs(r.h1[k]) <= 0.0)
+        continue;
+      if (coherent && !(r.coherence[k] >= o.frf_min_coherence)) continue;
+      if (best == r.frequency_hz.size() ||
+          std::abs(std::log(f / target)) < std::abs(std::log(r.frequency_hz[best] / target)))
+        best = k;
+    }
+    if (best < r.frequency_hz.size() && (bins.empty() || bins.back() != best)) bins.push_back(best);
+  }
+  if (bins.empty()) {
+    throw DataError(fmt::format("{}: no FRF bin in {:g}-{:g} Hz{}", o.frf, lo, hi,
+                                coherent ? fmt::format(" with coherence >= {:g}",
+                                                       o.frf_min_coherence)
+                                         : std::string()));
+  }
+  std::vector<cal::MeasuredFeature> out;
+  for (std::size_t k : bins) {
+    cal::MeasuredFeature f;
+    f.key = {"frf", cal::frf_feature_name(o.frf_direction == "y", r.frequency_hz[k])};
+    f.unit = "(m/s^2)/N";
+    if (r.per_average.size() > 1) {
+      for (const auto& h : r.per_average) f.trials.push_back(std::abs(h[k]));
+    } else {
+      f.trials.push_back(std::abs(r.h1[k]));
+    }
+    frequencies.push_back(r.frequency_hz[k]);
+    out.push_back(std::move(f));
+  }
+  cal::MeasuredData d;
+  d.features = out;
+  cal::compute_statistics(d);
+  for (std::size_t i = 0; i < bins.size(); ++i) {
+    auto& f = d.features[i];
+    const std::size_t k = bins[i];
+    if (f.trials.size() == 1 && coherent && r.averages > 0 && r.coherence[k] > 0.0) {
+      const double g = std::sqrt(r.coherence[k]);
+      f.sd = std::sqrt(1.0 - r.coherence[k]) / (g * std::sqrt(2.0 * static_cast<double>(r.averages)));
+      f.se = f.sd;
+    }
+  }
+  return d.features;
+}
+
 void run_identify(const IdentifyOptions& o, const GlobalOptions& global) {
+  const auto session = cal::mpi_init(nullptr, nullptr);
+  struct Finalize {
+    const cal::MpiSession& s;
+    ~Finalize() {
+      cal::mpi_stop_workers(s);
+      cal::mpi_finalize();
+    }
+  } finalize{session};
+  const bool root = session.rank == 0;
+  if (o.measured.empty() && o.frf.empty()) {
+    throw ConfigError("identify: give baseline recordings (--measured), an FRF (--frf), or both");
+  }
   {
     std::vector<fs::path> inputs{o.scene};
     for (const auto& m : o.measured) inputs.emplace_back(m);
+    if (!o.frf.empty()) inputs.emplace_back(o.frf);
     guard_output(o.output, OutputKind::kDocument, inputs, o.force || o.resume);
     if (!o.scene_out.empty()) guard_output(o.scene_out, OutputKind::kDocument, inputs, true);
   }
@@ -98,7 +177,8 @@ void run_identify(const IdentifyOptions& o, const GlobalOptions& global) {
                                   o.scene));
   }
 
-  const std::vector<double> speeds = cal::distinct_speeds(measured_speeds(o.measured));
+  const std::vector<double> speeds =
+      o.measured.empty() ? std::vector<double>{} : cal::distinct_speeds(measured_speeds(o.measured));
   std::vector<double> fit_speeds, held_speeds;
   for (double h : o.hold_out) {
     const bool known = std::any_of(speeds.begin(), speeds.end(),
@@ -114,7 +194,20 @@ void run_identify(const IdentifyOptions& o, const GlobalOptions& global) {
                                   [&](double h) { return std::abs(r - h) < 0.5; });
     (held ? held_speeds : fit_speeds).push_back(r);
   }
-  if (fit_speeds.empty()) throw ConfigError("--hold-out leaves no speed to identify from");
+  if (fit_speeds.empty() && o.frf.empty()) {
+    throw ConfigError("--hold-out leaves no speed to identify from");
+  }
+
+  // The FRF is read by every rank: its bins are part of the simulator's features.
+  std::vector<cal::MeasuredFeature> frf_measured;
+  std::vector<double> frf_bins;
+  if (!o.frf.empty()) {
+    FrfInput in;
+    in.path = o.frf;
+    in.record_s = o.frf_record_s;
+    in.spec.method = "impacts";
+    frf_measured = frf_features(load_frf(in), o, frf_bins);
+  }
 
   cal::StructureSimulatorOptions so;
   so.fitted = fitted;
@@ -122,15 +215,26 @@ void run_identify(const IdentifyOptions& o, const GlobalOptions& global) {
   so.duration_s = o.duration_s;
   so.profile = o.profile;
   so.profile_set = o.profile_set;
-  so.rpms = speeds;
-  const cal::StructureSimulator reader(scene, so);  // reads every measured speed
-  // Read (and refuse) the recordings before the simulators of the fit are built.
-  const cal::MeasuredData all = load_measured(o.measured, reader, true);
+  cal::MeasuredData all;
+  if (root && !speeds.empty()) {
+    so.rpms = speeds;
+    const cal::StructureSimulator reader(scene, so);  // reads every measured speed
+    // Read (and refuse) the recordings before the simulators of the fit are built.
+    all = load_measured(o.measured, reader, true);
+  }
+  if (!o.frf.empty()) all.sources.push_back({o.frf, cal::sha256_file(o.frf)});
   so.rpms = fit_speeds;
+  so.frf_frequency_hz = frf_bins;
+  so.frf_vertical = o.frf_direction == "y";
   const cal::StructureSimulator sim(scene, so);
+  if (session.available && !root) {
+    cal::mpi_worker_loop(sim, fitted);
+    return;
+  }
   std::unique_ptr<cal::StructureSimulator> held_sim;
   if (!held_speeds.empty()) {
     so.rpms = held_speeds;
+    so.frf_frequency_hz.clear();
     held_sim = std::make_unique<cal::StructureSimulator>(scene, so);
   }
 
@@ -142,6 +246,7 @@ void run_identify(const IdentifyOptions& o, const GlobalOptions& global) {
     });
     (fit ? fit_data : held_data).features.push_back(f);
   }
+  for (const auto& f : frf_measured) fit_data.features.push_back(f);
 
   cal::CalibrationOptions co;
   co.parameters = sim.parameters();
@@ -168,7 +273,9 @@ void run_identify(const IdentifyOptions& o, const GlobalOptions& global) {
   const int threads = o.threads > 0
                           ? o.threads
                           : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  auto evaluator = cal::make_thread_pool_evaluator(sim, fitted, threads);
+  std::unique_ptr<cal::BatchEvaluator> evaluator =
+      session.available ? cal::make_mpi_evaluator(session)
+                        : cal::make_thread_pool_evaluator(sim, fitted, threads);
   log_info(fmt::format("identifying {} from {} baseline features at {} rpm ({})",
                        fmt::join(fitted, ","), fit_data.features.size(),
                        fmt::join(fit_speeds, ", "), evaluator->describe()));
@@ -241,6 +348,10 @@ void run_identify(const IdentifyOptions& o, const GlobalOptions& global) {
   j["kind"] = "identify";
   j["identified_from_rpm"] = fit_speeds;
   j["held_out_rpm"] = held_speeds;
+  if (!o.frf.empty()) {
+    j["identified_from_frf"] = {{"file", o.frf}, {"direction", o.frf_direction},
+                                {"frequency_hz", frf_bins}};
+  }
   j["held_out"] = held;
   if (!failure.empty()) j["held_out_failure"] = failure;
   {
@@ -287,8 +398,23 @@ void add_identify_command(CLI::App& app, GlobalOptions& global) {
       ->required()
       ->check(CLI::ExistingFile);
   cmd->add_option("--measured", o->measured,
-                  "Baseline (equivalent-mass or empty) recordings, or their campaign.json")
-      ->required();
+                  "Baseline (equivalent-mass or empty) recordings, or their campaign.json");
+  cmd->add_option("--frf", o->frf,
+                  "Hammer test at the sensor point: an FRF file (.csv, as `damprig frf` writes) "
+                  "or a recording with a force channel in N");
+  cmd->add_option("--frf-direction", o->frf_direction, "Hammer and response direction: x or y")
+      ->check(CLI::IsMember({"x", "y"}));
+  cmd->add_option("--frf-band", o->frf_band, "FRF band fitted, LO,HI in Hz")
+      ->delimiter(',')
+      ->expected(2)
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--frf-points", o->frf_points, "FRF bins fitted, log-spaced over the band")
+      ->check(CLI::Range(1, 400));
+  cmd->add_option("--frf-min-coherence", o->frf_min_coherence,
+                  "Bins with a lower coherence are not fitted")
+      ->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--frf-record", o->frf_record_s, "Hammer recording: record per hit, s")
+      ->check(CLI::Range(0.01, 100.0));
   cmd->add_option("--fit", o->fit, "Unknowns to fit, comma-separated (default: all the scene's)")
       ->delimiter(',');
   cmd->add_option("--hold-out", o->hold_out,

@@ -7,10 +7,13 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "cli_outputs.hpp"
 #include "cli_support.hpp"
+#include "damprig/analysis/frf.hpp"
 #include "damprig/common/config.hpp"
 #include "damprig/common/errors.hpp"
 #include "damprig/gear/convergence.hpp"
+#include "damprig/gear/frf.hpp"
 #include "damprig/gear/model.hpp"
 #include "damprig/gear/scene_spec.hpp"
 #include "damprig/scene/coupled_scene.hpp"
@@ -377,6 +380,57 @@ void run_modes(const ConvergenceOptions& o, const GlobalOptions& global) {
   fmt::print("  highest mode at the maximum mesh stiffness: {:.1f} Hz\n", m.modes.max_frequency_hz);
 }
 
+struct ModelFrfOptions {
+  ConvergenceOptions scene;
+  std::string direction = "y";
+  double f_max_hz = 2000.0;
+  double df_hz = 1.0;
+  std::string output;
+  bool force = false;
+};
+
+// The linearised FRF at the sensor point of the stopped rig (no load), the model's side of a
+// hammer test.
+void run_model_frf(const ModelFrfOptions& o, const GlobalOptions& global) {
+  gear::SceneSpec spec = load(o.scene);
+  spec.operating.power_w = 0.0;
+  spec.operating.load_torque_n_m = 0.0;
+  const gear::Model m = gear::compile(spec);
+  analysis::FrequencyResponse r;
+  r.estimator = "model (linearised at rest, mean mesh stiffness)";
+  for (double f = o.df_hz; f <= o.f_max_hz + 1e-9; f += o.df_hz) r.frequency_hz.push_back(f);
+  r.h1 = gear::sensor_frf(m, o.direction == "y" ? 1 : 0, r.frequency_hz);
+  if (!o.output.empty()) {
+    guard_output(o.output, OutputKind::kDocument, {o.scene.scene}, o.force);
+    analysis::write_frf_csv(o.output, r,
+                            fmt::format("damprig model frf {} --direction {}", o.scene.scene,
+                                        o.direction));
+  }
+  nlohmann::json peaks = nlohmann::json::array();
+  for (std::size_t k = 1; k + 1 < r.h1.size(); ++k) {
+    const double a = std::abs(r.h1[k]);
+    if (a > std::abs(r.h1[k - 1]) && a >= std::abs(r.h1[k + 1]))
+      peaks.push_back({{"frequency_hz", r.frequency_hz[k]}, {"magnitude", a}});
+  }
+  if (global.json) {
+    fmt::print("{}\n", nlohmann::json{{"scene", m.spec.name},
+                                      {"direction", o.direction},
+                                      {"sensor_point_m", {m.sensor_x, m.sensor_y}},
+                                      {"peaks", peaks},
+                                      {"output", o.output}}
+                           .dump());
+    return;
+  }
+  if (global.quiet) return;
+  fmt::print("scene {}: accelerance at the sensor point along {}, {:g}-{:g} Hz\n", m.spec.name,
+             o.direction, o.df_hz, o.f_max_hz);
+  for (const auto& p : peaks) {
+    fmt::print("  peak {:8.1f} Hz  |H| {:.4g} (m/s^2)/N\n", p["frequency_hz"].get<double>(),
+               p["magnitude"].get<double>());
+  }
+  if (!o.output.empty()) fmt::print("FRF: {}\n", o.output);
+}
+
 void add_model_command(CLI::App& app, GlobalOptions& global) {
   auto* cmd = app.add_subcommand("model",
                                  "Model numerics: convergence sweeps of the gear model and the "
@@ -425,6 +479,20 @@ void add_model_command(CLI::App& app, GlobalOptions& global) {
   modes->add_option("--set", o->set, "Override a scene key: key.path=value (repeatable)")
       ->allow_extra_args(false);
   modes->callback([o, &global] { run_modes(*o, global); });
+
+  auto fo = std::make_shared<ModelFrfOptions>();
+  auto* frf = cmd->add_subcommand(
+      "frf", "The linearised FRF at the sensor point of the stopped rig, as a hammer test sees it");
+  frf->add_option("scene", fo->scene.scene, "Scene file")->required()->check(CLI::ExistingFile);
+  frf->add_option("--direction", fo->direction, "Force and response direction: x or y")
+      ->check(CLI::IsMember({"x", "y"}));
+  frf->add_option("--f-max", fo->f_max_hz, "Highest frequency, Hz")->check(CLI::Range(1.0, 1e5));
+  frf->add_option("--df", fo->df_hz, "Frequency step, Hz")->check(CLI::Range(1e-3, 1e3));
+  frf->add_option("-o,--output", fo->output, "FRF file to write (.csv)");
+  frf->add_flag("-f,--force", fo->force, "Replace an existing FRF file");
+  frf->add_option("--set", fo->scene.set, "Override a scene key: key.path=value (repeatable)")
+      ->allow_extra_args(false);
+  frf->callback([fo, &global] { run_model_frf(*fo, global); });
 }
 
 }  // namespace

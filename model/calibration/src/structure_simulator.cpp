@@ -12,6 +12,7 @@
 #include "damprig/analysis/procedure.hpp"
 #include "damprig/analysis/profile.hpp"
 #include "damprig/common/errors.hpp"
+#include "damprig/gear/frf.hpp"
 #include "damprig/gear/model.hpp"
 #include "damprig/gear/simulation.hpp"
 
@@ -121,7 +122,9 @@ StructureSimulator::StructureSimulator(ConfigDocument scene, StructureSimulatorO
     apply_override(scene, "damper.kind=\"equivalent_mass\"");
     (void)gear::load_scene(scene);
   }
-  if (o.rpms.empty()) throw ConfigError("identify: no speed to identify at");
+  if (o.rpms.empty() && o.frf_frequency_hz.empty()) {
+    throw ConfigError("identify: no speed to identify at and no FRF");
+  }
   if (o.fitted.empty()) throw ConfigError("identify: --fit names no unknown");
   if (o.features.empty()) {
     o.features = {"radial_rms", "gmf.h1.band_rms.radial", "gmf.h2.band_rms.radial",
@@ -197,11 +200,17 @@ ConfigDocument StructureSimulator::scene_with(const ParameterValues& values) con
   return doc;
 }
 
+std::string frf_feature_name(bool vertical, double f) {
+  return fmt::format("accelerance.{}.{:.6g}hz", vertical ? "y" : "x", f);
+}
+
 std::vector<FeatureKey> StructureSimulator::features() const {
   std::vector<FeatureKey> keys;
   for (const auto& c : impl_->condition_ids) {
     for (const auto& f : impl_->options.features) keys.push_back({c, f});
   }
+  for (double f : impl_->options.frf_frequency_hz)
+    keys.push_back({"frf", frf_feature_name(impl_->options.frf_vertical, f)});
   return keys;
 }
 
@@ -256,6 +265,15 @@ Evaluation StructureSimulator::evaluate(const ParameterValues& values, std::uint
     const auto res = analysis::analyze_recording(m.profile, std::move(rec), m.condition_ids[i]);
     const auto v = pick(res, m.options.features, m.profile.name);
     out.insert(out.end(), v.begin(), v.end());
+  }
+  if (!m.options.frf_frequency_hz.empty()) {
+    // A hammer test is made on the stopped rig: no load, the teeth resting in contact.
+    gear::SceneSpec spec = gear::load_scene(candidate);
+    spec.operating.power_w = 0.0;
+    spec.operating.load_torque_n_m = 0.0;
+    const auto h = gear::sensor_frf(gear::compile(spec), m.options.frf_vertical ? 1 : 0,
+                                    m.options.frf_frequency_hz);
+    for (const auto& x : h) out.push_back(std::abs(x));
   }
   return {std::move(out), {}};
 }

@@ -26,9 +26,17 @@ struct StructureSimulatorOptions {
   double duration_s = 2.0;            ///< recorded per run (the scene's settle before it)
   std::string profile = "builtin:chung2023";  ///< analysis profile file, or the built-in
   std::vector<std::string> profile_set;       ///< overrides of the profile
+  /// Hammer-test features: |H| of the linearised FRF at the sensor point of the stopped rig
+  /// (no load) at these frequencies, condition "frf"; empty = none.
+  std::vector<double> frf_frequency_hz;
+  bool frf_vertical = true;  ///< force and response along the sensor's vertical (else x)
 };
 
-/// A gear-model run per speed with the unknowns set, reduced by the analysis profile.
+/// The feature name of |H| at frequency f: "accelerance.<y|x>.<f>hz".
+std::string frf_feature_name(bool vertical, double frequency_hz);
+
+/// A gear-model run per speed with the unknowns set, reduced by the analysis profile, and
+/// the linearised FRF when hammer-test features are asked for.
 class StructureSimulator final : public Simulator, public RecordingFeatureSource {
  public:
   /// Throws ConfigError: an unknown fitted name (listing the scene's unknowns), a key that is
