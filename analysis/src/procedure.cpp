@@ -152,6 +152,9 @@ std::vector<std::pair<std::string, double>> RecordingResult::scalar_metrics() co
     m.emplace_back(fmt::format("gmf.h{}.amplitude.radial", l.order), l.amplitude);
     m.emplace_back(fmt::format("gmf.h{}.band_rms.radial", l.order), l.band_rms);
   }
+  for (const auto& b : radial_bands) {
+    if (b.resolved) m.emplace_back(fmt::format("third_octave.{}hz.radial", nominal_label(b)), b.rms);
+  }
   return m;
 }
 
@@ -894,6 +897,16 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
       l.nominal_band_rms = std::hypot(h.gmf[i].nominal_band_rms, v.gmf[i].nominal_band_rms);
       l.outside_band = h.gmf[i].outside_band || v.gmf[i].outside_band;
       r.radial_gmf.push_back(l);
+    }
+    for (std::size_t i = 0; i < std::min(h.bands.size(), v.bands.size()); ++i) {
+      OctaveBand b = h.bands[i];
+      if (v.bands[i].index != b.index) continue;
+      b.mean_square += v.bands[i].mean_square;
+      b.rms = std::sqrt(b.mean_square);
+      const double ratio = b.rms / 1e-6;
+      b.level_db = ratio > 0 ? 20.0 * std::log10(ratio) : -INFINITY;
+      b.resolved = h.bands[i].resolved && v.bands[i].resolved;
+      r.radial_bands.push_back(b);
     }
   } else {
     r.radial_rms = kNaN;

@@ -4,6 +4,8 @@
 #include <limits>
 #include <numbers>
 
+#include <fmt/format.h>
+
 namespace damprig::analysis {
 namespace {
 // Bins whose frequency is within 1e-9 bin of an edge count as on it, so that edges given in
@@ -36,6 +38,14 @@ double velocity_rms_mm_s(std::span<const double> psd, double df_hz, double f1_hz
     s += psd[k] / (w * w);
   }
   return std::sqrt(s * df_hz) * 1e3;
+}
+
+std::string nominal_label(const OctaveBand& band) {
+  static constexpr double kPreferred[10] = {1.0, 1.25, 1.6, 2.0, 2.5, 3.15, 4.0, 5.0, 6.3, 8.0};
+  const int x = band.index;
+  const int decade = x >= 0 ? x / 10 : -((-x + 9) / 10);
+  const int step = x - 10 * decade;
+  return fmt::format("{:g}", kPreferred[step] * std::pow(10.0, 3 + decade));
 }
 
 std::vector<OctaveBand> third_octave_bands(std::span<const double> psd, double df_hz,

@@ -1,5 +1,6 @@
 #include "damprig/analysis/procedure.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -86,6 +87,19 @@ TEST_CASE("procedure: chung2023 on a synthetic trial") {
   CHECK(r.channels[0].welch_mean_square == Approx(ex * ex).epsilon(1e-2));
   const double v_expect = 2.0 / std::sqrt(2.0) / (2 * kPi * 310) * 1e3;
   CHECK(r.channels[1].velocity_rms_mm_s == Approx(0.5 * v_expect).epsilon(5e-3));
+  // The 315 Hz third-octave band holds the GMF tone of both channels: radial = sqrt(h^2 + v^2).
+  const auto metrics = r.scalar_metrics();
+  const auto band = std::find_if(metrics.begin(), metrics.end(), [](const auto& m) {
+    return m.first == "third_octave.315hz.radial";
+  });
+  REQUIRE(band != metrics.end());
+  double ms = 0.0;
+  for (int c = 0; c < 2; ++c) {
+    for (const auto& b : r.channels[static_cast<std::size_t>(c)].bands)
+      if (nominal_label(b) == "315") ms += b.mean_square;
+  }
+  CHECK(band->second == Approx(std::sqrt(ms)).epsilon(1e-12));
+  CHECK(band->second == Approx(std::sqrt(5.0 / 2)).epsilon(2e-2));
 }
 
 TEST_CASE("procedure: bad samples are refused, or analysed around, never silently spread") {

@@ -1,5 +1,6 @@
 #include "damprig/analysis/spectral_metrics.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -60,6 +61,14 @@ TEST_CASE("spectral_metrics: IEC 61260 base-10 third-octave bands") {
   CHECK(bands.front().resolved);  // 10 Hz band: 2.31 Hz wide, over 2 bins of 0.625 Hz
   const auto coarse = third_octave_bands(flat, 1.25, 10.0, 2000.0);
   CHECK_FALSE(coarse.front().resolved);  // under 2 bins of 1.25 Hz
+  // IEC 61260-1 nominal labels of the exact base-10 mid-bands.
+  std::vector<std::string> labels;
+  for (const auto& b : bands) labels.push_back(nominal_label(b));
+  CHECK(labels.front() == "10");
+  CHECK(std::find(labels.begin(), labels.end(), "31.5") != labels.end());
+  CHECK(std::find(labels.begin(), labels.end(), "315") != labels.end());
+  CHECK(std::find(labels.begin(), labels.end(), "1250") != labels.end());
+  CHECK(labels.back() == "2000");
 }
 
 TEST_CASE("spectral_metrics: GMF harmonics table from a 10 s Hann spectrum") {

@@ -138,6 +138,10 @@ struct RecordingResult {
   double radial_rms = 0.0;            ///< sqrt(rms_h^2 + rms_v^2); NaN if h or v absent
   double radial_velocity_mm_s = 0.0;  ///< sqrt(v_h^2 + v_v^2)
   std::vector<RadialLine> radial_gmf;
+  /// 1/3-octave bands of h and v combined (mean squares summed), where both channels have
+  /// the band; only resolved bands enter scalar_metrics() ("third_octave.<nominal>hz.radial",
+  /// RMS in the signal unit).
+  std::vector<OctaveBand> radial_bands;
   std::vector<DesignedFilter> filters;
   std::vector<std::string> notes;  ///< facts a reader must know (bad data handling, lengths)
 

@@ -18,6 +18,7 @@
 #include <cstddef>
 #include <functional>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "damprig/analysis/window.hpp"
@@ -45,6 +46,10 @@ struct OctaveBand {
   std::size_t n_bins = 0;    ///< spectrum bins inside the band
   bool resolved = false;     ///< upper - lower >= 2 df
 };
+
+/// The band's nominal mid-band frequency as IEC 61260-1 labels it ("315", "31.5", "1250"):
+/// the preferred number 1, 1.25, 1.6, 2, 2.5, 3.15, 4, 5, 6.3, 8 times a power of ten.
+std::string nominal_label(const OctaveBand& band);
 
 /// Every 1/3-octave band whose mid-band frequency lies in [f_lo, f_hi] and whose upper edge
 /// is below the last bin. `reference` is the dB reference in the signal unit
