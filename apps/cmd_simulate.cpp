@@ -59,7 +59,7 @@ void run(const SimulateOptions& o, const GlobalOptions& global) {
                        spec.name, spec.run.duration_s, spec.run.settle_s, spec.numerics.integrator,
                        m.dt, m.grid_rate_hz));
   if (scene.has_particles()) {
-    log_info(fmt::format("particle damper ({} beads) at level {}:", scene.damper().bead_count(),
+    log_info(fmt::format("particle damper ({} beads) at level {}:", scene.bead_count(),
                          damper::damper_level_name(scene.level())));
     for (const auto& reason : scene.level_reasons()) log_info("  " + reason);
   }
@@ -117,7 +117,7 @@ void run(const SimulateOptions& o, const GlobalOptions& global) {
     if (scene.has_particles()) {
       j["damper"] = {{"level", damper::damper_level_name(scene.level())},
                      {"reasons", scene.level_reasons()},
-                     {"beads", scene.damper().bead_count()},
+                     {"beads", scene.bead_count()},
                      {"dissipated_j", de.dissipated()},
                      {"dissipated_normal_j", de.dissipated_normal},
                      {"dissipated_tangential_j", de.dissipated_tangential},

@@ -25,7 +25,8 @@ ConfigDocument chung_doc(const std::string& kind, double duration_s = 0.3) {
   SceneOverrides ov;
   ov.rpm = 600.0;
   ov.duration_s = duration_s;
-  ov.set = {"damper.kind=\"" + kind + "\"", "run.settle_s=0.1"};
+  ov.set = {"damper.kind=\"" + kind + "\"", "run.settle_s=0.1", "damper.body=\"gear\"",
+            "damper.dem=\"../dampers/chung_gear.toml\""};
   apply_scene_overrides(doc, ov);
   return doc;
 }
@@ -285,4 +286,90 @@ TEST_CASE("rig driver: tacho=1 adds a key-phasor at the drive's angle", "[scene]
   CHECK(rpm == Approx(actual).epsilon(1e-4));
   // A torque-driven scene has no exact input angle: refused.
   CHECK_THROWS_AS(reg.open(uri_of("rpm=600&tacho=1&set=drive.kind=\"torque\"")), ConfigError);
+}
+
+TEST_CASE("coupled scene: beads in both gears, locked, are both gears' equivalent mass, and "
+          "free each body carries its own bed",
+          "[scene][coupling]") {
+  // The shipped Chung scene fills both gears (damper.body = "both", chung_pair.toml).
+  ConfigDocument doc = load_config_file(test::source_dir() / kScene);
+  SceneOverrides ov;
+  ov.rpm = 600.0;
+  ov.duration_s = 0.3;
+  ov.set = {"damper.kind=\"particles\"", "run.settle_s=0.1"};
+  apply_scene_overrides(doc, ov);
+  const SceneSpec base = load_scene(doc);
+  REQUIRE(base.damper.body == "both");
+  CoupledSceneOptions locked;
+  locked.level = DamperLevel::kLockedBed;
+  const SceneModel particles(base, locked);
+  REQUIRE(particles.pinion_damper() != nullptr);
+  CHECK(particles.bead_count() ==
+        particles.damper().bead_count() + particles.pinion_damper()->bead_count());
+  // Each body's ring of holes gets the mass and polar inertia of its own locked beads.
+  auto moments = [](const DamperModel& dm) {
+    double mass = 0, inertia = 0;
+    for (const auto& c : dm.cavities()) {
+      for (int b = 0; b < c.bead_count; ++b) {
+        const auto i = static_cast<std::size_t>(3 * (c.first_bead + b));
+        const double x = dm.initial_positions()[i] + c.centre_x;
+        const double y = dm.initial_positions()[i + 1] + c.centre_y;
+        mass += c.bead_mass;
+        inertia += c.bead_mass * (x * x + y * y) + c.bead_inertia;
+      }
+    }
+    return std::pair{mass, inertia};
+  };
+  SceneSpec eq = base;
+  eq.damper.kind = "equivalent_mass";
+  SceneSpec bare = base;
+  bare.damper.kind = "none";
+  const Model bare_model = compile(bare);
+  eq.pinion.inertia_kg_m2 = bare_model.mass[kTheta1];
+  eq.gear.inertia_kg_m2 = bare_model.mass[kTheta2];
+  REQUIRE(eq.damper.cavities.size() == 2);
+  // The scene's fill and density are shared by both sets (m_set = fill v_hole count rho);
+  // each set gets the pitch radius that gives its bed's inertia.
+  const auto [mg, jg] = moments(particles.damper());
+  const auto [mp, jp] = moments(*particles.pinion_damper());
+  auto& gear_ring = eq.damper.cavities[0].body == "gear" ? eq.damper.cavities[0] : eq.damper.cavities[1];
+  auto& pin_ring = eq.damper.cavities[0].body == "pinion" ? eq.damper.cavities[0] : eq.damper.cavities[1];
+  const auto volume = [](const CavitySetSpec& r) {
+    return r.count * std::numbers::pi * r.hole_radius_m * r.hole_radius_m * r.hole_depth_m;
+  };
+  // Equal beds per hole volume in both gears (same bead, same fill): one density fits both.
+  REQUIRE(mg / volume(gear_ring) == Approx(mp / volume(pin_ring)).epsilon(0.02));
+  eq.damper.bead_density_kg_per_m3 = base.damper.bead_density_kg_per_m3;
+  eq.damper.fill_ratio = mg / (volume(gear_ring) * eq.damper.bead_density_kg_per_m3);
+  // The pinion's ring: its hole depth absorbs the small difference in its bed's mass.
+  pin_ring.hole_depth_m *= mp / (eq.damper.fill_ratio * volume(pin_ring) *
+                                 eq.damper.bead_density_kg_per_m3);
+  gear_ring.pitch_radius_m =
+      std::sqrt(jg / mg - 0.5 * gear_ring.hole_radius_m * gear_ring.hole_radius_m);
+  pin_ring.pitch_radius_m =
+      std::sqrt(jp / mp - 0.5 * pin_ring.hole_radius_m * pin_ring.hole_radius_m);
+  const SceneModel equivalent(eq);
+  SceneRun a(particles), b(equivalent);
+  const SimulationResult ra = a.run(), rb = b.run();
+  const double y_a = rms(ra.acceleration.channel(1)), y_b = rms(rb.acceleration.channel(1));
+  INFO("RMS y: both beds locked " << y_a << ", both gears' equivalent mass " << y_b);
+  CHECK(std::abs(y_a - y_b) < 1e-9 * y_b);
+  CHECK(std::abs(ra.energy.external_work) < 1e-12);
+
+  // Free beds (2D DEM) in both gears: each coupling moves with its own body and passes load.
+  const SceneModel free_beds(base, [] {
+    CoupledSceneOptions o;
+    o.level = DamperLevel::kDem2d;
+    return o;
+  }());
+  SceneRun f(free_beds);
+  const SimulationResult rf = f.run(0.1);
+  REQUIRE(rf.status.ok());
+  CHECK(f.state().coupling.peak_angular_accel_rad_per_s2 > 0.0);
+  CHECK(f.state().pinion_coupling.peak_angular_accel_rad_per_s2 > 0.0);
+  // The pinion turns 37/31 times faster than the gear: its coupling saw its own motion.
+  CHECK(f.state().pinion_coupling.last.rate ==
+        Approx(f.state().coupling.last.rate * 37.0 / 31.0).epsilon(0.01));
+  CHECK(rf.energy.external_work != 0.0);
+  CHECK(rf.energy.relative_residual() < 2e-2);
 }

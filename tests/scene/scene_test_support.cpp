@@ -30,6 +30,7 @@ SceneSpec light_scene(const test::TempDir& dir, double rpm) {
   apply_scene_overrides(doc, ov);
   SceneSpec spec = load_scene(doc);
   spec.damper.dem = path;
+  spec.damper.body = "gear";  // the light bed fills the driven gear's holes only
   return spec;
 }
 

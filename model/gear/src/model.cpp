@@ -300,6 +300,7 @@ Model compile(const SceneSpec& s) {
       fail(key + ".hole_depth_mm", fmt::format("= {:.2f}: must be <= the face width {:.2f} mm",
                                                c.hole_depth_m * 1e3, body.face_width_m * 1e3));
     }
+    if (!s.damper.fills(c.body)) continue;  // the control sits where the beads would
     if (s.damper.kind == "equivalent_mass") {
       if (c.count < 2) {
         fail(key + ".count",
@@ -343,11 +344,20 @@ Model compile(const SceneSpec& s) {
     AddedMass& add = s.damper.body == "pinion" ? m.added_pinion : m.added_gear;
     add.mass_kg += s.damper.carried_mass_kg;
     add.inertia_kg_m2 += s.damper.carried_inertia_kg_m2;
+    if (s.damper.body == "both") {
+      m.added_pinion.mass_kg += s.damper.carried_pinion_mass_kg;
+      m.added_pinion.inertia_kg_m2 += s.damper.carried_pinion_inertia_kg_m2;
+    }
   }
-  if ((s.damper.kind == "equivalent_mass" || s.damper.kind == "bolted_mass") &&
-      s.damper.cavities.empty()) {
-    fail("damper.cavities", fmt::format("kind = \"{}\" needs at least one [[damper.cavities]]",
-                                        s.damper.kind));
+  if (s.damper.kind == "equivalent_mass" || s.damper.kind == "bolted_mass") {
+    const bool any = std::any_of(s.damper.cavities.begin(), s.damper.cavities.end(),
+                                 [&](const CavitySetSpec& c) { return s.damper.fills(c.body); });
+    if (!any) {
+      fail("damper.cavities",
+           fmt::format("kind = \"{}\" needs at least one [[damper.cavities]] set on damper.body "
+                       "= \"{}\"",
+                       s.damper.kind, s.damper.body));
+    }
   }
   mp += m.added_pinion.mass_kg;
   mg += m.added_gear.mass_kg;

@@ -225,7 +225,7 @@ SceneSpec load_scene(const ConfigDocument& doc) {
     }
     d.level = t->string_or("level", d.level);
     d.tolerance = t->number_or("tolerance", d.tolerance, Range::open_closed(0.0, 1.0));
-    d.body = t->choice_or("body", {"pinion", "gear"}, d.body);
+    d.body = t->choice_or("body", {"pinion", "gear", "both"}, d.body);
     for (const char* name : {"restitution_pw", "friction_pw", "restitution_pp", "friction_pp"}) {
       if (!t->has(name)) continue;
       const bool e = std::string_view(name).starts_with("restitution");

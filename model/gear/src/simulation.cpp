@@ -99,12 +99,14 @@ void post_step_checks(const Model& m, State& s) noexcept {
 }
 
 void commit_load(State& s) noexcept {
-  if (s.load == nullptr) return;
-  const bool gear = s.load_body == Body::kGear;
-  const int th = gear ? kTheta2 : kTheta1, ix = gear ? kX2 : kX1, iy = gear ? kY2 : kY1;
   const double* v = s.y.data() + kNumDof;
   const double* a = s.dy.data() + kNumDof;
-  s.load->commit(s.t, {s.y[th], v[th], s.y[ix], s.y[iy], v[ix], v[iy], a[th], a[ix], a[iy]});
+  for (const bool gear : {false, true}) {
+    ExternalLoad* load = gear ? s.loads.gear : s.loads.pinion;
+    if (load == nullptr) continue;
+    const int th = gear ? kTheta2 : kTheta1, ix = gear ? kX2 : kX1, iy = gear ? kY2 : kY1;
+    load->commit(s.t, {s.y[th], v[th], s.y[ix], s.y[iy], v[ix], v[iy], a[th], a[ix], a[iy]});
+  }
 }
 
 void step_rk4(const Model& m, State& s) noexcept {
@@ -502,20 +504,23 @@ void run_grid_until(const Model& m, RunState& r, const Outputs& out, std::int64_
 }  // namespace
 
 RunState start_run(const Model& m, ExternalLoad* load, Body load_body) {
+  return start_run(m, BodyLoads::on(load, load_body));
+}
+
+RunState start_run(const Model& m, const BodyLoads& loads) {
   const auto wall0 = std::chrono::steady_clock::now();
   RunState r;
   r.state = make_state(m);
   State& s = r.state;
-  if (load != nullptr) {
-    s.load = load;
-    s.load_body = load_body;
+  if (loads.any()) {
+    s.loads = loads;
     derivatives(m, s, 0.0, s.y.data(), nullptr, s.dy.data());
     s.stored_energy0 = stored_energy(m, s);
   }
   derivatives(m, s, 0.0, s.y.data(), nullptr, s.dy.data(), &s.mesh);
   sample_now(m, s, r.now);
   for (std::size_t c = 0; c < 4; ++c) s.filters[c].settle_to(m.anti_alias, r.now[c]);
-  s.load = nullptr;
+  s.loads = {};
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return r;
 }
@@ -523,6 +528,12 @@ RunState start_run(const Model& m, ExternalLoad* load, Body load_body) {
 Status advance(const Model& m, RunState& r, std::int64_t n, SignalBlock& accel,
                std::vector<double>* mesh_force_n, std::vector<double>* dte_m, ExternalLoad* load,
                Body load_body) noexcept {
+  return advance(m, r, n, accel, mesh_force_n, dte_m, BodyLoads::on(load, load_body));
+}
+
+Status advance(const Model& m, RunState& r, std::int64_t n, SignalBlock& accel,
+               std::vector<double>* mesh_force_n, std::vector<double>* dte_m,
+               const BodyLoads& loads) noexcept {
   DAMPRIG_CHECK(n >= 0, "gear::advance: negative sample count");
   const auto wall0 = std::chrono::steady_clock::now();
   const double cpu0 = thread_cpu_seconds();
@@ -535,12 +546,11 @@ Status advance(const Model& m, RunState& r, std::int64_t n, SignalBlock& accel,
   out.force = mesh_force_n != nullptr ? mesh_force_n->data() : nullptr;
   out.dte = dte_m != nullptr ? dte_m->data() : nullptr;
   out.first = r.recorded;
-  // The load is the caller's for this call only: a copied RunState must not point at it.
-  r.state.load = load;
-  r.state.load_body = load_body;
+  // The loads are the caller's for this call only: a copied RunState must not point at them.
+  r.state.loads = loads;
   // Sample j (0-based, after the settle) is emitted at grid point (settle + j + 1) R.
   run_grid_until(m, r, out, (m.settle_samples + r.recorded + n) * m.grid_decimation);
-  r.state.load = nullptr;
+  r.state.loads = {};
   r.recorded += n;
   r.cpu_s += thread_cpu_seconds() - cpu0;
   r.wall_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();

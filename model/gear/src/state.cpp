@@ -323,25 +323,26 @@ void derivatives(const Model& m, const State& s, double t, const double* y, cons
   }
   const double T_load = m.load_torque_at(t);
 
-  // External load on one gear body.
-  BodyWrench ext;
+  // External loads on the gear bodies (the beads in their holes).
+  std::array<double, kNumDof> F{};
   double P_ext = 0.0;
-  if (s.load != nullptr) {
-    const bool gear = s.load_body == Body::kGear;
+  for (const bool gear : {false, true}) {
+    const ExternalLoad* load = gear ? s.loads.gear : s.loads.pinion;
+    if (load == nullptr) continue;
     const int th = gear ? kTheta2 : kTheta1, ix = gear ? kX2 : kX1, iy = gear ? kY2 : kY1;
     const BodyKinematics kin{y[th], v[th], y[ix], y[iy], v[ix], v[iy], 0.0, 0.0, 0.0};
-    ext = s.load->wrench(t, kin);
-    P_ext = ext.fx * v[ix] + ext.fy * v[iy] + ext.torque * v[th];
+    const BodyWrench w = load->wrench(t, kin);
+    P_ext += w.fx * v[ix] + w.fy * v[iy] + w.torque * v[th];
+    F[static_cast<std::size_t>(th)] += w.torque;
+    F[static_cast<std::size_t>(ix)] += w.fx;
+    F[static_cast<std::size_t>(iy)] += w.fy;
   }
-  const bool ext_gear = s.load_body == Body::kGear;
-
-  std::array<double, kNumDof> F{};
-  F[kTheta1] = T_drive - m.rb1 * W + (ext_gear ? 0.0 : ext.torque);
-  F[kTheta2] = m.rb2 * W - T_load + (ext_gear ? ext.torque : 0.0);
-  F[kX1] = -W * m.nx + (ext_gear ? 0.0 : ext.fx);
-  F[kY1] = -W * m.ny + (ext_gear ? 0.0 : ext.fy);
-  F[kX2] = W * m.nx + (ext_gear ? ext.fx : 0.0);
-  F[kY2] = W * m.ny + (ext_gear ? ext.fy : 0.0);
+  F[kTheta1] += T_drive - m.rb1 * W;
+  F[kTheta2] += m.rb2 * W - T_load;
+  F[kX1] += -W * m.nx;
+  F[kY1] += -W * m.ny;
+  F[kX2] += W * m.nx;
+  F[kY2] += W * m.ny;
   if (m.tooth_mu > 0.0 && contact == 1 && W > 0.0) {
     double u_lo = 0.0, u_hi = 1.0, u;
     if (frozen != nullptr) {
@@ -432,7 +433,8 @@ double stored_energy(const Model& m, const State& s) {
   const int c = b == 0.0 ? 1 : s.mode.contact;
   const double f = c == 1 ? ms.deflection - b : (c == -1 ? ms.deflection + b : 0.0);
   E += 0.5 * ms.stiffness * f * f;
-  if (s.load != nullptr) E += s.load->stored_energy();
+  if (s.loads.pinion != nullptr) E += s.loads.pinion->stored_energy();
+  if (s.loads.gear != nullptr) E += s.loads.gear->stored_energy();
   return E;
 }
 

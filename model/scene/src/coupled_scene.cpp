@@ -27,24 +27,27 @@ SimulationResult probe_run(const SceneModel& scene, double duration_s, CouplingS
   return r;
 }
 
-// The gear model's view of the damper during one step() call: reads and writes the state's
-// damper, locked-bed and coupling parts. Lives on step()'s stack, so copying a SceneState
-// never copies a pointer into another state.
+// The gear model's view of one body's beads during one step() call: reads and writes that
+// body's damper, locked-bed and coupling parts of the state. Lives on step()'s stack, so
+// copying a SceneState never copies a pointer into another state.
 class DamperCoupling final : public ExternalLoad {
  public:
-  DamperCoupling(const SceneModel& model, SceneState& state) : m_(model), s_(state) {}
-  BodyWrench wrench(double, const BodyKinematics&) const noexcept override {
-    return s_.coupling.wrench;
-  }
+  DamperCoupling(const DamperKernel& kernel, const DamperKernel* locked, damper::DamperState& d,
+                 damper::DamperState& l, CouplingState& c)
+      : kernel_(kernel), locked_(locked), d_(d), l_(l), c_(c) {}
+  BodyWrench wrench(double, const BodyKinematics&) const noexcept override { return c_.wrench; }
   void commit(double t, const BodyKinematics& k) noexcept override;
 
  private:
-  const SceneModel& m_;
-  SceneState& s_;
+  const DamperKernel& kernel_;
+  const DamperKernel* locked_;
+  damper::DamperState& d_;
+  damper::DamperState& l_;
+  CouplingState& c_;
 };
 
 void DamperCoupling::commit(double t, const BodyKinematics& k) noexcept {
-  CouplingState& c = s_.coupling;
+  CouplingState& c = c_;
   c.peak_angular_accel_rad_per_s2 = std::max(c.peak_angular_accel_rad_per_s2, std::abs(k.accel));
   c.peak_centre_accel_m_per_s2 = std::max(c.peak_centre_accel_m_per_s2, std::hypot(k.ax, k.ay));
   if (c.started && c.status.ok()) {
@@ -56,16 +59,16 @@ void DamperCoupling::commit(double t, const BodyKinematics& k) noexcept {
       m.rate_rad_per_s = c.last.rate;
       m.accel_rad_per_s2 = c.last.accel;
       m.centre_accel_m_per_s2 = {c.last.ax, c.last.ay, 0.0};
-      const auto load = damper::advance(*m_.kernel(), s_.damper, m, dt);
+      const auto load = damper::advance(kernel_, d_, m, dt);
       c.wrench = {load.force_n[0], load.force_n[1], load.torque_n_m};
-      if (const DamperKernel* locked = m_.locked_kernel()) {
-        const auto rigid = damper::advance(*locked, s_.locked, m, dt);
+      if (locked_ != nullptr) {
+        const auto rigid = damper::advance(*locked_, l_, m, dt);
         c.wrench.fx -= rigid.force_n[0];
         c.wrench.fy -= rigid.force_n[1];
         c.wrench.torque -= rigid.torque_n_m;
       }
-      if (!s_.damper.status.ok()) {
-        c.status = s_.damper.status;
+      if (!d_.status.ok()) {
+        c.status = d_.status;
         c.wrench = {};
       }
     }
@@ -75,6 +78,23 @@ void DamperCoupling::commit(double t, const BodyKinematics& k) noexcept {
   c.last = k;
 }
 
+// Both bodies' couplings of one step() call (the pinion's only with beads in both gears).
+struct Couplings {
+  std::optional<DamperCoupling> main, pinion;
+  gear::BodyLoads loads;
+  Couplings(const SceneModel& m, SceneState& s) {
+    main.emplace(*m.kernel(), m.locked_kernel(), s.damper, s.locked, s.coupling);
+    if (m.pinion_kernel() != nullptr) {
+      pinion.emplace(*m.pinion_kernel(), m.pinion_locked_kernel(), s.pinion_damper,
+                     s.pinion_locked, s.pinion_coupling);
+      loads.gear = &*main;
+      loads.pinion = &*pinion;
+    } else {
+      loads = gear::BodyLoads::on(&*main, m.body());
+    }
+  }
+};
+
 }  // namespace
 
 SceneState start_state(const SceneModel& model) {
@@ -82,8 +102,13 @@ SceneState start_state(const SceneModel& model) {
   if (model.kernel() != nullptr) {
     s.damper = model.kernel()->initial_state();
     if (model.locked_kernel() != nullptr) s.locked = model.locked_kernel()->initial_state();
-    DamperCoupling coupling(model, s);
-    s.gear = gear::start_run(model.model(), &coupling, model.body());
+    if (model.pinion_kernel() != nullptr) {
+      s.pinion_damper = model.pinion_kernel()->initial_state();
+      if (model.pinion_locked_kernel() != nullptr)
+        s.pinion_locked = model.pinion_locked_kernel()->initial_state();
+    }
+    Couplings c(model, s);
+    s.gear = gear::start_run(model.model(), c.loads);
   } else {
     s.gear = gear::start_run(model.model());
   }
@@ -92,21 +117,27 @@ SceneState start_state(const SceneModel& model) {
 
 Status step(const SceneModel& model, SceneState& state, std::int64_t n, SignalBlock& accel,
             std::vector<double>* mesh_force_n, std::vector<double>* dte_m) noexcept {
-  const auto damper_stop = [&] {
-    return state.coupling.status.with_context(fmt::format("scene '{}', particle damper at level {}",
-                                                          model.spec().name,
-                                                          damper_level_name(model.level())));
+  const auto stopped = [&]() -> const Status* {
+    if (!state.coupling.status.ok()) return &state.coupling.status;
+    if (!state.pinion_coupling.status.ok()) return &state.pinion_coupling.status;
+    return nullptr;
+  };
+  const auto damper_stop = [&](const Status& st) {
+    const bool pinion = &st == &state.pinion_coupling.status;
+    return st.with_context(fmt::format("scene '{}', particle damper{} at level {}",
+                                       model.spec().name, pinion ? " in the pinion" : "",
+                                       damper_level_name(model.level())));
   };
   // The damper's stop comes first: the gear model runs on without its load and may diverge
   // only because of that.
-  if (!state.coupling.status.ok()) return damper_stop();
+  if (const Status* st = stopped()) return damper_stop(*st);
   if (model.kernel() == nullptr) {
     return gear::advance(model.model(), state.gear, n, accel, mesh_force_n, dte_m);
   }
-  DamperCoupling coupling(model, state);
-  const Status gear = gear::advance(model.model(), state.gear, n, accel, mesh_force_n, dte_m,
-                                    &coupling, model.body());
-  if (!state.coupling.status.ok()) return damper_stop();
+  Couplings c(model, state);
+  const Status gear =
+      gear::advance(model.model(), state.gear, n, accel, mesh_force_n, dte_m, c.loads);
+  if (const Status* st = stopped()) return damper_stop(*st);
   return gear;
 }
 
@@ -153,27 +184,40 @@ double damper_body_rpm(const SceneSpec& spec, double input_rpm) noexcept {
 namespace {
 
 // The DEM file describes the holes it fills; they must be holes the scene bores into the
-// body, or the gear model's mass and the beads' positions describe two different gears.
-void check_holes(const SceneSpec& spec, const DamperSpec& d) {
+// bodies that hold beads, or the gear model's mass and the beads' positions describe two
+// different gears. Returns the body ("pinion" or "gear") of each of the file's cavities.
+std::vector<std::string> hole_owners(const SceneSpec& spec, const DamperSpec& d) {
   constexpr double kTol = 1e-6;  // m: a config written in mm round-trips well within this
+  std::vector<std::string> owners;
   for (std::size_t i = 0; i < d.cavities.size(); ++i) {
     const auto& c = d.cavities[i];
-    const bool found = std::any_of(
-        spec.damper.cavities.begin(), spec.damper.cavities.end(), [&](const CavitySetSpec& s) {
-          return s.body == spec.damper.body && s.count == c.count &&
-                 std::abs(s.pitch_radius_m - c.radius_position_m) < kTol &&
-                 std::abs(s.hole_radius_m - c.hole_radius_m) < kTol &&
-                 c.length_m <= s.hole_depth_m + kTol;
-        });
-    if (!found) {
+    std::vector<std::string> bodies;
+    for (const CavitySetSpec& s : spec.damper.cavities) {
+      if (spec.damper.fills(s.body) && s.count == c.count &&
+          std::abs(s.pitch_radius_m - c.radius_position_m) < kTol &&
+          std::abs(s.hole_radius_m - c.hole_radius_m) < kTol && c.length_m <= s.hole_depth_m + kTol &&
+          std::find(bodies.begin(), bodies.end(), s.body) == bodies.end())
+        bodies.push_back(s.body);
+    }
+    if (bodies.empty()) {
       throw ConfigError(fmt::format(
           "{}: damper.cavities[{}] ({} holes of radius {:.2f} mm at {:.2f} mm, {:.2f} mm long) "
           "is not a [[damper.cavities]] set on the {} of scene '{}' (damper.dem = {}); the "
           "holes the beads fill must be holes of the scene",
           d.source, i, c.count, c.hole_radius_m * 1e3, c.radius_position_m * 1e3, c.length_m * 1e3,
-          spec.damper.body, spec.name, spec.damper.dem.string()));
+          spec.damper.body == "both" ? "pinion or gear" : spec.damper.body, spec.name,
+          spec.damper.dem.string()));
     }
+    if (bodies.size() > 1) {
+      throw ConfigError(fmt::format(
+          "{}: damper.cavities[{}] matches hole sets of both the pinion and the gear of scene "
+          "'{}': with damper.body = \"both\" each body's holes must differ in count, radius or "
+          "pitch circle so that the file says which body a cavity is in",
+          d.source, i, spec.name));
+    }
+    owners.push_back(bodies.front());
   }
+  return owners;
 }
 
 double radial_rms(const SceneSpec& spec, const SignalBlock& b) {
@@ -196,8 +240,32 @@ SceneModel::SceneModel(const SceneSpec& spec, const CoupledSceneOptions& options
   body_ = spec_.damper.body == "pinion" ? Body::kPinion : Body::kGear;
   DamperSpec ds = options.damper ? *options.damper : scene_damper_spec(spec_);
   ds.seed = spec_.sensor.noise_seed;
-  check_holes(spec_, ds);
-  damper_ = std::make_shared<const DamperModel>(compile(ds));
+  const auto owners = hole_owners(spec_, ds);
+  if (spec_.damper.body == "both") {
+    // One damper file for the pair: its cavities go to the body whose holes they are, and
+    // each body's beads are a damper of their own, riding on that body's motion.
+    DamperSpec dg = ds, dp = ds;
+    dg.cavities.clear();
+    dp.cavities.clear();
+    for (std::size_t i = 0; i < ds.cavities.size(); ++i)
+      (owners[i] == "pinion" ? dp : dg).cavities.push_back(ds.cavities[i]);
+    if (dg.cavities.empty() || dp.cavities.empty()) {
+      throw ConfigError(fmt::format(
+          "{}: damper.body = \"both\" in scene '{}', but the damper file {} fills holes of the "
+          "{} only",
+          spec_.damper.dem.string(), spec_.name, ds.source,
+          dg.cavities.empty() ? "pinion" : "gear"));
+    }
+    dp.seed = ds.seed + 0x9e3779b9ULL;  // the pinion's beads draw their own lattice jitter
+    damper_ = std::make_shared<const DamperModel>(compile(dg));
+    pinion_.emplace();
+    pinion_->damper = std::make_shared<const DamperModel>(compile(dp));
+    const LockedBedMoments pb = locked_bed_moments(*pinion_->damper);
+    spec_.damper.carried_pinion_mass_kg = pb.mass_kg;
+    spec_.damper.carried_pinion_inertia_kg_m2 = pb.polar_inertia_kg_m2;
+  } else {
+    damper_ = std::make_shared<const DamperModel>(compile(ds));
+  }
   // The locked bed's mass and inertia, carried by the gear body in the gear model.
   const LockedBedMoments bed = locked_bed_moments(*damper_);
   spec_.damper.carried_mass_kg = bed.mass_kg;
@@ -268,13 +336,10 @@ SceneModel::SceneModel(const SceneSpec& spec, const CoupledSceneOptions& options
   if (level_ == DamperLevel::kNone) {
     // No beads: the body carries nothing either.
     spec_.damper.carried_mass_kg = spec_.damper.carried_inertia_kg_m2 = 0.0;
+    spec_.damper.carried_pinion_mass_kg = spec_.damper.carried_pinion_inertia_kg_m2 = 0.0;
     model_ = std::make_shared<const Model>(compile(spec_));
   }
-  kernel_ = damper::compile_level(damper_, level_);
-  locked_.reset();
-  if (spec_.damper.carried_mass_kg > 0) {
-    locked_ = damper::compile_level(damper_, DamperLevel::kLockedBed);
-  }
+  compile_kernels();
   slip_ = sel.slip_number;
   lift_ = sel.lift_number;
   reasons_ = sel.reasons;
@@ -292,6 +357,26 @@ const DamperModel& SceneModel::damper() const {
   return *damper_;
 }
 
+void SceneModel::compile_kernels() {
+  kernel_ = damper::compile_level(damper_, level_);
+  locked_.reset();
+  if (spec_.damper.carried_mass_kg > 0) {
+    locked_ = damper::compile_level(damper_, DamperLevel::kLockedBed);
+  }
+  if (pinion_) {
+    pinion_->kernel = damper::compile_level(pinion_->damper, level_);
+    pinion_->locked.reset();
+    if (spec_.damper.carried_pinion_mass_kg > 0) {
+      pinion_->locked = damper::compile_level(pinion_->damper, DamperLevel::kLockedBed);
+    }
+  }
+}
+
+int SceneModel::bead_count() const {
+  return (damper_ ? damper_->bead_count() : 0) +
+         (pinion_ ? pinion_->damper->bead_count() : 0);
+}
+
 SceneModel SceneModel::at_level(DamperLevel level) const {
   if (!damper_) throw std::logic_error("SceneModel::at_level: the scene has no particles");
   SceneModel m = *this;
@@ -299,6 +384,12 @@ SceneModel SceneModel::at_level(DamperLevel level) const {
   m.kernel_ = damper::compile_level(damper_, level);
   if (m.spec_.damper.carried_mass_kg > 0 && !m.locked_) {
     m.locked_ = damper::compile_level(damper_, DamperLevel::kLockedBed);
+  }
+  if (m.pinion_) {
+    m.pinion_->kernel = damper::compile_level(m.pinion_->damper, level);
+    if (m.spec_.damper.carried_pinion_mass_kg > 0 && !m.pinion_->locked) {
+      m.pinion_->locked = damper::compile_level(m.pinion_->damper, DamperLevel::kLockedBed);
+    }
   }
   return m;
 }
@@ -316,8 +407,20 @@ SimulationResult SceneRun::run(double duration_s) {
 }
 
 DemEnergy SceneRun::damper_energy() const {
-  return model_.kernel() != nullptr ? damper::damper_energy(*model_.kernel(), state_.damper)
-                                    : DemEnergy{};
+  if (model_.kernel() == nullptr) return DemEnergy{};
+  DemEnergy e = damper::damper_energy(*model_.kernel(), state_.damper);
+  if (model_.pinion_kernel() != nullptr) {
+    const DemEnergy p = damper::damper_energy(*model_.pinion_kernel(), state_.pinion_damper);
+    e.initial += p.initial;
+    e.kinetic += p.kinetic;
+    e.elastic += p.elastic;
+    e.work_walls += p.work_walls;
+    e.work_field += p.work_field;
+    e.dissipated_normal += p.dissipated_normal;
+    e.dissipated_tangential += p.dissipated_tangential;
+    e.dissipated_rolling += p.dissipated_rolling;
+  }
+  return e;
 }
 
 DamperLevel escalation_level(DamperLevel level) noexcept {
@@ -385,12 +488,16 @@ RecordingMeta scene_recording_meta(const SceneModel& scene, const ConfigDocument
       meta.damper.fill_ratio = cav.front().fill_ratio;
     }
     meta.damper.holes = static_cast<int>(cav.size());
+    if (const DamperModel* p = scene.pinion_damper()) {
+      meta.damper.holes += static_cast<int>(p->cavities().size());
+    }
+    meta.extra["model.damper_body"] = spec.damper.body;
     meta.extra["model.damper_level"] = damper_level_name(scene.level());
     meta.extra["model.damper_file"] = spec.damper.dem.filename().string();
     for (const auto& [name, value] : spec.damper.contact_overrides) {
       meta.extra["model.damper." + name] = fmt::format("{:.6g}", value);
     }
-    meta.extra["model.damper_beads"] = std::to_string(scene.damper().bead_count());
+    meta.extra["model.damper_beads"] = std::to_string(scene.bead_count());
   } else {
     if (spec.damper.kind != "none") {
       meta.damper.material = spec.damper.material;

@@ -39,4 +39,17 @@ class ExternalLoad {
   virtual double stored_energy() const noexcept { return 0.0; }
 };
 
+/// The loads of one run, per body (either may be null; not owned). Beads in both gears give
+/// both; a one-body damper gives one.
+struct BodyLoads {
+  ExternalLoad* pinion = nullptr;
+  ExternalLoad* gear = nullptr;
+  static BodyLoads on(ExternalLoad* load, Body body) noexcept {
+    BodyLoads b;
+    (body == Body::kPinion ? b.pinion : b.gear) = load;
+    return b;
+  }
+  bool any() const noexcept { return pinion != nullptr || gear != nullptr; }
+};
+
 }  // namespace damprig::gear

@@ -163,7 +163,10 @@ struct SceneDamperSpec {
   std::filesystem::path dem;   ///< particles: configs/dampers/*.toml, resolved
   std::string level = "auto";  ///< particles: a ladder level, or auto = the selector
   double tolerance = 0.05;     ///< particles: relative error the selector may accept
-  std::string body = "gear";   ///< particles: pinion | gear, the body holding the beads
+  /// pinion | gear | both: the bodies whose holes hold the beads. The controls follow it, so
+  /// an equivalent or bolted mass sits where the beads would (like for like): only the
+  /// [[damper.cavities]] sets on these bodies are filled.
+  std::string body = "gear";
   /// particles: contact coefficients replacing the DEM file's, by calibration name
   /// (restitution_pw, friction_pw: bead-wall; restitution_pp, friction_pp: bead-bead), so a
   /// calibrated value is one scene key (or one --set) away from a simulation.
@@ -174,6 +177,9 @@ struct SceneDamperSpec {
   /// beyond the locked bed, so the rigid part has no co-simulation lag.
   double carried_mass_kg = 0.0;
   double carried_inertia_kg_m2 = 0.0;
+  /// body = both: the pinion's locked bed (the fields above are the gear's).
+  double carried_pinion_mass_kg = 0.0;
+  double carried_pinion_inertia_kg_m2 = 0.0;
   /// particles: true once the coupled scene (SceneModel) has set carried_* from the bed.
   /// gear::compile refuses a particle scene without it: compiled alone, the gear would run
   /// without its beads and print the numbers of an empty gear.
@@ -183,6 +189,8 @@ struct SceneDamperSpec {
   double bead_diameter_m = 0.003;
   double fill_ratio = 0.0;  ///< bead volume / cavity volume
   std::vector<CavitySetSpec> cavities;
+  /// True when cavity sets on `b` ("pinion" or "gear") hold the beads or their control.
+  bool fills(const std::string& b) const noexcept { return body == "both" || body == b; }
 };
 
 /// The accelerometer on a bearing housing and the acquisition chain in front of it.

@@ -105,6 +105,8 @@ struct RunState {
 /// the first output. `load` (may be null) is the load the run will be advanced with: its
 /// wrench enters the first derivative and its stored energy the audit's start.
 RunState start_run(const Model& model, ExternalLoad* load = nullptr, Body load_body = Body::kGear);
+/// The same with a load on each body (beads in both gears).
+RunState start_run(const Model& model, const BodyLoads& loads);
 
 /// Simulates the next `n` recorded output samples into `accel` (replaced; its first sample
 /// index continues the previous chunk) and, if given, the mesh force (N) and the dynamic
@@ -116,6 +118,10 @@ RunState start_run(const Model& model, ExternalLoad* load = nullptr, Body load_b
 Status advance(const Model& model, RunState& run, std::int64_t n, SignalBlock& accel,
                std::vector<double>* mesh_force_n = nullptr, std::vector<double>* dte_m = nullptr,
                ExternalLoad* load = nullptr, Body load_body = Body::kGear) noexcept;
+/// The same with a load on each body.
+Status advance(const Model& model, RunState& run, std::int64_t n, SignalBlock& accel,
+               std::vector<double>* mesh_force_n, std::vector<double>* dte_m,
+               const BodyLoads& loads) noexcept;
 
 /// Counters and timings of a run so far.
 SimulationDiagnostics diagnostics(const Model& model, const RunState& run) noexcept;

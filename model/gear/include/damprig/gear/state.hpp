@@ -60,9 +60,8 @@ struct State {
   double last_contact_event_t = 0;  ///< time of the latest contact-mode change, s
   std::int64_t separated_grid_samples = 0;
 
-  // External load on one body (not owned).
-  ExternalLoad* load = nullptr;
-  Body load_body = Body::kGear;
+  // External loads on the bodies (not owned; set for one advance() call only).
+  BodyLoads loads;
 
   // Output chain.
   std::array<AntiAliasState, 4> filters{};  ///< horizontal, vertical, mesh force, DTE

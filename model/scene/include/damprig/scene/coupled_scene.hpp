@@ -112,6 +112,17 @@ class SceneModel {
   /// bead mass). Null without particles.
   const DamperKernel* kernel() const noexcept { return kernel_ ? &*kernel_ : nullptr; }
   const DamperKernel* locked_kernel() const noexcept { return locked_ ? &*locked_ : nullptr; }
+  /// damper.body = "both": the pinion's beads, at the same level (the members above are then
+  /// the gear's). Null otherwise.
+  const DamperModel* pinion_damper() const noexcept { return pinion_ ? pinion_->damper.get() : nullptr; }
+  const DamperKernel* pinion_kernel() const noexcept {
+    return pinion_ && pinion_->kernel ? &*pinion_->kernel : nullptr;
+  }
+  const DamperKernel* pinion_locked_kernel() const noexcept {
+    return pinion_ && pinion_->locked ? &*pinion_->locked : nullptr;
+  }
+  /// Beads in every body's holes.
+  int bead_count() const;
   DamperLevel level() const noexcept { return level_; }
   Body body() const noexcept { return body_; }
   /// The selector's reasons (or the override), one line each; empty without particles.
@@ -125,10 +136,16 @@ class SceneModel {
   SceneModel at_level(DamperLevel level) const;
 
  private:
+  void compile_kernels();  // the level's kernels and the locked beds, for each body with beads
   SceneSpec spec_;
   std::shared_ptr<const Model> model_;
   std::shared_ptr<const DamperModel> damper_;
   std::optional<DamperKernel> kernel_, locked_;
+  struct PinionBeads {
+    std::shared_ptr<const DamperModel> damper;
+    std::optional<DamperKernel> kernel, locked;
+  };
+  std::optional<PinionBeads> pinion_;
   DamperLevel level_ = DamperLevel::kNone;
   Body body_ = Body::kGear;
   std::vector<std::string> reasons_;
@@ -163,6 +180,9 @@ struct SceneState {
   damper::DamperState damper;  ///< empty (monostate) without particles
   damper::DamperState locked;  ///< the carried locked bed whose load is taken off
   CouplingState coupling;
+  /// damper.body = "both": the same three for the pinion's beads (the ones above: the gear's).
+  damper::DamperState pinion_damper, pinion_locked;
+  CouplingState pinion_coupling;
 };
 
 /// The state at t = 0 (before the settle).
@@ -197,7 +217,7 @@ class SceneRun {
   SimulationDiagnostics diagnostics() const {
     return gear::diagnostics(model_.model(), state_.gear);
   }
-  /// The damper's own energy audit (J); zero without particles.
+  /// The damper's own energy audit (J), both bodies' beads summed; zero without particles.
   DemEnergy damper_energy() const;
   DamperLevel level() const noexcept { return model_.level(); }
   const SceneModel& model() const noexcept { return model_; }
