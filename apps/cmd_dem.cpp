@@ -61,6 +61,10 @@ void run(const DemOptions& o, const GlobalOptions& global) {
                                         {"lift_number", sel.lift_number},
                                         {"reasons", sel.reasons}}},
                                       {"simulated_s", r.simulated_s},
+                                      {"rest_settle",
+                                       {{"s", r.rest_settle_s},
+                                        {"cpu_s", r.settle_cpu_s},
+                                        {"settled_load_n", r.settled_load_n}}},
                                       {"steps", r.steps},
                                       {"cpu_s", r.cpu_s},
                                       {"wall_s", r.wall_s},
@@ -85,6 +89,11 @@ void run(const DemOptions& o, const GlobalOptions& global) {
   fmt::print("selector for this drive: {} (S = {:.3g}, L = {:.3g})\n",
              damper::damper_level_name(sel.level), sel.slip_number, sel.lift_number);
   for (const auto& why : sel.reasons) fmt::print("  {}\n", why);
+  if (r.rest_settle_s > 0) {
+    fmt::print("settled at rest for {:g} s ({:.3g} s CPU): the beds load the gear with ({:.5g}, "
+               "{:.5g}) N; loads and the audit below are from the spin start\n",
+               r.rest_settle_s, r.settle_cpu_s, r.settled_load_n[0], r.settled_load_n[1]);
+  }
   fmt::print(
       "ran {:g} s in {} steps: {:.3g} s CPU ({:.3g} s wall), {:.3g} particle-steps per "
       "CPU s, {:.3g} CPU s per simulated s\n",

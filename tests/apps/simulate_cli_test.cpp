@@ -53,7 +53,8 @@ TEST_CASE("cli simulate: a particle-damper scene runs coupled at the chosen leve
   // The DEM file's friction 0.44 at 600 rpm: intermittent slip, so the selector picks the
   // friction pendulum and says it measured that with a locked-bed probe.
   REQUIRE(j.contains("damper"));
-  CHECK(j["damper"]["beads"] == 2250);
+  // Both gears' holes: 2250 beads in the driven gear's six, 3780 in the pinion's larger six.
+  CHECK(j["damper"]["beads"] == 2250 + 3780);
   CHECK(j["damper"]["level"] == "pendulum");
   CHECK(j["damper"]["reasons"].dump().find("locked-bed probe") != std::string::npos);
   auto forced =
@@ -70,7 +71,8 @@ TEST_CASE("cli simulate: a particle-damper scene runs coupled at the chosen leve
   REQUIRE(info.exit_code == 0);
   const std::string dump = nlohmann::json::parse(info.out).dump();
   CHECK(dump.find("model.damper_level") != std::string::npos);
-  CHECK(dump.find("chung_gear.toml") != std::string::npos);
+  CHECK(dump.find("chung_pair.toml") != std::string::npos);
+  CHECK(dump.find("\"model.damper_body\":\"both\"") != std::string::npos);
   // The escalation check runs the next level once on the same seed and reports the gap:
   // locked bed -> pendulum here, whose beds slip intermittently at 600 rpm.
   auto esc = run_process({cli_path().string(), "--json", "simulate", scene("chung2023.toml"),

@@ -4,6 +4,6 @@ damprig_test(damprig_scene_tests
   DEPS damprig::scene damprig::simulated_rig damprig::calibration)
 # The selector check runs a 3D DEM reference: seconds in Release, six minutes under ASan.
 damprig_test(damprig_scene_slow_tests
-  SOURCES selector_check_test.cpp scene_test_support.cpp
+  SOURCES selector_check_test.cpp dem_run_test.cpp scene_test_support.cpp
   DEPS damprig::scene
   LABELS slow)

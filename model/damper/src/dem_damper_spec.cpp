@@ -127,6 +127,7 @@ DemDriveSpec read_drive_spec(ConfigReader r) {
   DemDriveSpec d;
   d.speed_rpm = r.number_or("speed_rpm", d.speed_rpm, Range::closed(0.0, 30000.0));
   d.spin_up_s = r.number_or("spin_up_s", 0.0, Range::non_negative());
+  d.rest_settle_s = r.number_or("rest_settle_s", 0.0, Range::closed(0.0, 60.0));
   d.vibration_hz = r.number_or("vibration_hz", 0.0, Range::non_negative());
   d.vibration_accel_rad_per_s2 =
       r.number_or("vibration_accel_rad_per_s2", 0.0, Range::non_negative());

@@ -6,9 +6,13 @@
 
 namespace damprig::damper {
 
-GearBodyMotion drive_motion(const DemDriveSpec& drive, double t) noexcept {
+GearBodyMotion drive_motion(const DemDriveSpec& drive, double t_run) noexcept {
   GearBodyMotion m;
-  m.time_s = t;
+  m.time_s = t_run;
+  m.gravity_m_per_s2 = drive.gravity_m_per_s2;
+  // At rest while the bed settles; the drive's own clock starts after it.
+  if (t_run < drive.rest_settle_s) return m;
+  const double t = t_run - drive.rest_settle_s;
   const double omega_f = drive.speed_rpm * 2.0 * std::numbers::pi / 60.0;
   // Linear spin-up, then constant speed.
   if (drive.spin_up_s > 0.0 && t < drive.spin_up_s) {

@@ -95,13 +95,17 @@ struct DamperSpec {
 /// A stand-alone drive for damper-only runs (bench, CLI, tests): speed ramp, angular and
 /// translational vibration of the gear body, gravity. Config: [drive].
 struct DemDriveSpec {
+  /// The bed first settles at rest under gravity for this long (s, >= 0); the spin-up, the
+  /// vibration and the reported loads and energy start after it. Not the gear scene's
+  /// run.settle_s, which settles the gear model at speed.
+  double rest_settle_s = 0.0;
   double speed_rpm = 600.0;   ///< final speed, >= 0
   double spin_up_s = 0.0;     ///< linear ramp from 0 to speed_rpm, >= 0 (0: start at speed)
   double vibration_hz = 0.0;  ///< angular/translational vibration frequency, >= 0
   double vibration_accel_rad_per_s2 = 0.0;    ///< peak angular acceleration of the vibration, >= 0
   double translational_accel_m_per_s2 = 0.0;  ///< peak gear-centre acceleration along inertial x
   std::array<double, 3> gravity_m_per_s2 = {0.0, -9.81, 0.0};  ///< inertial frame (z = gear axis)
-  double duration_s = 0.1;                                     ///< run length, > 0
+  double duration_s = 0.1;  ///< run length after the rest settle, > 0
 };
 
 /// A damper-only scene: the damper and its drive.

@@ -36,6 +36,8 @@ struct DamperLoad {
 ///   Omega(t) = Omega_f min(t/T_up, 1) + (A/w) sin(w t),  alpha = dOmega/dt,
 ///   theta(t) = integral of Omega, a_O = A_tr sin(w t) x, with w = 2 pi vibration_hz,
 ///   A = vibration_accel_rad_per_s2. Gravity as given. Never throws.
+/// The drive's motion at run time t (s): at rest under gravity for t < rest_settle_s, then
+/// the spin-up, speed and vibration on the drive's own clock t - rest_settle_s.
 GearBodyMotion drive_motion(const DemDriveSpec& drive, double t) noexcept;
 
 /// Rotates gear-frame components to inertial ones: Rz(angle) v.

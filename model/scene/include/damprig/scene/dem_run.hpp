@@ -2,6 +2,7 @@
 // A damper-only run (a damper file with its [drive]): what a designer asks of a bed before
 // putting it in a gear scene. Which level the selector would pick for this drive, and what the
 // DEM says: the wall load in the gear frame, the energy audit per hole, speed and anomalies.
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -53,8 +54,14 @@ struct DamperSceneResult {
   double particle_steps_per_cpu_s = 0;
   /// Mean load on the gear after the spin-up (the whole run without one), gear frame.
   double mean_force_x_n = 0, mean_force_y_n = 0, mean_torque_n_m = 0;
-  double averaged_from_s = 0;          ///< start of that window
-  std::vector<DemEnergy> hole_energy;  ///< the audit of each hole, J
+  double averaged_from_s = 0;          ///< start of that window (run time, s)
+  /// The rest settle before the spin ([drive] rest_settle_s), its CPU cost, and the beds'
+  /// mean load on the gear over its last fifth, inertial (N): their weight once at rest.
+  double rest_settle_s = 0, settle_cpu_s = 0;
+  std::array<double, 2> settled_load_n{};
+  /// The audit of each hole from the spin start (after the rest settle), J; cpu_s is the
+  /// run's from there too.
+  std::vector<DemEnergy> hole_energy;
   DemEnergy total;                     ///< their sum, J
   DemAnomalyCounters anomalies;
   Status status;  ///< ok, or why the damper's anomaly policy stopped the run
