@@ -64,6 +64,12 @@ void run(const SimulateOptions& o, const GlobalOptions& global) {
     for (const auto& reason : scene.level_reasons()) log_info("  " + reason);
   }
   scene::SceneRun run(scene);
+  if (run.state().run_up_cpu_s > 0.0) {
+    log_info(fmt::format("beds settled at rest for {:g} s and spun up over {:g} s before t = 0: "
+                         "{:.3g} s CPU",
+                         spec.damper.bed_settle_s, spec.damper.run_up_s,
+                         run.state().run_up_cpu_s));
+  }
   gear::SimulationResult r = run.run();
   throw_if_error(r.status);
 
@@ -119,6 +125,10 @@ void run(const SimulateOptions& o, const GlobalOptions& global) {
                      {"reasons", scene.level_reasons()},
                      {"beads", scene.bead_count()},
                      {"dissipated_j", de.dissipated()},
+                     {"run_up",
+                      {{"bed_settle_s", spec.damper.bed_settle_s},
+                       {"run_up_s", spec.damper.run_up_s},
+                       {"cpu_s", run.state().run_up_cpu_s}}},
                      {"dissipated_normal_j", de.dissipated_normal},
                      {"dissipated_tangential_j", de.dissipated_tangential},
                      {"dissipated_rolling_j", de.dissipated_rolling},

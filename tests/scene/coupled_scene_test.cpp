@@ -8,6 +8,7 @@
 #include "damprig/scene/coupled_scene.hpp"
 #include "damprig/simulated_rig/rig_driver.hpp"
 #include "driver_contract.hpp"
+#include "scene_test_support.hpp"
 #include "test_support.hpp"
 
 using namespace damprig;
@@ -372,4 +373,31 @@ TEST_CASE("coupled scene: beads in both gears, locked, are both gears' equivalen
         Approx(f.state().coupling.last.rate * 37.0 / 31.0).epsilon(0.01));
   CHECK(rf.energy.external_work != 0.0);
   CHECK(rf.energy.relative_residual() < 2e-2);
+}
+
+TEST_CASE("coupled scene: beds settle at rest and spin up before t = 0, and the run's damper "
+          "audit starts after that",
+          "[scene][coupling]") {
+  test::TempDir dir;
+  SceneSpec spec = damprig::scene::test_support::light_scene(dir, 600.0);
+  spec.damper.bed_settle_s = 0.02;
+  spec.damper.run_up_s = 0.02;
+  CoupledSceneOptions o;
+  o.level = DamperLevel::kDem3d;
+  const SceneModel scene(spec, o);
+  SceneRun run(scene);
+  CHECK(run.state().run_up_cpu_s > 0.0);
+  // The run-up ends where the coupled run starts: at t = 0, the bed turning with its body.
+  INFO(run.state().damper.status.message());
+  REQUIRE(run.state().damper.status.ok());
+  CHECK(run.state().damper.time_s == Approx(0.0).margin(1e-12));
+  CHECK(run.state().damper.started);
+  CHECK(run.state().run_up_energy.work_walls != 0.0);
+  const SimulationResult r = run.run(0.02);
+  REQUIRE(r.status.ok());
+  const DemEnergy e = run.damper_energy();
+  // Reported from t = 0: the run-up's work is not in it, and its audit still closes.
+  CHECK(e.initial == Approx(run.state().run_up_energy.kinetic + run.state().run_up_energy.elastic));
+  CHECK(std::abs(e.residual()) < 1e-2 * std::max(std::abs(e.work_walls), 1e-9));
+  CHECK(r.energy.relative_residual() < 2e-2);
 }

@@ -225,6 +225,12 @@ SceneSpec load_scene(const ConfigDocument& doc) {
     }
     d.level = t->string_or("level", d.level);
     d.tolerance = t->number_or("tolerance", d.tolerance, Range::open_closed(0.0, 1.0));
+    d.bed_settle_s = t->number_or("bed_settle_s", 0.0, Range::closed(0.0, 60.0));
+    d.run_up_s = t->number_or("run_up_s", 0.0, Range::closed(0.0, 60.0));
+    if (d.run_up_s > 0.0 && d.bed_settle_s <= 0.0) {
+      // The run-up spins a settled bed; spun up from the lattice, the beads are still falling.
+      t->fail("run_up_s", "> 0 needs damper.bed_settle_s > 0: the run-up spins a settled bed");
+    }
     d.body = t->choice_or("body", {"pinion", "gear", "both"}, d.body);
     for (const char* name : {"restitution_pw", "friction_pw", "restitution_pp", "friction_pp"}) {
       if (!t->has(name)) continue;

@@ -97,6 +97,67 @@ struct Couplings {
 
 }  // namespace
 
+namespace {
+
+// The beds' run-up before the coupled run: at rest under gravity, then a spin-up to
+// the body's speed at t = 0, timed so the angle arrives at the body's start angle. The damper
+// runs alone (its load is not applied to anything), on the gear model's output-grid step.
+void run_up(const SceneModel& model, SceneState& s) {
+  const SceneSpec& spec = model.spec();
+  const double settle = spec.damper.bed_settle_s, ramp = spec.damper.run_up_s;
+  if (settle <= 0.0 && ramp <= 0.0) return;
+  const Model& m = model.model();
+  const double c0 = gear::thread_cpu_seconds();
+  const double dt = 1.0 / m.grid_rate_hz;
+  struct Bed {
+    const DamperKernel* kernel;
+    const DamperKernel* locked;
+    damper::DamperState* d;
+    damper::DamperState* l;
+    int theta;
+  };
+  std::vector<Bed> beds;
+  const bool pinion_main = model.body() == Body::kPinion;
+  beds.push_back({model.kernel(), model.locked_kernel(), &s.damper, &s.locked,
+                  pinion_main ? gear::kTheta1 : gear::kTheta2});
+  if (model.pinion_kernel() != nullptr) {
+    beds.push_back({model.pinion_kernel(), model.pinion_locked_kernel(), &s.pinion_damper,
+                    &s.pinion_locked, gear::kTheta1});
+  }
+  const double total = settle + ramp;
+  const auto steps = static_cast<std::int64_t>(std::ceil(total / dt - 1e-9));
+  const double h = total / static_cast<double>(steps);
+  for (const Bed& b : beds) {
+    const double w0 = m.v0[static_cast<std::size_t>(b.theta)];
+    const double th0 = m.q0[static_cast<std::size_t>(b.theta)];
+    // A cosine ramp: the acceleration rises from zero, so a resting bed is not jerked.
+    const double th_start = th0 - 0.5 * w0 * ramp;
+    for (std::int64_t k = 0; k < steps; ++k) {
+      const double t = -total + static_cast<double>(k) * h;  // this step's start
+      GearBodyMotion g;
+      g.time_s = t;
+      const double tau = t + ramp;  // time into the ramp (< 0 while settling)
+      if (tau <= 0.0) {
+        g.angle_rad = th_start;
+      } else {
+        const double u = std::numbers::pi * tau / ramp;
+        g.rate_rad_per_s = 0.5 * w0 * (1.0 - std::cos(u));
+        g.accel_rad_per_s2 = 0.5 * w0 * std::numbers::pi / ramp * std::sin(u);
+        g.angle_rad = th_start + 0.5 * w0 * (tau - ramp / std::numbers::pi * std::sin(u));
+      }
+      (void)damper::advance(*b.kernel, *b.d, g, h);
+      if (b.locked != nullptr) (void)damper::advance(*b.locked, *b.l, g, h);
+    }
+    s.run_up_energy += damper::damper_energy(*b.kernel, *b.d);
+  }
+  // A bed that stopped in its run-up stops the coupled run at its first step, with the cause.
+  s.coupling.status = s.damper.status;
+  s.pinion_coupling.status = s.pinion_damper.status;
+  s.run_up_cpu_s = gear::thread_cpu_seconds() - c0;
+}
+
+}  // namespace
+
 SceneState start_state(const SceneModel& model) {
   SceneState s;
   if (model.kernel() != nullptr) {
@@ -107,6 +168,7 @@ SceneState start_state(const SceneModel& model) {
       if (model.pinion_locked_kernel() != nullptr)
         s.pinion_locked = model.pinion_locked_kernel()->initial_state();
     }
+    run_up(model, s);
     Couplings c(model, s);
     s.gear = gear::start_run(model.model(), c.loads);
   } else {
@@ -409,18 +471,11 @@ SimulationResult SceneRun::run(double duration_s) {
 DemEnergy SceneRun::damper_energy() const {
   if (model_.kernel() == nullptr) return DemEnergy{};
   DemEnergy e = damper::damper_energy(*model_.kernel(), state_.damper);
-  if (model_.pinion_kernel() != nullptr) {
-    const DemEnergy p = damper::damper_energy(*model_.pinion_kernel(), state_.pinion_damper);
-    e.initial += p.initial;
-    e.kinetic += p.kinetic;
-    e.elastic += p.elastic;
-    e.work_walls += p.work_walls;
-    e.work_field += p.work_field;
-    e.dissipated_normal += p.dissipated_normal;
-    e.dissipated_tangential += p.dissipated_tangential;
-    e.dissipated_rolling += p.dissipated_rolling;
-  }
-  return e;
+  if (model_.pinion_kernel() != nullptr)
+    e += damper::damper_energy(*model_.pinion_kernel(), state_.pinion_damper);
+  // The run-up's own work and losses are not the run's.
+  const auto& d = model_.spec().damper;
+  return d.bed_settle_s > 0.0 || d.run_up_s > 0.0 ? e.since(state_.run_up_energy) : e;
 }
 
 DamperLevel escalation_level(DamperLevel level) noexcept {
@@ -492,6 +547,11 @@ RecordingMeta scene_recording_meta(const SceneModel& scene, const ConfigDocument
       meta.damper.holes += static_cast<int>(p->cavities().size());
     }
     meta.extra["model.damper_body"] = spec.damper.body;
+    if (spec.damper.bed_settle_s > 0 || spec.damper.run_up_s > 0) {
+      meta.extra["model.damper_run_up"] = fmt::format(
+          "settled {:g} s at rest, spun up over {:g} s", spec.damper.bed_settle_s,
+          spec.damper.run_up_s);
+    }
     meta.extra["model.damper_level"] = damper_level_name(scene.level());
     meta.extra["model.damper_file"] = spec.damper.dem.filename().string();
     for (const auto& [name, value] : spec.damper.contact_overrides) {

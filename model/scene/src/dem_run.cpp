@@ -11,18 +11,6 @@
 namespace damprig::scene {
 namespace {
 
-// Energy since a snapshot: the audit of the run after the bed's rest settle.
-DemEnergy since(const DemEnergy& now, const DemEnergy& then) {
-  DemEnergy e = now;
-  e.initial = then.kinetic + then.elastic;
-  e.work_walls -= then.work_walls;
-  e.work_field -= then.work_field;
-  e.dissipated_normal -= then.dissipated_normal;
-  e.dissipated_tangential -= then.dissipated_tangential;
-  e.dissipated_rolling -= then.dissipated_rolling;
-  return e;
-}
-
 template <int D>
 void run(const DamperModel& m, const DemDriveSpec& drive, DamperSceneResult& out) {
   DemState<D> s(m);
@@ -92,19 +80,10 @@ void run(const DamperModel& m, const DemDriveSpec& drive, DamperSceneResult& out
   out.hole_energy = s.energy;
   if (drive.rest_settle_s > 0.0) {
     for (std::size_t i = 0; i < s.energy.size(); ++i)
-      out.hole_energy[i] = since(s.energy[i], at_spin[i]);
+      out.hole_energy[i] = s.energy[i].since(at_spin[i]);
   }
   out.total = DemEnergy{};
-  for (const auto& e : out.hole_energy) {
-    out.total.initial += e.initial;
-    out.total.kinetic += e.kinetic;
-    out.total.elastic += e.elastic;
-    out.total.work_walls += e.work_walls;
-    out.total.work_field += e.work_field;
-    out.total.dissipated_normal += e.dissipated_normal;
-    out.total.dissipated_tangential += e.dissipated_tangential;
-    out.total.dissipated_rolling += e.dissipated_rolling;
-  }
+  for (const auto& e : out.hole_energy) out.total += e;
   out.anomalies = s.anomalies;
 }
 

@@ -33,6 +33,18 @@ struct DemEnergy {
   double dissipated() const noexcept {
     return dissipated_normal + dissipated_tangential + dissipated_rolling;
   }
+  /// The audit since `then` (an earlier snapshot of the same run): works and losses after
+  /// it, its T + U as the initial energy.
+  DemEnergy since(const DemEnergy& then) const noexcept {
+    DemEnergy e = *this;
+    e.initial = then.kinetic + then.elastic;
+    e.work_walls -= then.work_walls;
+    e.work_field -= then.work_field;
+    e.dissipated_normal -= then.dissipated_normal;
+    e.dissipated_tangential -= then.dissipated_tangential;
+    e.dissipated_rolling -= then.dissipated_rolling;
+    return e;
+  }
   /// (T + U) - (T + U)_0 - W_walls - W_field + D; zero for exact integration.
   double residual() const noexcept {
     return kinetic + elastic - initial - work_walls - work_field + dissipated();

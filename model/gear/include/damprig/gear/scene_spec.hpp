@@ -163,6 +163,12 @@ struct SceneDamperSpec {
   std::filesystem::path dem;   ///< particles: configs/dampers/*.toml, resolved
   std::string level = "auto";  ///< particles: a ladder level, or auto = the selector
   double tolerance = 0.05;     ///< particles: relative error the selector may accept
+  /// particles: before t = 0 the beds settle at rest under gravity for bed_settle_s, then
+  /// their bodies spin up linearly over run_up_s to the scene's start speed, the damper
+  /// alone (the gear model starts at t = 0 at speed, as without). 0 and 0: the beds start
+  /// as a lattice at speed.
+  double bed_settle_s = 0.0;
+  double run_up_s = 0.0;
   /// pinion | gear | both: the bodies whose holes hold the beads. The controls follow it, so
   /// an equivalent or bolted mass sits where the beads would (like for like): only the
   /// [[damper.cavities]] sets on these bodies are filled.

@@ -183,6 +183,10 @@ struct SceneState {
   /// damper.body = "both": the same three for the pinion's beads (the ones above: the gear's).
   damper::DamperState pinion_damper, pinion_locked;
   CouplingState pinion_coupling;
+  /// The beds' run-up before t = 0 (damper.bed_settle_s, run_up_s): its energy audit, which
+  /// damper_energy() leaves out, and its CPU cost.
+  DemEnergy run_up_energy;
+  double run_up_cpu_s = 0.0;
 };
 
 /// The state at t = 0 (before the settle).
