@@ -27,6 +27,7 @@
 #include "damprig/common/log.hpp"
 #include "damprig/common/version.hpp"
 #include "damprig/gear/scene_spec.hpp"
+#include "damprig/validation/validation.hpp"
 
 namespace damprig::cli {
 namespace {
@@ -40,6 +41,7 @@ struct IdentifyOptions {
   std::vector<std::string> fit;
   std::vector<double> hold_out;
   std::vector<std::string> features;
+  std::vector<std::string> rows;
   std::string frf;
   std::string frf_direction = "y";
   std::vector<double> frf_band = {20.0, 2000.0};
@@ -177,8 +179,78 @@ void run_identify(const IdentifyOptions& o, const GlobalOptions& global) {
                                   o.scene));
   }
 
+  // A validation file's baseline rows as the measurement: the paper's single numbers.
+  const bool from_rows =
+      o.measured.size() == 1 && fs::path(o.measured.front()).extension() == ".toml";
+  if (!from_rows && !o.rows.empty()) {
+    throw ConfigError("--rows: only with --measured VALIDATION.toml (a validation file)");
+  }
+  ConfigDocument scene_doc = scene;
+  std::vector<std::string> row_ids;
+  cal::MeasuredData rows_measured;
+  std::vector<double> row_speeds;
+  std::vector<std::string> row_metrics;
+  std::string row_profile;
+  std::vector<std::string> row_profile_set;
+  if (from_rows) {
+    if (!o.hold_out.empty()) {
+      throw ConfigError("--hold-out: with a validation file, leave rows out with --rows instead; "
+                        "`damprig validate --identified` predicts them");
+    }
+    const auto vspec = validation::load_validation_file(o.measured.front());
+    std::vector<const validation::Row*> chosen;
+    for (const auto& r : vspec.rows) {
+      const bool asked = o.rows.empty()
+                             ? !r.damper && r.quantity == validation::Quantity::kMetric
+                             : std::find(o.rows.begin(), o.rows.end(), r.id) != o.rows.end();
+      if (!asked) continue;
+      if (r.damper) {
+        throw ConfigError(fmt::format("{}: row {} measures the beads' effect (damper = true): "
+                                      "identify fits baseline rows only",
+                                      o.measured.front(), r.id));
+      }
+      if (r.quantity != validation::Quantity::kMetric || !r.condition.damper_set.empty()) {
+        throw ConfigError(fmt::format("{}: row {} is not one metric of one baseline condition",
+                                      o.measured.front(), r.id));
+      }
+      chosen.push_back(&r);
+    }
+    for (const auto& id : o.rows) {
+      if (std::none_of(chosen.begin(), chosen.end(), [&](const auto* r) { return r->id == id; }))
+        throw ConfigError(fmt::format("--rows {}: no such row in {}", id, o.measured.front()));
+    }
+    if (chosen.empty()) throw ConfigError(fmt::format("{}: no baseline row", o.measured.front()));
+    for (const auto* r : chosen) {
+      if (r->condition.scene_set != chosen.front()->condition.scene_set) {
+        throw ConfigError(fmt::format(
+            "{}: rows {} and {} run different conditions (their `set` differ): pick rows of "
+            "one control with --rows",
+            o.measured.front(), chosen.front()->id, r->id));
+      }
+    }
+    for (const auto& a : chosen.front()->condition.scene_set) apply_override(scene_doc, a);
+    for (const auto* r : chosen) {
+      row_ids.push_back(r->id);
+      cal::MeasuredFeature f;
+      f.key = {fmt::format("rpm{:g}", r->condition.rpm), r->metric};
+      f.unit = r->unit;
+      f.trials = {r->paper};
+      rows_measured.features.push_back(f);
+      row_speeds.push_back(r->condition.rpm);
+      if (std::find(row_metrics.begin(), row_metrics.end(), r->metric) == row_metrics.end())
+        row_metrics.push_back(r->metric);
+    }
+    rows_measured.sources.push_back(
+        {o.measured.front(), cal::sha256_file(o.measured.front())});
+    cal::compute_statistics(rows_measured);
+    row_profile = vspec.profile.empty() ? std::string() : vspec.profile.string();
+    row_profile_set = vspec.profile_set;
+  }
+
   const std::vector<double> speeds =
-      o.measured.empty() ? std::vector<double>{} : cal::distinct_speeds(measured_speeds(o.measured));
+      from_rows ? cal::distinct_speeds(row_speeds)
+      : o.measured.empty() ? std::vector<double>{}
+                           : cal::distinct_speeds(measured_speeds(o.measured));
   std::vector<double> fit_speeds, held_speeds;
   for (double h : o.hold_out) {
     const bool known = std::any_of(speeds.begin(), speeds.end(),
@@ -216,7 +288,14 @@ void run_identify(const IdentifyOptions& o, const GlobalOptions& global) {
   so.profile = o.profile;
   so.profile_set = o.profile_set;
   cal::MeasuredData all;
-  if (root && !speeds.empty()) {
+  if (from_rows) {
+    // The validation file's own analysis, so its rows and the fit read the same metric.
+    if (o.features.empty()) so.features = row_metrics;
+    if (!row_profile.empty() && o.profile == "builtin:chung2023") so.profile = row_profile;
+    so.profile_set = row_profile_set;
+    so.profile_set.insert(so.profile_set.end(), o.profile_set.begin(), o.profile_set.end());
+    all = rows_measured;
+  } else if (root && !speeds.empty()) {
     so.rpms = speeds;
     const cal::StructureSimulator reader(scene, so);  // reads every measured speed
     // Read (and refuse) the recordings before the simulators of the fit are built.
@@ -226,7 +305,7 @@ void run_identify(const IdentifyOptions& o, const GlobalOptions& global) {
   so.rpms = fit_speeds;
   so.frf_frequency_hz = frf_bins;
   so.frf_vertical = o.frf_direction == "y";
-  const cal::StructureSimulator sim(scene, so);
+  const cal::StructureSimulator sim(scene_doc, so);
   if (session.available && !root) {
     cal::mpi_worker_loop(sim, fitted);
     return;
@@ -235,7 +314,7 @@ void run_identify(const IdentifyOptions& o, const GlobalOptions& global) {
   if (!held_speeds.empty()) {
     so.rpms = held_speeds;
     so.frf_frequency_hz.clear();
-    held_sim = std::make_unique<cal::StructureSimulator>(scene, so);
+    held_sim = std::make_unique<cal::StructureSimulator>(scene_doc, so);
   }
 
   cal::MeasuredData fit_data, held_data;
@@ -348,6 +427,10 @@ void run_identify(const IdentifyOptions& o, const GlobalOptions& global) {
   j["kind"] = "identify";
   j["identified_from_rpm"] = fit_speeds;
   j["held_out_rpm"] = held_speeds;
+  if (from_rows) {
+    j["validation_file"] = o.measured.front();
+    j["identified_from_rows"] = row_ids;
+  }
   if (!o.frf.empty()) {
     j["identified_from_frf"] = {{"file", o.frf}, {"direction", o.frf_direction},
                                 {"frequency_hz", frf_bins}};
@@ -398,7 +481,12 @@ void add_identify_command(CLI::App& app, GlobalOptions& global) {
       ->required()
       ->check(CLI::ExistingFile);
   cmd->add_option("--measured", o->measured,
-                  "Baseline (equivalent-mass or empty) recordings, or their campaign.json");
+                  "Baseline (equivalent-mass or empty) recordings, their campaign.json, or a validation file "
+                  "(its baseline rows: the published numbers)");
+  cmd->add_option("--rows", o->rows,
+                  "With --measured VALIDATION.toml: the baseline rows to fit (default: every "
+                  "baseline metric row)")
+      ->delimiter(',');
   cmd->add_option("--frf", o->frf,
                   "Hammer test at the sensor point: an FRF file (.csv, as `damprig frf` writes) "
                   "or a recording with a force channel in N");

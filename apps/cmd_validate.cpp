@@ -9,6 +9,7 @@
 #include <vector>
 
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include "cli_outputs.hpp"
 #include "cli_support.hpp"
@@ -27,6 +28,7 @@ struct ValidateOptions {
   std::vector<std::string> profile_set;
   std::string output;
   std::vector<std::string> rows;
+  std::string identified;
   double duration = -1;
   int threads = 0;
   bool force = false;
@@ -43,14 +45,41 @@ void run_validate(const ValidateOptions& o, const GlobalOptions& global) {
       if (!p.empty()) inputs.emplace_back(p);
     guard_output(o.output, OutputKind::kDocument, inputs, o.force);
   }
-  if (o.file.empty() == (o.scene.empty() || o.measured.empty())) {
+  if (o.file.empty() == o.measured.empty() || (!o.measured.empty() && o.scene.empty())) {
     throw ConfigError(
         "validate: give a validation file, or --scene SCENE and --measured campaign.json (not "
         "both)");
   }
   validation::ValidationSpec spec;
+  std::vector<std::string> identified_from;
   if (!o.file.empty()) {
     spec = validation::load_validation_file(o.file);
+    if (!o.identified.empty()) {
+      // An identification from this file's baseline rows: its scene, and its rows marked.
+      std::ifstream in(o.identified);
+      nlohmann::json j;
+      try {
+        in >> j;
+      } catch (const nlohmann::json::exception& e) {
+        throw IoError(fmt::format("{}: not an identify result: {}", o.identified, e.what()));
+      }
+      if (j.value("kind", std::string()) != "identify" || !j.contains("identified_from_rows")) {
+        throw ConfigError(fmt::format("{}: not a result of `damprig identify --measured` on a "
+                                      "validation file (no identified_from_rows)",
+                                      o.identified));
+      }
+      identified_from = j["identified_from_rows"].get<std::vector<std::string>>();
+      for (const auto& id : identified_from) {
+        const bool known = std::any_of(spec.rows.begin(), spec.rows.end(),
+                                       [&](const validation::Row& r) { return r.id == id; });
+        if (!known) {
+          throw ConfigError(fmt::format("{}: row {} it was identified from is no row of {}",
+                                        o.identified, id, o.file));
+        }
+      }
+      if (o.scene.empty()) spec.scene = j.at("provenance").at("calibrated_scene").get<std::string>();
+    }
+    if (!o.scene.empty()) spec.scene = o.scene;
   } else {
     validation::CampaignValidationOptions co;
     co.scene = o.scene;
@@ -64,6 +93,7 @@ void run_validate(const ValidateOptions& o, const GlobalOptions& global) {
   ro.threads = o.threads > 0 ? static_cast<unsigned>(o.threads)
                              : std::max(1u, std::thread::hardware_concurrency());
   ro.only = o.rows;
+  ro.identified_from = identified_from;
   ro.progress = [](const validation::ConditionResult& c, std::size_t done, std::size_t total) {
     log_info(fmt::format("[{}/{}] {}: {} in {:.1f} s{}", done, total, c.condition.key(),
                          c.level.empty() ? c.damper_kind : c.level, c.wall_time_s,
@@ -92,7 +122,13 @@ void add_validate_command(CLI::App& app, GlobalOptions& global) {
       "validate", "Run the experiments of a validation file and print paper against model");
   cmd->add_option("file", o->file, "Validation file (configs/validation/*.toml)")
       ->check(CLI::ExistingFile);
-  cmd->add_option("--scene", o->scene, "A lab's campaign instead: the rig's scene")
+  cmd->add_option("--scene", o->scene,
+                  "With --measured: the rig's scene; with a file: run this scene instead of the "
+                  "file's (an identified one)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--identified", o->identified,
+                  "With a file: the RESULT.json of `damprig identify` on this file's baseline "
+                  "rows; its rows print as identified and its scene is run")
       ->check(CLI::ExistingFile);
   cmd->add_option("--measured", o->measured, "... and its campaign.json (measured against model "
                                              "per condition)")

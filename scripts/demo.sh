@@ -47,16 +47,28 @@ step "5. Simulate the rig from the calibrated scene (the fitted friction written
 "$damprig" simulate "$out/calibrated_scene.toml" --rpm 600 --duration 2 --level pendulum \
   -o "$out/calibrated_600.h5"
 
-step "6. The model against the published rig (Chung et al. 2023): the committed table, two rows live"
+step "6. Identify the rig's structure from the paper's baseline numbers (three speeds)"
+# The bolted-mass control's RMS at 200, 800 and 1200 rpm fit the first transmission-error
+# harmonic and the isolators; 600 rpm is left out for the validation to predict. The committed
+# run (120 evaluations, three unknowns) is docs/examples/identify_chung2023.json.
+(cd "$here" && "$damprig" identify --scene configs/scenes/chung2023.toml \
+  --measured configs/validation/chung2023.toml --rows em_rms_200,em_rms_800,em_rms_1200 \
+  --fit te_h1_um,isolator_stiffness_scale --duration 2 --evaluations 40 \
+  --profile-set segment.duration_s=1.5 --profile-set welch.nperseg=2048 \
+  --profile-set welch.noverlap=1024 --profile-set envelope.resolution_hz=2 \
+  -o "$out/identify.json" --scene-out "$out/chung2023_identified.toml")
+
+step "7. The model against the published rig (Chung et al. 2023): the committed table, two rows live"
 # The whole file runs in about 11 minutes on 2 cores (most of it the soft NBR beads at dem3d);
 # its result is committed (docs/validation.md, docs/examples/validation_chung2023.json) and goes
-# into the report. Two rows are run here.
+# into the report. Two rows are run here on the scene step 6 identified: one it was identified
+# from, one it predicts.
 sed -n '/^<!-- validation table -->$/,/^<!-- end validation table -->$/p' "$here/docs/validation.md" |
   grep -v -e '^<!--' -e '^```$'
-(cd "$here" && "$damprig" validate configs/validation/chung2023.toml --rows em_rms_600,red_600_locked \
-  -o "$out/validation_live.json")
+(cd "$here" && "$damprig" validate configs/validation/chung2023.toml --rows em_rms_200,em_rms_600 \
+  --identified "$out/identify.json" -o "$out/validation_live.json")
 
-step "7. Report: tables, traces, spectra with mesh orders, RMS against speed, the calibration, the validation"
+step "8. Report: tables, traces, spectra with mesh orders, RMS against speed, the calibration, the validation"
 "$damprig" report "$out/bench/campaign.json" "${profile[@]}" --calibration "$out/calibration.json" \
   --speed-vs-error "$here/docs/speed-vs-error.md" \
   --validation "$here/docs/examples/validation_chung2023.json" -o "$out/report.html"

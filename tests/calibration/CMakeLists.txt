@@ -16,6 +16,10 @@ if(MPI_CXX_FOUND)
       COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi_check.sh $<TARGET_FILE:damprig> ${PROJECT_SOURCE_DIR}
               ${CMAKE_CURRENT_BINARY_DIR}/mpi_check /usr/bin/python3)
     set_tests_properties(calibration_mpi_equals_threads PROPERTIES LABELS mpi TIMEOUT 300)
+    add_test(NAME identify_mpi_equals_threads
+      COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/identify_mpi_check.sh $<TARGET_FILE:damprig>
+              ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/identify_mpi_check /usr/bin/python3)
+    set_tests_properties(identify_mpi_equals_threads PROPERTIES LABELS mpi TIMEOUT 300)
   endif()
 endif()
 # Known truth through the whole chain: rig:// campaign -> campaign.json -> calibrate.

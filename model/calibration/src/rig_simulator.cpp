@@ -39,7 +39,7 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
  public:
   RigSimulator(ConfigDocument gear, damper::DamperSpec damper, analysis::AnalysisProfile profile,
                std::vector<Condition> conditions, std::vector<std::string> features,
-               std::vector<std::string> scene_set, double duration_s, bool on_pinion,
+               std::vector<std::string> scene_set, double duration_s, std::string body,
                std::string name, bool ratio, double tolerance)
       : gear_(std::move(gear)),
         damper_(std::move(damper)),
@@ -48,7 +48,7 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
         features_(std::move(features)),
         scene_set_(std::move(scene_set)),
         duration_s_(duration_s),
-        on_pinion_(on_pinion),
+        body_(std::move(body)),
         name_(std::move(name)),
         ratio_(ratio),
         tolerance_(tolerance) {
@@ -60,7 +60,7 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
       ov.set = scene_set_;
       // The beads' mass reaches the gear through the damper load, not as added mass.
       ov.set.push_back("damper.kind=\"particles\"");
-      ov.set.push_back(on_pinion_ ? "damper.body=\"pinion\"" : "damper.body=\"gear\"");
+      ov.set.push_back("damper.body=\"" + body_ + "\"");
       ov.set.push_back(fmt::format("damper.tolerance={:.17g}", tolerance_));
       ov.rpm = c.rpm;
       ov.duration_s = duration_s_;
@@ -205,7 +205,7 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
   std::vector<std::string> features_;
   std::vector<std::string> scene_set_;
   double duration_s_ = 1.0;
-  bool on_pinion_ = false;
+  std::string body_ = "gear";  ///< gear | pinion | both: where the beads are
   std::string name_;
   bool ratio_ = false;
   double tolerance_ = 0.05;  ///< the selector's tolerance (damper.tolerance of each scene)
@@ -226,7 +226,7 @@ SimulatorChoice make_rig_simulator(const ConfigDocument& scene, const SceneSimul
   const std::string name = c.string_or("name", o.scene_path.stem().string());
   const auto gear_path = relative_to(o.scene_path, c.string("gear_scene"));
   const auto damper_path = relative_to(o.scene_path, c.string("damper"));
-  const std::string body = c.choice_or("body", {"gear", "pinion"}, "gear");
+  const std::string body = c.choice_or("body", {"gear", "pinion", "both"}, "gear");
   const double duration = c.number_or("duration_s", 1.0, Range::open_closed(0.0, 100.0));
   const auto scene_set = c.strings_or("scene_set", {});
   const std::string profile_name = c.string_or("profile", "builtin:chung2023");
@@ -261,7 +261,7 @@ SimulatorChoice make_rig_simulator(const ConfigDocument& scene, const SceneSimul
   for (const auto& [n, v] : fixed) scene::set_contact_parameter(damper_scene.damper, n, v);
   auto sim = std::make_unique<RigSimulator>(std::move(gear), damper_scene.damper,
                                             std::move(profile), conds, features, scene_set,
-                                            duration, body == "pinion", name, ratio, tolerance);
+                                            duration, body, name, ratio, tolerance);
   SimulatorChoice out;
   damper::DamperLevel level = damper::DamperLevel::kNone;
   bool needs_e = false;
