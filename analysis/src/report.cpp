@@ -168,6 +168,15 @@ json recording_json(const RecordingResult& r) {
   }
   j["gmf_harmonics"] = harm;
   j["gmf_sidebands"] = side;
+  json radial_bands = json::array();
+  for (const auto& b : r.radial_bands) {
+    radial_bands.push_back({{"nominal_hz", nominal_label(b)},
+                            {"center_hz", b.center_hz},
+                            {"rms", num(b.rms)},
+                            {"level_db", num(b.level_db)},
+                            {"resolved", b.resolved}});
+  }
+  j["radial_third_octave"] = radial_bands;
   json filters = json::array();
   for (const auto& f : r.filters) {
     json sos = json::array();

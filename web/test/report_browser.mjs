@@ -74,6 +74,11 @@ function recordingMetric(rec, name) {
   const dot = name.indexOf('.');
   const head = name.slice(0, dot), key = name.slice(dot + 1);
   if (['rms', 'velocity_rms_mm_s', 'peak', 'crest', 'kurtosis'].includes(head)) return rec.channels[key][head];
+  const b = /^third_octave\.([0-9.]+)hz\.radial$/.exec(name);
+  if (b) {
+    const band = (rec.radial_third_octave || []).find((x) => x.nominal_hz === b[1]);
+    return band ? band.rms : undefined;
+  }
   const m = /^gmf\.h(\d+)\.(amplitude|band_rms)\.radial$/.exec(name);
   if (m) {
     const line = rec.gmf_harmonics.find((l) => l.order === Number(m[1]));
