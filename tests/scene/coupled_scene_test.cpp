@@ -289,9 +289,10 @@ TEST_CASE("rig driver: tacho=1 adds a key-phasor at the drive's angle", "[scene]
   CHECK_THROWS_AS(reg.open(uri_of("rpm=600&tacho=1&set=drive.kind=\"torque\"")), ConfigError);
 }
 
+// [slow]: 6030 beads; seconds in a release build, over ten minutes under the sanitizers.
 TEST_CASE("coupled scene: beads in both gears, locked, are both gears' equivalent mass, and "
           "free each body carries its own bed",
-          "[scene][coupling]") {
+          "[scene][coupling][slow]") {
   // The shipped Chung scene fills both gears (damper.body = "both", chung_pair.toml).
   ConfigDocument doc = load_config_file(test::source_dir() / kScene);
   SceneOverrides ov;
