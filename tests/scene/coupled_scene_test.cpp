@@ -150,7 +150,11 @@ TEST_CASE("rig driver: keeps the driver contract and streams exactly what simula
           "[scene][rig][driver]") {
   DriverRegistry reg;
   simulated_rig::register_rig_driver(reg);
-  const std::string q = "rpm=600&damper=particles&trial=3&seed=11&duration_s=0.25&block=300";
+  // One gear's beads: the contract does not depend on where they are, and 2250 beads keep the
+  // sanitizer run short (both gears' 6030 took 227 s there).
+  const std::string q =
+      "rpm=600&damper=particles&trial=3&seed=11&duration_s=0.25&block=300"
+      "&set=damper.body=\"gear\"&set=damper.dem=\"../dampers/chung_gear.toml\"";
   auto d = reg.open(uri_of(q));
   d->stop();  // stop before start is harmless
   const StreamDescriptor desc = d->describe();
@@ -164,6 +168,7 @@ TEST_CASE("rig driver: keeps the driver contract and streams exactly what simula
   CHECK(meta->operating_point.rpm == 600.0);  // the set point, not the jittered speed
   CHECK(meta->damper.kind == "particles");
   CHECK(meta->extra.at("model.damper_level") == "pendulum");
+  CHECK(meta->extra.at("model.damper_beads") == "2250");  // the set= took: one gear's beads
   const double actual = std::stod(meta->extra.at("model.actual_rpm"));
   CHECK(actual != 600.0);
   CHECK(std::abs(actual / 600.0 - 1.0) < 0.01);
