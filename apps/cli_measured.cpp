@@ -19,9 +19,7 @@ namespace {
 namespace cal = damprig::calibration;
 namespace fs = std::filesystem;
 
-// A campaign manifest's trial files, or the path itself.
-std::vector<fs::path> measured_files(const std::string& p) {
-  if (fs::path(p).extension() != ".json") return {fs::path(p)};
+nlohmann::json read_json(const std::string& p) {
   std::ifstream in(p);
   nlohmann::json j;
   try {
@@ -29,6 +27,13 @@ std::vector<fs::path> measured_files(const std::string& p) {
   } catch (const nlohmann::json::exception& e) {
     throw IoError(fmt::format("{}: not valid JSON: {}", p, e.what()));
   }
+  return j;
+}
+
+// A campaign manifest's trial files, or the path itself.
+std::vector<fs::path> measured_files(const std::string& p) {
+  if (fs::path(p).extension() != ".json") return {fs::path(p)};
+  const nlohmann::json j = read_json(p);
   if (j.value("format", std::string()) != "damprig-campaign") {
     throw IoError(fmt::format("{}: neither a damprig-features file nor a campaign manifest", p));
   }
@@ -95,13 +100,7 @@ std::vector<double> measured_speeds(const std::vector<std::string>& paths) {
       rpms.push_back(acquisition::read_recording(p).meta.operating_point.rpm);
       continue;
     }
-    std::ifstream in(p);
-    nlohmann::json j;
-    try {
-      in >> j;
-    } catch (const nlohmann::json::exception& e) {
-      throw IoError(fmt::format("{}: not valid JSON: {}", p, e.what()));
-    }
+    const nlohmann::json j = read_json(p);
     std::set<std::string> recorded;
     for (const auto& t : j.at("trials")) recorded.insert(t.at("condition_id").get<std::string>());
     for (const auto& c : j.at("conditions")) {

@@ -91,13 +91,7 @@ std::string format_duration(double s) {
 
 void run(const CalibrateOptions& o, const GlobalOptions& global) {
   const auto session = cal::mpi_init(nullptr, nullptr);
-  struct Finalize {
-    const cal::MpiSession& s;
-    ~Finalize() {
-      cal::mpi_stop_workers(s);
-      cal::mpi_finalize();
-    }
-  } finalize{session};
+  const cal::MpiScope mpi_scope(session);
   {
     std::vector<fs::path> inputs{o.scene};
     for (const auto& m : o.measured) inputs.emplace_back(m);

@@ -22,7 +22,7 @@ struct FrfCommandOptions {
   bool force = false;
 };
 
-void run_frf(FrfCommandOptions o, const GlobalOptions& global) {
+void run_frf(const FrfCommandOptions& o, const GlobalOptions& global) {
   if (!o.output.empty()) {
     guard_output(o.output, OutputKind::kDocument, {o.input.path}, o.force);
   }

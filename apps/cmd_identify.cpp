@@ -150,13 +150,7 @@ std::vector<cal::MeasuredFeature> frf_features(const analysis::FrequencyResponse
 
 void run_identify(const IdentifyOptions& o, const GlobalOptions& global) {
   const auto session = cal::mpi_init(nullptr, nullptr);
-  struct Finalize {
-    const cal::MpiSession& s;
-    ~Finalize() {
-      cal::mpi_stop_workers(s);
-      cal::mpi_finalize();
-    }
-  } finalize{session};
+  const cal::MpiScope mpi_scope(session);
   const bool root = session.rank == 0;
   if (o.measured.empty() && o.frf.empty()) {
     throw ConfigError("identify: give baseline recordings (--measured), an FRF (--frf), or both");

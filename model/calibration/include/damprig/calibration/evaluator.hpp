@@ -65,4 +65,20 @@ void mpi_worker_loop(const Simulator& sim, const std::vector<std::string>& names
 /// Rank 0: tells every worker to leave mpi_worker_loop. Idempotent.
 void mpi_stop_workers(const MpiSession& session);
 
+/// Stops the workers and finalizes MPI when a command's scope ends, however it ends (an
+/// exception included), so no rank is left waiting.
+class MpiScope {
+ public:
+  explicit MpiScope(const MpiSession& session) : session_(session) {}
+  ~MpiScope() {
+    mpi_stop_workers(session_);
+    mpi_finalize();
+  }
+  MpiScope(const MpiScope&) = delete;
+  MpiScope& operator=(const MpiScope&) = delete;
+
+ private:
+  const MpiSession& session_;
+};
+
 }  // namespace damprig::calibration
