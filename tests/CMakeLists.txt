@@ -41,19 +41,17 @@ function(damprig_test name)
   # Test code is not what the suite measures: -O1 compiles it in half the time of -O3 (the
   # libraries under test keep the build type's flags).
   target_compile_options(${name} PRIVATE $<$<NOT:$<CONFIG:Debug>>:-O1>)
+  # Every case also carries its suite's folder name as a label (common, acquisition, ...), so
+  # scripts/test.sh --sanitize can run chosen suites.
+  get_filename_component(_suite ${CMAKE_CURRENT_SOURCE_DIR} NAME)
+  list(APPEND ARG_LABELS ${_suite})
   set(_spec "")
   if(DAMPRIG_SANITIZE)
     set(_spec TEST_SPEC "~[slow]")
   endif()
-  if(ARG_LABELS)
-    catch_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_BINARY_DIR} ${_spec}
-      EXTRA_ARGS --warn NoTests
-      PROPERTIES ENVIRONMENT "DAMPRIG_CLI=$<TARGET_FILE:damprig>" LABELS "${ARG_LABELS}")
-  else()
-    catch_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_BINARY_DIR} ${_spec}
-      EXTRA_ARGS --warn NoTests
-      PROPERTIES ENVIRONMENT "DAMPRIG_CLI=$<TARGET_FILE:damprig>")
-  endif()
+  catch_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_BINARY_DIR} ${_spec}
+    EXTRA_ARGS --warn NoTests
+    PROPERTIES ENVIRONMENT "DAMPRIG_CLI=$<TARGET_FILE:damprig>" LABELS "${ARG_LABELS}")
 endfunction()
 
 foreach(lib common acquisition analysis report gear damper scene calibration validation apps)
