@@ -28,6 +28,7 @@ list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(DamprigWarnings)
 include(DamprigDependencies)
 include(DamprigVersion)
+include(GNUInstallDirs)
 
 # Libraries in dependency order (the graph: README.md "Layout"):
 #   common <- acquisition, analysis <- report
@@ -40,6 +41,8 @@ add_subdirectory(analysis)
 add_subdirectory(analysis/report)
 add_subdirectory(model)
 add_subdirectory(apps)
+# `cmake --install` and `cpack -G DEB`: the CLI, configs/, docs and the report's renderer.
+include(DamprigInstall)
 
 if(DAMPRIG_BUILD_TESTS)
   enable_testing()

@@ -1,4 +1,5 @@
-# damprig::acquisition — recording file formats (HDF5 record of truth, WAV/FLAC, CSV),
+# damprig::acquisition — recording file formats (HDF5 record of truth, WAV/FLAC, CSV, MAT;
+# UFF58 read),
 # the streaming SWMR writer, the deterministic signal generator, the drivers (siggen, file,
 # udp, alsa), the recorder and the campaign protocol.
 damprig_library(acquisition
@@ -13,6 +14,8 @@ damprig_library(acquisition
     src/sidecar.cpp
     src/sndfile_recording.cpp
     src/csv_recording.cpp
+    src/mat_recording.cpp
+    src/uff_recording.cpp
     src/recording_io.cpp
     src/signal_generator.cpp
     src/sensor_frame.cpp
@@ -23,5 +26,5 @@ damprig_library(acquisition
     src/recorder.cpp
     src/campaign.cpp
   DEPS damprig::common
-  PRIVATE_DEPS damprig_hdf5 PkgConfig::SNDFILE PkgConfig::ALSA ZLIB::ZLIB nlohmann_json::nlohmann_json fmt::fmt
+  PRIVATE_DEPS damprig_hdf5 PkgConfig::SNDFILE PkgConfig::MATIO PkgConfig::ALSA ZLIB::ZLIB nlohmann_json::nlohmann_json fmt::fmt
     Threads::Threads)

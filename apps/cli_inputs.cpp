@@ -88,7 +88,16 @@ void add_read_options(CLI::App* cmd, acquisition::ReadOptions& o) {
                   "|value| at which the input clips, in --unit (counted as clipping)")
       ->check(CLI::PositiveNumber)
       ->group(group);
-  cmd->add_option("--dataset", o.dataset, "HDF5 from other software: the samples dataset")
+  cmd->add_option("--dataset", o.dataset,
+                  "HDF5 or MAT from other software: the samples dataset or variable")
+      ->group(group);
+  cmd->add_option("--skip-rows", o.skip_rows,
+                  "CSV: title/metadata lines above the header (default: detected)")
+      ->check(CLI::Range(0, 1000000))
+      ->group(group);
+  cmd->add_option("--time-column", o.time_column,
+                  "CSV: the time column by name or 1-based number, or none (default: a column "
+                  "named like Time or t_s)")
       ->group(group);
 }
 

@@ -26,6 +26,10 @@ const char* format_name(acquisition::FileFormat f) {
       return "FLAC";
     case acquisition::FileFormat::kCsv:
       return "CSV";
+    case acquisition::FileFormat::kMat:
+      return "MAT";
+    case acquisition::FileFormat::kUff:
+      return "UFF";
   }
   return "?";
 }

@@ -3,6 +3,7 @@ find_package(PkgConfig REQUIRED)
 # FFTW and libsndfile ship only pkg-config files on Debian.
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
+pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 pkg_check_modules(ALSA REQUIRED IMPORTED_TARGET alsa)
 find_package(ZLIB REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C HL)

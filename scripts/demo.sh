@@ -3,11 +3,25 @@
 # records a bench campaign on the simulated rig (gear model + particle damper), analyses it
 # with the published procedure, calibrates the beads' friction from the recordings, simulates
 # the calibrated rig, and writes an HTML report of the campaign and its calibration.
-# Everything lands in out/demo/ (removed and rewritten on each run).
+# Everything lands in out/demo/ (removed and rewritten on each run); the build's output in
+# out/demo-build.log.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+# The Debian packages and web/node_modules: the report inlines the npm-pinned charting library
+# when the CLI is built; nothing below needs more than the CLI.
 "$here/scripts/setup.sh"
-"$here/scripts/build.sh" release >/dev/null
+# Only the CLI is built, not the test suite: the terminal sees ninja's progress lines, the log
+# the whole output.
+mkdir -p "$here/out"
+log="$here/out/demo-build.log"
+echo "damprig demo: building the damprig CLI (Release); full output in $log" >&2
+# pipefail: the pipeline fails when the build does (grep finding nothing to show is no failure).
+if ! "$here/scripts/build.sh" release --target damprig 2>&1 | tee "$log" |
+    { grep --line-buffered -E '^\[[0-9]+/[0-9]+\]' >&2 || true; }; then
+  tail -n 30 "$log" >&2
+  echo "damprig demo: the build failed; see $log" >&2
+  exit 1
+fi
 damprig="$here/build/release/apps/damprig"
 out="$here/out/demo"
 rm -rf "$out"

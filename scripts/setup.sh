@@ -7,7 +7,7 @@ packages=(
   # toolchain
   build-essential cmake ninja-build pkg-config git
   # libraries
-  libfftw3-dev libeigen3-dev libhdf5-dev libsndfile1-dev libasound2-dev zlib1g-dev
+  libfftw3-dev libeigen3-dev libhdf5-dev libsndfile1-dev libasound2-dev zlib1g-dev libmatio-dev
   libcli11-dev catch2 libtomlplusplus-dev nlohmann-json3-dev libfmt-dev
   # peers and tools the tests run live
   hdf5-tools python3 python3-numpy python3-scipy python3-h5py alsa-utils

@@ -54,6 +54,6 @@ function(damprig_test name)
     PROPERTIES ENVIRONMENT "DAMPRIG_CLI=$<TARGET_FILE:damprig>" LABELS "${ARG_LABELS}")
 endfunction()
 
-foreach(lib common acquisition analysis report gear damper scene calibration validation apps)
+foreach(lib common acquisition analysis report gear damper scene calibration validation apps install)
   add_subdirectory(${lib})
 endforeach()

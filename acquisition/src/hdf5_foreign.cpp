@@ -253,6 +253,14 @@ Recording read_foreign(const std::filesystem::path& path, const ForeignOptions& 
     channels[c].unit = unit;
   }
   Recording rec;
+  {
+    // float64 and wide integers keep their precision in a copy; float32 and 16-bit counts fit
+    // float32 exactly.
+    Hid t(H5Dget_type(d.get()));
+    const bool wide = H5Tget_class(t.get()) == H5T_FLOAT ? H5Tget_size(t.get()) > 4
+                                                         : H5Tget_size(t.get()) > 2;
+    rec.sample_type = wide ? SampleType::kFloat64 : SampleType::kFloat32;
+  }
   rec.data = SignalBlock(channels, n, fs);
   for (std::size_t c = 0; c < nch; ++c) {
     auto x = rec.data.channel(c);

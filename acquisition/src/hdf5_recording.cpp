@@ -400,10 +400,19 @@ Recording read(const std::filesystem::path& path) {
   rec.meta = std::move(mr.meta);
   rec.data = SignalBlock(mr.channels, static_cast<std::size_t>(n_rows), mr.sample_rate_hz,
                          mr.first_sample_index);
+  {
+    // A float64 dataset (damprig's float64 storage) keeps its precision in a copy.
+    Hid type(H5Dget_type(samples.get()));
+    if (H5Tget_class(type.get()) != H5T_FLOAT) {
+      throw IoError(fmt::format("{}: /data/accel is not a floating-point dataset", where));
+    }
+    if (H5Tget_size(type.get()) > 4) rec.sample_type = SampleType::kFloat64;
+  }
   if (n_rows > 0) {
-    // Read in slabs so that the frame-major float buffer stays small for long recordings.
+    // Read in slabs so that the frame-major buffer stays small for long recordings. HDF5
+    // converts float32 to double exactly.
     const std::int64_t slab = 1 << 16;
-    std::vector<float> buf(static_cast<std::size_t>(std::min(slab, n_rows)) * nc);
+    std::vector<double> buf(static_cast<std::size_t>(std::min(slab, n_rows)) * nc);
     for (std::int64_t r0 = 0; r0 < n_rows; r0 += slab) {
       const std::int64_t k = std::min(slab, n_rows - r0);
       Hid fspace(H5Dget_space(samples.get()));
@@ -411,7 +420,7 @@ Recording read(const std::filesystem::path& path) {
       const hsize_t count[2] = {static_cast<hsize_t>(k), nc};
       H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, start, nullptr, count, nullptr);
       Hid mspace(H5Screate_simple(2, count, nullptr));
-      h5::check(H5Dread(samples.get(), H5T_NATIVE_FLOAT, mspace.get(), fspace.get(), H5P_DEFAULT,
+      h5::check(H5Dread(samples.get(), H5T_NATIVE_DOUBLE, mspace.get(), fspace.get(), H5P_DEFAULT,
                         buf.data()),
                 where, fmt::format("cannot read samples {}..{} of /data/accel", r0, r0 + k));
       for (std::size_t c = 0; c < nc; ++c) {

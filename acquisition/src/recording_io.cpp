@@ -24,16 +24,19 @@ FileFormat format_from_path(const std::filesystem::path& path) {
   if (ext == ".wav") return FileFormat::kWav;
   if (ext == ".flac") return FileFormat::kFlac;
   if (ext == ".csv" || ext == ".txt") return FileFormat::kCsv;
+  if (ext == ".mat") return FileFormat::kMat;
+  if (ext == ".uff" || ext == ".unv") return FileFormat::kUff;
   throw IoError(
       fmt::format("{}: unknown file extension '{}': use .h5/.hdf5, .wav, .flac, "
-                  ".csv/.txt",
+                  ".csv/.txt, .mat or .uff/.unv (TDMS and DXD are not read: docs/user-guide.md "
+                  "says how to export them)",
                   path.string(), ext));
 }
 
 bool ReadOptions::any() const noexcept {
   return !dataset.empty() || sample_rate_hz > 0 || std::isfinite(rpm) || pinion_teeth > 0 ||
          gear_teeth > 0 || !channels.empty() || !unit.empty() || sensitivity_mv_per_g > 0 ||
-         sensor_range > 0;
+         sensor_range > 0 || skip_rows >= 0 || !time_column.empty();
 }
 
 namespace {
@@ -48,8 +51,13 @@ Recording read_file(const std::filesystem::path& path, const ReadOptions& option
   if (!std::filesystem::is_regular_file(path, ec)) {
     throw IoError(fmt::format("{}: not a regular file", path.string()));
   }
-  if (!options.dataset.empty() && format != FileFormat::kHdf5) {
-    throw ConfigError(fmt::format("{}: --dataset applies to HDF5 files only", path.string()));
+  if (!options.dataset.empty() && format != FileFormat::kHdf5 && format != FileFormat::kMat) {
+    throw ConfigError(
+        fmt::format("{}: --dataset applies to HDF5 and MAT files only", path.string()));
+  }
+  if ((options.skip_rows >= 0 || !options.time_column.empty()) && format != FileFormat::kCsv) {
+    throw ConfigError(
+        fmt::format("{}: --skip-rows and --time-column apply to CSV files only", path.string()));
   }
   switch (format) {
     case FileFormat::kHdf5:
@@ -60,7 +68,11 @@ Recording read_file(const std::filesystem::path& path, const ReadOptions& option
     case FileFormat::kFlac:
       return formats::read_sndfile(path);
     case FileFormat::kCsv:
-      return formats::read_csv(path, options.sample_rate_hz);
+      return formats::read_csv(path, options);
+    case FileFormat::kMat:
+      return formats::read_mat(path, options);
+    case FileFormat::kUff:
+      return formats::read_uff(path);
   }
   throw IoError("unreachable");
 }
@@ -202,13 +214,14 @@ BlockTable read_block_table(const std::filesystem::path& path) {
 
 namespace formats {
 
-void write_hdf5(const std::filesystem::path& path, const Recording& rec) {
+void write_hdf5(const std::filesystem::path& path, const Recording& rec, SampleType sample_type) {
   RecordingWriterOptions opt;
   // A whole-file write has no reader to protect; SWMR would only add flushes.
   opt.swmr = false;
   // The rename is the commit of a whole-file write; per-chunk fdatasync would only slow it.
   opt.fdatasync_every = 0;
   opt.stamp_provenance = false;
+  opt.sample_type = sample_type;
   RecordingWriter w(path, rec.meta, rec.data.channels(), rec.data.sample_rate_hz(),
                     rec.data.first_sample_index(), opt);
   w.append(rec.data);
@@ -218,17 +231,26 @@ void write_hdf5(const std::filesystem::path& path, const Recording& rec) {
 
 }  // namespace formats
 
+SampleType resolved_sample_type(const WriteOptions& options, const Recording& recording) {
+  if (options.sample_type.empty()) return recording.sample_type;
+  if (options.sample_type == "float32") return SampleType::kFloat32;
+  if (options.sample_type == "float64") return SampleType::kFloat64;
+  throw ConfigError(
+      fmt::format("sample type '{}': must be float32 or float64", options.sample_type));
+}
+
 void write_recording(const std::filesystem::path& path, const Recording& recording,
                      const WriteOptions& options) {
   const FileFormat format = format_from_path(path);
   const std::string where = path.string();
-  if (format == FileFormat::kHdf5 || format == FileFormat::kCsv) {
+  if (format != FileFormat::kWav && format != FileFormat::kFlac) {
     if (options.pcm != "float" || options.pcm_full_scale != 0.0) {
       throw ConfigError(fmt::format("{}: PCM storage applies to WAV/FLAC only; {} stores {}", where,
-                                    format == FileFormat::kHdf5 ? "HDF5" : "CSV",
-                                    format == FileFormat::kHdf5 ? "float32" : "text"));
+                                    format == FileFormat::kCsv ? "CSV" : "HDF5 and MAT",
+                                    format == FileFormat::kCsv ? "text" : "float32 or float64"));
     }
   }
+  (void)resolved_sample_type(options, recording);  // a bad word fails before anything is written
   std::error_code ec;
   const auto parent = path.parent_path().empty() ? std::filesystem::path(".") : path.parent_path();
   if (!std::filesystem::is_directory(parent, ec)) {
@@ -238,7 +260,7 @@ void write_recording(const std::filesystem::path& path, const Recording& recordi
   try {
     switch (format) {
       case FileFormat::kHdf5:
-        formats::write_hdf5(tmp, recording);
+        formats::write_hdf5(tmp, recording, resolved_sample_type(options, recording));
         sidecar::commit_rename(tmp, path);
         break;
       case FileFormat::kWav:
@@ -255,6 +277,14 @@ void write_recording(const std::filesystem::path& path, const Recording& recordi
         sidecar::commit_rename(tmp, path);
         break;
       }
+      case FileFormat::kMat:
+        formats::write_mat(tmp, recording, options);
+        sidecar::commit_rename(tmp, path);
+        break;
+      case FileFormat::kUff:
+        throw ConfigError(fmt::format("{}: UFF is read, not written; write .h5, .mat, .csv, .wav "
+                                      "or .flac",
+                                      where));
     }
   } catch (...) {
     std::filesystem::remove(tmp, ec);

@@ -35,8 +35,11 @@ struct RecordingWriter::Impl {
   Hid blocks;
   bool open = false;
 
-  // Staging buffer: one chunk of frame-major float32 rows starting at row buffer_row0.
-  std::vector<float> buffer;
+  // Staging buffer: one chunk of frame-major rows starting at row buffer_row0, in the file's
+  // sample type (only one of the two is used), so a commit writes without conversion.
+  std::vector<float> buffer32;
+  std::vector<double> buffer64;
+  bool f64 = false;
   std::int64_t chunk = 0;
   std::int64_t buffer_row0 = 0;
   std::int64_t buffer_rows = 0;     // rows staged in the buffer
@@ -91,7 +94,8 @@ void RecordingWriter::Impl::create(const RecordingMeta& meta_in,
   Hid summary(create_group(file.get(), "summary", where));
   h5::write_i64(summary.get(), "clean_close", 0, where);
 
-  // Samples: (rows, channels) float32, extendible along rows, one chunk = `chunk` rows.
+  // Samples: (rows, channels) float32 or float64, extendible along rows, one chunk = `chunk`
+  // rows.
   {
     const hsize_t dims[2] = {0, n_channels};
     const hsize_t maxdims[2] = {H5S_UNLIMITED, n_channels};
@@ -99,13 +103,14 @@ void RecordingWriter::Impl::create(const RecordingMeta& meta_in,
     Hid space(H5Screate_simple(2, dims, maxdims));
     Hid dcpl(H5Pcreate(H5P_DATASET_CREATE));
     H5Pset_chunk(dcpl.get(), 2, chunk_dims);
-    const float nan = std::nanf("");
-    H5Pset_fill_value(dcpl.get(), H5T_NATIVE_FLOAT, &nan);
+    const double nan = std::nan("");
+    H5Pset_fill_value(dcpl.get(), H5T_NATIVE_DOUBLE, &nan);
     if (options.deflate_level > 0) {
       H5Pset_shuffle(dcpl.get());
       H5Pset_deflate(dcpl.get(), static_cast<unsigned>(options.deflate_level));
     }
-    samples = Hid(h5::check(H5Dcreate2(file.get(), hdf5::kSamples, H5T_IEEE_F32LE, space.get(),
+    samples = Hid(h5::check(H5Dcreate2(file.get(), hdf5::kSamples,
+                                       f64 ? H5T_IEEE_F64LE : H5T_IEEE_F32LE, space.get(),
                                        H5P_DEFAULT, dcpl.get(), H5P_DEFAULT),
                             where, "cannot create /data/accel"));
   }
@@ -188,8 +193,11 @@ void RecordingWriter::Impl::write_pending() {
   const hsize_t count[2] = {static_cast<hsize_t>(n), n_channels};
   H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, start, nullptr, count, nullptr);
   Hid mspace(H5Screate_simple(2, count, nullptr));
-  const float* src = buffer.data() + buffer_written * static_cast<std::int64_t>(n_channels);
-  h5::check(H5Dwrite(samples.get(), H5T_NATIVE_FLOAT, mspace.get(), fspace.get(), H5P_DEFAULT, src),
+  const std::size_t off = static_cast<std::size_t>(buffer_written) * n_channels;
+  const void* src = f64 ? static_cast<const void*>(buffer64.data() + off)
+                        : static_cast<const void*>(buffer32.data() + off);
+  h5::check(H5Dwrite(samples.get(), f64 ? H5T_NATIVE_DOUBLE : H5T_NATIVE_FLOAT, mspace.get(),
+                     fspace.get(), H5P_DEFAULT, src),
             where, "cannot write samples");
   buffer_written = buffer_rows;
   if (buffer_rows == chunk) {
@@ -251,9 +259,13 @@ void RecordingWriter::Impl::commit() {
 }
 
 void RecordingWriter::Impl::stage_row_nan() {
-  float* row = buffer.data() + buffer_rows * static_cast<std::int64_t>(n_channels);
+  const std::size_t off = static_cast<std::size_t>(buffer_rows) * n_channels;
   for (std::size_t c = 0; c < n_channels; ++c) {
-    row[c] = std::nanf("");
+    if (f64) {
+      buffer64[off + c] = std::nan("");
+    } else {
+      buffer32[off + c] = std::nanf("");
+    }
     stats[c].add(std::nan(""));
   }
   ++buffer_rows;
@@ -329,11 +341,16 @@ RecordingWriter::RecordingWriter(const std::filesystem::path& path, const Record
         fmt::format("{}: deflate_level = {}: must be in [0, 9]", m.where, options.deflate_level));
   }
   m.n_channels = channels.size();
+  m.f64 = options.sample_type == SampleType::kFloat64;
   m.rate = sample_rate_hz;
   m.first_index = first_sample_index;
   m.chunk = options.chunk_frames > 0 ? options.chunk_frames
                                      : std::max<std::int64_t>(1, std::llround(sample_rate_hz));
-  m.buffer.assign(static_cast<std::size_t>(m.chunk) * m.n_channels, 0.0f);
+  if (m.f64) {
+    m.buffer64.assign(static_cast<std::size_t>(m.chunk) * m.n_channels, 0.0);
+  } else {
+    m.buffer32.assign(static_cast<std::size_t>(m.chunk) * m.n_channels, 0.0f);
+  }
   m.stats.resize(m.n_channels);
   m.pending_blocks.reserve(256);
   m.create(meta, channels);
@@ -410,10 +427,16 @@ void RecordingWriter::Impl::append(const SignalBlock& block, const BlockTime* ti
     // Transpose channel-major doubles into frame-major float rows, one chunk at a time.
     const std::size_t room = static_cast<std::size_t>(m.chunk - m.buffer_rows);
     const std::size_t take = std::min(room, n - i);
-    float* dst = m.buffer.data() + static_cast<std::size_t>(m.buffer_rows) * nc;
+    const std::size_t off = static_cast<std::size_t>(m.buffer_rows) * nc;
     for (std::size_t c = 0; c < nc; ++c) {
       const double* src = block.channel(c).data() + i;
-      for (std::size_t k = 0; k < take; ++k) dst[k * nc + c] = static_cast<float>(src[k]);
+      if (m.f64) {
+        double* dst = m.buffer64.data() + off;
+        for (std::size_t k = 0; k < take; ++k) dst[k * nc + c] = src[k];
+      } else {
+        float* dst = m.buffer32.data() + off;
+        for (std::size_t k = 0; k < take; ++k) dst[k * nc + c] = static_cast<float>(src[k]);
+      }
     }
     m.buffer_rows += static_cast<std::int64_t>(take);
     m.rows += static_cast<std::int64_t>(take);

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -185,12 +186,15 @@ GapCause cause_from(const std::string& s) {
 
 json document(const RecordingMeta& meta, const std::vector<ChannelInfo>& channels,
               const std::vector<Gap>& gaps, double rate, std::int64_t first, std::int64_t n,
-              const std::string& storage, const std::vector<PcmChannel>& pcm) {
-  return json{{"format", kFormatName},   {"schema_version", kSchemaVersion},
-              {"sample_rate_hz", rate},  {"first_sample_index", first},
-              {"n_frames", n},           {"storage", storage},
-              {"meta", meta_json(meta)}, {"channels", channels_json(channels, pcm)},
-              {"gaps", gaps_json(gaps)}};
+              const std::string& storage, const std::vector<PcmChannel>& pcm,
+              const std::string& sample_type) {
+  json j{{"format", kFormatName},   {"schema_version", kSchemaVersion},
+         {"sample_rate_hz", rate},  {"first_sample_index", first},
+         {"n_frames", n},           {"storage", storage},
+         {"meta", meta_json(meta)}, {"channels", channels_json(channels, pcm)},
+         {"gaps", gaps_json(gaps)}};
+  if (!sample_type.empty()) j["sample_type"] = sample_type;
+  return j;
 }
 
 }  // namespace
@@ -202,36 +206,54 @@ std::filesystem::path path_for(const std::filesystem::path& data_file) {
 json to_json(const Recording& r) {
   return document(r.meta, r.data.channels(), r.gaps, r.data.sample_rate_hz(),
                   r.data.first_sample_index(), static_cast<std::int64_t>(r.data.n_samples()),
-                  "float", {});
+                  "float", {}, to_string(r.sample_type));
 }
 
 json to_json(const Contents& c) {
   return document(c.meta, c.channels, c.gaps, c.sample_rate_hz, c.first_sample_index, c.n_frames,
-                  c.storage, c.pcm);
+                  c.storage, c.pcm, c.sample_type);
 }
 
 Contents from_json(const json& j, const std::string& where) {
   if (!j.is_object()) throw IoError(fmt::format("{}: a sidecar must be a JSON object", where));
   const Reader r{j, where, ""};
-  if (r.str("format") != kFormatName) {
+  // Every key is optional (a hand-written sidecar states only what the file lacks); what is
+  // there must be right.
+  if (r.find("format") && r.str("format") != kFormatName) {
     throw IoError(fmt::format("{}: key 'format' must be \"{}\"", where, kFormatName));
   }
-  if (r.integer("schema_version") > kSchemaVersion) {
+  if (r.integer("schema_version", kSchemaVersion) > kSchemaVersion) {
     throw IoError(fmt::format("{}: schema_version {} is newer than this damprig reads ({})", where,
                               r.integer("schema_version"), kSchemaVersion));
   }
   Contents c;
-  c.sample_rate_hz = r.number("sample_rate_hz");
-  if (!(std::isfinite(c.sample_rate_hz) && c.sample_rate_hz > 0)) {
-    r.bad("sample_rate_hz", "must be a number > 0");
+  c.sample_rate_hz = r.number("sample_rate_hz", 0.0);
+  if (!(std::isfinite(c.sample_rate_hz) && c.sample_rate_hz >= 0)) {
+    r.bad("sample_rate_hz", "must be a number > 0 (or absent: the data file's rate)");
   }
   c.first_sample_index = r.integer("first_sample_index");
   c.n_frames = r.integer("n_frames", -1);
-  c.storage = r.str("storage", "float");
+  c.storage = r.str("storage");
+  if (!c.storage.empty() && c.storage != "float" && c.storage != "double" &&
+      c.storage != "pcm16" && c.storage != "pcm24" && c.storage != "text") {
+    r.bad("storage", "must be one of float, double, pcm16, pcm24, text");
+  }
+  c.sample_type = r.str("sample_type");
+  if (!c.sample_type.empty() && c.sample_type != "float32" && c.sample_type != "float64") {
+    r.bad("sample_type", "must be float32 or float64");
+  }
   c.meta = meta_from(r.sub("meta"));
   const json* ch = r.find("channels");
-  if (!ch || !ch->is_array() || ch->empty()) r.bad("channels", "must be a non-empty array");
-  for (std::size_t i = 0; i < ch->size(); ++i) {
+  if (ch && !ch->is_array()) r.bad("channels", "must be an array of channel objects");
+  const std::size_t n_ch = ch ? ch->size() : 0;
+  bool any_pcm = false;
+  for (std::size_t i = 0; i < n_ch; ++i) {
+    if ((*ch)[i].is_object() &&
+        ((*ch)[i].contains("pcm_full_scale") || (*ch)[i].contains("pcm_lsb"))) {
+      any_pcm = true;
+    }
+  }
+  for (std::size_t i = 0; i < n_ch; ++i) {
     const Reader cr{(*ch)[i], where, fmt::format("channels[{}].", i)};
     if (!(*ch)[i].is_object()) r.bad("channels", "entries must be objects");
     ChannelInfo ci;
@@ -245,7 +267,24 @@ Contents from_json(const json& j, const std::string& where) {
     ci.sensor_id = cr.str("sensor_id");
     ci.full_scale = cr.number("full_scale", 0.0);
     c.channels.push_back(ci);
-    if (cr.find("pcm_lsb")) c.pcm.push_back({cr.number("pcm_full_scale"), cr.number("pcm_lsb")});
+    if (any_pcm) {
+      // The step follows from the full scale and the file's bit depth: lsb 0 = derive it.
+      const PcmChannel p{cr.number("pcm_full_scale", 0.0), cr.number("pcm_lsb", 0.0)};
+      if (!(std::isfinite(p.full_scale) && p.full_scale >= 0) ||
+          !(std::isfinite(p.lsb) && p.lsb >= 0) || (p.full_scale == 0 && p.lsb == 0)) {
+        cr.bad("pcm_full_scale", "must be a number > 0 for every channel of a PCM file");
+      }
+      c.pcm.push_back(p);
+    }
+  }
+  // Three channels, none given an axis: the tri-axial sensor's x, y, z (as a file without a
+  // sidecar reads), so that the radial metrics exist.
+  if (c.channels.size() == 3 && std::none_of(ch->begin(), ch->end(), [](const json& e) {
+        return e.is_object() && e.contains("axis");
+      })) {
+    c.channels[0].axis = 'x';
+    c.channels[1].axis = 'y';
+    c.channels[2].axis = 'z';
   }
   if (const json* g = r.find("gaps"); g && g->is_array()) {
     for (std::size_t i = 0; i < g->size(); ++i) {

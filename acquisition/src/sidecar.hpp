@@ -24,16 +24,22 @@ struct PcmChannel {
   double lsb = 0.0;         ///< channel unit per count
 };
 
-/// What a sidecar holds besides the samples.
+/// What a sidecar holds besides the samples. A sidecar written by hand needs only what it
+/// changes: every key has a default, and an absent one means "as the data file says".
 struct Contents {
   RecordingMeta meta;
-  std::vector<ChannelInfo> channels;
+  std::vector<ChannelInfo> channels;  ///< empty: the data file's channels
   std::vector<Gap> gaps;
-  double sample_rate_hz = 0.0;
+  double sample_rate_hz = 0.0;        ///< 0: the data file's rate
   std::int64_t first_sample_index = 0;
-  std::int64_t n_frames = 0;
-  std::string storage = "float";  ///< float | pcm16 | pcm24 | text
-  std::vector<PcmChannel> pcm;    ///< one per channel when storage is pcm*
+  std::int64_t n_frames = -1;         ///< -1: not stated
+  std::string storage;                ///< float | double | pcm16 | pcm24 | text; empty: not stated
+  /// One per channel for PCM storage, or empty. lsb 0 = derived from the full scale and the
+  /// file's bit depth.
+  std::vector<PcmChannel> pcm;
+  /// float32 | float64 for float and text storage; empty: not stated (text is then read at
+  /// the precision printed).
+  std::string sample_type;
 };
 
 nlohmann::json to_json(const Recording& r);

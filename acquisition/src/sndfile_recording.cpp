@@ -41,13 +41,29 @@ std::string storage_of(int format) {
   switch (format & SF_FORMAT_SUBMASK) {
     case SF_FORMAT_FLOAT:
       return "float";
+    case SF_FORMAT_DOUBLE:
+      return "double";
+    case SF_FORMAT_PCM_S8:
+    case SF_FORMAT_PCM_U8:
+      return "pcm8";
     case SF_FORMAT_PCM_16:
       return "pcm16";
     case SF_FORMAT_PCM_24:
       return "pcm24";
+    case SF_FORMAT_PCM_32:
+      return "pcm32";
     default:
       return "other";
   }
+}
+
+// Bits of a PCM storage word; 0 for float storage and for encodings that are not linear PCM.
+int pcm_bits(const std::string& storage) {
+  if (storage == "pcm8") return 8;
+  if (storage == "pcm16") return 16;
+  if (storage == "pcm24") return 24;
+  if (storage == "pcm32") return 32;
+  return 0;
 }
 
 }  // namespace
@@ -83,6 +99,11 @@ std::string write_sndfile(const std::filesystem::path& tmp_audio,
   }
   const bool pcm = options.pcm != "float";
   const int bits = pcm ? bits_of(options.pcm) : 32;
+  // A float64 recording goes to a double WAV, so a copy does not round it.
+  const bool dbl = !pcm && resolved_sample_type(options, rec) == SampleType::kFloat64;
+  if (dbl && format == FileFormat::kFlac) {
+    throw ConfigError(fmt::format("{}: FLAC stores integers only", where));
+  }
 
   sidecar::Contents sc;
   sc.meta = rec.meta;
@@ -91,7 +112,8 @@ std::string write_sndfile(const std::filesystem::path& tmp_audio,
   sc.sample_rate_hz = rate;
   sc.first_sample_index = d.first_sample_index();
   sc.n_frames = static_cast<std::int64_t>(n);
-  sc.storage = options.pcm;
+  sc.storage = dbl ? "double" : options.pcm;
+  if (!pcm) sc.sample_type = dbl ? "float64" : "float32";
   std::vector<double> inv_lsb(nc, 1.0);
   if (pcm) {
     // PCM cannot hold NaN: refuse rather than invent a value for a lost sample.
@@ -119,7 +141,8 @@ std::string write_sndfile(const std::filesystem::path& tmp_audio,
   info.samplerate = static_cast<int>(std::lround(rate));
   info.channels = static_cast<int>(nc);
   info.format = (format == FileFormat::kFlac ? SF_FORMAT_FLAC : SF_FORMAT_WAV) |
-                (!pcm         ? SF_FORMAT_FLOAT
+                (dbl          ? SF_FORMAT_DOUBLE
+                 : !pcm       ? SF_FORMAT_FLOAT
                  : bits == 16 ? SF_FORMAT_PCM_16
                               : SF_FORMAT_PCM_24);
   if (!sf_format_check(&info)) {
@@ -136,7 +159,7 @@ std::string write_sndfile(const std::filesystem::path& tmp_audio,
   nlohmann::json comment{
       {"damprig", kVersion},       {"sidecar", sidecar::path_for(final_path).filename().string()},
       {"rig_id", rec.meta.rig_id}, {"condition_id", rec.meta.condition_id},
-      {"trial", rec.meta.trial},   {"storage", options.pcm}};
+      {"trial", rec.meta.trial},   {"storage", sc.storage}};
   if (std::isfinite(rec.meta.operating_point.rpm)) comment["rpm"] = rec.meta.operating_point.rpm;
   nlohmann::json fs_list = nlohmann::json::array();
   for (const auto& p : sc.pcm) fs_list.push_back(p.full_scale);
@@ -187,19 +210,35 @@ Recording read_sndfile(const std::filesystem::path& path) {
   const std::size_t nc = static_cast<std::size_t>(info.channels);
   const std::size_t n = static_cast<std::size_t>(info.frames);
   const std::string file_storage = storage_of(info.format);
+  const int bits = pcm_bits(file_storage);
+  if (file_storage == "other") {
+    throw DataError(fmt::format(
+        "{}: the audio is not linear PCM or float (encoding 0x{:x}); convert it to PCM or "
+        "float WAV first",
+        where, info.format & SF_FORMAT_SUBMASK));
+  }
   Recording rec;
-  std::vector<double> lsb(nc, 1.0);
+  rec.sample_type = file_storage == "double" ? SampleType::kFloat64 : SampleType::kFloat32;
+  // A 32-bit PCM word holds more than a float32's 24-bit mantissa.
+  if (bits == 32) rec.sample_type = SampleType::kFloat64;
+  std::vector<ChannelInfo> channels = nc == 3 ? triaxial_channels() : std::vector<ChannelInfo>(nc);
+  if (nc != 3) {
+    for (std::size_t c = 0; c < nc; ++c) channels[c].name = fmt::format("ch{}", c);
+  }
   double rate = info.samplerate;
   std::int64_t first = 0;
-  std::vector<ChannelInfo> channels;
-  bool normalise = false;
+  // PCM: physical = count * lsb. Without a stated full scale the values stay fractions of
+  // full scale (unit FS), and full scale is 1.
+  std::vector<double> lsb(nc, 1.0);
+  std::vector<double> pcm_full_scale(nc, 1.0);
+  bool normalise = bits > 0;
   if (sc) {
     const std::string sp = sidecar::path_for(path).string();
-    if (sc->channels.size() != nc) {
+    if (!sc->channels.empty() && sc->channels.size() != nc) {
       throw DataError(fmt::format("{}: sidecar {} lists {} channels, the file has {}", where, sp,
                                   sc->channels.size(), nc));
     }
-    if (std::lround(sc->sample_rate_hz) != info.samplerate) {
+    if (sc->sample_rate_hz > 0 && std::lround(sc->sample_rate_hz) != info.samplerate) {
       throw DataError(
           fmt::format("{}: sample-rate mismatch: the header says {} Hz, the sidecar {} says {} Hz",
                       where, info.samplerate, sp, sc->sample_rate_hz));
@@ -208,39 +247,45 @@ Recording read_sndfile(const std::filesystem::path& path) {
       throw DataError(fmt::format("{}: the file holds {} frames, its sidecar {} says {}", where, n,
                                   sp, sc->n_frames));
     }
-    if (sc->storage != file_storage) {
+    if (!sc->storage.empty() && sc->storage != file_storage) {
       throw DataError(fmt::format("{}: the file stores {}, its sidecar {} says {}", where,
                                   file_storage, sp, sc->storage));
     }
-    if (file_storage != "float") {
+    if (bits > 0 && !sc->pcm.empty()) {
       if (sc->pcm.size() != nc) {
-        throw IoError(fmt::format("{}: sidecar {} lacks pcm_lsb for every channel", where, sp));
+        throw DataError(fmt::format("{}: sidecar {} gives a PCM full scale for {} of {} channels",
+                                    where, sp, sc->pcm.size(), nc));
       }
-      for (std::size_t c = 0; c < nc; ++c) lsb[c] = sc->pcm[c].lsb;
+      for (std::size_t c = 0; c < nc; ++c) {
+        const auto& p = sc->pcm[c];
+        lsb[c] = p.lsb > 0 ? p.lsb : std::ldexp(p.full_scale, -(bits - 1));
+        pcm_full_scale[c] = p.full_scale > 0 ? p.full_scale : std::ldexp(p.lsb, bits - 1);
+      }
+      normalise = false;
     }
-    rate = sc->sample_rate_hz;
+    if (sc->sample_rate_hz > 0) rate = sc->sample_rate_hz;
     first = sc->first_sample_index;
-    channels = sc->channels;
+    if (!sc->channels.empty()) channels = sc->channels;
     rec.meta = sc->meta;
     rec.gaps = sc->gaps;
   } else {
-    channels = nc == 3 ? triaxial_channels() : std::vector<ChannelInfo>(nc);
-    if (nc != 3) {
-      for (std::size_t c = 0; c < nc; ++c) channels[c].name = fmt::format("ch{}", c);
-    }
-    normalise = file_storage != "float";
-    if (normalise) {
-      for (auto& ci : channels) {
-        ci.unit = "FS";
-        ci.full_scale = 1.0;
-      }
-    }
     rec.meta.source = "file://" + where;
     log_info(fmt::format(
         "{}: no sidecar {}: using defaults ({} channels {}, {} Hz from the header, {})", where,
         sidecar::path_for(path).filename().string(), nc, nc == 3 ? "acc_x/y/z" : "ch0..",
         info.samplerate,
         normalise ? "PCM values as a fraction of full scale, unit FS" : "float values in m/s^2"));
+  }
+  if (normalise) {
+    for (auto& ci : channels) ci.unit = "FS";
+  }
+  if (bits > 0) {
+    // PCM clips at its integer limits whatever else is known: the channel's full scale is
+    // the PCM range (or the sensor's own range, when that is lower).
+    for (std::size_t c = 0; c < nc; ++c) {
+      auto& ci = channels[c];
+      if (!(ci.full_scale > 0) || pcm_full_scale[c] < ci.full_scale) ci.full_scale = pcm_full_scale[c];
+    }
   }
   sf_command(f.get(), SFC_SET_NORM_DOUBLE, nullptr, normalise ? SF_TRUE : SF_FALSE);
   rec.data = SignalBlock(channels, n, rate, first);

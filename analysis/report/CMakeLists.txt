@@ -51,5 +51,11 @@ damprig_library(report
           src/report_png.cpp ${_out}
   DEPS damprig::analysis damprig::common
   PRIVATE_DEPS nlohmann_json::nlohmann_json fmt::fmt)
-# Where render_png.mjs and its node_modules live; DAMPRIG_WEB_DIR overrides it at run time.
-target_compile_definitions(damprig_report PRIVATE DAMPRIG_WEB_DIR_DEFAULT="${_web}")
+# Where render_png.mjs and its node_modules live (DAMPRIG_WEB_DIR overrides it at run time): the
+# source tree's web/ for executables inside the build tree, else DATADIR/damprig/web relative to
+# the executable's folder (BINDIR), where cmake/DamprigInstall.cmake installs them.
+file(REAL_PATH ${PROJECT_BINARY_DIR} _build_dir)
+file(RELATIVE_PATH _installed_web /prefix/${CMAKE_INSTALL_BINDIR}
+  /prefix/${CMAKE_INSTALL_DATADIR}/damprig/web)
+target_compile_definitions(damprig_report PRIVATE DAMPRIG_WEB_DIR_DEFAULT="${_web}"
+  DAMPRIG_BUILD_DIR="${_build_dir}" DAMPRIG_INSTALLED_WEB_DIR="${_installed_web}")

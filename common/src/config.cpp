@@ -65,12 +65,17 @@ void apply_override(ConfigDocument& doc, std::string_view assignment) {
   const std::string path(assignment.substr(0, eq));
   const std::string value(assignment.substr(eq + 1));
 
-  // Parse the value as TOML; fall back to a string for bare words like `steel`.
+  // Parse the value as TOML; fall back to a string for bare words like `steel`. The value's
+  // source is the option itself, so an error about it names "--set key=value", not a line of
+  // the file it overrides.
+  const std::string origin = fmt::format("--set {}", assignment);
   toml::table parsed;
   try {
-    parsed = toml::parse("v = " + value);
+    parsed = toml::parse("v = " + value, origin);
   } catch (const toml::parse_error&) {
-    parsed = toml::table{{"v", value}};
+    std::ostringstream quoted;
+    quoted << toml::value<std::string>(value);
+    parsed = toml::parse("v = " + quoted.str(), origin);
   }
   toml::node* v = parsed.get("v");
 
@@ -165,6 +170,7 @@ std::string ConfigReader::key_path(std::string_view key) const {
 
 std::string ConfigReader::where(const toml::node* node) const {
   const toml::source_region& r = node ? node->source() : table_->source();
+  if (r.path && r.path->starts_with("--set ")) return fmt::format("{} ({})", source_, *r.path);
   if (r.begin.line == 0) return source_;
   return fmt::format("{}:{}", source_, r.begin.line);
 }

@@ -19,6 +19,10 @@ const char* to_string(GapCause cause) noexcept {
   return "unknown";
 }
 
+const char* to_string(SampleType type) noexcept {
+  return type == SampleType::kFloat64 ? "float64" : "float32";
+}
+
 double GearTrain::mesh_frequency_hz(double rpm) const noexcept {
   const int z = rpm_shaft == "output" ? gear_teeth : pinion_teeth;
   if (z <= 0) return kNaN;

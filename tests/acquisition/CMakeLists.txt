@@ -11,4 +11,5 @@ damprig_test(damprig_acquisition_tests
     recorder_test.cpp
     block_table_test.cpp
     campaign_test.cpp
+    uff_test.cpp
   DEPS damprig::acquisition nlohmann_json::nlohmann_json fmt::fmt ZLIB::ZLIB)

@@ -75,7 +75,10 @@ TEST_CASE("format from extension", "[acquisition]") {
   CHECK(format_from_path("x.wav") == FileFormat::kWav);
   CHECK(format_from_path("x.flac") == FileFormat::kFlac);
   CHECK(format_from_path("x.txt") == FileFormat::kCsv);
-  CHECK_THROWS_AS(format_from_path("x.mat"), IoError);
+  CHECK(format_from_path("x.mat") == FileFormat::kMat);
+  CHECK(format_from_path("x.UFF") == FileFormat::kUff);
+  CHECK(format_from_path("x.unv") == FileFormat::kUff);
+  CHECK_THROWS_AS(format_from_path("x.tdms"), IoError);
 }
 
 TEST_CASE("HDF5 round trip keeps float32 samples, NaN gaps and all metadata", "[acquisition][io]") {
@@ -210,8 +213,12 @@ TEST_CASE("PCM WAV and FLAC round trip within half an LSB of the stored full sca
       CHECK(out.gaps == in.gaps);
       REQUIRE(out.data.n_samples() == in.data.n_samples());
       for (std::size_t c = 0; c < 3; ++c) {
-        CHECK(out.data.info(c) == in.data.info(c));
         const double full = sc["channels"][c]["pcm_full_scale"].get<double>();
+        // PCM clips at its integer limits whatever was declared: the channel's full scale is
+        // the stored one (docs/signal-conventions.md "Bad data").
+        auto expect = in.data.info(c);
+        expect.full_scale = full;
+        CHECK(out.data.info(c) == expect);
         const double lsb = sc["channels"][c]["pcm_lsb"].get<double>();
         CHECK(lsb == std::ldexp(full, -(bits - 1)));
         if (fs > 0) CHECK(full == fs);

@@ -43,7 +43,20 @@ TEST_CASE("cli: convert through every format keeps metadata, float paths keep sa
     INFO(name);
     const auto j = info(dir / name);
     CHECK(j["meta"] == ref["meta"]);
-    CHECK(j["channels"] == ref["channels"]);
+    const std::string file = name;
+    if (file == "e.flac" || file == "f.wav") {
+      // PCM clips at its integer limits: the channels' full scale becomes the stored one (the
+      // sidecar's pcm_full_scale), the rest is kept.
+      const auto sc = nlohmann::json::parse(slurp(dir / (file + ".json")));
+      auto expect = ref["channels"];
+      for (std::size_t c = 0; c < expect.size(); ++c) {
+        expect[c]["full_scale"] = sc["channels"][c]["pcm_full_scale"];
+        if (file == "f.wav") CHECK(sc["channels"][c]["pcm_full_scale"] == 20.0);
+      }
+      CHECK(j["channels"] == expect);
+    } else {
+      CHECK(j["channels"] == ref["channels"]);
+    }
     CHECK(j["n_frames"] == ref["n_frames"]);
     CHECK(j["sample_rate_hz"] == ref["sample_rate_hz"]);
   }

@@ -53,7 +53,7 @@ TEST_CASE("cli: generate rejects bad options with usage/config exit codes", "[cl
       {cli_path().string(), "generate", "-o", (dir / "x.h5").string(), "--duration", "-1"});
   CHECK(r.exit_code == 3);
   CHECK(r.err.find("--duration") != std::string::npos);
-  r = run_process({cli_path().string(), "generate", "-o", (dir / "x.mat").string()});
+  r = run_process({cli_path().string(), "generate", "-o", (dir / "x.tdms").string()});
   CHECK(r.exit_code == 4);
   r = run_process(
       {cli_path().string(), "generate", "-o", (dir / "x.flac").string(), "--pcm", "float"});

@@ -31,10 +31,22 @@ std::string slurp(const std::filesystem::path& p) {
   return ss.str();
 }
 
+// The renderer's folder: the option, else $DAMPRIG_WEB_DIR, else the one installed beside the
+// running executable (P/bin/damprig: P/share/damprig/web). Only an executable inside the build
+// tree (the CLI, a test) without one falls back on the source tree's web/, so an installed CLI
+// never reads the tree it was built from.
 std::filesystem::path web_dir(const PngOptions& o) {
+  namespace fs = std::filesystem;
   if (!o.web_dir.empty()) return o.web_dir;
   if (const char* e = std::getenv("DAMPRIG_WEB_DIR"); e && *e) return e;
-  return DAMPRIG_WEB_DIR_DEFAULT;
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) return DAMPRIG_WEB_DIR_DEFAULT;
+  const fs::path installed = (exe.parent_path() / DAMPRIG_INSTALLED_WEB_DIR).lexically_normal();
+  if (fs::exists(installed / "render_png.mjs", ec)) return installed;
+  const fs::path from_build = exe.lexically_relative(DAMPRIG_BUILD_DIR);
+  if (!from_build.empty() && *from_build.begin() != "..") return DAMPRIG_WEB_DIR_DEFAULT;
+  return installed;
 }
 
 }  // namespace

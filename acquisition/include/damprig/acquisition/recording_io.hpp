@@ -10,8 +10,9 @@
 
 namespace damprig::acquisition {
 
-/// Formats known by file extension: .h5/.hdf5, .wav, .flac, .csv/.txt.
-enum class FileFormat { kHdf5, kWav, kFlac, kCsv };
+/// Formats known by file extension: .h5/.hdf5, .wav, .flac, .csv/.txt, .mat (MATLAB v5 and
+/// v7.3) and .uff/.unv (Universal File Format dataset 58, read only).
+enum class FileFormat { kHdf5, kWav, kFlac, kCsv, kMat, kUff };
 
 /// Format from the file extension. Throws IoError naming the file and the known extensions.
 FileFormat format_from_path(const std::filesystem::path& path);
@@ -25,7 +26,16 @@ struct WriteOptions {
   double pcm_full_scale = 0.0;
   /// CSV: write a leading time column in s.
   bool csv_time_column = true;
+  /// Precision of float storage (HDF5, float WAV, CSV text): "" = the recording's own
+  /// (Recording::sample_type), "float32" or "float64". PCM storage ignores it.
+  std::string sample_type;
+  /// MAT: file version, "7.3" (HDF5-based, no size limit) or "5" (read by every MATLAB and by
+  /// scipy.io.loadmat; 2 GB per variable).
+  std::string mat_version = "7.3";
 };
+
+/// The sample type WriteOptions::sample_type asks for; throws ConfigError for another word.
+SampleType resolved_sample_type(const WriteOptions& options, const Recording& recording);
 
 /// What a person states about a file on the command line (`--rate`, `--rpm`, ...). Every set
 /// field overrides what the file or its sidecar says; unset fields change nothing.
@@ -42,6 +52,11 @@ struct ReadOptions {
   std::string unit;
   double sensitivity_mv_per_g = 0.0;  ///< for mV values; 0 = the file's
   double sensor_range = 0.0;          ///< |value| at which the input clips, in `unit`; 0 = the file's
+  /// CSV: lines before the header (title and metadata lines); -1 = detect them.
+  int skip_rows = -1;
+  /// CSV: the time column, by header name or 1-based number; "none" = there is none; empty =
+  /// the first column with a time-like name (Time, t_s, Time (s), ...).
+  std::string time_column;
   bool any() const noexcept;
 };
 

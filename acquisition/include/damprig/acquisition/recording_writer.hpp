@@ -34,6 +34,10 @@ struct RecordingWriterOptions {
   /// start_time_utc with the current time. Off for copies of existing recordings, so that a
   /// write -> read round trip returns the metadata unchanged.
   bool stamp_provenance = true;
+  /// Sample type of /data/accel. float32 (the default) holds a 24-bit ADC's counts exactly
+  /// at half the size; float64 keeps a double-precision source (another program's float64
+  /// file, a simulation) bit for bit.
+  SampleType sample_type = SampleType::kFloat32;
   /// Stored as /acq/blocks@source_paced: the blocks come from a source that delivers at the
   /// real rate, so their host times follow the sample clock (see BlockTable).
   bool source_paced = false;
@@ -79,7 +83,7 @@ class RecordingWriter {
 
   /// Appends a block. Its first_sample_index must equal next_sample_index(), its channel
   /// count and rate must match the file. Throws DataError otherwise, IoError if a commit
-  /// fails. Allocates nothing; converts to float32 (NaN and Inf are kept).
+  /// fails. Allocates nothing; converts to the file's sample type (NaN and Inf are kept).
   void append(const SignalBlock& block);
   /// As append(block), and lists the block with its read times in `/acq/blocks` (nothing is
   /// listed for an empty block). Allocates nothing once the row staging has warmed up.

@@ -87,10 +87,16 @@ struct RecordingMeta {
   std::map<std::string, std::string> extra;  ///< free key/value pairs kept verbatim
 };
 
+/// The precision samples were stored at. Samples are float64 in memory either way; a copy of
+/// a recording keeps its type, so converting a float64 source does not round it.
+enum class SampleType : std::uint8_t { kFloat32, kFloat64 };
+const char* to_string(SampleType type) noexcept;
+
 /// One trial, as read from or written to a recording file.
 struct Recording {
   RecordingMeta meta;
   SignalBlock data;
+  SampleType sample_type = SampleType::kFloat32;  ///< what the source held (float32 for DAQ streams)
   std::vector<Gap> gaps;
   std::int64_t frames_lost() const noexcept;
 };

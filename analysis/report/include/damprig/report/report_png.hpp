@@ -14,7 +14,8 @@ struct PngOptions {
   double device_scale = 2.0;  ///< device pixels per CSS px: 2 gives 192 DPI at 96 CSS px/in
   std::string chromium = "/usr/bin/chromium";
   std::string node = "node";
-  /// Folder holding render_png.mjs and node_modules; empty: $DAMPRIG_WEB_DIR, else the
+  /// Folder holding render_png.mjs and node_modules; empty: $DAMPRIG_WEB_DIR, else, for an
+  /// installed executable P/bin/X, P/share/damprig/web, and for one inside the build tree, the
   /// web/ folder of the source tree the library was built from.
   std::filesystem::path web_dir;
   double timeout_s = 120.0;  ///< whole rendering, s
