@@ -17,6 +17,7 @@ damprig_library(acquisition
     src/mat_recording.cpp
     src/uff_recording.cpp
     src/recording_io.cpp
+    src/recover.cpp
     src/signal_generator.cpp
     src/sensor_frame.cpp
     src/sequence_tracker.cpp

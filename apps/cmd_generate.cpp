@@ -110,6 +110,12 @@ void run(const GenerateOptions& o, const GlobalOptions& global) {
         done += static_cast<std::int64_t>(k);
       }
       w.close();
+    } catch (const acquisition::StorageError& e) {
+      // Synthetic samples can be generated again: the partial file goes.
+      std::error_code ec;
+      std::filesystem::remove(tmp, ec);
+      throw IoError(fmt::format("{}: not written: {} after {} frames; the partial file was removed",
+                                o.output, e.cause, e.frames_committed));
     } catch (...) {
       std::error_code ec;
       std::filesystem::remove(tmp, ec);

@@ -45,6 +45,7 @@ struct RecordArgs {
   double bead_diameter_m = kNaN, fill_ratio = kNaN;
   int pinion_teeth = 0, gear_teeth = 0;
   int fdatasync_every = 0;
+  std::int64_t storage_reserve_bytes = 0;
   bool unattended = false;
   bool overwrite = false;
 };
@@ -111,6 +112,7 @@ int run_single(const RecordArgs& a, const GlobalOptions& g) {
   opt.duration_s = a.duration_s;
   opt.stop = &g_stop;
   opt.writer.fdatasync_every = a.fdatasync_every;
+  opt.storage_reserve_bytes = a.storage_reserve_bytes;
   ProgressLine line(!g.quiet);
   opt.on_progress = [&](const acquisition::RecorderProgress& p) {
     line.update(p.target_s > 0 ? p.elapsed_s / p.target_s : -1.0, live_text(p, &desc.channels));
@@ -141,6 +143,7 @@ int run_campaign_cmd(const RecordArgs& a, const GlobalOptions& g) {
   acquisition::RecorderOptions opt;
   opt.stop = &g_stop;
   opt.writer.fdatasync_every = a.fdatasync_every;
+  opt.storage_reserve_bytes = a.storage_reserve_bytes;
   ProgressLine line(!g.quiet);
   std::string trial_label;
   acquisition::CampaignCallbacks cb;
@@ -225,6 +228,10 @@ void add_record_command(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--gear-teeth", a->gear_teeth, "Teeth of the driven gear");
   cmd->add_option("--fdatasync-every", a->fdatasync_every,
                   "fdatasync after every N commits (power-loss safety; 0 = off)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--storage-reserve", a->storage_reserve_bytes,
+                  "Stop and close the file cleanly when less than this many bytes are left on "
+                  "the disk or under the file-size limit (0 = two seconds of samples + 64 KiB)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--unattended", a->unattended, "Do not prompt between conditions");
   cmd->add_flag("-f,--force,--overwrite", a->overwrite,

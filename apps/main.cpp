@@ -10,6 +10,7 @@
 #include <CLI/CLI.hpp>
 
 #include "cli_support.hpp"
+#include "damprig/acquisition/recording_io.hpp"
 #include "damprig/common/errors.hpp"
 #include "damprig/common/log.hpp"
 #include "damprig/common/version.hpp"
@@ -81,6 +82,7 @@ int precheck(const CLI::App& app, int argc, char** argv) {
 
 int main(int argc, char** argv) {
   using namespace damprig;
+  acquisition::prepare_hdf5_for_process();
   CLI::App app{"damprig — gear test rigs with particle dampers", "damprig"};
   app.require_subcommand(1);
   // Global flags are accepted after the subcommand too (`damprig info f.h5 --json`).

@@ -65,6 +65,19 @@ MetaRead read_meta(hid_t file, hid_t samples, std::size_t n_channels, const std:
 
 /// Reads a recording file (plain, or a crashed/live SWMR file up to its committed rows).
 Recording read(const std::filesystem::path& path);
+/// The same; `warn_unclean` = false reads a file that was not closed cleanly without saying so
+/// (recovery reports it itself).
+Recording read(const std::filesystem::path& path, bool warn_unclean);
+
+/// /summary@clean_close = 1: the writer closed the file properly.
+bool closed_cleanly(const std::filesystem::path& path);
+
+/// Rows of the 1-D or 2-D dataset `name` whose storage lies wholly inside the first
+/// `real_bytes` of the file (HDF5 addresses count from `base_address`): a file padded back to
+/// its recorded size after truncation reads zeros beyond that, which must not pass for data.
+/// -1 if the dataset does not exist.
+std::int64_t intact_rows(const std::filesystem::path& path, const char* name,
+                         std::uint64_t real_bytes, std::uint64_t base_address);
 
 /// What a person may say about a foreign HDF5 file.
 struct ForeignOptions {

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <fstream>
 
+#include <regex>
+
 #include <fmt/format.h>
 
 #include "damprig/common/errors.hpp"
@@ -240,8 +242,18 @@ Hid open_file(const std::filesystem::path& path, bool& swmr_opened) {
   const bool flagged = first_error.find("already open for write") != std::string::npos ||
                        first_error.find("SWMR") != std::string::npos;
   if (!flagged) {
-    throw IoError(fmt::format("{}: not a readable HDF5 recording (truncated or corrupt: {})", where,
-                              first_error));
+    static const std::regex truncated("truncated file: eof = ([0-9]+).*stored_eof = ([0-9]+)");
+    std::smatch m;
+    if (std::regex_search(first_error, m, truncated)) {
+      throw IoError(fmt::format(
+          "{}: truncated: the file ends at byte {} where its HDF5 structure expects {} (a full "
+          "disk, a file-size limit or a crash while writing); `damprig recover {} -o "
+          "RECOVERED.h5` salvages its committed samples",
+          where, m[1].str(), m[2].str(), where));
+    }
+    throw IoError(fmt::format("{}: not a readable HDF5 recording (corrupt: {}); `damprig recover "
+                              "{} -o RECOVERED.h5` salvages what can be read",
+                              where, first_error, where));
   }
   Hid fapl(H5Pcreate(H5P_FILE_ACCESS));
   H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_LATEST, H5F_LIBVER_LATEST);
@@ -376,7 +388,60 @@ OpenedRecording open_committed(const std::filesystem::path& path, const std::str
 
 }  // namespace
 
-Recording read(const std::filesystem::path& path) {
+std::int64_t intact_rows(const std::filesystem::path& path, const char* name,
+                         std::uint64_t real_bytes, std::uint64_t base_address) {
+  const std::string where = path.string();
+  h5::QuietErrors quiet;
+  bool swmr = false;
+  Hid file = open_file(path, swmr);
+  // H5Lexists needs every group on the path to exist.
+  const std::string full(name);
+  const std::string group = full.substr(0, full.find('/', 1));
+  if (H5Lexists(file.get(), group.c_str(), H5P_DEFAULT) <= 0 ||
+      H5Lexists(file.get(), name, H5P_DEFAULT) <= 0) {
+    return -1;
+  }
+  Hid d(H5Dopen2(file.get(), name, H5P_DEFAULT));
+  if (!d.valid()) return 0;
+  Hid space(H5Dget_space(d.get()));
+  const int rank = H5Sget_simple_extent_ndims(space.get());
+  if (rank < 1 || rank > 2) return 0;
+  hsize_t dims[2] = {0, 0};
+  H5Sget_simple_extent_dims(space.get(), dims, nullptr);
+  Hid dcpl(H5Dget_create_plist(d.get()));
+  hsize_t chunk[2] = {0, 0};
+  const std::uint64_t limit = real_bytes > base_address ? real_bytes - base_address : 0;
+  if (H5Pget_layout(dcpl.get()) != H5D_CHUNKED || H5Pget_chunk(dcpl.get(), rank, chunk) < 0 ||
+      chunk[0] == 0) {
+    // Contiguous or compact: whole or nothing.
+    const haddr_t at = H5Dget_offset(d.get());
+    const hsize_t bytes = H5Dget_storage_size(d.get());
+    if (at == HADDR_UNDEF) return bytes == 0 ? static_cast<std::int64_t>(dims[0]) : 0;
+    return at + bytes <= limit ? static_cast<std::int64_t>(dims[0]) : 0;
+  }
+  for (hsize_t r0 = 0; r0 < dims[0]; r0 += chunk[0]) {
+    const hsize_t offset[2] = {r0, 0};
+    unsigned mask = 0;
+    haddr_t at = HADDR_UNDEF;
+    hsize_t bytes = 0;
+    if (H5Dget_chunk_info_by_coord(d.get(), offset, &mask, &at, &bytes) < 0 || at == HADDR_UNDEF ||
+        at + bytes > limit) {
+      return static_cast<std::int64_t>(r0);
+    }
+  }
+  return static_cast<std::int64_t>(dims[0]);
+}
+
+bool closed_cleanly(const std::filesystem::path& path) {
+  h5::QuietErrors quiet;
+  bool swmr = false;
+  Hid file = open_file(path, swmr);
+  return read_clean_close(file.get(), path.string());
+}
+
+Recording read(const std::filesystem::path& path) { return read(path, true); }
+
+Recording read(const std::filesystem::path& path, bool warn_unclean) {
   const std::string where = path.string();
   h5::QuietErrors quiet;
   const OpenedRecording o = open_committed(path, where);
@@ -388,10 +453,10 @@ Recording read(const std::filesystem::path& path) {
   const std::size_t nc = o.dims[1];
   if (nc == 0) throw IoError(fmt::format("{}: /data/accel has no channel", where));
   const bool clean = read_clean_close(file.get(), where);
-  if (!clean) {
+  if (!clean && warn_unclean) {
     log_warning(
         fmt::format("{}: the recording was not closed cleanly{}; reading the {} "
-                    "committed samples",
+                    "committed samples (`damprig recover` writes them to a clean file)",
                     where, swmr_opened ? " (writer killed or still running)" : "", n_rows));
   }
 

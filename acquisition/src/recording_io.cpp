@@ -4,6 +4,8 @@
 #include <cctype>
 #include <cmath>
 
+#include <hdf5.h>
+
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
@@ -15,6 +17,11 @@
 #include "sidecar.hpp"
 
 namespace damprig::acquisition {
+
+void prepare_hdf5_for_process() noexcept {
+  H5dont_atexit();
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+}
 
 FileFormat format_from_path(const std::filesystem::path& path) {
   std::string ext = path.extension().string();

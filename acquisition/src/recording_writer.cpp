@@ -3,7 +3,10 @@
 #include <unistd.h>
 
 #include <array>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
+#include <regex>
 
 #include <fmt/format.h>
 
@@ -34,6 +37,11 @@ struct RecordingWriter::Impl {
   Hid counters;
   Hid blocks;
   bool open = false;
+  // Set by the first failed write: the file keeps what was committed before it, and nothing
+  // more is written (HDF5 cannot flush or close a file whose writes fail; another attempt
+  // only repeats the failure).
+  std::string broken;
+  std::string broken_cause;
 
   // Staging buffer: one chunk of frame-major rows starting at row buffer_row0, in the file's
   // sample type (only one of the two is used), so a commit writes without conversion.
@@ -63,7 +71,67 @@ struct RecordingWriter::Impl {
   void write_blocks();
   void commit();
   void finish();
+  // Runs a step that writes to the file; a failure marks the writer broken and becomes one
+  // message naming the cause and what the file keeps.
+  template <typename F>
+  void guarded(F&& step);
+  [[noreturn]] void fail_broken() const { throw StorageError(broken, broken_cause, committed); }
+  void abandon() noexcept;
 };
+
+namespace {
+
+// What an errno in HDF5's message means for a recording, in words a rig operator acts on.
+std::string write_cause(const std::string& hdf5_message) {
+  static const std::regex errno_re("errno = ([0-9]+)");
+  std::smatch m;
+  if (!std::regex_search(hdf5_message, m, errno_re)) return "the write failed";
+  const int e = std::stoi(m[1].str());
+  switch (e) {
+    case ENOSPC:
+      return "no space left on device";
+    case EFBIG:
+      return "the file-size limit was reached (File too large)";
+    case EDQUOT:
+      return "the disk quota is exceeded";
+    case EIO:
+      return "input/output error (the disk or its connection failed)";
+    default:
+      return fmt::format("{} (errno {})", std::strerror(e), e);
+  }
+}
+
+}  // namespace
+
+template <typename F>
+void RecordingWriter::Impl::guarded(F&& step) {
+  if (!broken.empty()) fail_broken();
+  try {
+    step();
+  } catch (const IoError& e) {
+    broken_cause = write_cause(e.what());
+    broken = fmt::format(
+        "{}: recording stopped: {}. The file keeps the {} frames ({:.1f} s) committed before "
+        "the failure; `damprig recover {} -o RECOVERED.h5` copies them into a clean file",
+        where, broken_cause, committed, static_cast<double>(committed) / rate, where);
+    abandon();
+    fail_broken();
+  }
+}
+
+// Releases every handle without another write. The file handle itself may refuse to close
+// (its metadata cannot be flushed); it is then left to the process's end, where the CLI has
+// told HDF5 not to tear itself down (acquisition::prepare_hdf5_for_process).
+void RecordingWriter::Impl::abandon() noexcept {
+  h5::QuietErrors quiet;
+  open = false;
+  samples.reset();
+  gaps.reset();
+  blocks.reset();
+  counters.reset();
+  file.reset();
+  H5Eclear2(H5E_DEFAULT);
+}
 
 namespace {
 
@@ -270,7 +338,7 @@ void RecordingWriter::Impl::stage_row_nan() {
   }
   ++buffer_rows;
   ++rows;
-  if (buffer_rows == chunk) commit();
+  if (buffer_rows == chunk) guarded([&] { commit(); });
 }
 
 void RecordingWriter::Impl::finish() {
@@ -357,7 +425,7 @@ RecordingWriter::RecordingWriter(const std::filesystem::path& path, const Record
 }
 
 RecordingWriter::~RecordingWriter() {
-  if (!impl_ || !impl_->open) return;
+  if (!impl_ || !impl_->open || !impl_->broken.empty()) return;
   try {
     impl_->finish();
   } catch (const std::exception& e) {
@@ -367,6 +435,7 @@ RecordingWriter::~RecordingWriter() {
 
 void RecordingWriter::add_gap(const Gap& gap) {
   auto& m = *impl_;
+  if (!m.broken.empty()) m.fail_broken();
   DAMPRIG_CHECK(m.open, "add_gap on a closed RecordingWriter");
   const std::int64_t next = m.first_index + m.rows;
   if (gap.length <= 0) {
@@ -380,7 +449,7 @@ void RecordingWriter::add_gap(const Gap& gap) {
         "{}: gap [{}, {}) must start at the next sample {} or lie within [{}, {})", m.where,
         gap.start_index, gap.start_index + gap.length, next, m.first_index, next));
   }
-  {
+  m.guarded([&] {
     h5::QuietErrors quiet;
     const hsize_t dims[1] = {static_cast<hsize_t>(m.gaps_written + 1)};
     h5::check(H5Dset_extent(m.gaps.get(), dims), m.where, "cannot extend /acq/gaps");
@@ -393,7 +462,7 @@ void RecordingWriter::add_gap(const Gap& gap) {
     const hdf5::GapRow row{gap.start_index, gap.length, static_cast<std::uint8_t>(gap.cause)};
     h5::check(H5Dwrite(m.gaps.get(), type.get(), mspace.get(), fspace.get(), H5P_DEFAULT, &row),
               m.where, "cannot write /acq/gaps");
-  }
+  });
   ++m.gaps_written;
   m.frames_lost += gap.length;
   if (fills) {
@@ -403,6 +472,7 @@ void RecordingWriter::add_gap(const Gap& gap) {
 
 void RecordingWriter::Impl::append(const SignalBlock& block, const BlockTime* time) {
   auto& m = *this;
+  if (!m.broken.empty()) m.fail_broken();
   DAMPRIG_CHECK(m.open, "append on a closed RecordingWriter");
   const std::int64_t next = m.first_index + m.rows;
   if (block.n_channels() != m.n_channels) {
@@ -448,7 +518,7 @@ void RecordingWriter::Impl::append(const SignalBlock& block, const BlockTime* ti
                                   time->host_utc_ns, time->host_mono_ns, time->device_time_ns,
                                   time->flags});
     }
-    if (m.buffer_rows == m.chunk) m.commit();
+    if (m.buffer_rows == m.chunk) m.guarded([&] { m.commit(); });
   }
 }
 
@@ -459,11 +529,15 @@ void RecordingWriter::append(const SignalBlock& block, const BlockTime& time) {
 }
 
 void RecordingWriter::flush() {
+  if (!impl_->broken.empty()) impl_->fail_broken();
   DAMPRIG_CHECK(impl_->open, "flush on a closed RecordingWriter");
-  impl_->commit();
+  impl_->guarded([&] { impl_->commit(); });
 }
 
-void RecordingWriter::close() { impl_->finish(); }
+void RecordingWriter::close() {
+  if (!impl_->broken.empty()) impl_->fail_broken();
+  impl_->guarded([&] { impl_->finish(); });
+}
 
 std::int64_t RecordingWriter::next_sample_index() const noexcept {
   return impl_->first_index + impl_->rows;

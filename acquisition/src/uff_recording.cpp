@@ -974,6 +974,18 @@ Recording recording(const std::vector<UffFunction>& functions, const std::string
 
 std::string uff_dof_name(int node, int direction) { return uff_format::dof_name(node, direction); }
 
+const char* uff_function_name(int function_type) {
+  return uff_format::function_name(function_type);
+}
+
+bool uff_is_time_history(const UffFunction& function) {
+  return uff_format::is_time_history(function);
+}
+
+std::string uff_unit(std::string_view label) {
+  return uff_format::is_none(label) ? std::string() : uff_format::unit_of(label);
+}
+
 std::vector<UffFunction> parse_uff(std::string_view bytes, const std::string& where) {
   return uff_format::parse(bytes, where);
 }

@@ -12,4 +12,5 @@ damprig_test(damprig_acquisition_tests
     block_table_test.cpp
     campaign_test.cpp
     uff_test.cpp
+    recover_test.cpp
   DEPS damprig::acquisition nlohmann_json::nlohmann_json fmt::fmt ZLIB::ZLIB)

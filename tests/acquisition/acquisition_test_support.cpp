@@ -4,8 +4,14 @@
 
 #include <catch2/catch.hpp>
 
+#include "damprig/acquisition/recording_io.hpp"
+
 namespace damprig::test {
 namespace {
+// As the CLI's main() does, before any test touches HDF5: the tests that damage files on
+// purpose leave handles HDF5 cannot close, and its teardown at exit would print about them.
+const bool kHdf5Prepared = (acquisition::prepare_hdf5_for_process(), true);
+
 bool same(double a, double b) { return (std::isnan(a) && std::isnan(b)) || a == b; }
 }  // namespace
 

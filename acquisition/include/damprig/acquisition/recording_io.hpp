@@ -60,6 +60,12 @@ struct ReadOptions {
   bool any() const noexcept;
 };
 
+/// For a program's main(), before anything else touches HDF5: HDF5 never prints its error
+/// stack (every failure becomes a damprig error naming the file), and it does not tear itself
+/// down at exit. A file whose writes failed (a full disk) cannot be closed; the library's
+/// teardown would retry, print "infinite loop closing library" and can crash.
+void prepare_hdf5_for_process() noexcept;
+
 /// Reads any supported recording. A crashed or still-growing HDF5 recording is read up to
 /// its last committed sample; an HDF5 file from other software is read from its samples
 /// dataset (hdf5 import, docs/file-format.md). Values in g, or in mV with a sensitivity, are

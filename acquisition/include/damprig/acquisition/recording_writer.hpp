@@ -9,6 +9,7 @@
 
 #include "damprig/acquisition/block_table.hpp"
 #include "damprig/acquisition/channel_summary.hpp"
+#include "damprig/common/errors.hpp"
 #include "damprig/common/recording.hpp"
 #include "damprig/common/signal_block.hpp"
 
@@ -43,6 +44,17 @@ struct RecordingWriterOptions {
   bool source_paced = false;
 };
 
+/// A write to the recording failed (a full disk, the file-size limit, an I/O error): the
+/// message names the file, the cause and the frames the file keeps; `cause` and
+/// `frames_committed` let a caller say more (or less) than that.
+class StorageError : public IoError {
+ public:
+  StorageError(const std::string& what, std::string cause, std::int64_t frames_committed)
+      : IoError(what), cause(std::move(cause)), frames_committed(frames_committed) {}
+  std::string cause;
+  std::int64_t frames_committed;
+};
+
 /// Appends SignalBlocks to one HDF5 recording.
 ///
 /// Write order: every group, dataset and attribute is created and flushed first, then SWMR
@@ -60,7 +72,9 @@ struct RecordingWriterOptions {
 /// (n_blocks) is updated with frames_committed, so a reader never sees a row whose samples
 /// are not on disk.
 ///
-/// Not thread-safe: one thread appends. Failing HDF5 calls throw IoError naming the file.
+/// Not thread-safe: one thread appends. Failing HDF5 calls throw IoError naming the file; a
+/// failed write (disk full, ...) throws StorageError, after which the writer writes nothing
+/// more and every call throws the same error: the file keeps the frames committed before it.
 class RecordingWriter {
  public:
   /// Creates `path` (truncating an existing file) with the metadata and channels (see

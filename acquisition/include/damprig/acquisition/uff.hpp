@@ -74,6 +74,19 @@ struct UffFunction {
 /// "n4" (scalar).
 std::string uff_dof_name(int node, int direction);
 
+/// Name of a record 6 function type, e.g. "FRF" (4), "coherence" (6), "unknown" outside 0..27.
+const char* uff_function_name(int function_type);
+
+/// True for what uff_recording takes as a time history: function type 1 (time response), or
+/// type 0 (general) with an abscissa in seconds (data type 17 or units label s).
+bool uff_is_time_history(const UffFunction& function);
+
+/// A units label of records 8-11 as damprig spells it, by the rule uff_recording applies to
+/// record 9: the spellings of m/s^2 (m/s2, m/s**2, m/sec^2, ...) give "m/s^2", g gives "g",
+/// N and newton give "N", an empty or NONE label gives "", any other label comes back
+/// without its blanks. The units exponents of records 8-11 are not used.
+std::string uff_unit(std::string_view label);
+
 /// Parses every dataset of a UFF file held in `bytes`; datasets other than 58 and 58b (151
 /// header, 164 units, 2411 nodes, ...) are skipped. Each value's count is checked against the
 /// bytes left before anything is allocated. Throws DataError naming `where` and the line: a
