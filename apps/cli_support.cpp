@@ -2,6 +2,12 @@
 
 #include <unistd.h>
 
+#include <filesystem>
+
+#include <fmt/format.h>
+
+#include "damprig/common/errors.hpp"
+
 namespace damprig::cli {
 
 std::vector<CommandEntry>& command_registry() {
@@ -10,5 +16,19 @@ std::vector<CommandEntry>& command_registry() {
 }
 
 bool stderr_is_terminal() { return ::isatty(STDERR_FILENO) == 1; }
+
+CLI::Validator existing_input(bool directories) {
+  return CLI::Validator(
+      [directories](std::string& path) -> std::string {
+        std::error_code ec;
+        const auto st = std::filesystem::status(path, ec);
+        if (!std::filesystem::exists(st)) throw IoError(fmt::format("{}: no such file", path));
+        if (std::filesystem::is_directory(st) && !directories) {
+          throw IoError(fmt::format("{}: is a folder, not a file", path));
+        }
+        return {};
+      },
+      directories ? "PATH" : "FILE");
+}
 
 }  // namespace damprig::cli

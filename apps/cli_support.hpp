@@ -35,6 +35,10 @@ struct CommandRegistration {
 /// True if stderr is a terminal (progress bars are drawn only then).
 bool stderr_is_terminal();
 
+/// Check of an input path: a missing one is the I/O error "<path>: no such file" (exit 4, as
+/// every reader reports it), not a command-line error. `directories` also accepts a folder.
+CLI::Validator existing_input(bool directories = false);
+
 }  // namespace damprig::cli
 
 /// Registers `adder` (a CommandAdder) as a subcommand; `key` orders --help.

@@ -159,10 +159,10 @@ void add_analyze_command(CLI::App& app, GlobalOptions& global) {
          "files", o->files,
          "Recordings (.h5, .wav, .flac, .csv), campaign manifests (campaign.json) or folders")
       ->required()
-      ->check(CLI::ExistingPath);
+      ->check(existing_input(true));
   cmd->add_option("--baseline", o->baseline,
                   "Recordings of the baseline condition (e.g. the equivalent-mass runs)")
-      ->check(CLI::ExistingPath);
+      ->check(existing_input(true));
   cmd->add_option("--profile", o->profile,
                   "Analysis profile (configs/analysis/*.toml); default: built-in chung2023");
   cmd->add_option("--set", o->overrides, "Override a profile key: key.path=value (repeatable)")

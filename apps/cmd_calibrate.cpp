@@ -246,7 +246,7 @@ void add_calibrate_command(CLI::App& app, GlobalOptions& global) {
       "calibrate", "Fit bead restitution and friction to measured features (GP emulator)");
   cmd->add_option("--scene", o->scene, "Scene file (configs/scenes/*.toml, or a [synthetic] scene)")
       ->required()
-      ->check(CLI::ExistingFile);
+      ->check(existing_input());
   cmd->add_option("--measured", o->measured,
                   "Measured data: campaign.json, recordings, or a damprig-features JSON");
   cmd->add_option("--fit", o->fit,

@@ -126,7 +126,7 @@ void add_dem_command(CLI::App& app, GlobalOptions& global) {
       "mean wall load, the energy audit per hole, speed and anomalies");
   cmd->add_option("damper", o->file, "Damper file with a [drive] table (configs/dampers/*.toml)")
       ->required()
-      ->check(CLI::ExistingFile);
+      ->check(existing_input());
   cmd->add_option("--duration", o->duration, "Simulated seconds (replaces drive.duration_s)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--rpm", o->rpm, "Gear speed in rpm (replaces drive.speed_rpm)")

@@ -75,7 +75,7 @@ void add_frf_command(CLI::App& app, GlobalOptions& global) {
       "frf", "H1, H2 and coherence of a hammer or shaker test (a recording with a force channel)");
   cmd->add_option("recording", o->input.path, "Recording with a force channel (unit N)")
       ->required()
-      ->check(CLI::ExistingFile);
+      ->check(existing_input());
   cmd->add_option("-o,--output", o->output, "FRF file to write (.csv), the one identify --frf reads");
   cmd->add_flag("-f,--force", o->force, "Replace an existing FRF file");
   cmd->add_option("--force-channel", o->input.force_channel,

@@ -473,7 +473,7 @@ void add_identify_command(CLI::App& app, GlobalOptions& global) {
       "Fit a scene's structural unknowns ([[identify.unknowns]]) to baseline recordings");
   cmd->add_option("--scene", o->scene, "Scene file with [[identify.unknowns]]")
       ->required()
-      ->check(CLI::ExistingFile);
+      ->check(existing_input());
   cmd->add_option("--measured", o->measured,
                   "Baseline (equivalent-mass or empty) recordings, their campaign.json, or a validation file "
                   "(its baseline rows: the published numbers)");

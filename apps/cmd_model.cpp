@@ -441,7 +441,7 @@ void add_model_command(CLI::App& app, GlobalOptions& global) {
       "convergence",
       "Sweep integrators and steps against a fine reference: wall time per simulated second, "
       "housing-RMS and mesh-harmonic errors, energy residual");
-  conv->add_option("scene", o->scene, "Scene file")->required()->check(CLI::ExistingFile);
+  conv->add_option("scene", o->scene, "Scene file")->required()->check(existing_input());
   conv->add_option("--duration", o->duration, "Recorded duration in s")->check(CLI::PositiveNumber);
   conv->add_option("--rpm", o->rpm, "Constant input speed in rpm")->check(CLI::NonNegativeNumber);
   conv->add_option("--set", o->set, "Override a scene key: key.path=value (repeatable)")
@@ -457,7 +457,7 @@ void add_model_command(CLI::App& app, GlobalOptions& global) {
       "speeds and beds, and compare housing RMS with the scene's tolerance");
   sel->add_option("scene", o->scene, "Scene file (damper.kind = particles)")
       ->required()
-      ->check(CLI::ExistingFile);
+      ->check(existing_input());
   sel->add_option("--rpm", o->rpms, "Input speeds in rpm (comma-separated)")
       ->delimiter(',')
       ->check(CLI::NonNegativeNumber);
@@ -474,7 +474,7 @@ void add_model_command(CLI::App& app, GlobalOptions& global) {
 
   auto* modes = cmd->add_subcommand(
       "modes", "The compiled structure: supports, static equilibrium and linearised modes");
-  modes->add_option("scene", o->scene, "Scene file")->required()->check(CLI::ExistingFile);
+  modes->add_option("scene", o->scene, "Scene file")->required()->check(existing_input());
   modes->add_option("--rpm", o->rpm, "Constant input speed in rpm")->check(CLI::NonNegativeNumber);
   modes->add_option("--set", o->set, "Override a scene key: key.path=value (repeatable)")
       ->allow_extra_args(false);
@@ -483,7 +483,7 @@ void add_model_command(CLI::App& app, GlobalOptions& global) {
   auto fo = std::make_shared<ModelFrfOptions>();
   auto* frf = cmd->add_subcommand(
       "frf", "The linearised FRF at the sensor point of the stopped rig, as a hammer test sees it");
-  frf->add_option("scene", fo->scene.scene, "Scene file")->required()->check(CLI::ExistingFile);
+  frf->add_option("scene", fo->scene.scene, "Scene file")->required()->check(existing_input());
   frf->add_option("--direction", fo->direction, "Force and response direction: x or y")
       ->check(CLI::IsMember({"x", "y"}));
   frf->add_option("--f-max", fo->f_max_hz, "Highest frequency, Hz")->check(CLI::Range(1.0, 1e5));

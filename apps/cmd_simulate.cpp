@@ -186,7 +186,7 @@ void add_simulate_command(CLI::App& app, GlobalOptions& global) {
       "simulate", "Simulate a scene (gear pair on bearings in a gearbox or on housings) into a recording");
   cmd->add_option("scene", o->scene, "Scene file (configs/scenes/*.toml)")
       ->required()
-      ->check(CLI::ExistingFile);
+      ->check(existing_input());
   cmd->add_option("-o,--output", o->output, "Output recording; format from the extension")
       ->required();
   cmd->add_flag("-f,--force", o->force, "Replace an existing recording");

@@ -121,21 +121,21 @@ void add_validate_command(CLI::App& app, GlobalOptions& global) {
   auto* cmd = app.add_subcommand(
       "validate", "Run the experiments of a validation file and print paper against model");
   cmd->add_option("file", o->file, "Validation file (configs/validation/*.toml)")
-      ->check(CLI::ExistingFile);
+      ->check(existing_input());
   cmd->add_option("--scene", o->scene,
                   "With --measured: the rig's scene; with a file: run this scene instead of the "
                   "file's (an identified one)")
-      ->check(CLI::ExistingFile);
+      ->check(existing_input());
   cmd->add_option("--identified", o->identified,
                   "With a file: the RESULT.json of `damprig identify` on this file's baseline "
                   "rows; its rows print as identified and its scene is run")
-      ->check(CLI::ExistingFile);
+      ->check(existing_input());
   cmd->add_option("--measured", o->measured, "... and its campaign.json (measured against model "
                                              "per condition)")
-      ->check(CLI::ExistingFile);
+      ->check(existing_input());
   cmd->add_option("--profile", o->profile, "With --measured: the analysis profile (default: "
                                            "built-in chung2023)")
-      ->check(CLI::ExistingFile);
+      ->check(existing_input());
   cmd->add_option("--profile-set", o->profile_set,
                   "With --measured: override a profile key (repeatable)")
       ->allow_extra_args(false);

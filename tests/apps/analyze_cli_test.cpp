@@ -95,7 +95,8 @@ TEST_CASE("cli analyze: exit codes for bad data and bad profiles", "[cli][io]") 
   CHECK(bad.exit_code == 3);  // ConfigError with the misspelt key
   CHECK(bad.err.find("npersegg") != std::string::npos);
   auto missing = run_process({cli_path().string(), "analyze", (dir / "nope.h5").string()});
-  CHECK(missing.exit_code == 2);  // CLI11 rejects a missing file at parse time
+  CHECK(missing.exit_code == 4);  // file I/O, as info and every reader report it
+  CHECK(missing.err.find("nope.h5: no such file") != std::string::npos);
 }
 
 TEST_CASE("cli: no command writes over an input or a recording", "[cli][io]") {

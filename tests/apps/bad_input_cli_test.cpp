@@ -86,3 +86,33 @@ TEST_CASE("cli bad input: data that cannot be read faithfully is exit 5", "[cli]
   CHECK_FALSE(std::filesystem::exists(dir / "nan.wav"));
   CHECK_FALSE(std::filesystem::exists(dir / "nan.wav.json"));
 }
+
+TEST_CASE("cli bad input: a missing input is exit 4 naming the path, for every command",
+          "[cli]") {
+  TempDir dir;
+  const std::string missing = (dir / "missing.h5").string();
+  const std::string scene = (dir / "missing.toml").string();
+  const std::string out = (dir / "out.h5").string();
+  const std::vector<std::vector<std::string>> commands = {
+      {"info", missing},
+      {"analyze", missing},
+      {"report", missing, "-o", (dir / "r.html").string()},
+      {"convert", missing, out},
+      {"recover", missing, "-o", out},
+      {"frf", missing},
+      {"simulate", scene, "-o", out},
+      {"model", "modes", scene},
+      {"dem", scene},
+      {"validate", scene},
+  };
+  for (const auto& c : commands) {
+    std::vector<std::string> argv = {cli_path().string()};
+    argv.insert(argv.end(), c.begin(), c.end());
+    const auto r = run_process(argv);
+    INFO(c[0] << ": " << r.err);
+    CHECK(r.exit_code == 4);
+    CHECK(r.err.find("missing.") != std::string::npos);
+    CHECK(r.err.find("no such file") != std::string::npos);
+  }
+  CHECK(std::filesystem::is_empty(dir.path()));
+}
