@@ -55,15 +55,28 @@ void run_frf(const FrfCommandOptions& o, const GlobalOptions& global) {
     return;
   }
   if (global.quiet) return;
-  fmt::print("{}: {} estimate, {} averages ({} refused), df {:.4g} Hz{}\n", o.input.path,
-             r.estimator, r.averages, r.rejected, j["df_hz"].get<double>(),
-             r.exponential_tau_s > 0
-                 ? fmt::format(", exponential window tau {:.4g} s", r.exponential_tau_s)
-                 : std::string());
-  fmt::print("strongest resonances (|H1| local maxima, coherence > 0.8):\n");
+  if (r.averages > 0) {
+    fmt::print("{}: {} estimate, {} averages ({} refused), df {:.4g} Hz{}\n", o.input.path,
+               r.estimator, r.averages, r.rejected, j["df_hz"].get<double>(),
+               r.exponential_tau_s > 0
+                   ? fmt::format(", exponential window tau {:.4g} s", r.exponential_tau_s)
+                   : std::string());
+  } else {
+    // Read from a file (UFF, FRF CSV): its averages are not known.
+    fmt::print("{}: FRF read ({}), {} bins, df {:.4g} Hz\n", o.input.path, r.estimator,
+               r.h1.size(), j["df_hz"].get<double>());
+  }
+  const bool coherent = r.coherence.size() == r.h1.size();
+  fmt::print("strongest resonances (|H1| local maxima{}):\n",
+             coherent ? ", coherence > 0.8" : "; the file gives no coherence");
   for (const auto& p : peaks) {
-    fmt::print("  {:8.1f} Hz  |H1| {:.4g}  coherence {:.3f}\n", p["frequency_hz"].get<double>(),
-               p["magnitude"].get<double>(), p["coherence"].get<double>());
+    if (coherent) {
+      fmt::print("  {:8.1f} Hz  |H1| {:.4g}  coherence {:.3f}\n", p["frequency_hz"].get<double>(),
+                 p["magnitude"].get<double>(), p["coherence"].get<double>());
+    } else {
+      fmt::print("  {:8.1f} Hz  |H1| {:.4g}\n", p["frequency_hz"].get<double>(),
+                 p["magnitude"].get<double>());
+    }
   }
   if (!o.output.empty()) fmt::print("FRF: {}\n", o.output);
 }
@@ -73,7 +86,8 @@ void add_frf_command(CLI::App& app, GlobalOptions& global) {
   o->input.spec.method = "impacts";
   auto* cmd = app.add_subcommand(
       "frf", "H1, H2 and coherence of a hammer or shaker test (a recording with a force channel)");
-  cmd->add_option("recording", o->input.path, "Recording with a force channel (unit N)")
+  cmd->add_option("recording", o->input.path, "Recording with a force channel (unit N), an FRF file (.csv) or a UFF58 file (.uff/.unv) "
+                  "holding FRFs")
       ->required()
       ->check(existing_input());
   cmd->add_option("-o,--output", o->output, "FRF file to write (.csv), the one identify --frf reads");
@@ -81,7 +95,8 @@ void add_frf_command(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--force-channel", o->input.force_channel,
                   "Name of the force channel (default: the channel in N)");
   cmd->add_option("--response-channel", o->input.response_channel,
-                  "Name or axis letter of the response (default: the vertical axis)");
+                  "Name or axis letter of the response (default: the vertical axis; in a UFF file "
+                  "the response DOF, e.g. n7_+y)");
   cmd->add_option("--method", o->input.spec.method,
                   "impacts (one record per hammer hit, the default) or welch (continuous excitation)")
       ->check(CLI::IsMember({"impacts", "welch"}));
