@@ -3,15 +3,19 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <cstring>
+#include <vector>
 #include <numbers>
 
 #include "damprig/common/errors.hpp"
 #include "damprig/common/status.hpp"
+#include "damprig/common/thread_pool.hpp"
 #include "damprig/damper/dem_contact_law.hpp"
 #include "damprig/damper/dem_damper_model.hpp"
 #include "damprig/damper/dem_simulation.hpp"
 #include "damprig/damper/dem_state.hpp"
 #include "dem_test_support.hpp"
+#include "test_support.hpp"
 #include "damprig/common/numbers.hpp"
 
 using namespace damprig;
@@ -384,4 +388,83 @@ TEST_CASE("A fill near maximum packing settles at 1500 rpm with no anomaly", "[d
   const DemEnergy en = total_energy(s);
   // The audit residual stays below 1 % of the dissipated energy.
   CHECK(std::abs(en.residual()) < 1e-2 * std::max(en.dissipated(), 1e-12) + 1e-9);
+}
+
+namespace dem_threads {
+
+// Steps the six-hole rig damper n times on at most `threads` threads of the shared pool.
+template <int D>
+DemState<D> run_steps(const DamperModel& m, const DemDriveSpec& drive, int n,
+                      std::size_t threads) {
+  DemState<D> s(m);
+  // Beads thrown at 3 m/s in a fixed pattern: contacts within the first few hundred steps.
+  for (std::size_t i = 0; i < s.velocity.size(); ++i) {
+    s.velocity[i][0] = (i % 2 == 0 ? 3.0 : -3.0);
+    s.velocity[i][1] = (i % 3 == 0 ? 2.0 : -1.0);
+  }
+  dem_initialize(m, s, drive_motion(drive, 0.0), threads);
+  const double h = m.dt();
+  for (int k = 1; k <= n; ++k) dem_step(m, s, drive_motion(drive, k * h), h, threads);
+  return s;
+}
+
+// Bit for bit, as the thread pool promises (== would let -0.0 pass for 0.0).
+template <class T>
+bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0;
+}
+
+template <int D>
+void check_same(const DemState<D>& a, const DemState<D>& b) {
+  bool same = same_bits(a.position, b.position) && same_bits(a.velocity, b.velocity) &&
+              same_bits(a.spin, b.spin) && same_bits(a.accel, b.accel) &&
+              same_bits(a.hole_force, b.hole_force) && same_bits(a.hole_torque, b.hole_torque) &&
+              a.contact_count == b.contact_count;
+  CHECK(same);
+  bool energy = true;
+  for (std::size_t h = 0; h < a.energy.size(); ++h) {
+    const auto& x = a.energy[h];
+    const auto& y = b.energy[h];
+    energy &= x.kinetic == y.kinetic && x.elastic == y.elastic && x.work_walls == y.work_walls &&
+              x.work_field == y.work_field && x.dissipated() == y.dissipated();
+  }
+  CHECK(energy);
+  CHECK(a.anomalies.total() == b.anomalies.total());
+  CHECK(a.anomalies.first == b.anomalies.first);
+  CHECK(a.anomalies.worst_overlap_ratio == b.anomalies.worst_overlap_ratio);
+  const auto la = dem_instant_load(a), lb = dem_instant_load(b);
+  CHECK(la.torque_n_m == lb.torque_n_m);
+  CHECK(la.force_n == lb.force_n);
+}
+
+}  // namespace dem_threads
+
+TEST_CASE("DEM holes on the thread pool: bit-identical to one thread, 3D and 2D",
+          "[damper][dem][threads]") {
+  // Three threads even on a two-core host: more threads than holes' share, tasks interleaved.
+  ThreadPool::set_threads(3);
+  const auto scene =
+      load_damper_scene(damprig::test::source_dir() / "configs/dampers/chung_rig.toml");
+  {
+    const DamperModel m = compile(scene.damper);
+    REQUIRE(m.cavities().size() == 6);
+    REQUIRE(m.bead_count() >= 256);
+    const auto one = dem_threads::run_steps<3>(m, scene.drive, 400, 1);
+    const auto many = dem_threads::run_steps<3>(m, scene.drive, 400, 0);
+    CHECK(one.steps == 400);
+    dem_threads::check_same(one, many);
+    // The beads moved and touched: the comparison is not of two untouched lattices.
+    CHECK(!dem_threads::same_bits(one.position, DemState<3>(m).position));
+    CHECK(one.energy[0].dissipated() > 0.0);
+  }
+  {
+    auto spec = scene.damper;
+    spec.dimension = 2;
+    const DamperModel m = compile(spec);
+    const auto one = dem_threads::run_steps<2>(m, scene.drive, 400, 1);
+    const auto many = dem_threads::run_steps<2>(m, scene.drive, 400, 0);
+    CHECK(one.energy[0].dissipated() > 0.0);
+    dem_threads::check_same(one, many);
+  }
+  ThreadPool::set_threads(0);
 }

@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include "damprig/common/errors.hpp"
+#include "damprig/common/thread_pool.hpp"
 
 namespace damprig::damper {
 namespace {
@@ -76,6 +77,56 @@ inline void rotate_z(DemVec<K>& v, double c, double s) noexcept {
   }
 }
 
+// Anomalies met by one hole in one step, merged into the state in hole order afterwards: the
+// holes run on the shared thread pool, and the merge keeps the counts and the first anomaly
+// what one thread stepping the holes in order finds (kernel anomalies of every hole first,
+// then non-finite states, then the energy audit, as the sequential step meets them).
+struct HoleAnomalies {
+  DemAnomalyCounters counts;
+  DemAnomaly kernel_first = DemAnomaly::kNone;
+  bool non_finite = false;
+  bool energy_growth = false;
+  void kernel(DemAnomaly a) noexcept {
+    if (kernel_first == DemAnomaly::kNone) kernel_first = a;
+  }
+};
+
+template <int D>
+void merge_anomalies(DemState<D>& s, const HoleAnomalies* an, std::size_t holes) noexcept {
+  auto& t = s.anomalies;
+  for (std::size_t hi = 0; hi < holes; ++hi) {
+    const auto& c = an[hi].counts;
+    t.non_finite += c.non_finite;
+    t.overlap += c.overlap;
+    t.energy_growth += c.energy_growth;
+    t.escaped += c.escaped;
+    t.contact_overflow += c.contact_overflow;
+    t.worst_overlap_ratio = std::max(t.worst_overlap_ratio, c.worst_overlap_ratio);
+  }
+  for (std::size_t hi = 0; hi < holes; ++hi) {
+    if (an[hi].kernel_first != DemAnomaly::kNone) note(s, an[hi].kernel_first);
+  }
+  for (std::size_t hi = 0; hi < holes; ++hi) {
+    if (an[hi].non_finite) note(s, DemAnomaly::kNonFinite);
+  }
+  for (std::size_t hi = 0; hi < holes; ++hi) {
+    if (an[hi].energy_growth) note(s, DemAnomaly::kEnergyGrowth);
+  }
+}
+
+// Holes per step below which the pool's hand-off costs more than it saves: a bed of fewer
+// beads runs its holes in order on the calling thread (the results are the same either way).
+constexpr int kMinBeadsForThreads = 256;
+
+// Runs task(hole) for every hole, on the shared pool when the bed is large enough.
+template <class Task>
+void for_each_hole(const DamperModel& model, std::size_t max_threads, Task&& task) noexcept {
+  const std::size_t holes = model.cavities().size();
+  const std::size_t threads = model.bead_count() >= kMinBeadsForThreads ? max_threads : 1;
+  ThreadPool::shared().run(holes, threads == 0 ? 0 : threads,
+                           [&](std::size_t, std::size_t hi) { task(hi); });
+}
+
 // Per-hole accumulators filled during one force evaluation.
 struct HoleSums {
   double elastic_normal = 0.0;
@@ -86,32 +137,30 @@ struct HoleSums {
 template <int D>
 class ForceKernel {
  public:
-  ForceKernel(const DamperModel& model, DemState<D>& s, const Frame& f, double h)
-      : model_(model), s_(s), f_(f), h_(h), rolling_(model.rolling() == RollingModel::kEpsd2) {}
+  ForceKernel(const DamperModel& model, DemState<D>& s, const Frame& f, double h,
+              HoleAnomalies& anomalies)
+      : model_(model),
+        s_(s),
+        f_(f),
+        h_(h),
+        rolling_(model.rolling() == RollingModel::kEpsd2),
+        an_(anomalies) {}
 
   // Contact forces and torques on every bead, the load on the gear, elastic energy and
   // dissipation increments per hole. Writes accel/ang_accel as forces first, then converts.
-  void run(HoleSums* sums) noexcept {
-    const auto n = s_.position.size();
-    for (std::size_t i = 0; i < n; ++i) {
-      s_.accel[i] = DemVec<D>{};
-      s_.ang_accel[i] = DemSpin<D>{};
-      s_.contact_count_next[i] = 0;
-    }
-    std::fill(s_.hole_force.begin(), s_.hole_force.end(), 0.0);
-    std::fill(s_.hole_torque.begin(), s_.hole_torque.end(), 0.0);
-    const auto& cavities = model_.cavities();
-    for (std::size_t hi = 0; hi < cavities.size(); ++hi) {
-      hole(static_cast<int>(hi), cavities[hi], sums[hi]);
-    }
-    std::swap(s_.contacts, s_.contacts_next);
-    std::swap(s_.contact_partner, s_.contact_partner_next);
-    std::swap(s_.contact_count, s_.contact_count_next);
-  }
-
- private:
+  // One hole: it touches only its own beads, their contact slots and its own cells and load
+  // entries, so holes may run at once. The contact histories are read from `contacts` and
+  // written to `contacts_next`; the caller swaps the two once every hole is done.
   void hole(int hi, const DemCavity& c, HoleSums& sum) noexcept {
     const int first = c.first_bead, last = c.first_bead + c.bead_count;
+    for (int i = first; i < last; ++i) {
+      const auto iu = static_cast<std::size_t>(i);
+      s_.accel[iu] = DemVec<D>{};
+      s_.ang_accel[iu] = DemSpin<D>{};
+      s_.contact_count_next[iu] = 0;
+    }
+    for (int k = 0; k < 3; ++k) s_.hole_force[static_cast<std::size_t>(3 * hi + k)] = 0.0;
+    s_.hole_torque[static_cast<std::size_t>(hi)] = 0.0;
     const auto& pbb = model_.pairs()[static_cast<std::size_t>(c.pair_bead_bead)];
     const auto& pbw = model_.pairs()[static_cast<std::size_t>(c.pair_bead_wall)];
     const auto& pbe = model_.pairs()[static_cast<std::size_t>(c.pair_bead_end)];
@@ -126,8 +175,8 @@ class ForceKernel {
     const double csxy = s_.cell_size[static_cast<std::size_t>(2 * hi)];
     const double csz = s_.cell_size[static_cast<std::size_t>(2 * hi + 1)];
     const int ncell = nx * ny * nz;
-    // This hole's cells run [off, off + ncell); the entry at off + ncell is the end sentinel
-    // (the next hole's first start, rewritten when that hole is binned).
+    // This hole's cells run [off, off + ncell); the entry at off + ncell is its own end
+    // sentinel (DemState gives every hole one, so that holes binned at once never share it).
     int* start = s_.cell_start.data() + off;
     int* fill = s_.cell_fill.data() + off;
     std::fill(start, start + ncell + 1, 0);
@@ -146,8 +195,8 @@ class ForceKernel {
       bool inside = rho2 <= rh * rh;
       if constexpr (D == 3) inside = inside && std::abs(p[2]) <= half_len;
       if (!inside) {
-        ++s_.anomalies.escaped;
-        note(s_, DemAnomaly::kEscaped);
+        ++an_.counts.escaped;
+        an_.kernel(DemAnomaly::kEscaped);
       }
     }
     start[0] = first;
@@ -230,8 +279,7 @@ class ForceKernel {
     }
 
     // max(delta) / rb equals the max of the ratios: division by rb > 0 rounds monotonically.
-    s_.anomalies.worst_overlap_ratio =
-        std::max(s_.anomalies.worst_overlap_ratio, worst_delta_ / rb);
+    an_.counts.worst_overlap_ratio = std::max(an_.counts.worst_overlap_ratio, worst_delta_ / rb);
 
     // Convert forces to accelerations, or hold pinned beads with the gear.
     const double m = c.bead_mass, inv_m = 1.0 / c.bead_mass, inv_i = 1.0 / c.bead_inertia;
@@ -267,6 +315,7 @@ class ForceKernel {
     }
   }
 
+ private:
   // History slot of (owner, partner) from the previous step, or nullptr.
   const DemContact<D>* find_history(int owner, int partner) const noexcept {
     const int cnt = s_.contact_count[static_cast<std::size_t>(owner)];
@@ -281,8 +330,8 @@ class ForceKernel {
   DemContact<D>* new_slot(int owner, int partner) noexcept {
     int& cnt = s_.contact_count_next[static_cast<std::size_t>(owner)];
     if (cnt >= kMaxContactsPerBead) {
-      ++s_.anomalies.contact_overflow;
-      note(s_, DemAnomaly::kContactOverflow);
+      ++an_.counts.contact_overflow;
+      an_.kernel(DemAnomaly::kContactOverflow);
       return nullptr;
     }
     const auto at =
@@ -304,8 +353,8 @@ class ForceKernel {
 
   void check_overlap(double delta, double max_overlap) noexcept {
     if (delta > max_overlap) {
-      ++s_.anomalies.overlap;
-      note(s_, DemAnomaly::kOverlap);
+      ++an_.counts.overlap;
+      an_.kernel(DemAnomaly::kOverlap);
     }
     worst_delta_ = std::max(worst_delta_, delta);
   }
@@ -399,210 +448,238 @@ class ForceKernel {
   const Frame& f_;
   double h_;
   bool rolling_;
+  HoleAnomalies& an_;
   double worst_delta_ = 0.0;  // largest overlap met in the current hole, m
 };
 
-// Kinetic energy and field power of each hole, in the frame translating with the gear centre.
+// Kinetic energy and field power of hole hi, in the frame translating with the gear centre.
 template <int D>
 void kinetic_and_field(const DamperModel& model, const DemState<D>& s, const Frame& f,
-                       double* kinetic, double* field_power) noexcept {
-  const auto& cavities = model.cavities();
-  for (std::size_t hi = 0; hi < cavities.size(); ++hi) {
-    const auto& c = cavities[hi];
-    double t = 0.0, p = 0.0;
-    for (int i = c.first_bead; i < c.first_bead + c.bead_count; ++i) {
-      const auto iu = static_cast<std::size_t>(i);
-      const DemVec<D> r = from_axis(c, s.position[iu]);
-      DemVec<D> v = s.velocity[iu];
-      v[0] -= f.omega * r[1];
-      v[1] += f.omega * r[0];
-      DemSpin<D> w = s.spin[iu];
-      if constexpr (D == 2) {
-        w[0] += f.omega;
-      } else {
-        w[2] += f.omega;
-      }
-      t += 0.5 * c.bead_mass * dot(v, v) + 0.5 * c.bead_inertia * dot(w, w);
-      double fv = 0.0;
-      for (int k = 0; k < D; ++k) fv += f.field[k] * v[k];
-      p += c.bead_mass * fv;
+                       std::size_t hi, double& kinetic, double& field_power) noexcept {
+  const auto& c = model.cavities()[hi];
+  double t = 0.0, p = 0.0;
+  for (int i = c.first_bead; i < c.first_bead + c.bead_count; ++i) {
+    const auto iu = static_cast<std::size_t>(i);
+    const DemVec<D> r = from_axis(c, s.position[iu]);
+    DemVec<D> v = s.velocity[iu];
+    v[0] -= f.omega * r[1];
+    v[1] += f.omega * r[0];
+    DemSpin<D> w = s.spin[iu];
+    if constexpr (D == 2) {
+      w[0] += f.omega;
+    } else {
+      w[2] += f.omega;
     }
-    kinetic[hi] = t;
-    field_power[hi] = p;
+    t += 0.5 * c.bead_mass * dot(v, v) + 0.5 * c.bead_inertia * dot(w, w);
+    double fv = 0.0;
+    for (int k = 0; k < D; ++k) fv += f.field[k] * v[k];
+    p += c.bead_mass * fv;
   }
+  kinetic = t;
+  field_power = p;
 }
 
-// Scratch sized for the largest damper we expect on the stack; larger ones use the heap once.
+// Holes of one damper, so that per-hole scratch lives on the stack.
 constexpr std::size_t kStackHoles = 64;
 
+// Forces of hole hi at frame f and the energy bookkeeping that follows from them (the first
+// evaluation starts the audit).
 template <int D>
-void evaluate(const DamperModel& model, DemState<D>& s, const Frame& f, double h,
-              bool first) noexcept {
-  const auto holes = model.cavities().size();
-  DAMPRIG_CHECK(holes <= kStackHoles, "at most 64 holes per damper");
-  HoleSums sums[kStackHoles];
-  ForceKernel<D>(model, s, f, h).run(sums);
+void evaluate_hole(const DamperModel& model, DemState<D>& s, const Frame& f, double h, bool first,
+                   std::size_t hi, HoleAnomalies& an) noexcept {
+  HoleSums sm;
+  ForceKernel<D>(model, s, f, h, an).hole(static_cast<int>(hi), model.cavities()[hi], sm);
+  auto& e = s.energy[hi];
+  const double p_walls = -f.omega * s.hole_torque[hi];
+  e.elastic = sm.elastic_normal + sm.elastic_tangential + sm.elastic_rolling;
+  if (first) {
+    double kin = 0.0, pf = 0.0;
+    kinetic_and_field<D>(model, s, f, hi, kin, pf);
+    e = DemEnergy{};
+    e.kinetic = kin;
+    e.elastic = sm.elastic_normal + sm.elastic_tangential + sm.elastic_rolling;
+    e.initial = e.kinetic + e.elastic;
+    s.power_field_prev[hi] = pf;
+  } else {
+    e.work_walls += 0.5 * h * (p_walls + s.power_walls_prev[hi]);
+  }
+  s.power_walls_prev[hi] = p_walls;
+  s.elastic_tangential_now[hi] = sm.elastic_tangential;
+  s.elastic_rolling_now[hi] = sm.elastic_rolling;
+}
+
+// After every hole is evaluated: the frame the forces were taken in, and the contact
+// histories just written become the current ones.
+template <int D>
+void finish_evaluation(DemState<D>& s, const Frame& f) noexcept {
   s.frame_angle = f.theta;
   s.frame_rate = f.omega;
   s.frame_accel = f.alpha;
   for (int k = 0; k < 3; ++k) s.field_gear[k] = f.field[k];
-  double kin[kStackHoles], pf[kStackHoles];
-  if (first) kinetic_and_field<D>(model, s, f, kin, pf);
-  for (std::size_t hi = 0; hi < holes; ++hi) {
-    auto& e = s.energy[hi];
-    const auto& sm = sums[hi];
-    const double p_walls = -f.omega * s.hole_torque[hi];
-    e.elastic = sm.elastic_normal + sm.elastic_tangential + sm.elastic_rolling;
-    if (first) {
-      e = DemEnergy{};
-      e.kinetic = kin[hi];
-      e.elastic = sm.elastic_normal + sm.elastic_tangential + sm.elastic_rolling;
-      e.initial = e.kinetic + e.elastic;
-      s.power_field_prev[hi] = pf[hi];
-    } else {
-      e.work_walls += 0.5 * h * (p_walls + s.power_walls_prev[hi]);
-    }
-    s.power_walls_prev[hi] = p_walls;
-    s.elastic_tangential_now[hi] = sm.elastic_tangential;
-    s.elastic_rolling_now[hi] = sm.elastic_rolling;
-  }
+  std::swap(s.contacts, s.contacts_next);
+  std::swap(s.contact_partner, s.contact_partner_next);
+  std::swap(s.contact_count, s.contact_count_next);
 }
 
-// Powers of the contact forces at the full-step velocities. Velocity Verlet applies each
-// force evaluation as one impulse h F at t_k, whose work is exactly h F . v(t_k); summing
-// these with trapezoid end weights books the dissipation the integrator actually produced.
+// Powers of the contact forces of hole hi at the full-step velocities, from the contacts of
+// the evaluation just made (`contacts_next` until finish_evaluation swaps them in). Velocity
+// Verlet applies each force evaluation as one impulse h F at t_k, whose work is exactly
+// h F . v(t_k); summing these with trapezoid end weights books the dissipation the integrator
+// actually produced.
 template <int D>
-void contact_powers(const DamperModel& model, const DemState<D>& s, double* p_d, double* p_t,
-                    double* p_r) noexcept {
-  const auto& cavities = model.cavities();
-  for (std::size_t hi = 0; hi < cavities.size(); ++hi) {
-    // A hole's beads are contiguous, so its sums run in bead order in registers.
-    const auto& cav = cavities[hi];
-    const double rb = cav.bead_radius;
-    double pd = 0.0, pt = 0.0, pr = 0.0;
-    const auto first = static_cast<std::size_t>(cav.first_bead);
-    const auto last = first + static_cast<std::size_t>(cav.bead_count);
-    for (std::size_t a = first; a < last; ++a) {
-      const int cnt = s.contact_count[a];
-      const DemContact<D>* base = &s.contacts[a * kMaxContactsPerBead];
-      for (int k = 0; k < cnt; ++k) {
-        const DemContact<D>& c = base[k];
-        const DemVec<D> lever = rb * c.normal;
-        DemVec<D> v_rel;
-        DemSpin<D> w_rel;
-        if (c.partner >= 0) {
-          const auto b = static_cast<std::size_t>(c.partner);
-          v_rel = s.velocity[a] - s.velocity[b] + cross(s.spin[a] + s.spin[b], lever);
-          w_rel = s.spin[a] - s.spin[b];
-        } else {
-          v_rel = s.velocity[a] + cross(s.spin[a], lever);
-          w_rel = s.spin[a];
-        }
-        const double delta_dot = dot(v_rel, c.normal);
-        const DemVec<D> v_t = v_rel - delta_dot * c.normal;
-        pd += c.damping * delta_dot;
-        pt -= dot(c.tangential, v_t);
-        pr -= dot(c.rolling, w_rel);
+void contact_powers(const DamperModel& model, const DemState<D>& s, std::size_t hi, double& p_d,
+                    double& p_t, double& p_r) noexcept {
+  // A hole's beads are contiguous, so its sums run in bead order in registers.
+  const auto& cav = model.cavities()[hi];
+  const double rb = cav.bead_radius;
+  double pd = 0.0, pt = 0.0, pr = 0.0;
+  const auto first = static_cast<std::size_t>(cav.first_bead);
+  const auto last = first + static_cast<std::size_t>(cav.bead_count);
+  for (std::size_t a = first; a < last; ++a) {
+    const int cnt = s.contact_count_next[a];
+    const DemContact<D>* base = &s.contacts_next[a * kMaxContactsPerBead];
+    for (int k = 0; k < cnt; ++k) {
+      const DemContact<D>& c = base[k];
+      const DemVec<D> lever = rb * c.normal;
+      DemVec<D> v_rel;
+      DemSpin<D> w_rel;
+      if (c.partner >= 0) {
+        const auto b = static_cast<std::size_t>(c.partner);
+        v_rel = s.velocity[a] - s.velocity[b] + cross(s.spin[a] + s.spin[b], lever);
+        w_rel = s.spin[a] - s.spin[b];
+      } else {
+        v_rel = s.velocity[a] + cross(s.spin[a], lever);
+        w_rel = s.spin[a];
+      }
+      const double delta_dot = dot(v_rel, c.normal);
+      const DemVec<D> v_t = v_rel - delta_dot * c.normal;
+      pd += c.damping * delta_dot;
+      pt -= dot(c.tangential, v_t);
+      pr -= dot(c.rolling, w_rel);
+    }
+  }
+  p_d = pd;
+  p_t = pt;
+  p_r = pr;
+}
+
+template <int D>
+void book_contact_powers(const DamperModel& model, DemState<D>& s, double h, bool first,
+                         std::size_t hi) noexcept {
+  double p_d = 0.0, p_t = 0.0, p_r = 0.0;
+  contact_powers<D>(model, s, hi, p_d, p_t, p_r);
+  auto& e = s.energy[hi];
+  if (!first) {
+    e.dissipated_normal += 0.5 * h * (p_d + s.power_damping_prev[hi]);
+    e.dissipated_tangential += 0.5 * h * (p_t + s.power_tangential_prev[hi]) -
+                               (s.elastic_tangential_now[hi] - s.tangential_energy_prev[hi]);
+    e.dissipated_rolling += 0.5 * h * (p_r + s.power_rolling_prev[hi]) -
+                            (s.elastic_rolling_now[hi] - s.rolling_energy_prev[hi]);
+  }
+  s.power_damping_prev[hi] = p_d;
+  s.power_tangential_prev[hi] = p_t;
+  s.power_rolling_prev[hi] = p_r;
+  s.tangential_energy_prev[hi] = s.elastic_tangential_now[hi];
+  s.rolling_energy_prev[hi] = s.elastic_rolling_now[hi];
+}
+
+// The step's bodies live here, beside the anonymous-namespace types their lambdas capture.
+template <int D>
+void initialize_impl(const DamperModel& model, DemState<D>& state, const GearBodyMotion& motion,
+                     std::size_t max_threads) noexcept {
+  const auto holes = model.cavities().size();
+  DAMPRIG_CHECK(holes <= kStackHoles, "at most 64 holes per damper");
+  const Frame f = make_frame(motion);
+  HoleAnomalies an[kStackHoles];
+  for_each_hole(model, max_threads, [&](std::size_t hi) {
+    evaluate_hole<D>(model, state, f, 0.0, true, hi, an[hi]);
+    book_contact_powers<D>(model, state, 0.0, true, hi);
+  });
+  finish_evaluation(state, f);
+  merge_anomalies(state, an, holes);
+  state.initialised = true;
+}
+
+template <int D>
+void step_impl(const DamperModel& model, DemState<D>& s, const GearBodyMotion& end_motion, double h,
+               std::size_t max_threads) noexcept {
+  const auto holes = model.cavities().size();
+  DAMPRIG_CHECK(holes <= kStackHoles, "at most 64 holes per damper");
+  const Frame f1 = make_frame(end_motion);
+  const bool moving = !model.pin_beads();
+  // Kick, half Coriolis rotation, drift, half rotation (velocity Verlet with the Coriolis
+  // term as an exact rotation by -2 Omega h; relative spin turns by -Omega h in 3D).
+  const double omega_mid = 0.5 * (s.frame_rate + f1.omega);
+  const double cv = std::cos(-omega_mid * h), sv = std::sin(-omega_mid * h);
+  const double cw = std::cos(-0.5 * omega_mid * h), sw = std::sin(-0.5 * omega_mid * h);
+  s.time_s = std::isnan(end_motion.time_s) ? s.time_s + h : end_motion.time_s;
+  ++s.steps;
+  // Energy audit check every 64 steps (the residual is cumulative, so none is missed).
+  const bool audit = (s.steps & 63) == 0;
+  HoleAnomalies an[kStackHoles];
+  // Each hole's whole step at once: its beads interact only with each other and the gear.
+  for_each_hole(model, max_threads, [&](std::size_t hi) {
+    const auto& c = model.cavities()[hi];
+    const auto first = static_cast<std::size_t>(c.first_bead);
+    const auto last = first + static_cast<std::size_t>(c.bead_count);
+    if (moving) {
+      for (std::size_t i = first; i < last; ++i) {
+        auto& v = s.velocity[i];
+        auto& w = s.spin[i];
+        v += (0.5 * h) * s.accel[i];
+        w += (0.5 * h) * s.ang_accel[i];
+        rotate_z(v, cv, sv);
+        if constexpr (D == 3) rotate_z(w, cw, sw);
+        s.position[i] += h * v;
+        rotate_z(v, cv, sv);
+        if constexpr (D == 3) rotate_z(w, cw, sw);
       }
     }
-    p_d[hi] = pd;
-    p_t[hi] = pt;
-    p_r[hi] = pr;
-  }
-}
-
-template <int D>
-void book_contact_powers(const DamperModel& model, DemState<D>& s, double h, bool first) noexcept {
-  double p_d[kStackHoles], p_t[kStackHoles], p_r[kStackHoles];
-  contact_powers<D>(model, s, p_d, p_t, p_r);
-  for (std::size_t hi = 0; hi < model.cavities().size(); ++hi) {
-    auto& e = s.energy[hi];
-    if (!first) {
-      e.dissipated_normal += 0.5 * h * (p_d[hi] + s.power_damping_prev[hi]);
-      e.dissipated_tangential += 0.5 * h * (p_t[hi] + s.power_tangential_prev[hi]) -
-                                 (s.elastic_tangential_now[hi] - s.tangential_energy_prev[hi]);
-      e.dissipated_rolling += 0.5 * h * (p_r[hi] + s.power_rolling_prev[hi]) -
-                              (s.elastic_rolling_now[hi] - s.rolling_energy_prev[hi]);
+    evaluate_hole<D>(model, s, f1, h, false, hi, an[hi]);
+    if (moving) {
+      for (std::size_t i = first; i < last; ++i) {
+        s.velocity[i] += (0.5 * h) * s.accel[i];
+        s.spin[i] += (0.5 * h) * s.ang_accel[i];
+      }
     }
-    s.power_damping_prev[hi] = p_d[hi];
-    s.power_tangential_prev[hi] = p_t[hi];
-    s.power_rolling_prev[hi] = p_r[hi];
-    s.tangential_energy_prev[hi] = s.elastic_tangential_now[hi];
-    s.rolling_energy_prev[hi] = s.elastic_rolling_now[hi];
-  }
+    book_contact_powers<D>(model, s, h, false, hi);
+    // Kinetic energy and field power at the step end (trapezoid rule for the field work).
+    double kin = 0.0, pf = 0.0;
+    kinetic_and_field<D>(model, s, f1, hi, kin, pf);
+    auto& e = s.energy[hi];
+    e.work_field += 0.5 * h * (pf + s.power_field_prev[hi]);
+    s.power_field_prev[hi] = pf;
+    e.kinetic = kin;
+    if (!std::isfinite(e.kinetic)) {
+      ++an[hi].counts.non_finite;
+      an[hi].non_finite = true;
+    }
+    if (audit) {
+      const double scale =
+          std::max({std::abs(e.initial), e.kinetic + e.elastic,
+                    std::abs(e.work_walls) + std::abs(e.work_field) + e.dissipated(), 1e-300});
+      if (std::abs(e.residual()) > model.anomalies().max_energy_residual_ratio * scale) {
+        ++an[hi].counts.energy_growth;
+        an[hi].energy_growth = true;
+      }
+    }
+  });
+  finish_evaluation(s, f1);
+  merge_anomalies(s, an, holes);
 }
 
 }  // namespace
 
 template <int D>
-void dem_initialize(const DamperModel& model, DemState<D>& state,
-                    const GearBodyMotion& motion) noexcept {
-  const Frame f = make_frame(motion);
-  evaluate<D>(model, state, f, 0.0, true);
-  book_contact_powers<D>(model, state, 0.0, true);
-  state.initialised = true;
+void dem_initialize(const DamperModel& model, DemState<D>& state, const GearBodyMotion& motion,
+                    std::size_t max_threads) noexcept {
+  initialize_impl<D>(model, state, motion, max_threads);
 }
 
 template <int D>
-void dem_step(const DamperModel& model, DemState<D>& s, const GearBodyMotion& end_motion,
-              double h) noexcept {
-  const Frame f1 = make_frame(end_motion);
-  const auto n = s.position.size();
-  if (!model.pin_beads()) {
-    // Kick, half Coriolis rotation, drift, half rotation (velocity Verlet with the Coriolis
-    // term as an exact rotation by -2 Omega h; relative spin turns by -Omega h in 3D).
-    const double omega_mid = 0.5 * (s.frame_rate + f1.omega);
-    const double cv = std::cos(-omega_mid * h), sv = std::sin(-omega_mid * h);
-    const double cw = std::cos(-0.5 * omega_mid * h), sw = std::sin(-0.5 * omega_mid * h);
-    for (std::size_t i = 0; i < n; ++i) {
-      auto& v = s.velocity[i];
-      auto& w = s.spin[i];
-      v += (0.5 * h) * s.accel[i];
-      w += (0.5 * h) * s.ang_accel[i];
-      rotate_z(v, cv, sv);
-      if constexpr (D == 3) rotate_z(w, cw, sw);
-      s.position[i] += h * v;
-      rotate_z(v, cv, sv);
-      if constexpr (D == 3) rotate_z(w, cw, sw);
-    }
-  }
-  s.time_s = std::isnan(end_motion.time_s) ? s.time_s + h : end_motion.time_s;
-  ++s.steps;
-  evaluate<D>(model, s, f1, h, false);
-  if (!model.pin_beads()) {
-    for (std::size_t i = 0; i < n; ++i) {
-      s.velocity[i] += (0.5 * h) * s.accel[i];
-      s.spin[i] += (0.5 * h) * s.ang_accel[i];
-    }
-  }
-  book_contact_powers<D>(model, s, h, false);
-  // Kinetic energy and field power at the step end (trapezoid rule for the field work).
-  const auto holes = model.cavities().size();
-  double kin[kStackHoles], pf[kStackHoles];
-  kinetic_and_field<D>(model, s, f1, kin, pf);
-  for (std::size_t hi = 0; hi < holes; ++hi) {
-    auto& e = s.energy[hi];
-    e.work_field += 0.5 * h * (pf[hi] + s.power_field_prev[hi]);
-    s.power_field_prev[hi] = pf[hi];
-    e.kinetic = kin[hi];
-    if (!std::isfinite(e.kinetic)) {
-      ++s.anomalies.non_finite;
-      note(s, DemAnomaly::kNonFinite);
-    }
-  }
-  // Energy audit check, every 64 steps (the residual is cumulative, so none is missed).
-  if ((s.steps & 63) == 0) {
-    for (std::size_t hi = 0; hi < holes; ++hi) {
-      const auto& e = s.energy[hi];
-      const double scale =
-          std::max({std::abs(e.initial), e.kinetic + e.elastic,
-                    std::abs(e.work_walls) + std::abs(e.work_field) + e.dissipated(), 1e-300});
-      if (std::abs(e.residual()) > model.anomalies().max_energy_residual_ratio * scale) {
-        ++s.anomalies.energy_growth;
-        note(s, DemAnomaly::kEnergyGrowth);
-      }
-    }
-  }
+void dem_step(const DamperModel& model, DemState<D>& s, const GearBodyMotion& end_motion, double h,
+              std::size_t max_threads) noexcept {
+  step_impl<D>(model, s, end_motion, h, max_threads);
 }
 
 template <int D>
@@ -676,10 +753,14 @@ Status dem_run(const DamperModel& model, DemState<D>& state, const DemDriveSpec&
   return {};
 }
 
-template void dem_initialize(const DamperModel&, DemState<2>&, const GearBodyMotion&) noexcept;
-template void dem_initialize(const DamperModel&, DemState<3>&, const GearBodyMotion&) noexcept;
-template void dem_step(const DamperModel&, DemState<2>&, const GearBodyMotion&, double) noexcept;
-template void dem_step(const DamperModel&, DemState<3>&, const GearBodyMotion&, double) noexcept;
+template void dem_initialize(const DamperModel&, DemState<2>&, const GearBodyMotion&,
+                             std::size_t) noexcept;
+template void dem_initialize(const DamperModel&, DemState<3>&, const GearBodyMotion&,
+                             std::size_t) noexcept;
+template void dem_step(const DamperModel&, DemState<2>&, const GearBodyMotion&, double,
+                       std::size_t) noexcept;
+template void dem_step(const DamperModel&, DemState<3>&, const GearBodyMotion&, double,
+                       std::size_t) noexcept;
 template DamperLoad dem_instant_load(const DemState<2>&) noexcept;
 template DamperLoad dem_instant_load(const DemState<3>&) noexcept;
 template Status dem_policy_status(const DamperModel&, const DemState<2>&) noexcept;

@@ -71,9 +71,10 @@ DemState<D>::DemState(const DamperModel& model) {
     cell_dims.insert(cell_dims.end(), {nxy, nxy, nz});
     cell_size.push_back(2.0 * c.hole_radius / nxy);
     cell_size.push_back(D == 3 ? c.length / nz : 1.0);
-    cells += nxy * nxy * nz;
+    // One more entry: the hole's own end sentinel (holes are binned at once on the pool).
+    cells += nxy * nxy * nz + 1;
   }
-  cell_start.assign(static_cast<std::size_t>(cells) + 1, 0);
+  cell_start.assign(static_cast<std::size_t>(cells), 0);
   cell_fill.assign(static_cast<std::size_t>(cells), 0);
   cell_bead.assign(n, 0);
   cell_pos.assign(n, DemVec<D>{});

@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "damprig/common/errors.hpp"
+#include "damprig/common/thread_pool.hpp"
 #include "damprig/common/numbers.hpp"
 
 namespace damprig::gear {
@@ -338,7 +339,9 @@ void step_dp45(const Model& m, State& s) noexcept {
 double thread_cpu_seconds() noexcept {
   timespec ts{};
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+  // Work this thread handed to the shared pool (a DEM's holes) is its cost too.
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec) +
+         ThreadPool::delegated_cpu_seconds();
 }
 
 double EnergyBalance::throughput() const noexcept {

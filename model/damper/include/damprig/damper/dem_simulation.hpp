@@ -20,16 +20,23 @@ namespace damprig::damper {
 
 /// Computes the forces, load and energies at the current positions for the gear motion
 /// `motion` and starts the energy audit. Call once before the first dem_step(). Never throws.
+/// `max_threads` as for dem_step().
 template <int D>
-void dem_initialize(const DamperModel& model, DemState<D>& state,
-                    const GearBodyMotion& motion) noexcept;
+void dem_initialize(const DamperModel& model, DemState<D>& state, const GearBodyMotion& motion,
+                    std::size_t max_threads = 0) noexcept;
 
 /// Advances the beads by h seconds; `end_motion` is the gear motion at the end of the step
 /// (the start is the motion of the previous call). Counts anomalies in the state and never
 /// throws; h should not exceed model.dt(). Allocates nothing.
+///
+/// The holes are independent between two gear steps and run as one task each on the shared
+/// ThreadPool (at most `max_threads` threads; 0 = the pool's size; beds under 256 beads run
+/// on the calling thread). The state after a step is bit for bit the same whatever the
+/// thread count: each hole's arithmetic is the same, and the load and anomalies are combined
+/// in hole order.
 template <int D>
 void dem_step(const DamperModel& model, DemState<D>& state, const GearBodyMotion& end_motion,
-              double h) noexcept;
+              double h, std::size_t max_threads = 0) noexcept;
 
 /// Load on the gear at the last force evaluation, summed over the holes (not averaged).
 template <int D>

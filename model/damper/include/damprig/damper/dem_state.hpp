@@ -124,7 +124,7 @@ struct DemState {
   std::vector<int> cell_offset;     ///< per hole, first cell index
   std::vector<int> cell_dims;       ///< per hole, 3 ints (nx, ny, nz)
   std::vector<double> cell_size;    ///< per hole, m
-  std::vector<int> cell_start;      ///< cells + 1
+  std::vector<int> cell_start;      ///< cells + one end sentinel per hole
   std::vector<int> cell_fill;       ///< cells, scratch of the sort
   std::vector<int> cell_bead;       ///< N, bead indices grouped by cell
   std::vector<DemVec<D>> cell_pos;  ///< N, positions in cell_bead order

@@ -44,8 +44,9 @@ EnergyBalance energy_balance(const Model& model, const State& state);
 /// the limit, step underflow) are recorded in state.anomaly and further steps are no-ops.
 void step(const Model& model, State& state) noexcept;
 
-/// CPU time of the calling thread, s: the figure for speed on a shared host, where wall time
-/// also charges the neighbours' load.
+/// CPU time of the calling thread, s, plus what the shared pool's workers spent on regions it
+/// started (a DEM's holes): the figure for speed on a shared host, where wall time also
+/// charges the neighbours' load.
 double thread_cpu_seconds() noexcept;
 
 /// Options of a whole run.
