@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "damprig/common/errors.hpp"
+#include "damprig/common/thread_pool.hpp"
 
 namespace damprig::cli {
 
@@ -16,6 +17,11 @@ std::vector<CommandEntry>& command_registry() {
 }
 
 bool stderr_is_terminal() { return ::isatty(STDERR_FILENO) == 1; }
+
+int use_threads(int requested) {
+  ThreadPool::set_threads(requested > 0 ? static_cast<std::size_t>(requested) : 0);
+  return static_cast<int>(ThreadPool::shared().size());
+}
 
 CLI::Validator existing_input(bool directories) {
   return CLI::Validator(

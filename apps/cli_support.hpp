@@ -35,6 +35,10 @@ struct CommandRegistration {
 /// True if stderr is a terminal (progress bars are drawn only then).
 bool stderr_is_terminal();
 
+/// Sizes the process-wide thread pool from a command's --threads (0 = DAMPRIG_THREADS if
+/// set, else all cores) and returns the threads it has.
+int use_threads(int requested);
+
 /// Check of an input path: a missing one is the I/O error "<path>: no such file" (exit 4, as
 /// every reader reports it), not a command-line error. `directories` also accepts a folder.
 CLI::Validator existing_input(bool directories = false);

@@ -160,9 +160,7 @@ void run(const CalibrateOptions& o, const GlobalOptions& global) {
   if (session.available) {
     evaluator = cal::make_mpi_evaluator(session);
   } else {
-    const int threads = o.threads > 0
-                            ? o.threads
-                            : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    const int threads = use_threads(o.threads);
     evaluator = cal::make_thread_pool_evaluator(sim, names, threads);
   }
   log_info(fmt::format("calibrating {} against {} measured features at level {} ({})", o.fit,

@@ -21,6 +21,7 @@ struct DemOptions {
   double duration = -1;
   double rpm = -1;
   int dim = 0;
+  int threads = 0;
 };
 
 nlohmann::json energy_json(const damper::DemEnergy& e) {
@@ -36,6 +37,7 @@ nlohmann::json energy_json(const damper::DemEnergy& e) {
 }
 
 void run(const DemOptions& o, const GlobalOptions& global) {
+  use_threads(o.threads);
   ConfigDocument doc = load_config_file(o.file);
   for (const auto& s : o.set) apply_override(doc, s);
   damper::DamperScene scene = damper::read_damper_scene(doc);
@@ -133,6 +135,9 @@ void add_dem_command(CLI::App& app, GlobalOptions& global) {
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--dim", o->dim, "2 or 3 (replaces damper.dimension)")
       ->check(CLI::IsMember({2, 3}));
+  cmd->add_option("--threads", o->threads,
+                  "Threads stepping the holes (default: all cores; results do not depend on it)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("--set", o->set, "Override a key: key.path=value (repeatable)")
       ->allow_extra_args(false);
   cmd->callback([o, &global] { run(*o, global); });

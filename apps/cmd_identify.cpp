@@ -343,9 +343,7 @@ void run_identify(const IdentifyOptions& o, const GlobalOptions& global) {
       std::fflush(stderr);
     };
   }
-  const int threads = o.threads > 0
-                          ? o.threads
-                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int threads = use_threads(o.threads);
   std::unique_ptr<cal::BatchEvaluator> evaluator =
       session.available ? cal::make_mpi_evaluator(session)
                         : cal::make_thread_pool_evaluator(sim, fitted, threads);

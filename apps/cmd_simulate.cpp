@@ -36,9 +36,11 @@ struct SimulateOptions {
   std::string level;
   bool escalate = false;
   bool force = false;
+  int threads = 0;
 };
 
 void run(const SimulateOptions& o, const GlobalOptions& global) {
+  use_threads(o.threads);
   guard_output(o.output,
                document_or_recording(o.output) == OutputKind::kDocument ? OutputKind::kDocument
                                                                         : OutputKind::kRecording,
@@ -193,6 +195,10 @@ void add_simulate_command(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--duration", o->duration, "Recorded duration in s (run.duration_s)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--rpm", o->rpm, "Constant input speed in rpm (replaces the profile)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--threads", o->threads,
+                  "Threads stepping the damper's holes (default: all cores; results do not "
+                  "depend on it)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--set", o->set, "Override a scene key: key.path=value (repeatable)")
       ->allow_extra_args(false);

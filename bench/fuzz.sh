@@ -396,6 +396,10 @@ run() {  # name, binary, corpus, max_len, leaks (1: per input while fuzzing, 0: 
     local verdict summary report="$log"
     [ -n "$unit" ] && [ -f "$unit" ] && report=$(reproduce "$bin" "$unit" "$log" "$leaks" "$@")
     IFS='|' read -r verdict summary < <(classify "$report")
+    # An input that crashes only after others (libhdf5 reads outside its buffers without ASan
+    # seeing it, so whether it faults depends on the heap) may have entered the corpus: out
+    # with it, or every restart would stop on it while loading.
+    [ -n "$unit" ] && rm -f "$corpus/$(basename "$unit" | sed 's/^.*-//')"
     if [ "$report" = "$log" ] && [ -n "$unit" ]; then
       # Not again when run alone (an RSS limit reached by what earlier inputs left allocated,
       # a timeout under load): kept with the findings, listed apart.
@@ -424,7 +428,7 @@ run() {  # name, binary, corpus, max_len, leaks (1: per input while fuzzing, 0: 
     (cd "$out" && env "$@" ASAN_OPTIONS="$asan_base:detect_leaks=1:fast_unwind_on_malloc=0" \
       "$bin" "${limits[@]}" -runs=1 "$corpus"/* >"$llog" 2>&1) || true
     local n_lib n_own
-    n_lib=$(awk "$frame_class"'
+    n_lib=$(awk -v here="$here" "$frame_class"'
       /^(Direct|Indirect) leak/ { inleak = 1; decided = 0; next }
       inleak && /^ *#[0-9]+ 0x/ && !decided { c = cls($0); if (c == "R" || c == "C") next
         decided = 1; if (c == "D") own++; else lib++ }

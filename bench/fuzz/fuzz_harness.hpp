@@ -1,6 +1,7 @@
 #pragma once
 // What the file harnesses share: a private folder per fuzzing process for the files an input
 // becomes, HDF5 and the log made quiet once, and the file write.
+#include <hdf5.h>
 #include <unistd.h>
 
 #include <cstdint>
@@ -20,6 +21,10 @@ inline const std::filesystem::path& work_dir(const char* target) {
   static const std::filesystem::path dir = [&] {
     damprig::acquisition::prepare_hdf5_for_process();
     damprig::set_log_sink(nullptr);
+    // HDF5's free lists keep what they free without a size limit: every file open allocates
+    // and clears a metadata cache of about a megabyte, which ASan's allocator would otherwise
+    // map afresh each time (two thirds of an execution went to its page faults).
+    H5set_free_list_limits(-1, -1, -1, -1, -1, -1);
     const auto d = std::filesystem::temp_directory_path() /
                    (std::string("damprig-fuzz-") + target + "-" + std::to_string(::getpid()));
     std::filesystem::remove_all(d);

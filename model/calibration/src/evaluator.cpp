@@ -10,6 +10,8 @@
 
 #include <fmt/format.h>
 
+#include "damprig/common/thread_pool.hpp"
+
 #include "damprig/common/errors.hpp"
 
 namespace damprig::calibration {
@@ -50,31 +52,24 @@ class ThreadPoolEvaluator final : public BatchEvaluator {
 
   void run(const std::vector<EvaluationTask>& tasks,
            const std::function<void(EvaluationRecord)>& on_done) override {
-    std::atomic<std::size_t> next{0};
+    // On the shared pool: a model run that steps its DEM holes in parallel runs them inline
+    // here, so the evaluations and the holes never add up to more threads than the pool has.
     std::mutex done_mutex;
     std::exception_ptr failure;
-    auto work = [&](int index) {
-      const std::string worker = fmt::format("thread {}", index);
-      for (;;) {
-        const std::size_t i = next.fetch_add(1);
-        if (i >= tasks.size()) return;
-        try {
-          auto record = run_task(sim_, names_, tasks[i], worker);
-          std::lock_guard lock(done_mutex);
-          if (!failure) on_done(std::move(record));
-        } catch (...) {
-          std::lock_guard lock(done_mutex);
-          if (!failure) failure = std::current_exception();
-          next.store(tasks.size());
-        }
-      }
-    };
-    const int n =
-        static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(threads_), tasks.size()));
-    std::vector<std::thread> pool;
-    for (int t = 1; t < n; ++t) pool.emplace_back(work, t);
-    work(0);
-    for (auto& t : pool) t.join();
+    std::atomic<bool> failed{false};
+    ThreadPool::shared().run(
+        tasks.size(), static_cast<std::size_t>(threads_), [&](std::size_t worker, std::size_t i) {
+          if (failed.load()) return;  // the batch is lost: start nothing more
+          try {
+            auto record = run_task(sim_, names_, tasks[i], fmt::format("thread {}", worker));
+            std::lock_guard lock(done_mutex);
+            if (!failure) on_done(std::move(record));
+          } catch (...) {
+            std::lock_guard lock(done_mutex);
+            if (!failure) failure = std::current_exception();
+            failed.store(true);
+          }
+        });
     if (failure) std::rethrow_exception(failure);
   }
   int concurrency() const noexcept override { return threads_; }
