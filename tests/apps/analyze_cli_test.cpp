@@ -94,6 +94,9 @@ TEST_CASE("cli analyze: exit codes for bad data and bad profiles", "[cli][io]") 
       {cli_path().string(), "analyze", (dir / "ok.h5").string(), "--set", "welch.npersegg=4096"});
   CHECK(bad.exit_code == 3);  // ConfigError with the misspelt key
   CHECK(bad.err.find("npersegg") != std::string::npos);
+  // Named by the option that set it, not by a line of the profile it overrides.
+  CHECK(bad.err.find("builtin:chung2023 (--set welch.npersegg=4096): welch.npersegg: unknown key") !=
+        std::string::npos);
   auto missing = run_process({cli_path().string(), "analyze", (dir / "nope.h5").string()});
   CHECK(missing.exit_code == 4);  // file I/O, as info and every reader report it
   CHECK(missing.err.find("nope.h5: no such file") != std::string::npos);
