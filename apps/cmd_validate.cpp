@@ -31,6 +31,7 @@ struct ValidateOptions {
   std::string identified;
   double duration = -1;
   int threads = 0;
+  std::string runs;
   bool force = false;
 };
 
@@ -94,6 +95,7 @@ void run_validate(const ValidateOptions& o, const GlobalOptions& global) {
                              : std::max(1u, std::thread::hardware_concurrency());
   ro.only = o.rows;
   ro.identified_from = identified_from;
+  ro.runs_dir = o.runs;
   ro.progress = [](const validation::ConditionResult& c, std::size_t done, std::size_t total) {
     log_info(fmt::format("[{}/{}] {}: {} in {:.1f} s{}", done, total, c.condition.key(),
                          c.level.empty() ? c.damper_kind : c.level, c.wall_time_s,
@@ -113,6 +115,28 @@ void run_validate(const ValidateOptions& o, const GlobalOptions& global) {
   } else if (!global.quiet) {
     fmt::print("{}", validation::to_table(spec, res));
     fmt::print("{} conditions simulated in {:.1f} s\n", res.conditions.size(), res.wall_time_s);
+    if (!o.runs.empty() && !o.measured.empty()) {
+      // The report that lays each model run over its condition's first measured trial.
+      nlohmann::json manifest;
+      {
+        std::ifstream in(o.measured);
+        in >> manifest;
+      }
+      std::string overlays;
+      for (const auto& c : res.conditions) {
+        if (c.run_file.empty() || c.condition.label.empty()) continue;
+        for (const auto& t : manifest.at("trials")) {
+          if (t.value("condition_id", std::string()) != c.condition.label) continue;
+          overlays += fmt::format(" \\\n    --overlay {},{}",
+                                  std::filesystem::path(t.at("file").get<std::string>()).stem().string(),
+                                  c.run_file.stem().string());
+          break;
+        }
+      }
+      fmt::print("model runs in {}; measured and simulated spectra over each other:\n"
+                 "  damprig report {} {} -o validation_report.html{}\n",
+                 o.runs, o.measured, o.runs, overlays);
+    }
   }
 }
 
@@ -145,6 +169,10 @@ void add_validate_command(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--duration", o->duration,
                   "Simulated seconds per run after the settle (replaces validation.duration_s)")
       ->check(CLI::PositiveNumber);
+  cmd->add_option("--runs", o->runs,
+                  "Write each condition's simulated recording to this folder (<condition>_model.h5) "
+                  "and, with --measured, print the report command that overlays them on the "
+                  "measured trials");
   cmd->add_option("--threads", o->threads, "Runs at once (default: all cores)")
       ->check(CLI::NonNegativeNumber);
   cmd->footer(

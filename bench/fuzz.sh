@@ -305,7 +305,7 @@ frame_class='
   function fn(line,   f) {
     f = line; gsub(/\(anonymous namespace\)/, "{anon}", f)
     if (f !~ / in /) { sub(/^[^(]*\(/, "", f); sub(/\).*$/, "", f); sub(/^.*\//, "", f); return f }
-    sub(/^ *#[0-9]+ 0x[0-9a-f]+ in /, "", f); sub(/\(.*$/, "", f); sub(/ .*$/, "", f)
+    sub(/^ *#[0-9]+ 0x[0-9a-f]+ in /, "", f); sub(/\(.*$/, "", f); sub(/^.* /, "", f)
     return f
   }'
 # Prints "library|<summary>" or "damprig|<summary>" for the first report in a log: library
@@ -345,7 +345,6 @@ printf '%-8s %6s %12s %9s %8s %6s %6s %8s %8s %s\n' target secs executions exec/
   rss_mb findings library
 library_report=()
 leak_report=()
-unreproduced_report=()
 limits=(-rss_limit_mb=512 -malloc_limit_mb=256 -timeout=10)
 # The crash's input once more, alone, with full stacks for the allocation (ASan records
 # allocation stacks with the fast unwinder, which stops at the first library built without
@@ -365,7 +364,7 @@ run() {  # name, binary, corpus, max_len, leaks (1: per input while fuzzing, 0: 
   local name=$1 bin=$2 corpus=$3 max_len=$4 leaks=$5 extra=$6
   shift 6
   local seeds=$(ls "$corpus" | wc -l)
-  local t0=$SECONDS execs=0 rss=0 own=0 lib=0 segment=0 cov="?" ft="?" corp="?" left
+  local t0=$SECONDS execs=0 reload=0 rss=0 own=0 lib=0 segment=0 cov="?" ft="?" corp="?" left
   while :; do
     left=$((secs - (SECONDS - t0)))
     [ "$left" -ge 5 ] && [ "$execs" -lt "$max_runs" ] && [ "$segment" -lt 200 ] || break
@@ -380,6 +379,7 @@ run() {  # name, binary, corpus, max_len, leaks (1: per input while fuzzing, 0: 
     last=$(grep -E '^#[0-9]+' "$log" | tail -1 || true)
     [ -n "$e" ] || e=$(grep -oE '^#[0-9]+' <<<"$last" | tr -d '#' || echo 0)
     execs=$((execs + ${e:-0}))
+    reload=$((reload + $(grep -oE '^#[0-9]+[[:space:]]+INITED' "$log" | grep -oE '[0-9]+' || echo 0)))
     r=$(grep -oE 'stat::peak_rss_mb: *[0-9]+' "$log" | grep -oE '[0-9]+$' | tail -1 || true)
     [ -n "$r" ] || r=$(grep -oE 'rss: [0-9]+' <<<"$last" | grep -oE '[0-9]+' || echo 0)
     [ "${r:-0}" -gt "$rss" ] && rss=$r
@@ -400,12 +400,11 @@ run() {  # name, binary, corpus, max_len, leaks (1: per input while fuzzing, 0: 
     # seeing it, so whether it faults depends on the heap) may have entered the corpus: out
     # with it, or every restart would stop on it while loading.
     [ -n "$unit" ] && rm -f "$corpus/$(basename "$unit" | sed 's/^.*-//')"
-    if [ "$report" = "$log" ] && [ -n "$unit" ]; then
-      # Not again when run alone (an RSS limit reached by what earlier inputs left allocated,
-      # a timeout under load): kept with the findings, listed apart.
-      unreproduced_report+=("$name: $summary -- $unit")
-      echo "  $name: not reproduced alone: $summary -- $unit" >&2
-    elif [ "$verdict" = library ] && [ -n "$unit" ] && [ -f "$unit" ]; then
+    # Not again when run alone (libhdf5 reading outside its buffers faults only with some heap
+    # layouts; an RSS limit reached by what earlier inputs left allocated): classified by the
+    # stack of the fuzzing run, and said so.
+    [ "$report" = "$log" ] && [ -n "$unit" ] && summary="$summary [not reproduced alone]"
+    if [ "$verdict" = library ] && [ -n "$unit" ] && [ -f "$unit" ]; then
       lib=$((lib + 1))
       local kept="$out/library/$(basename "$unit")"
       mv "$unit" "$kept"
@@ -420,7 +419,7 @@ run() {  # name, binary, corpus, max_len, leaks (1: per input while fuzzing, 0: 
   local spent=$((SECONDS - t0))
   [ "$spent" -gt 0 ] || spent=1
   printf '%-8s %6s %12s %9s %8s %6s %6s %8s %8s %s\n' "$name" "$spent" "$execs" $((execs / spent)) \
-    "$corp" "$cov" "$ft" "$rss" "$own" "$lib (seeds $seeds, runs $segment)"
+    "$corp" "$cov" "$ft" "$rss" "$own" "$lib (seeds $seeds; $segment runs, $reload executions reloading the corpus)"
   if [ "$leaks" = 0 ] && [ "$segment" -gt 0 ]; then
     # Leaks, once over the whole corpus: libhdf5 leaks on many of its error paths, which
     # per-input leak checks would report every few seconds.
@@ -451,10 +450,6 @@ if [ ${#library_report[@]} -gt 0 ]; then
   printf '%s\n' "${library_report[@]}" | awk -F' -- ' '
     { n[$1]++; if (!($1 in first)) { first[$1] = $2; order[++k] = $1 } }
     END { for (i = 1; i <= k; i++) printf "  %dx %s -- first: %s\n", n[order[i]], order[i], first[order[i]] }'
-fi
-if [ ${#unreproduced_report[@]} -gt 0 ]; then
-  echo "not reproduced when run alone (inputs in <work dir>/artifacts):"
-  printf '  %s\n' "${unreproduced_report[@]}"
 fi
 if [ ${#leak_report[@]} -gt 0 ]; then
   echo "leak passes:"

@@ -81,6 +81,9 @@ inline std::uint32_t lookup3(const std::uint8_t* k, std::size_t length) {
 struct Block {
   std::size_t begin = 0;
   std::size_t length = 0;
+  /// Superblock or object header (chunk): where the values damprig checks are stored
+  /// (dataspace, datatype, layout, compact attributes, links); else an index or heap block.
+  bool object = false;
 };
 
 /// What the mutator knows about one input: where its superblock is and its checksummed blocks.
@@ -121,7 +124,7 @@ inline Layout find_layout(const std::uint8_t* data, std::size_t size) {
     const std::size_t o = data[sb + 9];
     // Superblock v2/v3: signature, version, offset and length sizes, flags, four addresses.
     if ((version == 2 || version == 3) && checksum_matches(data, size, sb, 12 + 4 * o)) {
-      out.blocks.push_back({sb, 12 + 4 * o});
+      out.blocks.push_back({sb, 12 + 4 * o, true});
     }
   }
   for (std::size_t p = 0; p + 6 <= size; ++p) {
@@ -142,7 +145,7 @@ inline Layout find_layout(const std::uint8_t* data, std::size_t size) {
         for (std::size_t i = 0; i < width; ++i) chunk |= std::uint64_t{data[at + i]} << (8 * i);
         const std::size_t length = at + width - p + static_cast<std::size_t>(chunk);
         if (chunk < size && checksum_matches(data, size, p, length)) {
-          out.blocks.push_back({p, length});
+          out.blocks.push_back({p, length, true});
           p += length + 3;
           continue;
         }
@@ -150,7 +153,8 @@ inline Layout find_layout(const std::uint8_t* data, std::size_t size) {
     }
     for (std::size_t length = 6; length <= kSearchBound && p + length + 4 <= size; ++length) {
       if (checksum_matches(data, size, p, length)) {
-        out.blocks.push_back({p, length});
+        const bool object = std::memcmp(sig, "OHDR", 4) == 0 || std::memcmp(sig, "OCHK", 4) == 0;
+        out.blocks.push_back({p, length, object});
         p += length + 3;
         break;
       }
@@ -210,12 +214,22 @@ inline std::size_t mutate(std::uint8_t* data, std::size_t size, std::size_t max_
     for (std::size_t i = 0; i < layout.blocks.size(); ++i) {
       std::memcpy(signatures[i].data(), data + layout.blocks[i].begin, 4);
     }
-    // One to four windows, most of them in metadata.
+    // One to four windows: most in object headers, where damprig's layout checks get their
+    // values; fewer in the index and heap blocks (B-trees, fractal heaps, free space, chunk
+    // indexes), whose decoders in libhdf5 1.10 fault on many crafted values; the rest anywhere
+    // (raw data, the global heap of variable-length strings, unchecksummed blocks).
+    std::vector<std::size_t> objects, indexes;
+    for (std::size_t i = 0; i < layout.blocks.size(); ++i) {
+      (layout.blocks[i].object ? objects : indexes).push_back(i);
+    }
     const int windows = static_cast<int>(uniform(1, 4));
     for (int w = 0; w < windows; ++w) {
       std::size_t at;
-      if (!layout.blocks.empty() && chance(0.8)) {
-        const Block& b = layout.blocks[uniform(0, layout.blocks.size() - 1)];
+      const double where = std::uniform_real_distribution<double>(0, 1)(rng);
+      const std::vector<std::size_t>* pool =
+          where < 0.6 ? &objects : where < 0.8 ? &indexes : nullptr;
+      if (pool != nullptr && !pool->empty()) {
+        const Block& b = layout.blocks[(*pool)[uniform(0, pool->size() - 1)]];
         at = uniform(b.begin, b.begin + b.length - 1);
       } else {
         at = uniform(0, size - 1);

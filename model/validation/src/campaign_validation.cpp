@@ -103,6 +103,7 @@ ValidationSpec campaign_validation(const CampaignValidationOptions& o) {
   const auto make_run = [&](const MeasuredCondition& c, std::vector<std::string>& gaps) {
     Condition run;
     run.rpm = c.rpm;
+    run.label = c.id;
     if (c.kind == "equivalent_mass" || c.kind == "bolted_mass" || c.kind == "none") {
       run.scene_set.push_back(fmt::format("damper.kind=\"{}\"", c.kind));
       if (c.kind != "none") {

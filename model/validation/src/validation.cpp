@@ -1,6 +1,7 @@
 #include "damprig/validation/validation.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -14,6 +15,7 @@
 #include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 
+#include "damprig/acquisition/recording_io.hpp"
 #include "damprig/analysis/procedure.hpp"
 #include "damprig/analysis/profile.hpp"
 #include "damprig/common/config.hpp"
@@ -79,8 +81,12 @@ Condition swept(const Condition& base, const Sweep& sw, double value) {
 // One condition: the scene with its overrides, run from rest for the settle plus the record,
 // analysed with the paper's procedure. ConfigError propagates (a file or override that does not
 // load is the user's to fix); a run that stops is a result.
+// HDF5 writes from the condition workers one at a time (the library is not thread-safe).
+std::mutex g_run_write_mutex;
+
 ConditionResult run_condition(const ValidationSpec& spec, const ConfigDocument& scene_doc,
-                              const analysis::AnalysisProfile& profile, const Condition& cond) {
+                              const analysis::AnalysisProfile& profile, const Condition& cond,
+                              const std::filesystem::path& run_file) {
   const auto t0 = std::chrono::steady_clock::now();
   ConditionResult res;
   res.condition = cond;
@@ -137,6 +143,16 @@ ConditionResult run_condition(const ValidationSpec& spec, const ConfigDocument& 
   Recording rec;
   rec.meta = scene::scene_recording_meta(*model, doc);
   rec.data = std::move(r.acceleration);
+  if (!run_file.empty()) {
+    // Named as its own condition, so a report shows it beside the measured one, not among
+    // its trials.
+    rec.meta.condition_id = run_file.stem().string();
+    rec.meta.trial = 1;
+    rec.meta.extra["validation.condition"] = cond.key();
+    const std::lock_guard<std::mutex> lock(g_run_write_mutex);
+    acquisition::write_recording(run_file, rec);
+    res.run_file = run_file;
+  }
   const auto ar = analysis::analyze_recording(profile, std::move(rec), cond.key());
   res.metrics = ar.scalar_metrics();
   res.wall_time_s =
@@ -145,6 +161,16 @@ ConditionResult run_condition(const ValidationSpec& spec, const ConfigDocument& 
 }
 
 }  // namespace
+
+std::string model_run_file_name(const std::string& name) {
+  std::string out = name.empty() ? std::string("condition") : name;
+  for (char& ch : out) {
+    const bool ok = std::isalnum(static_cast<unsigned char>(ch)) || ch == '.' || ch == '-' ||
+                    ch == '_';
+    if (!ok) ch = '_';
+  }
+  return out + "_model.h5";
+}
 
 std::string Condition::key() const {
   std::string k = fmt::format("rpm={:.17g}", rpm);
@@ -322,6 +348,23 @@ ValidationResult run_validation(const ValidationSpec& spec, const RunOptions& op
     }
   };
 
+  // Where each condition's simulated recording goes, if anywhere: its label (a campaign's
+  // condition id), else the first row that uses it.
+  std::vector<std::filesystem::path> run_files(conds.size());
+  if (!options.runs_dir.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(options.runs_dir, ec);
+    if (ec) {
+      throw IoError(fmt::format("{}: cannot create the folder for the model runs: {}",
+                                options.runs_dir.string(), ec.message()));
+    }
+    for (std::size_t i = 0; i < conds.size(); ++i) {
+      std::string name = conds[i].label;
+      if (name.empty() && !readers[i].empty()) name = readers[i].front()->id;
+      run_files[i] = options.runs_dir / model_run_file_name(name);
+    }
+  }
+
   out.conditions.resize(conds.size());
   std::atomic<std::size_t> next{0};
   std::mutex mu;
@@ -333,7 +376,7 @@ ValidationResult run_validation(const ValidationSpec& spec, const RunOptions& op
       const std::size_t i = next.fetch_add(1);
       if (i >= conds.size()) return;
       try {
-        ConditionResult res = run_condition(spec, scene_doc, profile, conds[i]);
+        ConditionResult res = run_condition(spec, scene_doc, profile, conds[i], run_files[i]);
         check_metrics(res, i);
         const std::lock_guard<std::mutex> lock(mu);
         out.conditions[i] = std::move(res);
@@ -479,6 +522,8 @@ std::string to_json(const ValidationSpec& spec, const ValidationResult& result, 
            {"wall_time_s", c.wall_time_s},
            {"metrics", m}};
     if (!c.status.ok()) j["status"] = c.status.message();
+    if (!c.condition.label.empty()) j["label"] = c.condition.label;
+    if (!c.run_file.empty()) j["run_file"] = c.run_file.string();
     if (!c.level.empty()) {
       j["level"] = c.level;
       j["level_reasons"] = c.level_reasons;

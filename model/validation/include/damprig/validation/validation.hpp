@@ -25,6 +25,8 @@ struct Condition {
   /// The output depends on restitution (a restitution sweep): the selector then picks a
   /// level that models impacts.
   bool needs_restitution = false;
+  /// A person's name for the run (a campaign's condition id); not part of its identity.
+  std::string label;
   /// Identity of the run: equal conditions are simulated once and shared between rows.
   std::string key() const;
 };
@@ -113,6 +115,8 @@ struct ConditionResult {
   double damper_dissipated_j = 0.0;     ///< by the beads over the run (their energy audit)
   double structure_dissipated_j = 0.0;  ///< viscous: mesh, bearings, mounts, coupling
   double wall_time_s = 0.0;
+  /// The simulated recording, when RunOptions::runs_dir asked for it ("" otherwise).
+  std::filesystem::path run_file;
   std::vector<std::pair<std::string, double>> metrics;
   /// The named metric, or NaN when the run stopped or the metric is unknown.
   double metric(const std::string& name) const;
@@ -156,6 +160,11 @@ struct RunOptions {
   unsigned threads = 1;             ///< conditions simulated at once
   std::vector<std::string> only;    ///< row ids to run (empty: every row)
   std::vector<std::string> identified_from;  ///< rows the scene was identified from
+  /// When set, each condition's simulated recording is written there as
+  /// <name>_model.h5 (its condition_id <name>_model: the campaign's condition id, else the
+  /// first row that uses it), so that a report overlays it on the measured trials. Existing
+  /// files are replaced; the folder is created.
+  std::filesystem::path runs_dir;
   /// Called after each condition, from the worker that ran it (serialised).
   std::function<void(const ConditionResult&, std::size_t done, std::size_t total)> progress;
 };
@@ -173,5 +182,10 @@ std::string to_json(const ValidationSpec& spec, const ValidationResult& result, 
 std::string to_table(const ValidationSpec& spec, const ValidationResult& result);
 
 std::string quantity_name(Quantity q);
+
+/// The file name run_validation writes a condition's simulated recording under (RunOptions::
+/// runs_dir): `name` (a condition id or row id) with characters other than letters, digits,
+/// '.', '-' and '_' replaced by '_', then "_model.h5".
+std::string model_run_file_name(const std::string& name);
 
 }  // namespace damprig::validation
