@@ -103,9 +103,7 @@ void run(const AnalyzeOptions& o, const GlobalOptions& global) {
     paths.push_back(f.string());
     flags.push_back(true);
   }
-  const int threads = o.threads > 0
-                          ? o.threads
-                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int threads = use_threads(o.threads);
   // Reads are serialised (libhdf5 takes a global lock anyway); the analyses overlap.
   std::mutex read_mutex;
   analysis::AnalyzeOptions ao;

@@ -53,13 +53,13 @@ gen="$here/build/release/common/generated"
 cli="$here/build/release/apps/damprig"
 [ -d "$gen" ] && [ -x "$cli" ] || "$here/scripts/build.sh" release >/dev/null
 py=/usr/bin/python3  # Debian's, with h5py and scipy for the foreign-file seeds
-# A malloc that cannot be satisfied returns NULL, as glibc's does for the sizes a crafted
-# header asks for (HDF5 and libmatio then report the failure); an allocation over the
-# -malloc_limit_mb limit that does succeed is still a finding, and a failed operator new is
-# reported as out-of-memory.
-# The quarantine that catches a use after free is 64 MB instead of 256 MB: the limit of
-# -rss_limit_mb is for the readers.
-asan_base="allocator_may_return_null=1:quarantine_size_mb=64"
+# A malloc over 256 MB (the -malloc_limit_mb limit) fails and returns NULL, as a crafted
+# header's sizes make glibc's fail: libhdf5 and libmatio then report the failure, which is
+# what is tested, instead of ASan mapping (and poisoning the shadow of) gigabytes first. An
+# operator new over the limit (damprig's own allocations) is reported as out-of-memory, a
+# finding. The quarantine that catches a use after free is 64 MB instead of 256 MB, so that
+# -rss_limit_mb measures the readers.
+asan_base="allocator_may_return_null=1:max_allocation_size_mb=256:quarantine_size_mb=64"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
 
 # ---- build ----
@@ -305,7 +305,7 @@ frame_class='
   function fn(line,   f) {
     f = line; gsub(/\(anonymous namespace\)/, "{anon}", f)
     if (f !~ / in /) { sub(/^[^(]*\(/, "", f); sub(/\).*$/, "", f); sub(/^.*\//, "", f); return f }
-    sub(/^ *#[0-9]+ 0x[0-9a-f]+ in /, "", f); sub(/\(.*$/, "", f); sub(/^.* /, "", f)
+    sub(/^ *#[0-9]+ 0x[0-9a-f]+ in /, "", f); sub(/ *\(.*$/, "", f); sub(/^.* /, "", f)
     return f
   }'
 # Prints "library|<summary>" or "damprig|<summary>" for the first report in a log: library

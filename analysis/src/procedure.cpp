@@ -15,6 +15,7 @@
 #include "damprig/analysis/real_fft.hpp"
 #include "damprig/analysis/sos_filter.hpp"
 #include "damprig/common/errors.hpp"
+#include "damprig/common/thread_pool.hpp"
 #include "damprig/common/log.hpp"
 #include "damprig/common/numbers.hpp"
 
@@ -77,6 +78,9 @@ std::vector<double> gather_unmasked(std::span<const double> s,
 
 // Runs f(begin, end) on `threads` contiguous groups of [0, n) (the calling thread takes the
 // first); the first exception thrown by any group is rethrown after all have finished.
+// f(begin, end) over `threads` contiguous groups of [0, n), on the shared pool (a region
+// started inside another region, e.g. a calibration's model run, runs its groups inline); the
+// first exception (in group order) is rethrown after all have finished.
 template <class F>
 void parallel_groups(int threads, std::size_t n, F&& f) {
   const auto t = static_cast<std::size_t>(std::max(1, threads));
@@ -85,51 +89,32 @@ void parallel_groups(int threads, std::size_t n, F&& f) {
     return;
   }
   std::vector<std::exception_ptr> errors(t);
-  std::vector<std::thread> pool;
-  auto group = [&](std::size_t g) {
+  ThreadPool::shared().run(t, t, [&](std::size_t, std::size_t g) {
     try {
       f(g * n / t, (g + 1) * n / t);
     } catch (...) {
       errors[g] = std::current_exception();
     }
-  };
-  try {
-    for (std::size_t g = 1; g < t; ++g) pool.emplace_back(group, g);
-  } catch (...) {
-    for (auto& th : pool) th.join();  // a thread that could not start: finish the others
-    throw;
-  }
-  group(0);
-  for (auto& th : pool) th.join();
+  });
   for (auto& e : errors) {
     if (e) std::rethrow_exception(e);
   }
 }
 
-// f(worker, channel) for every channel, channels handed out one at a time to `threads`
-// workers; the first exception (in channel order) is rethrown after all have finished.
+// f(worker, channel) for every channel, channels handed out one at a time to at most
+// `threads` workers of the shared pool; the first exception (in channel order) is rethrown
+// after all have finished.
 template <class F>
 void parallel_channels(int threads, std::size_t n, F&& f) {
   std::vector<std::exception_ptr> errors(n);
-  std::atomic<std::size_t> next{0};
-  auto work = [&](int worker) {
-    for (std::size_t c = next++; c < n; c = next++) {
-      try {
-        f(worker, c);
-      } catch (...) {
-        errors[c] = std::current_exception();
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  try {
-    for (int w = 1; w < threads; ++w) pool.emplace_back(work, w);
-  } catch (...) {
-    for (auto& th : pool) th.join();
-    throw;
-  }
-  work(0);
-  for (auto& th : pool) th.join();
+  ThreadPool::shared().run(n, static_cast<std::size_t>(std::max(1, threads)),
+                           [&](std::size_t worker, std::size_t c) {
+                             try {
+                               f(static_cast<int>(worker), c);
+                             } catch (...) {
+                               errors[c] = std::current_exception();
+                             }
+                           });
   for (auto& e : errors) {
     if (e) std::rethrow_exception(e);
   }
@@ -940,30 +925,21 @@ std::vector<RecordingResult> analyze_recordings(
   options.threads = n <= 1 ? threads : 1;
   std::vector<RecordingResult> out(n);
   std::vector<std::exception_ptr> errors(n);
-  std::atomic<std::size_t> next{0};
   std::atomic<bool> failed{false};
-  auto work = [&] {
-    std::unique_ptr<ProfileRunner> runner;
-    for (std::size_t i = next++; i < n; i = next++) {
-      if (failed) break;
-      try {
-        if (!runner) runner = std::make_unique<ProfileRunner>(profile, options);
-        out[i] = runner->run(load(i), label(i));
-      } catch (...) {
-        errors[i] = std::current_exception();
-        failed = true;
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  try {
-    for (int t = 1; t < file_threads; ++t) pool.emplace_back(work);
-  } catch (...) {
-    for (auto& th : pool) th.join();
-    throw;
-  }
-  work();
-  for (auto& th : pool) th.join();
+  // One runner (its FFT plans and buffers) per worker of the shared pool.
+  std::vector<std::unique_ptr<ProfileRunner>> runners(static_cast<std::size_t>(file_threads));
+  ThreadPool::shared().run(n, static_cast<std::size_t>(file_threads),
+                           [&](std::size_t worker, std::size_t i) {
+                             if (failed) return;
+                             try {
+                               auto& runner = runners[worker];
+                               if (!runner) runner = std::make_unique<ProfileRunner>(profile, options);
+                               out[i] = runner->run(load(i), label(i));
+                             } catch (...) {
+                               errors[i] = std::current_exception();
+                               failed = true;
+                             }
+                           });
   for (auto& e : errors) {
     if (e) std::rethrow_exception(e);
   }

@@ -448,3 +448,43 @@ TEST_CASE("bad recording files give one clear IoError naming the file", "[acquis
     CHECK_THAT(io_message(dir / "other.h5"), Catch::Contains("not a damprig recording"));
   }
 }
+
+// Found by bench/fuzz.sh (hdf5 target): the foreign-file reader allocated whatever extent a
+// dataset's header claims, so a file of a few kilobytes ended in std::bad_alloc (or, with the
+// element count wrapping around, a buffer too small for the read).
+TEST_CASE("an HDF5 dataset whose values the file does not store is refused, not allocated",
+          "[acquisition][io][scipy]") {
+  TempDir dir;
+  spit(dir / "make.py", R"(import sys, h5py
+def accel(f, **kw):
+    d = f.create_dataset("accel", **kw)
+    d.attrs["fs"] = 5120.0
+    return d
+with h5py.File(sys.argv[1] + "/never_written.h5", "w") as f:
+    accel(f, shape=(2**40, 3), dtype="f4")
+with h5py.File(sys.argv[1] + "/resized.h5", "w") as f:
+    accel(f, data=[[1.0, 2.0, 3.0]] * 8, maxshape=(None, 3), chunks=(8, 3)).resize(2**40, axis=0)
+with h5py.File(sys.argv[1] + "/one_chunk_unwritten.h5", "w") as f:
+    accel(f, data=[[1.0, 2.0, 3.0]] * 8, maxshape=(None, 3), chunks=(8, 3)).resize(16, axis=0)
+)");
+  const auto r = damprig::test::run_process(
+      {damprig::test::system_python(), (dir / "make.py").string(), dir.path().string()});
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  for (const char* name : {"never_written.h5", "resized.h5"}) {
+    const auto p = dir / name;
+    std::string what = "no IoError";
+    try {
+      read_recording(p);
+    } catch (const IoError& e) {
+      what = e.what();
+    }
+    CHECK_THAT(what, Catch::Contains(p.string()) && Catch::Contains("1099511627776 x 3") &&
+                         Catch::Contains("never written"));
+  }
+  // Unwritten chunks of a dataset that is mostly stored read as the fill value, as before.
+  const Recording rec = read_recording(dir / "one_chunk_unwritten.h5");
+  CHECK(rec.data.n_samples() == 16);
+  CHECK(rec.data.channel(2)[7] == 3.0);
+  CHECK(rec.data.channel(2)[8] == 0.0);
+}

@@ -7,6 +7,8 @@
 
 #include <catch2/catch.hpp>
 
+#include "damprig/common/thread_pool.hpp"
+
 #include "damprig/analysis/procedure.hpp"
 #include "damprig/analysis/spectrum.hpp"
 #include "damprig/analysis/window.hpp"
@@ -210,6 +212,11 @@ TEST_CASE("estimate_mesh_speed: a sideband inside one harmonic's window does not
 }
 
 TEST_CASE("procedure: the same numbers for every thread count, files in input order") {
+  // The shared pool with three threads, whatever DAMPRIG_THREADS the test run sets.
+  struct Threads {
+    Threads() { damprig::ThreadPool::set_threads(3); }
+    ~Threads() { damprig::ThreadPool::set_threads(0); }
+  } threads_for_this_test;
   const auto p = chung2023_profile();
   std::vector<std::string> json;
   for (const int threads : {1, 2, 3}) {

@@ -4,6 +4,8 @@
 
 #include <catch2/catch.hpp>
 
+#include "damprig/common/thread_pool.hpp"
+
 #include "damprig/calibration/calibrator.hpp"
 #include "damprig/calibration/synthetic_simulator.hpp"
 #include "damprig/common/errors.hpp"
@@ -114,6 +116,11 @@ TEST_CASE("a locked-bed condition is reported as carrying no information", "[cal
 }
 
 TEST_CASE("results do not depend on the thread count", "[calibration]") {
+  // The shared pool with three threads, whatever DAMPRIG_THREADS the test run sets.
+  struct Threads {
+    Threads() { damprig::ThreadPool::set_threads(3); }
+    ~Threads() { damprig::ThreadPool::set_threads(0); }
+  } threads_for_this_test;
   const SyntheticSimulator sim(SyntheticSpec{});
   const auto measured =
       synthetic_measurement(sim, {{"restitution_pw", 0.3}, {"friction_pw", 0.6}}, 5, 1);

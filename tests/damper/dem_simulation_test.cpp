@@ -442,7 +442,10 @@ void check_same(const DemState<D>& a, const DemState<D>& b) {
 TEST_CASE("DEM holes on the thread pool: bit-identical to one thread, 3D and 2D",
           "[damper][dem][threads]") {
   // Three threads even on a two-core host: more threads than holes' share, tasks interleaved.
-  ThreadPool::set_threads(3);
+  struct Threads {
+    Threads() { ThreadPool::set_threads(3); }
+    ~Threads() { ThreadPool::set_threads(0); }
+  } threads_for_this_test;
   const auto scene =
       load_damper_scene(damprig::test::source_dir() / "configs/dampers/chung_rig.toml");
   {
@@ -466,5 +469,4 @@ TEST_CASE("DEM holes on the thread pool: bit-identical to one thread, 3D and 2D"
     CHECK(one.energy[0].dissipated() > 0.0);
     dem_threads::check_same(one, many);
   }
-  ThreadPool::set_threads(0);
 }

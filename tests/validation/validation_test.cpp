@@ -123,7 +123,9 @@ TEST_CASE("validation: rows share runs, reductions read condition against contro
   TempDir dir("validation");
   const ValidationSpec spec =
       load_validation_file(write_file(dir, std::string(kEmRow) + kParticleRows));
-  const ValidationResult res = run_validation(spec, RunOptions{2, {}, {}, {}});
+  RunOptions two_threads;
+  two_threads.threads = 2;
+  const ValidationResult res = run_validation(spec, two_threads);
   // em, red's control and both sides of "same" are one run; red's beads another.
   REQUIRE(res.conditions.size() == 2);
   REQUIRE(res.rows.size() == 3);
