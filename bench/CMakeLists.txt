@@ -26,3 +26,7 @@ target_link_libraries(recorder_bench PRIVATE damprig::acquisition damprig_hdf5 d
 # Calibration: the GP-emulator search against a brute-force simulator grid on the analytic rig.
 add_executable(calib_bench calib_bench.cpp)
 target_link_libraries(calib_bench PRIVATE damprig::calibration damprig::warnings)
+
+# The shared thread pool: hand-off cost, and the DEM's holes on 1 and 2 threads.
+add_executable(thread_bench thread_bench.cpp)
+target_link_libraries(thread_bench PRIVATE damprig::damper fmt::fmt damprig::warnings)

@@ -81,23 +81,35 @@ stale() {  # target file, inputs...: true if the target is missing or older than
 # builds the tree): a source it refuses for that alone is compiled from a copy whose
 # `for (const auto& [a, b] : m) {` lines bind a and b as references instead, on the same line
 # (#line keeps the original file and line numbers in the debug info and in stacks).
+# An object is rebuilt when its source or a header it includes (from clang's -MMD list) is
+# newer; without a list, when any of the tree's headers is.
 objs=()
+deps_of() {  # object: the files its dependency list names, else the tree's headers
+  local d="${1%.o}.d"
+  if [ -s "$d" ]; then
+    sed -e 's/^[^:]*://' -e 's/\\$//' "$d" | tr -s ' ' '\n' | grep -v '^$'
+  else
+    printf '%s\n' "${headers[@]}"
+  fi
+}
 build_objects() {
   local s o err
   for s in "${srcs[@]}"; do
     o="$out/obj/$(basename "$(dirname "$(dirname "$s")")")_$(basename "${s%.cpp}").o"
     objs+=("$o")
-    if stale "$o" "$s" "${headers[@]}"; then
+    if mapfile -t deps < <(deps_of "$o") && stale "$o" "$s" "${deps[@]}"; then
       echo "compiling $(basename "$s")" >&2
       err="$out/obj/$(basename "$o" .o).err"
-      if ! clang++ "${common[@]}" -fsanitize=fuzzer-no-link,address,undefined -c "$s" -o "$o" 2>"$err"; then
+      rm -f "${o%.o}.d"
+      if ! clang++ "${common[@]}" -MMD -MF "${o%.o}.d" -fsanitize=fuzzer-no-link,address,undefined \
+          -c "$s" -o "$o" 2>"$err"; then
         if grep -q "reference to local binding" "$err"; then
           echo "  (clang 14: structured binding captured by a lambda; compiling a copy that binds references)" >&2
           { printf '#line 1 "%s"\n' "$s"
             sed -E 's/for \(const auto& \[([A-Za-z_]+), ([A-Za-z_]+)\] : ([A-Za-z_.]+)\) \{/for (const auto\& \1_\2_entry : \3) { const auto\& \1 = \1_\2_entry.first; const auto\& \2 = \1_\2_entry.second;/' "$s"
           } >"$out/obj/$(basename "$s")"
-          clang++ "${common[@]}" -I"$(dirname "$s")" -fsanitize=fuzzer-no-link,address,undefined \
-            -c "$out/obj/$(basename "$s")" -o "$o"
+          clang++ "${common[@]}" -I"$(dirname "$s")" -MMD -MF "${o%.o}.d" \
+            -fsanitize=fuzzer-no-link,address,undefined -c "$out/obj/$(basename "$s")" -o "$o"
         else
           cat "$err" >&2
           return 1

@@ -155,11 +155,14 @@ MetaRead read_meta(hid_t file, hid_t samples, std::size_t n_channels, const std:
   const auto scale = h5::read_f64s(samples, "scale", sw);
   const auto offset = h5::read_f64s(samples, "offset", sw);
   const auto full = h5::read_f64s(samples, "full_scale", sw);
-  const auto ppr = h5::has_attr(samples, "pulses_per_rev")
-                       ? h5::read_f64s(samples, "pulses_per_rev", sw)
-                       : std::vector<double>(n_channels, 0.0);
+  // No default list for a file without tacho channels: n_channels is the dataset's extent,
+  // which a damaged header can make anything, and a list of that length would be allocated
+  // before the stored attributes below had been compared with it.
+  const bool has_ppr = h5::has_attr(samples, "pulses_per_rev");
+  const auto ppr = has_ppr ? h5::read_f64s(samples, "pulses_per_rev", sw) : std::vector<double>();
   for (std::size_t n : {names.size(), axes.size(), units.size(), sensors.size(), sens.size(),
-                        scale.size(), offset.size(), full.size(), ppr.size()}) {
+                        scale.size(), offset.size(), full.size(),
+                        has_ppr ? ppr.size() : n_channels}) {
     if (n != n_channels) {
       throw IoError(
           fmt::format("{}: channel attributes list {} entries for {} columns", sw, n, n_channels));
@@ -175,7 +178,7 @@ MetaRead read_meta(hid_t file, hid_t samples, std::size_t n_channels, const std:
     ci.scale = scale[c];
     ci.offset = offset[c];
     ci.full_scale = full[c];
-    ci.pulses_per_rev = ppr[c];
+    ci.pulses_per_rev = has_ppr ? ppr[c] : 0.0;
     out.channels.push_back(std::move(ci));
   }
 

@@ -10,6 +10,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -90,6 +91,7 @@ struct VarInfo {
   std::size_t rows = 0, cols = 0;
   bool complex = false;
   bool rank2 = false;
+  bool compressed = false;  // a v5 variable stored zlib-compressed
   bool numeric() const { return numeric_class(cls) && !complex && rank2; }
   std::size_t count() const { return rows * cols; }
   bool scalar() const { return numeric() && rows == 1 && cols == 1; }
@@ -160,6 +162,7 @@ std::vector<VarInfo> list_vars(mat_t* mat, const std::string& where) {
     i.name = v->name ? v->name : "";
     i.cls = v->class_type;
     i.complex = v->isComplex != 0;
+    i.compressed = v->compression != MAT_COMPRESSION_NONE;
     i.rank2 = v->rank == 2 && v->dims != nullptr;
     if (i.rank2) {
       i.rows = v->dims[0];
@@ -286,6 +289,26 @@ Recording read_foreign_mat(mat_t* mat, const std::vector<VarInfo>& vars, const R
     throw IoError(fmt::format("{}: {} is {} x {}: more than 256 channels either way; not a "
                               "recording",
                               where, picks[0]->name, picks[0]->rows, picks[0]->cols));
+  }
+  {
+    // The dimensions are what a variable's header claims, and libmatio 1.5 reads a v5
+    // variable whose data is shorter than they say without an error (the rest comes from the
+    // bytes that follow, or zeros): a damaged header would have its values allocated for and
+    // then filled with whatever lies beyond. Every value takes at least a byte of the file
+    // (MATLAB may store small integers of a double matrix as 8-bit values), or of its inflated
+    // data when compressed, at most 1032 times the file (deflate's largest ratio; the HDF5
+    // datasets of a v7.3 file may be compressed too).
+    std::error_code ec;
+    const std::uintmax_t file_bytes = std::filesystem::file_size(where, ec);
+    for (const auto* p : picks) {
+      const bool packed = p->compressed || Mat_GetVersion(mat) == MAT_FT_MAT73;
+      const double claimed = static_cast<double>(p->rows) * static_cast<double>(p->cols);
+      if (!ec && claimed > (packed ? 1032.0 : 1.0) * static_cast<double>(file_bytes)) {
+        throw IoError(fmt::format("{}: variable {} claims {} x {} values, more than the file "
+                                  "({} bytes) can hold: its header is damaged",
+                                  where, p->name, p->rows, p->cols, file_bytes));
+      }
+    }
   }
 
   double fs = options.sample_rate_hz;

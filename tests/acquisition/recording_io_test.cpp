@@ -488,3 +488,72 @@ with h5py.File(sys.argv[1] + "/one_chunk_unwritten.h5", "w") as f:
   CHECK(rec.data.channel(2)[7] == 3.0);
   CHECK(rec.data.channel(2)[8] == 0.0);
 }
+
+// Found by bench/fuzz.sh (hdf5 target): a damprig recording whose /data/accel claims more
+// columns than its channel attributes list made read_meta allocate a default pulses_per_rev
+// list for every claimed column before it compared the counts.
+TEST_CASE("a recording whose sample dataset claims more columns than it has channels is refused",
+          "[acquisition][io][scipy]") {
+  TempDir dir;
+  const auto path = dir / "columns.h5";
+  spit(dir / "make.py", R"(import sys, h5py, numpy as np
+with h5py.File(sys.argv[1], "w") as f:
+    f.attrs["format"] = "damprig-recording"
+    f.attrs["schema_version"] = np.int64(1)
+    d = f.create_dataset("data/accel", shape=(0, 2**33), maxshape=(None, 2**33), chunks=(1, 4096),
+                         dtype="f4")
+    d.attrs["sample_rate_hz"] = 5120.0
+    d.attrs["first_sample_index"] = np.int64(0)
+    for key in ("channel_names", "axis_names", "units", "sensor_id"):
+        d.attrs[key] = ["x", "y", "z"]
+    for key in ("sensitivity_mv_per_g", "scale", "offset", "full_scale"):
+        d.attrs[key] = [1.0, 1.0, 1.0]
+    f.create_group("summary").attrs["clean_close"] = np.int64(1)
+)");
+  const auto r = damprig::test::run_process(
+      {damprig::test::system_python(), (dir / "make.py").string(), path.string()});
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  std::string what = "no IoError";
+  try {
+    read_recording(path);
+  } catch (const IoError& e) {
+    what = e.what();
+  }
+  CHECK_THAT(what, Catch::Contains(path.string()) &&
+                       Catch::Contains("channel attributes list 3 entries for 8589934592 columns"));
+}
+
+// Found by bench/fuzz.sh (mat target): the MAT reader took a variable's dimensions from its
+// header and allocated the recording for them; libmatio reads a v5 variable whose data is
+// shorter than its dimensions without an error, so a damaged header also gave samples made of
+// the bytes that follow (here the fs variable) and zeros.
+TEST_CASE("a MAT variable claiming more values than the file holds is refused",
+          "[acquisition][io][scipy]") {
+  TempDir dir;
+  const auto path = dir / "damaged.mat";
+  spit(dir / "make.py", R"(import sys, numpy as np, scipy.io
+scipy.io.savemat(sys.argv[1], {"samples": np.arange(192.0).reshape(64, 3), "fs": 5120.0})
+)");
+  const auto r = damprig::test::run_process(
+      {damprig::test::system_python(), (dir / "make.py").string(), path.string()});
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  CHECK(read_recording(path).data.n_samples() == 64);
+  // The dimensions element of `samples` (miINT32, 8 bytes: 64, 3), its rows made 2490371.
+  std::string bytes = slurp(path);
+  const std::string dims("\x05\0\0\0\x08\0\0\0\x40\0\0\0\x03\0\0\0", 16);
+  const auto at = bytes.find(dims);
+  REQUIRE(at != std::string::npos);
+  const std::string rows("\x03\x00\x26\x00", 4);  // 2490371, little endian
+  bytes.replace(at + 8, 4, rows);
+  spit(path, bytes);
+  std::string what = "no IoError";
+  try {
+    read_recording(path);
+  } catch (const IoError& e) {
+    what = e.what();
+  }
+  CHECK_THAT(what, Catch::Contains(path.string()) &&
+                       Catch::Contains("variable samples claims 2490371 x 3 values"));
+}

@@ -159,8 +159,10 @@ class ForceKernel {
       s_.ang_accel[iu] = DemSpin<D>{};
       s_.contact_count_next[iu] = 0;
     }
-    for (int k = 0; k < 3; ++k) s_.hole_force[static_cast<std::size_t>(3 * hi + k)] = 0.0;
-    s_.hole_torque[static_cast<std::size_t>(hi)] = 0.0;
+    // The hole's load is summed here and stored once at the end: the holes' load entries share
+    // cache lines, and a write per contact from every thread made them bounce between cores.
+    hole_force_[0] = hole_force_[1] = hole_force_[2] = 0.0;
+    hole_torque_ = 0.0;
     const auto& pbb = model_.pairs()[static_cast<std::size_t>(c.pair_bead_bead)];
     const auto& pbw = model_.pairs()[static_cast<std::size_t>(c.pair_bead_wall)];
     const auto& pbe = model_.pairs()[static_cast<std::size_t>(c.pair_bead_end)];
@@ -283,7 +285,7 @@ class ForceKernel {
 
     // Convert forces to accelerations, or hold pinned beads with the gear.
     const double m = c.bead_mass, inv_m = 1.0 / c.bead_mass, inv_i = 1.0 / c.bead_inertia;
-    double* hf = &s_.hole_force[static_cast<std::size_t>(3 * hi)];
+    double* hf = hole_force_;
     for (int i = first; i < last; ++i) {
       auto& a = s_.accel[static_cast<std::size_t>(i)];
       auto& w = s_.ang_accel[static_cast<std::size_t>(i)];
@@ -299,8 +301,7 @@ class ForceKernel {
           t_pin[2] += c.bead_inertia * f_.alpha;
         }
         for (int k = 0; k < D; ++k) hf[k] -= f_pin[k];
-        s_.hole_torque[static_cast<std::size_t>(hi)] -=
-            spin_z<D>(moment(r, f_pin)) + spin_z<D>(t_pin);
+        hole_torque_ -= spin_z<D>(moment(r, f_pin)) + spin_z<D>(t_pin);
         a = DemVec<D>{};
         w = DemSpin<D>{};
       } else {
@@ -313,6 +314,8 @@ class ForceKernel {
         }
       }
     }
+    for (int k = 0; k < 3; ++k) s_.hole_force[static_cast<std::size_t>(3 * hi + k)] = hole_force_[k];
+    s_.hole_torque[static_cast<std::size_t>(hi)] = hole_torque_;
   }
 
  private:
@@ -396,7 +399,7 @@ class ForceKernel {
     return f;
   }
 
-  void wall(int hi, const DemCavity& c, int i, int code, const DemVec<D>& n, double delta,
+  void wall(int /*hi*/, const DemCavity& c, int i, int code, const DemVec<D>& n, double delta,
             const ContactPairCoefficients& pc, double max_overlap, HoleSums& sum) noexcept {
     check_overlap(delta, max_overlap);
     const auto iu = static_cast<std::size_t>(i);
@@ -409,9 +412,8 @@ class ForceKernel {
     s_.ang_accel[iu] += moment(lever, f) + m_roll;
     // Reaction on the gear at the contact point.
     const DemVec<D> cp = from_axis(c, s_.position[iu] + lever);
-    double* hf = &s_.hole_force[static_cast<std::size_t>(3 * hi)];
-    for (int k = 0; k < D; ++k) hf[k] -= f[k];
-    s_.hole_torque[static_cast<std::size_t>(hi)] -= spin_z<D>(moment(cp, f)) + spin_z<D>(m_roll);
+    for (int k = 0; k < D; ++k) hole_force_[k] -= f[k];
+    hole_torque_ -= spin_z<D>(moment(cp, f)) + spin_z<D>(m_roll);
   }
 
   // d = position[j] - position[i] and its square, from the candidate scan.
@@ -450,6 +452,8 @@ class ForceKernel {
   bool rolling_;
   HoleAnomalies& an_;
   double worst_delta_ = 0.0;  // largest overlap met in the current hole, m
+  double hole_force_[3] = {0.0, 0.0, 0.0};  // this hole's load on the gear, summed per contact
+  double hole_torque_ = 0.0;
 };
 
 // Kinetic energy and field power of hole hi, in the frame translating with the gear centre.
