@@ -21,16 +21,21 @@
 #   work dir  binaries, corpora, logs and artifacts; default a temporary folder removed at exit
 #   targets   comma-separated subset of the names above; default all
 # Each target stops after `seconds` or 1 000 000 executions, whichever comes first.
-# Limits: -rss_limit_mb=512 -malloc_limit_mb=256 (an input needing more is a finding: the
-# readers must not allocate beyond what the input implies), -timeout=10 s per input.
+# Limits: -rss_limit_mb=512, -timeout=10 s per input, and 256 MB per allocation: damprig's own
+# allocations over that are findings (the readers must not allocate beyond what the input
+# implies), a library's are library crashes (see asan_base below).
 #
-# A crash stops libFuzzer; the script classifies it by its stack and restarts the target on
-# its corpus for the time left. A crash whose frames, below the first frame in damprig's code,
-# are all inside libhdf5 or libmatio (damprig called H5*/Mat_* and the library failed inside)
-# is a library crash: its input goes to <work>/library/ with its stack in a .txt beside it,
-# and it is not counted as a finding. Anything else (a frame of damprig's code on top, a
-# harness check, an exception other than damprig::Error, a slow input or an allocation over
-# the limit made by damprig) is a finding; its input stays in <work>/artifacts.
+# A crash stops libFuzzer; the script runs the input again alone (full allocation stacks),
+# classifies it by its stack and restarts the target on its corpus for the time left (the
+# executions that re-run the corpus are counted and shown). A crash whose frames, below the
+# first frame in damprig's code, are all inside libhdf5 or libmatio (damprig called H5*/Mat_*
+# and the library failed inside) is a library crash: its input goes to <work>/library/ with
+# its stack in a .txt beside it, and it is not counted as a finding. Anything else (a frame of
+# damprig's code on top, a harness check, an exception other than damprig::Error, a slow input
+# or an allocation over the limit made by damprig) is a finding; its input stays in
+# <work>/artifacts. An input that does not crash again alone is classified by the stack of the
+# fuzzing run and marked so. The HDF5 and MAT targets fuzz without leak checks (libhdf5 leaks
+# on many of its error paths) and get one leak pass over their final corpus instead.
 #
 # Needs clang and libclang-rt-14-dev (scripts/setup-bench.sh installs them), a release build
 # (build/release, for the generated version header and `damprig generate` seeds), and for the
@@ -53,13 +58,13 @@ gen="$here/build/release/common/generated"
 cli="$here/build/release/apps/damprig"
 [ -d "$gen" ] && [ -x "$cli" ] || "$here/scripts/build.sh" release >/dev/null
 py=/usr/bin/python3  # Debian's, with h5py and scipy for the foreign-file seeds
-# A malloc over 256 MB (the -malloc_limit_mb limit) fails and returns NULL, as a crafted
-# header's sizes make glibc's fail: libhdf5 and libmatio then report the failure, which is
-# what is tested, instead of ASan mapping (and poisoning the shadow of) gigabytes first. An
-# operator new over the limit (damprig's own allocations) is reported as out-of-memory, a
-# finding. The quarantine that catches a use after free is 64 MB instead of 256 MB, so that
+# An allocation over 256 MB (the -malloc_limit_mb limit) is reported where it is asked for,
+# with its stack, before ASan maps (and poisons the shadow of) gigabytes for it: damprig's is
+# a finding, a library's a library crash. Not a NULL return: libhdf5 1.10 then collects its
+# free lists, which corrupts them, and later inputs crash where none of them is the cause.
+# The quarantine that catches a use after free is 64 MB instead of 256 MB, so that
 # -rss_limit_mb measures the readers.
-asan_base="allocator_may_return_null=1:max_allocation_size_mb=256:quarantine_size_mb=64"
+asan_base="max_allocation_size_mb=256:quarantine_size_mb=64"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
 
 # ---- build ----
@@ -330,6 +335,9 @@ classify() {
       sub(/^==[0-9]+== ?ERROR: /, "", kind); sub(/ on (unknown )?address.*$/, "", kind)
       sub(/^.*runtime error: /, "UBSan: ", kind); sub(/ \(pc .*$/, "", kind)
       sub(/^==recover-harness== /, "harness check: ", kind)
+      sub(/: memory ranges .* overlap$/, "", kind); sub(/ \(used: [0-9]+Mb; limit: [0-9]+Mb\)/, "", kind)
+      sub(/ on 0x[0-9a-f]+ in thread T0:?/, "", kind); gsub(/0x[0-9a-f]+/, "N", kind)
+      sub(/ \(N after adjustments for alignment, red zones etc\.\)/, "", kind)
       next
     }
     started && /^ *#[0-9]+ 0x/ && !done {

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -107,9 +108,32 @@ std::string lower(std::string s) {
 
 std::string describe(const VarInfo& v) { return fmt::format("{} ({} x {})", v.name, v.rows, v.cols); }
 
+// The most values a variable of the file `where` can hold. Dimensions are what a variable's
+// header claims, and libmatio 1.5 reads a v5 variable whose data is shorter than they say
+// without an error (the rest comes from the bytes that follow, or zeros): a damaged header
+// would have its values allocated for and then filled with whatever lies beyond. Every value
+// takes at least a byte of the file (MATLAB may store small integers of a double matrix as
+// 8-bit values), or of its inflated data when compressed, at most 1032 times the file
+// (deflate's largest ratio; the HDF5 datasets of a v7.3 file may be compressed too).
+double max_values(mat_t* mat, bool compressed, const std::string& where) {
+  std::error_code ec;
+  const std::uintmax_t file_bytes = std::filesystem::file_size(where, ec);
+  if (ec) return std::numeric_limits<double>::infinity();
+  const bool packed = compressed || Mat_GetVersion(mat) == MAT_FT_MAT73;
+  return (packed ? 1032.0 : 1.0) * static_cast<double>(file_bytes);
+}
+
+[[noreturn]] void too_many_values(const std::string& name, std::size_t rows, std::size_t cols,
+                                  const std::string& where) {
+  std::error_code ec;
+  throw IoError(fmt::format("{}: variable {} claims {} x {} values, more than the file ({} "
+                            "bytes) can hold: its header is damaged",
+                            where, name, rows, cols, std::filesystem::file_size(where, ec)));
+}
+
 // Values of a numeric variable as doubles, in MATLAB's column-major order. Refuses a variable
 // whose stored size does not match its dimensions (a damaged file), so nothing reads past it.
-std::vector<double> doubles_of(const matvar_t* v, const std::string& where) {
+std::vector<double> doubles_of(mat_t* mat, const matvar_t* v, const std::string& where) {
   std::size_t n = 1;
   for (int d = 0; d < v->rank; ++d) {
     if (v->dims[d] != 0 && n > (std::size_t{1} << 40) / v->dims[d]) {
@@ -117,6 +141,10 @@ std::vector<double> doubles_of(const matvar_t* v, const std::string& where) {
                                 v->name ? v->name : "?"));
     }
     n *= v->dims[d];
+  }
+  if (static_cast<double>(n) > max_values(mat, v->compression != MAT_COMPRESSION_NONE, where)) {
+    too_many_values(v->name ? v->name : "?", v->rank > 0 ? v->dims[0] : 0,
+                    v->rank > 1 ? v->dims[1] : 1, where);
   }
   const std::size_t elem = Mat_SizeOfClass(v->class_type);
   if (elem == 0 || v->data == nullptr || v->nbytes < n * elem) {
@@ -178,11 +206,27 @@ std::vector<VarInfo> list_vars(mat_t* mat, const std::string& where) {
 
 Recording read_damprig_mat(mat_t* mat, const std::string& where) {
   MatVar meta = read_var(mat, "damprig", where);
+  {
+    // libmatio 1.5 looks a field up without checking what a damaged file leaves it: no field
+    // names, no field array (its size was absurd), or one shorter than the names. damprig
+    // writes a 1 x 1 struct of named fields; anything else is refused before the lookup.
+    const matvar_t* m = meta.get();
+    const unsigned n_fields = Mat_VarGetNumberOfFields(meta.get());
+    char* const* names = Mat_VarGetStructFieldnames(m);
+    bool intact = m->class_type == MAT_C_STRUCT && m->rank == 2 && m->dims != nullptr &&
+                  m->dims[0] == 1 && m->dims[1] == 1 && m->data != nullptr && names != nullptr &&
+                  n_fields > 0 && m->nbytes == n_fields * sizeof(matvar_t*);
+    for (unsigned i = 0; intact && i < n_fields; ++i) intact = names[i] != nullptr;
+    if (!intact) {
+      throw IoError(fmt::format("{}: the damprig struct is damaged: its fields cannot be read",
+                                where));
+    }
+  }
   matvar_t* json = Mat_VarGetStructFieldByName(meta.get(), "sidecar_json_utf8", 0);
   if (json == nullptr || json->class_type != MAT_C_UINT8 || json->data == nullptr) {
     throw IoError(fmt::format("{}: the damprig struct lacks its sidecar_json_utf8 field", where));
   }
-  const auto bytes = doubles_of(json, where);
+  const auto bytes = doubles_of(mat, json, where);
   std::string text(bytes.size(), '\0');
   for (std::size_t i = 0; i < bytes.size(); ++i) text[i] = static_cast<char>(static_cast<int>(bytes[i]));
   nlohmann::json j;
@@ -202,7 +246,7 @@ Recording read_damprig_mat(mat_t* mat, const std::string& where) {
                                 nc, sc.n_frames, sc.channels.size()));
   }
   if (!(sc.sample_rate_hz > 0)) throw DataError(fmt::format("{}: no sample rate in damprig", where));
-  const auto values = doubles_of(samples.get(), where);
+  const auto values = doubles_of(mat, samples.get(), where);
   Recording rec;
   rec.meta = sc.meta;
   rec.gaps = sc.gaps;
@@ -290,24 +334,11 @@ Recording read_foreign_mat(mat_t* mat, const std::vector<VarInfo>& vars, const R
                               "recording",
                               where, picks[0]->name, picks[0]->rows, picks[0]->cols));
   }
-  {
-    // The dimensions are what a variable's header claims, and libmatio 1.5 reads a v5
-    // variable whose data is shorter than they say without an error (the rest comes from the
-    // bytes that follow, or zeros): a damaged header would have its values allocated for and
-    // then filled with whatever lies beyond. Every value takes at least a byte of the file
-    // (MATLAB may store small integers of a double matrix as 8-bit values), or of its inflated
-    // data when compressed, at most 1032 times the file (deflate's largest ratio; the HDF5
-    // datasets of a v7.3 file may be compressed too).
-    std::error_code ec;
-    const std::uintmax_t file_bytes = std::filesystem::file_size(where, ec);
-    for (const auto* p : picks) {
-      const bool packed = p->compressed || Mat_GetVersion(mat) == MAT_FT_MAT73;
-      const double claimed = static_cast<double>(p->rows) * static_cast<double>(p->cols);
-      if (!ec && claimed > (packed ? 1032.0 : 1.0) * static_cast<double>(file_bytes)) {
-        throw IoError(fmt::format("{}: variable {} claims {} x {} values, more than the file "
-                                  "({} bytes) can hold: its header is damaged",
-                                  where, p->name, p->rows, p->cols, file_bytes));
-      }
+  // Before the recording is allocated for what the headers claim (max_values says why).
+  for (const auto* p : picks) {
+    if (static_cast<double>(p->rows) * static_cast<double>(p->cols) >
+        max_values(mat, p->compressed, where)) {
+      too_many_values(p->name, p->rows, p->cols, where);
     }
   }
 
@@ -318,7 +349,7 @@ Recording read_foreign_mat(mat_t* mat, const std::vector<VarInfo>& vars, const R
     for (const auto& v : vars) {
       const std::string l = lower(v.name);
       if (!v.scalar() || !(rate_name(l) || interval_name(l))) continue;
-      const double x = doubles_of(read_var(mat, v.name, where).get(), where).at(0);
+      const double x = doubles_of(mat, read_var(mat, v.name, where).get(), where).at(0);
       if (!(std::isfinite(x) && x > 0)) continue;
       found.emplace_back(v.name, interval_name(l) ? 1.0 / x : x);
     }
@@ -342,7 +373,7 @@ Recording read_foreign_mat(mat_t* mat, const std::vector<VarInfo>& vars, const R
   if (!(fs > 0)) {
     for (const auto& v : vars) {
       if (!v.vector() || v.count() != n || !time_name(lower(v.name))) continue;
-      const auto t = doubles_of(read_var(mat, v.name, where).get(), where);
+      const auto t = doubles_of(mat, read_var(mat, v.name, where).get(), where);
       if (!(t.back() > t.front())) continue;
       const double dt = (t.back() - t.front()) / static_cast<double>(t.size() - 1);
       double worst = 0.0;
@@ -375,7 +406,7 @@ Recording read_foreign_mat(mat_t* mat, const std::vector<VarInfo>& vars, const R
   for (std::size_t k = 0; k < picks.size(); ++k) {
     MatVar v = read_var(mat, picks[k]->name, where);
     if (sample_type_of(v->class_type) == SampleType::kFloat64) rec.sample_type = SampleType::kFloat64;
-    const auto values = doubles_of(v.get(), where);
+    const auto values = doubles_of(mat, v.get(), where);
     if (picks.size() > 1) {
       std::copy(values.begin(), values.end(), rec.data.channel(k).begin());
       continue;

@@ -40,4 +40,15 @@ inline void write_file(const std::filesystem::path& path, const std::uint8_t* da
   out.write(reinterpret_cast<const char*>(data), static_cast<std::streamsize>(size));
 }
 
+/// A file name of the work folder not used before: "<stem>-<n><ext>". libhdf5 recognises a
+/// file it still holds open (one it could not close after a damaged input) by device and
+/// inode and shares what it cached from it with a new open, so one path rewritten for every
+/// input would let one input's metadata leak into the next, a crash no single input causes.
+/// A new name, with the previous file removed, is a new inode.
+inline std::filesystem::path fresh_name(const std::filesystem::path& dir, const std::string& stem,
+                                        const std::string& ext) {
+  static std::uint64_t n = 0;
+  return dir / (stem + "-" + std::to_string(n++) + ext);
+}
+
 }  // namespace fuzz

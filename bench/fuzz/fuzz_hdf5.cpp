@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 
 #include "damprig/acquisition/recording_io.hpp"
 #include "damprig/common/errors.hpp"
@@ -29,7 +30,10 @@ extern "C" std::size_t LLVMFuzzerCustomMutator(std::uint8_t* data, std::size_t s
 }
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  static const auto path = fuzz::work_dir("hdf5") / "input.h5";
+  static std::filesystem::path path;
+  std::error_code ec;
+  if (!path.empty()) std::filesystem::remove(path, ec);
+  path = fuzz::fresh_name(fuzz::work_dir("hdf5"), "input", ".h5");
   fuzz::write_file(path, data, size);
   try {
     const auto rec = damprig::acquisition::read_recording(path);

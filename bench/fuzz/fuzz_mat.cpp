@@ -2,13 +2,17 @@
 // HDF5-based v7.3, damprig's own export or another program's) through read_recording. Any
 // input either reads or throws a damprig::Error. Plain libFuzzer mutation of valid files.
 #include <cstdint>
+#include <filesystem>
 
 #include "damprig/acquisition/recording_io.hpp"
 #include "damprig/common/errors.hpp"
 #include "fuzz_harness.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  static const auto path = fuzz::work_dir("mat") / "input.mat";
+  static std::filesystem::path path;
+  std::error_code ec;
+  if (!path.empty()) std::filesystem::remove(path, ec);
+  path = fuzz::fresh_name(fuzz::work_dir("mat"), "input", ".mat");  // v7.3 is HDF5
   fuzz::write_file(path, data, size);
   try {
     const auto rec = damprig::acquisition::read_recording(path);

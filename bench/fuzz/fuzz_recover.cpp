@@ -4,8 +4,8 @@
 // must read back with read_recording and read_block_table without throwing, hold the rows
 // the report names, and nothing else may be left in the folder (the working copy and the
 // temporary output are removed on every path). On failure no output may exist. Outputs are
-// removed between inputs. The mutator is hdf5_mutator.hpp, with half the mutations
-// truncating.
+// removed between inputs, and every input gets new file names. The mutator is
+// hdf5_mutator.hpp, with half of the mutations truncating.
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -51,10 +51,13 @@ extern "C" std::size_t LLVMFuzzerCustomMutator(std::uint8_t* data, std::size_t s
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   namespace acq = damprig::acquisition;
   static const auto& dir = fuzz::work_dir("recover");
-  static const auto input = dir / "damaged.h5";
-  static const auto output = dir / "recovered.h5";
+  // New names for every input (fuzz_harness.hpp says why): the working copy recovery makes is
+  // named after the output.
+  static std::filesystem::path input;
   std::error_code ec;
-  std::filesystem::remove(output, ec);
+  if (!input.empty()) std::filesystem::remove(input, ec);
+  input = fuzz::fresh_name(dir, "damaged", ".h5");
+  const auto output = fuzz::fresh_name(dir, "recovered", ".h5");
   fuzz::write_file(input, data, size);
   acq::RecoveryReport rep;
   try {

@@ -557,3 +557,56 @@ scipy.io.savemat(sys.argv[1], {"samples": np.arange(192.0).reshape(64, 3), "fs":
   CHECK_THAT(what, Catch::Contains(path.string()) &&
                        Catch::Contains("variable samples claims 2490371 x 3 values"));
 }
+
+// Found by bench/fuzz.sh (mat target, a crash inside libmatio): a MAT v5 export cut short in
+// the damprig struct's field names leaves libmatio with a struct of 20 fields and no names,
+// and its field lookup then dereferenced the missing names (a segmentation fault).
+TEST_CASE("a MAT export cut short in its damprig struct is refused, not looked into",
+          "[acquisition][io]") {
+  TempDir dir;
+  WriteOptions v5;
+  v5.mat_version = "5";
+  write_recording(dir / "whole.mat", damprig::test::sample_recording(), v5);
+  const std::string bytes = slurp(dir / "whole.mat");
+  // The struct's field names, each padded to the longest: "format" comes first.
+  const auto names = bytes.find(std::string("format\0", 7));
+  REQUIRE(names != std::string::npos);
+  const auto path = dir / "cut.mat";
+  spit(path, bytes.substr(0, names + 100));
+  std::string what = "no IoError";
+  try {
+    read_recording(path);
+  } catch (const IoError& e) {
+    what = e.what();
+  }
+  CHECK_THAT(what, Catch::Contains(path.string()) &&
+                       Catch::Contains("the damprig struct is damaged"));
+}
+
+// Found by bench/fuzz.sh (mat target): a damprig export whose sidecar_json_utf8 field claims
+// more bytes than the file holds was converted to doubles at 8 bytes a byte (512 MB for a
+// 6 kB file) from what libmatio filled in beyond the field's data.
+TEST_CASE("a damprig MAT field claiming more values than the file holds is refused",
+          "[acquisition][io]") {
+  TempDir dir;
+  WriteOptions v5;
+  v5.mat_version = "5";
+  const auto path = dir / "field.mat";
+  write_recording(path, damprig::test::sample_recording(), v5);
+  std::string bytes = slurp(path);
+  // The field is a uint8 row (array flags: class 9) whose dimensions element (miINT32, 8
+  // bytes) follows: 1 x <length of the JSON text>, the length made 2^24.
+  const std::string uint8_row("\x06\0\0\0\x08\0\0\0\x09\0\0\0\0\0\0\0\x05\0\0\0\x08\0\0\0\x01\0\0\0",
+                              28);
+  const auto at = bytes.rfind(uint8_row);
+  REQUIRE(at != std::string::npos);
+  bytes.replace(at + 28, 4, std::string("\0\0\0\x01", 4));
+  spit(path, bytes);
+  std::string what = "no IoError";
+  try {
+    read_recording(path);
+  } catch (const IoError& e) {
+    what = e.what();
+  }
+  CHECK_THAT(what, Catch::Contains(path.string()) && Catch::Contains("claims 1 x 16777216 values"));
+}

@@ -282,3 +282,43 @@ TEST_CASE("recover: a clean file is copied as it is, and what cannot be recovere
   CHECK(!std::filesystem::exists(dir / "x.h5"));
   CHECK(!std::filesystem::exists(dir / "y.h5"));
 }
+
+// Found by bench/fuzz.sh (recover target): a recording whose sample extent and committed
+// counter claim more rows than the file stores had all of them allocated for before anything
+// was read (14 million rows, 346 MB, for a file of 15 kB; a larger claim ended in
+// std::bad_alloc), by recovery and by read_recording alike.
+TEST_CASE("recover: a file claiming more committed rows than it stores is refused, not allocated",
+          "[acquisition][io][recover][scipy]") {
+  namespace rt = recover_test;
+  TempDir dir;
+  const auto path = dir / "claims.h5";
+  {
+    int fd[2];
+    REQUIRE(::pipe(fd) == 0);
+    rt::stream(path, fd[1], 2 * rt::kChunk);
+    ::close(fd[0]);
+    ::close(fd[1]);
+  }
+  std::ofstream(dir / "claim.py") << "import sys, h5py\n"
+                                     "with h5py.File(sys.argv[1], 'r+') as f:\n"
+                                     "    f['data/accel'].resize(2**40, axis=0)\n"
+                                     "    f['acq/counters'][0] = 2**40\n";
+  const auto r = damprig::test::run_process(
+      {damprig::test::system_python(), (dir / "claim.py").string(), path.string()});
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  const auto refusal = [](const auto& call) {
+    try {
+      call();
+    } catch (const IoError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no IoError");
+  };
+  const std::string claim = "claims 1099511627776 committed rows of 3 channels";
+  CHECK_THAT(refusal([&] { read_recording(path); }),
+             Catch::Contains(path.string()) && Catch::Contains(claim));
+  CHECK_THAT(refusal([&] { recover_recording(path, dir / "out.h5"); }),
+             Catch::Contains("cannot be recovered") && Catch::Contains(claim));
+  CHECK(!std::filesystem::exists(dir / "out.h5"));
+}
