@@ -163,15 +163,17 @@ Recording read_foreign(const std::filesystem::path& path, const ForeignOptions& 
     // The extent is only what the header claims: a dataset created or resized but never
     // written, or a damaged header (libhdf5 1.10 opens one whose extent exceeds its maximum),
     // would have its values allocated for (std::bad_alloc, or n * nch wrapping around) although
-    // the file holds none of them. 1032:1 is deflate's largest ratio.
+    // the file holds none of them. 1032:1 is deflate's largest ratio. The file's size, not
+    // libhdf5's storage size: that walks a chunk index a damaged file can make endless.
+    std::error_code ec;
+    const std::uintmax_t file_bytes = std::filesystem::file_size(path, ec);
     Hid t(H5Dget_type(d.get()));
-    const double stored = static_cast<double>(H5Dget_storage_size(d.get()));
     const double values = static_cast<double>(n) * static_cast<double>(nch);
     const double element = static_cast<double>(std::max<std::size_t>(H5Tget_size(t.get()), 1));
-    if (values * element > 1032.0 * stored) {
-      throw IoError(fmt::format("{}: {} is {} x {} but the file stores {} bytes of it: its "
-                                "values were never written, or its header is damaged",
-                                where, pick.path, rows, cols, H5Dget_storage_size(d.get())));
+    if (!ec && values * element > 1032.0 * static_cast<double>(file_bytes)) {
+      throw IoError(fmt::format("{}: {} is {} x {}, more than the file ({} bytes) can hold: "
+                                "its values were never written, or its header is damaged",
+                                where, pick.path, rows, cols, file_bytes));
     }
   }
 

@@ -457,17 +457,20 @@ Recording read(const std::filesystem::path& path, bool warn_unclean) {
   if (nc == 0) throw IoError(fmt::format("{}: /data/accel has no channel", where));
   {
     // The committed rows are what the extent and /acq/counters claim, and both can be damaged;
-    // the writer stores every committed row, so rows beyond what the dataset stores (1032:1 is
-    // deflate's largest ratio) would only be allocated for before the read failed.
+    // the writer stores every committed row in the file, so more rows than the file can hold
+    // (1032:1 is deflate's largest ratio) would only be allocated for before the read failed.
+    // The file's size, not libhdf5's storage size: that walks a chunk index a damaged file can
+    // make endless.
+    std::error_code ec;
+    const std::uintmax_t file_bytes = std::filesystem::file_size(path, ec);
     Hid type(H5Dget_type(samples.get()));
-    const hsize_t stored = H5Dget_storage_size(samples.get());
     const double bytes = static_cast<double>(n_rows) * static_cast<double>(nc) *
                          static_cast<double>(std::max<std::size_t>(H5Tget_size(type.get()), 1));
-    if (bytes > 1032.0 * static_cast<double>(stored)) {
-      throw IoError(fmt::format("{}: /data/accel claims {} committed rows of {} channels but the "
-                                "file stores {} bytes of samples: its header or counters are "
+    if (!ec && bytes > 1032.0 * static_cast<double>(file_bytes)) {
+      throw IoError(fmt::format("{}: /data/accel claims {} committed rows of {} channels, more "
+                                "than the file ({} bytes) can hold: its header or counters are "
                                 "damaged",
-                                where, n_rows, nc, stored));
+                                where, n_rows, nc, file_bytes));
     }
   }
   const bool clean = read_clean_close(file.get(), where);
