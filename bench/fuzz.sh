@@ -74,7 +74,9 @@ libs=(-L/usr/lib/x86_64-linux-gnu/hdf5/serial -lhdf5_hl -lhdf5 $(pkg-config --li
       -lsndfile -lasound -lz -lfmt -ltomlplusplus -lpthread)
 srcs=("$here"/acquisition/src/*.cpp "$here"/common/src/*.cpp)
 headers=("$here/acquisition/include" "$here/common/include" "$here"/acquisition/src/*.hpp "$gen")
-mkdir -p "$out/bin" "$out/obj" "$out/artifacts" "$out/library"
+mkdir -p "$out/bin" "$out/obj" "$out/artifacts" "$out/library" "$out/tmp"
+# The harnesses' folders (one per fuzzer process) stay in the work dir, and go after each target.
+export TMPDIR="$out/tmp"
 stale() {  # target file, inputs...: true if the target is missing or older than an input
   local target=$1
   shift
@@ -436,10 +438,11 @@ run() {  # name, binary, corpus, max_len, leaks (1: per input while fuzzing, 0: 
       grep -m8 -E 'ERROR|runtime error|SUMMARY|recover-harness' "$report" | sed 's/^/    /' >&2 || true
     fi
   done
+  rm -rf "$out"/tmp/damprig-fuzz-*
   local spent=$((SECONDS - t0))
   [ "$spent" -gt 0 ] || spent=1
   printf '%-8s %6s %12s %9s %8s %6s %6s %8s %8s %s\n' "$name" "$spent" "$execs" $((execs / spent)) \
-    "$corp" "$cov" "$ft" "$rss" "$own" "$lib (seeds $seeds; $segment runs, $reload executions reloading the corpus)"
+    "$corp" "$cov" "$ft" "$rss" "$own" "$lib ($seeds inputs at start; $segment runs, $reload executions re-running the corpus)"
   if [ "$leaks" = 0 ] && [ "$segment" -gt 0 ]; then
     # Leaks, once over the whole corpus: libhdf5 leaks on many of its error paths, which
     # per-input leak checks would report every few seconds.

@@ -234,6 +234,9 @@ Recording read_damprig_mat(mat_t* mat, const std::string& where) {
     j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
     throw IoError(fmt::format("{}: damprig.sidecar_json_utf8 is not valid JSON: {}", where, e.what()));
+  } catch (const nlohmann::json::exception& e) {
+    // A number beyond a double's range is out_of_range, not a parse_error.
+    throw IoError(fmt::format("{}: damprig.sidecar_json_utf8 is not valid JSON: {}", where, e.what()));
   }
   const sidecar::Contents sc = sidecar::from_json(j, where + ": damprig.sidecar_json_utf8");
   MatVar samples = read_var(mat, "samples", where);

@@ -307,6 +307,9 @@ std::optional<Contents> read(const std::filesystem::path& data_file) {
     j = json::parse(in);
   } catch (const json::parse_error& e) {
     throw IoError(fmt::format("{}: not valid JSON at byte {}: {}", p.string(), e.byte, e.what()));
+  } catch (const json::exception& e) {
+    // A number beyond a double's range (1e999) is an out_of_range error, not a parse_error.
+    throw IoError(fmt::format("{}: not valid JSON: {}", p.string(), e.what()));
   }
   return from_json(j, p.string());
 }

@@ -610,3 +610,19 @@ TEST_CASE("a damprig MAT field claiming more values than the file holds is refus
   }
   CHECK_THAT(what, Catch::Contains(path.string()) && Catch::Contains("claims 1 x 16777216 values"));
 }
+
+// Found by bench/fuzz.sh (sidecar target): a number beyond a double's range escaped the
+// sidecar reader as an internal error (exit 1) without naming the file.
+TEST_CASE("a sidecar number beyond a double's range is an IoError naming the sidecar",
+          "[acquisition][io]") {
+  TempDir dir;
+  spit(dir / "x.csv", "t_s,x\n0,1\n0.5,2\n1.0,3\n");
+  spit(dir / "x.csv.json", "{\"sample_rate_hz\": 1e999}");
+  std::string what = "no IoError";
+  try {
+    read_recording(dir / "x.csv");
+  } catch (const IoError& e) {
+    what = e.what();
+  }
+  CHECK_THAT(what, Catch::Contains("x.csv.json") && Catch::Contains("not valid JSON"));
+}
