@@ -188,16 +188,7 @@ std::string write_csv(const std::filesystem::path& tmp_csv, const Recording& rec
   out << buf;
   out.flush();
   if (!out) throw IoError(fmt::format("{}: write failed", tmp_csv.string()));
-  sidecar::Contents sc;
-  sc.meta = rec.meta;
-  sc.channels = d.channels();
-  sc.gaps = rec.gaps;
-  sc.sample_rate_hz = d.sample_rate_hz();
-  sc.first_sample_index = d.first_sample_index();
-  sc.n_frames = static_cast<std::int64_t>(d.n_samples());
-  sc.storage = "text";
-  sc.sample_type = f64 ? "float64" : "float32";
-  return sidecar::to_json(sc).dump(2);
+  return sidecar::to_json(sidecar::contents_of(rec, "text", f64 ? "float64" : "float32")).dump(2);
 }
 
 namespace {

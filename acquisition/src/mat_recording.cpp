@@ -535,16 +535,9 @@ void write_mat(const std::filesystem::path& path, const Recording& rec, const Wr
     std::size_t dims[2] = {1, 1};
     write(Mat_VarCreate("fs", MAT_C_DOUBLE, MAT_T_DOUBLE, 2, dims, &fs, 0), "fs");
   }
-  sidecar::Contents sc;
-  sc.meta = rec.meta;
-  sc.channels = d.channels();
-  sc.gaps = rec.gaps;
-  sc.sample_rate_hz = d.sample_rate_hz();
-  sc.first_sample_index = d.first_sample_index();
-  sc.n_frames = static_cast<std::int64_t>(n);
-  sc.storage = f64 ? "double" : "float";
-  sc.sample_type = f64 ? "float64" : "float32";
-  const std::string json = sidecar::to_json(sc).dump();
+  const std::string json =
+      sidecar::to_json(sidecar::contents_of(rec, f64 ? "double" : "float", f64 ? "float64" : "float32"))
+          .dump();
 
   std::vector<std::string> names, units, axes;
   for (const auto& ci : d.channels()) {

@@ -203,6 +203,19 @@ std::filesystem::path path_for(const std::filesystem::path& data_file) {
   return std::filesystem::path(data_file.string() + ".json");
 }
 
+Contents contents_of(const Recording& r, std::string storage, std::string sample_type) {
+  Contents c;
+  c.meta = r.meta;
+  c.channels = r.data.channels();
+  c.gaps = r.gaps;
+  c.sample_rate_hz = r.data.sample_rate_hz();
+  c.first_sample_index = r.data.first_sample_index();
+  c.n_frames = static_cast<std::int64_t>(r.data.n_samples());
+  c.storage = std::move(storage);
+  c.sample_type = std::move(sample_type);
+  return c;
+}
+
 json to_json(const Recording& r) {
   return document(r.meta, r.data.channels(), r.gaps, r.data.sample_rate_hz(),
                   r.data.first_sample_index(), static_cast<std::int64_t>(r.data.n_samples()),

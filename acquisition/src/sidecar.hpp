@@ -42,6 +42,9 @@ struct Contents {
   std::string sample_type;
 };
 
+/// What a recording says about itself, with the storage and sample type it is written in
+/// (pcm entries are the caller's to add).
+Contents contents_of(const Recording& r, std::string storage, std::string sample_type);
 nlohmann::json to_json(const Recording& r);
 nlohmann::json to_json(const Contents& c);
 /// Parses a sidecar; throws IoError naming `where` and the key on a malformed document.

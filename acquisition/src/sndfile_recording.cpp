@@ -105,15 +105,8 @@ std::string write_sndfile(const std::filesystem::path& tmp_audio,
     throw ConfigError(fmt::format("{}: FLAC stores integers only", where));
   }
 
-  sidecar::Contents sc;
-  sc.meta = rec.meta;
-  sc.channels = d.channels();
-  sc.gaps = rec.gaps;
-  sc.sample_rate_hz = rate;
-  sc.first_sample_index = d.first_sample_index();
-  sc.n_frames = static_cast<std::int64_t>(n);
-  sc.storage = dbl ? "double" : options.pcm;
-  if (!pcm) sc.sample_type = dbl ? "float64" : "float32";
+  sidecar::Contents sc = sidecar::contents_of(rec, dbl ? "double" : options.pcm,
+                                              pcm ? "" : dbl ? "float64" : "float32");
   std::vector<double> inv_lsb(nc, 1.0);
   if (pcm) {
     // PCM cannot hold NaN: refuse rather than invent a value for a lost sample.
