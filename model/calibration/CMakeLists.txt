@@ -6,6 +6,7 @@ set(DAMPRIG_CALIBRATION_SOURCES
   src/features.cpp
   src/design.cpp
   src/gaussian_process.cpp
+  src/cokriging.cpp
   src/evaluation_log.cpp
   src/evaluator.cpp
   src/posterior.cpp

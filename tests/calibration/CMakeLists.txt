@@ -1,5 +1,5 @@
 damprig_test(damprig_calibration_tests
-  SOURCES parameter_test.cpp design_test.cpp gaussian_process_test.cpp sha256_test.cpp
+  SOURCES parameter_test.cpp design_test.cpp gaussian_process_test.cpp cokriging_test.cpp sha256_test.cpp
           evaluation_log_test.cpp synthetic_simulator_test.cpp
   DEPS damprig::calibration nlohmann_json::nlohmann_json)
 # The whole searches (design, emulator, posterior, resume, threads) take a minute each under

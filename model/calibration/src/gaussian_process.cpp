@@ -181,6 +181,9 @@ GaussianProcess GaussianProcess::fit(std::span<const double> x, int d, std::span
   im.hyper.noise_variance = sn2 * scale * scale;
   im.hyper.mean = mean;
   im.hyper.log_marginal_likelihood = -best.value;
+  // z = (y - mean) / scale: every observation (pooled mean or within-point deviation)
+  // contributes one factor 1 / scale to the density of y.
+  im.hyper.log_likelihood_y = -best.value - static_cast<double>(n_obs) * std::log(scale);
 
   // Row-major copy so kernel() reads each point's coordinates contiguously.
   im.x = ux;

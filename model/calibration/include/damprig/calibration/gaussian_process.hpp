@@ -23,7 +23,10 @@ struct GpHyperParameters {
   double signal_variance = 1.0;       ///< sigma_f^2, (unit of y)^2
   double noise_variance = 0.0;        ///< sigma_n^2 of one run, (unit of y)^2
   double mean = 0.0;                  ///< constant mean m, unit of y
-  double log_marginal_likelihood = 0.0;
+  double log_marginal_likelihood = 0.0;  ///< of the standardised data, priors included
+  /// The same in the units of y (the standardisation's Jacobian removed), so that fits to
+  /// differently shifted or scaled data compare: what the two-level fit maximises over rho.
+  double log_likelihood_y = 0.0;
 };
 
 /// A fitted emulator. Cheap to copy-construct from a fit; predictions are const and
