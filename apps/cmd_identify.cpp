@@ -350,6 +350,7 @@ void run_identify(const IdentifyOptions& o, const GlobalOptions& global) {
   log_info(fmt::format("identifying {} from {} baseline features at {} rpm ({})",
                        fmt::join(fitted, ","), fit_data.features.size(),
                        fmt::join(fit_speeds, ", "), evaluator->describe()));
+  co.model_form_overrides_verdicts = false;
   const auto result = cal::calibrate(sim, fit_data, co, *evaluator);
   if (show) std::fprintf(stderr, "\n");
   if (!result.complete) {
@@ -452,6 +453,7 @@ void run_identify(const IdentifyOptions& o, const GlobalOptions& global) {
     fmt::print("  {:<34} measured {:.4g} {}  model {:.4g}  z {:+.2f}\n", f.key.label(), f.measured,
                f.unit, f.simulated, f.z);
   }
+  fmt::print("  {}\n", result.model_form.message);
   if (!held.empty()) {
     fmt::print("held-out speeds, predicted at the estimate ({} runs each):\n", o.predict_runs);
     for (const auto& h : held) {

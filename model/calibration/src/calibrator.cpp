@@ -10,6 +10,10 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include <numeric>
+
+#include <unsupported/Eigen/SpecialFunctions>
+
 #include "damprig/calibration/design.hpp"
 #include "damprig/common/errors.hpp"
 #include "damprig/common/log.hpp"
@@ -40,6 +44,47 @@ void validate(const CalibrationOptions& o) {
   need(o.likelihood.discrepancy_fraction >= 0, "discrepancy_fraction: must be >= 0");
   need(o.likelihood.student_dof >= 0, "student_dof: must be >= 0");
   need(o.stop_change > 0, "stop_change: must be > 0");
+  need(o.high_initial_points >= 0, "high_initial_points: must be >= 0");
+  need(o.high_replicates >= 1, "high_replicates: must be >= 1");
+  need(o.high_batch_size >= 1, "high_batch_size: must be >= 1");
+  need(o.model_form_p > 0 && o.model_form_p < 1, "model_form_p: must be in (0, 1)");
+}
+
+int high_initial_points(const CalibrationOptions& o) {
+  return o.high_initial_points > 0 ? o.high_initial_points
+                                   : 2 * static_cast<int>(o.parameters.size()) + 2;
+}
+
+// Greedy maximin subset of `want` of the n points (row-major, unit cube): the one nearest
+// the centre first, then each time the one farthest from those taken. Deterministic.
+std::vector<std::size_t> maximin_subset(const std::vector<double>& pts, int d, int want) {
+  const std::size_t n = pts.size() / static_cast<std::size_t>(d);
+  std::vector<std::size_t> out;
+  if (n == 0 || want <= 0) return out;
+  std::vector<double> dmin(n, std::numeric_limits<double>::infinity());
+  std::size_t first = 0;
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < n; ++i) {
+    double r2 = 0;
+    for (int k = 0; k < d; ++k) r2 += std::pow(pts[i * d + k] - 0.5, 2);
+    if (r2 < best) best = r2, first = i;
+  }
+  std::size_t next = first;
+  while (static_cast<int>(out.size()) < want && out.size() < n) {
+    out.push_back(next);
+    dmin[next] = -1.0;
+    double far = -1.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (dmin[i] < 0) continue;
+      double r2 = 0;
+      for (int k = 0; k < d; ++k) r2 += std::pow(pts[i * d + k] - pts[next * d + k], 2);
+      dmin[i] = std::min(dmin[i], r2);
+      if (dmin[i] > far) far = dmin[i], first = i;
+    }
+    if (far < 0) break;
+    next = first;
+  }
+  return out;
 }
 
 int initial_points(const CalibrationOptions& o) {
@@ -88,6 +133,11 @@ std::string calibration_fingerprint(const CalibrationOptions& o,
   j["initial_replicates"] = o.initial_replicates;
   j["batch_size"] = o.batch_size;
   j["seed"] = o.seed;
+  if (o.high_evaluations > 0) {
+    j["high_initial_points"] = high_initial_points(o);
+    j["high_replicates"] = o.high_replicates;
+    j["high_batch_size"] = o.high_batch_size;
+  }
   // The budget, the likelihood and the posterior settings are left out on purpose: a
   // resumed run may extend the budget, and they change no evaluation already done before
   // the point where the runs diverge (which the id/theta check catches).
@@ -96,7 +146,25 @@ std::string calibration_fingerprint(const CalibrationOptions& o,
 
 CalibrationResult calibrate(const Simulator& sim, const MeasuredData& measured,
                             const CalibrationOptions& options, BatchEvaluator& evaluator) {
+  CalibrationOptions single = options;
+  single.high_evaluations = 0;
+  return calibrate(std::vector<const Simulator*>{&sim}, measured, single, evaluator);
+}
+
+CalibrationResult calibrate(const std::vector<const Simulator*>& levels,
+                            const MeasuredData& measured, const CalibrationOptions& options,
+                            BatchEvaluator& evaluator) {
   validate(options);
+  DAMPRIG_CHECK(levels.size() == 1 || levels.size() == 2, "calibrate: one or two levels");
+  const bool two = levels.size() == 2;
+  if (two && options.high_evaluations < 2) {
+    throw ConfigError(fmt::format(
+        "calibration option high_evaluations: a two-level calibration needs >= 2 runs of the "
+        "expensive level ({}), got {}",
+        levels[1]->level(), options.high_evaluations));
+  }
+  const int top = two ? 1 : 0;
+  const Simulator& sim = *levels[static_cast<std::size_t>(top)];
   const auto t_start = Clock::now();
   const auto& params = options.parameters;
   const int d = static_cast<int>(params.size());
@@ -105,6 +173,11 @@ CalibrationResult calibrate(const Simulator& sim, const MeasuredData& measured,
 
   // Match measured features to the simulator's by key.
   const auto sim_keys = sim.features();
+  if (two && levels[0]->features() != sim_keys) {
+    throw ConfigError(fmt::format("two-level calibration: the levels {} and {} produce different "
+                                  "features; both must run the same conditions and metrics",
+                                  levels[0]->level(), levels[1]->level()));
+  }
   std::vector<Matched> matched;
   for (const auto& m : measured.features) {
     const auto it = std::find(sim_keys.begin(), sim_keys.end(), m.key);
@@ -128,10 +201,17 @@ CalibrationResult calibrate(const Simulator& sim, const MeasuredData& measured,
         fmt::format("no measured feature is produced by the model ({})", sim.description()));
   }
 
+  CalibrationOptions fp_options = options;
+  if (!two) fp_options.high_evaluations = 0;
   std::unique_ptr<EvaluationLog> log;
   if (options.log_path) {
-    log = std::make_unique<EvaluationLog>(
-        *options.log_path, calibration_fingerprint(options, sim_keys), options.resume);
+    std::string fp = calibration_fingerprint(fp_options, sim_keys);
+    if (two) {
+      auto j = nlohmann::json::parse(fp);
+      j["levels"] = {levels[0]->level(), levels[1]->level()};
+      fp = j.dump();
+    }
+    log = std::make_unique<EvaluationLog>(*options.log_path, fp, options.resume);
   }
 
   CalibrationResult result;
@@ -141,14 +221,18 @@ CalibrationResult calibrate(const Simulator& sim, const MeasuredData& measured,
   int new_runs = 0;
   bool stopped = false;
   CalibrationProgress progress;
-  progress.planned = options.max_evaluations;
+  const int high_budget = two ? options.high_evaluations : 0;
+  progress.planned = options.max_evaluations + high_budget;
   progress.best_log_likelihood = -std::numeric_limits<double>::infinity();
   double run_time_sum = 0.0;
   std::vector<double> work;
+  int done_at[2] = {0, 0};  // records per level
 
   auto note_done = [&](const EvaluationRecord& r) {
     ++progress.done;
-    if (working_values(r, matched, work)) {
+    ++done_at[r.level == 1 ? 1 : 0];
+    // The best direct likelihood is the top level's: the cheap level's is biased.
+    if (r.level == top && working_values(r, matched, work)) {
       double ll = 0.0;
       for (std::size_t j = 0; j < matched.size(); ++j) {
         ll += detail::log_residual_density(matched[j].target.ybar - work[j],
@@ -163,25 +247,32 @@ CalibrationResult calibrate(const Simulator& sim, const MeasuredData& measured,
     progress.elapsed_s = std::chrono::duration<double>(Clock::now() - t_start).count();
     if (new_runs > 0) {
       const double per_run = run_time_sum / new_runs / std::max(1, evaluator.concurrency());
-      progress.remaining_s = per_run * std::max(0, options.max_evaluations - progress.done);
+      progress.remaining_s = per_run * std::max(0, progress.planned - progress.done);
     }
     if (options.progress) options.progress(progress);
   };
 
-  // Runs every task of the batch not already in the log. Returns false if stopped early.
-  auto evaluate = [&](const std::vector<std::vector<double>>& thetas, int replicates) {
+  struct Plan {
+    std::vector<double> theta;
+    int level = 0;
+    int replicates = 1;
+  };
+  // Runs every task of the plans not already in the log, expensive ones first in the batch
+  // (so a long run does not start last). Returns false if stopped early.
+  auto evaluate = [&](const std::vector<Plan>& plans) {
     std::vector<EvaluationTask> pending;
-    for (const auto& theta : thetas) {
-      for (int r = 0; r < replicates; ++r) {
-        EvaluationTask t{next_id, theta,
-                         derive_seed(options.seed, static_cast<std::uint64_t>(next_id))};
+    for (const auto& plan : plans) {
+      for (int r = 0; r < plan.replicates; ++r) {
+        EvaluationTask t{next_id, plan.theta,
+                         derive_seed(options.seed, static_cast<std::uint64_t>(next_id)),
+                         plan.level};
         ++next_id;
         const EvaluationRecord* old = log ? log->find(t.id) : nullptr;
         if (old) {
-          if (old->theta != t.theta || old->seed != t.seed) {
+          if (old->theta != t.theta || old->seed != t.seed || old->level != t.level) {
             throw ConfigError(fmt::format(
-                "{}: evaluation {} in the log has other parameters or seed than this run asks "
-                "for; the log belongs to a different calibration",
+                "{}: evaluation {} in the log has other parameters, seed or level than this "
+                "run asks for; the log belongs to a different calibration",
                 log->path().string(), t.id));
           }
           records[t.id] = *old;
@@ -192,6 +283,8 @@ CalibrationResult calibrate(const Simulator& sim, const MeasuredData& measured,
         pending.push_back(std::move(t));
       }
     }
+    std::stable_sort(pending.begin(), pending.end(),
+                     [](const auto& a, const auto& b) { return a.level > b.level; });
     if (options.stop_after_new >= 0 &&
         new_runs + static_cast<int>(pending.size()) > options.stop_after_new) {
       pending.resize(static_cast<std::size_t>(std::max(0, options.stop_after_new - new_runs)));
@@ -207,70 +300,127 @@ CalibrationResult calibrate(const Simulator& sim, const MeasuredData& measured,
     });
     return !stopped;
   };
+  auto theta_of = [&](const double* u) {
+    std::vector<double> th(static_cast<std::size_t>(d));
+    for (int k = 0; k < d; ++k)
+      th[static_cast<std::size_t>(k)] = params[static_cast<std::size_t>(k)].from_unit(u[k]);
+    return th;
+  };
 
-  // Stage 0: the space-filling design.
+  // Stage 0: the space-filling design, and its nested expensive subset.
   const int n0 = initial_points(options);
   const auto lhs = latin_hypercube(n0, d, derive_seed(options.seed, 0x1a7c0ffeeULL));
   {
-    std::vector<std::vector<double>> thetas;
-    for (int i = 0; i < n0; ++i) {
-      std::vector<double> th(static_cast<std::size_t>(d));
-      for (int k = 0; k < d; ++k)
-        th[static_cast<std::size_t>(k)] =
-            params[static_cast<std::size_t>(k)].from_unit(lhs[static_cast<std::size_t>(i * d + k)]);
-      thetas.push_back(std::move(th));
-    }
+    std::vector<Plan> plans;
     const int room = std::max(1, options.max_evaluations / options.initial_replicates);
-    if (static_cast<int>(thetas.size()) > room) thetas.resize(static_cast<std::size_t>(room));
-    evaluate(thetas, options.initial_replicates);
+    for (int i = 0; i < std::min(n0, room); ++i) {
+      plans.push_back({theta_of(&lhs[static_cast<std::size_t>(i * d)]), 0,
+                       options.initial_replicates});
+    }
+    if (two) {
+      const int hi_room = std::max(1, high_budget / options.high_replicates);
+      const std::vector<double> used(lhs.begin(),
+                                     lhs.begin() + static_cast<std::ptrdiff_t>(plans.size() * d));
+      for (std::size_t i : maximin_subset(used, d, std::min(high_initial_points(options), hi_room)))
+        plans.push_back({theta_of(&used[i * static_cast<std::size_t>(d)]), 1,
+                         options.high_replicates});
+    }
+    evaluate(plans);
   }
 
+  std::vector<std::shared_ptr<const TwoLevelGp>> emulators;
   detail::Surrogate sur;
   detail::PosteriorSample post;
   std::vector<detail::Marginal> prev;
   int stage = 0;
   int stable_stages = 0;
   auto fit = [&] {
-    std::vector<double> x, wv;
-    std::vector<std::vector<double>> y(matched.size());
+    std::vector<double> x[2], wv;
+    std::vector<std::vector<double>> y[2];
+    y[0].resize(matched.size());
+    y[1].resize(matched.size());
+    std::size_t total[2] = {0, 0};
     for (const auto& [id, r] : records) {
+      const int lv = r.level == 1 ? 1 : 0;
+      ++total[lv];
       if (!working_values(r, matched, wv)) continue;
       const auto u = unit_of(r.theta, params);
-      x.insert(x.end(), u.begin(), u.end());
-      for (std::size_t j = 0; j < matched.size(); ++j) y[j].push_back(wv[j]);
+      x[lv].insert(x[lv].end(), u.begin(), u.end());
+      for (std::size_t j = 0; j < matched.size(); ++j) y[lv][j].push_back(wv[j]);
     }
-    const std::size_t n_ok = x.size() / static_cast<std::size_t>(d);
-    if (n_ok < static_cast<std::size_t>(d + 2)) {
+    const std::size_t n_lo = x[0].size() / static_cast<std::size_t>(d);
+    const std::size_t n_hi = x[1].size() / static_cast<std::size_t>(d);
+    if (n_lo < static_cast<std::size_t>(d + 2)) {
       throw DataError(
-          fmt::format("calibration: only {} of {} model runs succeeded; at least {} "
+          fmt::format("calibration: only {} of {} model runs{} succeeded; at least {} "
                       "are needed to fit the emulator",
-                      n_ok, records.size(), d + 2));
+                      n_lo, total[0], two ? " at level " + levels[0]->level() : "", d + 2));
+    }
+    if (two && n_hi < 2) {
+      throw DataError(fmt::format(
+          "calibration: only {} of {} runs at level {} succeeded; at least 2 are needed to "
+          "fit the discrepancy between the levels",
+          n_hi, total[1], levels[1]->level()));
     }
     sur = detail::Surrogate{};
     sur.d = d;
     sur.nu = options.likelihood.student_dof;
+    emulators.clear();
     for (std::size_t j = 0; j < matched.size(); ++j) {
       sur.targets.push_back(matched[j].target);
-      sur.gps.push_back(GaussianProcess::fit(x, d, y[j]));
+      emulators.push_back(std::make_shared<const TwoLevelGp>(
+          two ? TwoLevelGp::fit(x[0], y[0][j], x[1], y[1][j], d)
+              : TwoLevelGp::single(GaussianProcess::fit(x[0], d, y[0][j]))));
+      sur.gps.push_back(emulators.back());
     }
   };
-  auto best_start = [&] {
+  auto best_start = [&](const detail::Surrogate& s) {
     std::vector<double> pts;
     for (const auto& [id, r] : records) {
       const auto u = unit_of(r.theta, params);
       pts.insert(pts.end(), u.begin(), u.end());
     }
     std::vector<double> ll;
-    sur.log_likelihood(pts, ll);
+    s.log_likelihood(pts, ll);
     const auto i = static_cast<std::size_t>(std::max_element(ll.begin(), ll.end()) - ll.begin());
     return std::vector<double>(pts.begin() + static_cast<std::ptrdiff_t>(i * d),
                                pts.begin() + static_cast<std::ptrdiff_t>((i + 1) * d));
   };
+  auto posterior_of = [&](const detail::Surrogate& s, int samples, std::uint64_t salt) {
+    if (d <= 2) return detail::grid_posterior(s, options.grid_points);
+    return detail::mcmc_posterior(s, samples, best_start(s),
+                                  derive_seed(options.seed, 0x3c3cULL + salt));
+  };
   auto posterior = [&] {
-    if (d <= 2) return detail::grid_posterior(sur, options.grid_points);
-    return detail::mcmc_posterior(
-        sur, options.mcmc_samples, best_start(),
-        derive_seed(options.seed, 0x3c3cULL + static_cast<std::uint64_t>(stage)));
+    return posterior_of(sur, options.mcmc_samples, static_cast<std::uint64_t>(stage));
+  };
+
+  // Picks up to `want` candidates in score order, each at least a distance from `taken` (which
+  // grows by what is picked), relaxing the distance when too few qualify.
+  auto pick = [&](const std::vector<double>& cand, const std::vector<std::size_t>& order,
+                  std::vector<std::vector<double>>& taken, int want) {
+    std::vector<std::vector<double>> out;
+    const std::size_t n_cand = order.size();
+    for (double min_dist : {0.03, 0.01, 0.003}) {
+      for (std::size_t oi = 0; oi < n_cand && static_cast<int>(out.size()) < want; ++oi) {
+        const double* c = &cand[order[oi] * static_cast<std::size_t>(d)];
+        bool far = true;
+        for (const auto& q : taken) {
+          double d2 = 0.0;
+          for (int k = 0; k < d; ++k)
+            d2 += (c[k] - q[static_cast<std::size_t>(k)]) * (c[k] - q[static_cast<std::size_t>(k)]);
+          if (d2 < min_dist * min_dist) {
+            far = false;
+            break;
+          }
+        }
+        if (!far) continue;
+        taken.emplace_back(c, c + d);
+        out.emplace_back(c, c + d);
+      }
+      if (static_cast<int>(out.size()) >= want) break;
+    }
+    return out;
   };
 
   while (!stopped) {
@@ -278,7 +428,6 @@ CalibrationResult calibrate(const Simulator& sim, const MeasuredData& measured,
     post = posterior();
     std::vector<detail::Marginal> cur;
     for (int k = 0; k < d; ++k) cur.push_back(detail::marginal(post, k, options.credible_mass));
-    const int done = static_cast<int>(records.size());
     bool moved = prev.empty();
     for (int k = 0; k < d && !moved; ++k) {
       const auto& a = prev[static_cast<std::size_t>(k)];
@@ -292,7 +441,9 @@ CalibrationResult calibrate(const Simulator& sim, const MeasuredData& measured,
     stable_stages = moved ? 0 : stable_stages + 1;
     const bool settled = stable_stages >= 2;
     prev = cur;
-    if (settled || done >= options.max_evaluations) break;
+    const int lo_left = options.max_evaluations - done_at[0];
+    const int hi_left = two ? high_budget - done_at[1] : 0;
+    if (settled || (lo_left <= 0 && hi_left <= 0)) break;
 
     // Next stage: posterior draws, greedily the most uncertain ones, kept apart.
     ++stage;
@@ -321,41 +472,38 @@ CalibrationResult calibrate(const Simulator& sim, const MeasuredData& measured,
     std::iota(order.begin(), order.end(), 0);
     std::stable_sort(order.begin(), order.end(),
                      [&](auto a, auto b) { return score[a] > score[b]; });
-    std::vector<std::vector<double>> chosen_u;
-    for (const auto& [id, r] : records) chosen_u.push_back(unit_of(r.theta, params));
-    const std::size_t existing = chosen_u.size();
-    const int want = std::min(options.batch_size, options.max_evaluations - done);
-    std::vector<std::vector<double>> thetas;
-    for (double min_dist : {0.03, 0.01, 0.003}) {
-      for (std::size_t oi = 0; oi < n_cand && static_cast<int>(thetas.size()) < want; ++oi) {
-        const double* c = &cand[order[oi] * static_cast<std::size_t>(d)];
-        bool far = true;
-        for (const auto& q : chosen_u) {
-          double d2 = 0.0;
-          for (int k = 0; k < d; ++k)
-            d2 += (c[k] - q[static_cast<std::size_t>(k)]) * (c[k] - q[static_cast<std::size_t>(k)]);
-          if (d2 < min_dist * min_dist) {
-            far = false;
-            break;
-          }
-        }
-        if (!far) continue;
-        chosen_u.emplace_back(c, c + d);
-        std::vector<double> th(static_cast<std::size_t>(d));
-        for (int k = 0; k < d; ++k)
-          th[static_cast<std::size_t>(k)] = params[static_cast<std::size_t>(k)].from_unit(c[k]);
-        thetas.push_back(std::move(th));
+    std::vector<std::vector<double>> taken[2];
+    for (const auto& [id, r] : records) taken[r.level == 1 ? 1 : 0].push_back(unit_of(r.theta, params));
+    std::vector<Plan> plans;
+    // Expensive points first; each is also run at the cheap level (nested designs), while the
+    // cheap budget lasts.
+    const auto hi_new = two ? pick(cand, order, taken[1], std::min(options.high_batch_size, hi_left))
+                            : std::vector<std::vector<double>>{};
+    int lo_want = std::max(0, std::min(options.batch_size, lo_left));
+    for (const auto& u : hi_new) {
+      plans.push_back({theta_of(u.data()), 1, 1});
+      if (lo_want > 0) {
+        plans.push_back({theta_of(u.data()), 0, 1});
+        taken[0].push_back(u);
+        --lo_want;
       }
-      if (static_cast<int>(thetas.size()) >= want) break;
     }
-    (void)existing;
-    if (thetas.empty()) break;  // the posterior is resolved to the design's spacing
-    evaluate(thetas, 1);
+    for (const auto& u : pick(cand, order, taken[0], lo_want)) plans.push_back({theta_of(u.data()), 0, 1});
+    if (plans.empty()) break;  // the posterior is resolved to the design's spacing
+    evaluate(plans);
   }
   result.stages = stage;
+  result.levels.resize(levels.size());
+  for (std::size_t l = 0; l < levels.size(); ++l) result.levels[l].level = levels[l]->level();
   for (const auto& [id, r] : records) {
     result.evaluations.push_back(r);
-    if (!r.ok) ++result.evaluations_failed;
+    auto& ls = result.levels[static_cast<std::size_t>(r.level == 1 && two ? 1 : 0)];
+    ++ls.runs;
+    ls.run_time_s += r.wall_time_s;
+    if (!r.ok) {
+      ++result.evaluations_failed;
+      ++ls.failed;
+    }
   }
   result.evaluations_new = new_runs;
   result.wall_time_s = std::chrono::duration<double>(Clock::now() - t_start).count();
@@ -367,6 +515,17 @@ CalibrationResult calibrate(const Simulator& sim, const MeasuredData& measured,
   const auto imap = detail::map_index(post);
   std::vector<double> map_u(post.points.begin() + static_cast<std::ptrdiff_t>(imap * d),
                             post.points.begin() + static_cast<std::ptrdiff_t>((imap + 1) * d));
+  auto verdict_of = [&](double c, const std::string& name) {
+    if (c < options.identifiable_contraction) {
+      return fmt::format(
+          "not identified: the posterior is nearly as wide as the prior (contraction {:.2f} < "
+          "{:.2f}); the measured features do not constrain {}",
+          c, options.identifiable_contraction, name);
+    }
+    if (c < 2.0 * options.identifiable_contraction)
+      return fmt::format("weakly identified (contraction {:.2f})", c);
+    return fmt::format("identified (contraction {:.2f})", c);
+  };
   for (int k = 0; k < d; ++k) {
     const auto& p = params[static_cast<std::size_t>(k)];
     const auto m = detail::marginal(post, k, options.credible_mass);
@@ -384,32 +543,26 @@ CalibrationResult calibrate(const Simulator& sim, const MeasuredData& measured,
     r.prior_sd = p.width() / std::sqrt(12.0);
     r.contraction = 1.0 - r.sd / r.prior_sd;
     r.identifiable = r.contraction >= options.identifiable_contraction;
-    if (!r.identifiable) {
-      r.verdict = fmt::format(
-          "not identified: the posterior is nearly as wide as the prior (contraction {:.2f} < "
-          "{:.2f}); the measured features do not constrain {}",
-          r.contraction, options.identifiable_contraction, p.name);
-    } else if (r.contraction < 2.0 * options.identifiable_contraction) {
-      r.verdict = fmt::format("weakly identified (contraction {:.2f})", r.contraction);
-    } else {
-      r.verdict = fmt::format("identified (contraction {:.2f})", r.contraction);
-    }
+    r.verdict = verdict_of(r.contraction, p.name);
     result.parameters.push_back(std::move(r));
   }
   result.correlation = detail::correlation(post);
 
   // Residuals at the joint MAP.
   std::vector<double> mean(1), var(1);
+  std::vector<double> total_var(matched.size());
   for (std::size_t j = 0; j < matched.size(); ++j) {
     const auto& m = *matched[j].measured;
-    sur.gps[j].predict(map_u, mean, var);
-    const double noise = sur.gps[j].hyper().noise_variance;
+    const auto& em = *emulators[j];
+    em.predict(map_u, mean, var);
+    const double noise = em.noise_variance();
+    total_var[j] = matched[j].target.fixed_var + var[0];
     FeatureResidual f;
     f.key = m.key;
     f.unit = m.unit;
     f.log_space = m.log_space;
     f.residual = m.mean - mean[0];
-    f.z = f.residual / std::sqrt(matched[j].target.fixed_var + var[0]);
+    f.z = f.residual / std::sqrt(total_var[j]);
     if (m.log_space) {
       f.measured = std::exp(m.mean);
       f.measured_sd = f.measured * m.sd;
@@ -424,22 +577,26 @@ CalibrationResult calibrate(const Simulator& sim, const MeasuredData& measured,
     result.features.push_back(f);
     EmulatorSummary e;
     e.key = m.key;
-    e.length_scales = sur.gps[j].hyper().length_scales;
-    e.signal_sd = std::sqrt(sur.gps[j].hyper().signal_variance);
+    const GaussianProcess& topgp = em.two_level() ? em.delta() : em.low();
+    e.length_scales = topgp.hyper().length_scales;
+    e.signal_sd = std::sqrt(topgp.hyper().signal_variance);
     e.noise_sd = std::sqrt(noise);
+    e.two_level = em.two_level();
+    e.rho = em.rho();
+    if (em.two_level()) e.low_length_scales = em.low().hyper().length_scales;
     result.emulators.push_back(std::move(e));
   }
 
   // Does each condition respond to the parameters? Range of the emulator mean over the
   // initial design (which fills the prior box) against the feature's total sd.
+  std::vector<std::string> condition_order;
   {
     std::vector<double> vm(static_cast<std::size_t>(n0)), vv(static_cast<std::size_t>(n0));
     std::map<std::string, double> sens;
     for (std::size_t j = 0; j < matched.size(); ++j) {
-      sur.gps[j].predict(lhs, vm, vv);
+      emulators[j]->predict(lhs, vm, vv);
       const auto [lo, hi] = std::minmax_element(vm.begin(), vm.end());
-      sur.gps[j].predict(map_u, mean, var);
-      const double s = (*hi - *lo) / std::sqrt(matched[j].target.fixed_var + var[0]);
+      const double s = (*hi - *lo) / std::sqrt(total_var[j]);
       auto& v = sens[matched[j].measured->key.condition];
       v = std::max(v, s);
     }
@@ -450,9 +607,119 @@ CalibrationResult calibrate(const Simulator& sim, const MeasuredData& measured,
       if (seen) continue;
       const double s = sens[m.key.condition];
       result.conditions.push_back({m.key.condition, s, s >= 1.0});
+      condition_order.push_back(m.key.condition);
     }
   }
 
+  // Where each parameter is seen: the posterior from one condition's features at a time.
+  if (condition_order.size() > 1) {
+    for (std::size_t ci = 0; ci < condition_order.size(); ++ci) {
+      detail::Surrogate sub;
+      sub.d = d;
+      sub.nu = sur.nu;
+      for (std::size_t j = 0; j < matched.size(); ++j) {
+        if (matched[j].measured->key.condition != condition_order[ci]) continue;
+        sub.targets.push_back(sur.targets[j]);
+        sub.gps.push_back(sur.gps[j]);
+      }
+      const auto sp = posterior_of(sub, std::max(2000, options.mcmc_samples / 4), 0x7e57 + ci);
+      for (int k = 0; k < d; ++k) {
+        const auto m = detail::marginal(sp, k, options.credible_mass);
+        result.parameters[static_cast<std::size_t>(k)].contraction_by_condition.emplace_back(
+            condition_order[ci], 1.0 - m.sd * std::sqrt(12.0));
+      }
+    }
+    for (auto& p : result.parameters) {
+      std::string seen, unseen;
+      for (const auto& [c, v] : p.contraction_by_condition) {
+        auto& s = v >= options.identifiable_contraction ? seen : unseen;
+        s += fmt::format("{}{} ({:.2f})", s.empty() ? "" : ", ", c, v);
+      }
+      if (seen.empty()) {
+        p.regimes = "no condition identifies it alone: " + unseen;
+      } else {
+        p.regimes = "identified from " + seen + (unseen.empty() ? "" : "; not at " + unseen);
+      }
+    }
+  }
+
+  // Which features carried the fit: Fisher information at the MAP.
+  {
+    const double h = 0.01;
+    std::vector<std::vector<double>> info(matched.size(), std::vector<double>(d, 0.0));
+    std::vector<double> total(static_cast<std::size_t>(d), 0.0);
+    for (std::size_t j = 0; j < matched.size(); ++j) {
+      for (int k = 0; k < d; ++k) {
+        std::vector<double> up = map_u, dn = map_u;
+        up[static_cast<std::size_t>(k)] = std::min(1.0, map_u[static_cast<std::size_t>(k)] + h);
+        dn[static_cast<std::size_t>(k)] = std::max(0.0, map_u[static_cast<std::size_t>(k)] - h);
+        double mu = 0, md = 0, v = 0;
+        emulators[j]->predict(up, std::span<double>(&mu, 1), std::span<double>(&v, 1));
+        emulators[j]->predict(dn, std::span<double>(&md, 1), std::span<double>(&v, 1));
+        const double g = (mu - md) / (up[static_cast<std::size_t>(k)] - dn[static_cast<std::size_t>(k)]);
+        info[j][static_cast<std::size_t>(k)] = g * g / total_var[j];
+        total[static_cast<std::size_t>(k)] += info[j][static_cast<std::size_t>(k)];
+      }
+    }
+    for (std::size_t j = 0; j < matched.size(); ++j) {
+      FeatureInformation fi;
+      fi.key = matched[j].measured->key;
+      for (int k = 0; k < d; ++k) {
+        const double t = total[static_cast<std::size_t>(k)];
+        fi.share.push_back(t > 0 ? info[j][static_cast<std::size_t>(k)] / t : 0.0);
+        fi.mean_share += fi.share.back() / d;
+      }
+      result.information.push_back(std::move(fi));
+    }
+    std::stable_sort(result.information.begin(), result.information.end(),
+                     [](const auto& a, const auto& b) { return a.mean_share > b.mean_share; });
+    double cum = 0;
+    for (auto& fi : result.information) {
+      fi.carried = cum < 0.8 && fi.mean_share > 0;
+      cum += fi.mean_share;
+    }
+  }
+
+  // Can the model fit the measurement at all?
+  {
+    auto& mf = result.model_form;
+    for (const auto& f : result.features) mf.statistic += f.z * f.z;
+    mf.dof = static_cast<int>(result.features.size()) - d;
+    mf.checked = mf.dof >= 1;
+    mf.p_value = mf.checked ? Eigen::numext::igammac(0.5 * mf.dof, 0.5 * mf.statistic) : 1.0;
+    mf.discrepancy = mf.checked && mf.p_value < options.model_form_p;
+    std::vector<const FeatureResidual*> worst;
+    for (const auto& f : result.features) worst.push_back(&f);
+    std::stable_sort(worst.begin(), worst.end(),
+                     [](auto a, auto b) { return std::abs(a->z) > std::abs(b->z); });
+    std::string list;
+    for (std::size_t i = 0; i < std::min<std::size_t>(3, worst.size()); ++i) {
+      list += fmt::format("{}{} measured {:.5g}, model {:.5g} (z {:+.1f})", i ? "; " : "",
+                          worst[i]->key.label(), worst[i]->measured, worst[i]->simulated,
+                          worst[i]->z);
+    }
+    if (mf.discrepancy) {
+      mf.message = fmt::format(
+          "model-form discrepancy: no parameter value of level {} fits the measurement "
+          "(chi^2 {:.1f} on {} dof, p = {:.2g} < {:g}); worst residuals: {}",
+          sim.level(), mf.statistic, mf.dof, mf.p_value, options.model_form_p, list);
+      for (auto& p : result.parameters) {
+        if (!options.model_form_overrides_verdicts) break;
+        p.identifiable = false;
+        p.verdict = fmt::format(
+            "model-form discrepancy: the interval is of a model that does not fit the "
+            "measurement (p = {:.2g}); fit at a level that models what the recordings hold",
+            mf.p_value);
+      }
+    } else if (!mf.checked) {
+      mf.message = fmt::format(
+          "model form not checked: {} features for {} parameters leave no degree of freedom",
+          result.features.size(), d);
+    } else {
+      mf.message = fmt::format("the model fits the measurement (chi^2 {:.1f} on {} dof, p = {:.2g})",
+                               mf.statistic, mf.dof, mf.p_value);
+    }
+  }
   // Landscape over the first two parameters (or the one), the others at the joint MAP.
   {
     auto& L = result.landscape;
@@ -475,12 +742,12 @@ CalibrationResult calibrate(const Simulator& sim, const MeasuredData& measured,
     }
     std::vector<double> ll;
     sur.log_likelihood(pts, ll);
-    const double top = *std::max_element(ll.begin(), ll.end());
+    const double ll_top = *std::max_element(ll.begin(), ll.end());
     L.value.assign(static_cast<std::size_t>(gy), std::vector<double>(static_cast<std::size_t>(g)));
     for (int iy = 0; iy < gy; ++iy) {
       for (int ix = 0; ix < g; ++ix) {
         L.value[static_cast<std::size_t>(iy)][static_cast<std::size_t>(ix)] =
-            ll[static_cast<std::size_t>(iy * g + ix)] - top;
+            ll[static_cast<std::size_t>(iy * g + ix)] - ll_top;
       }
     }
   }

@@ -22,6 +22,7 @@ nlohmann::json to_json(const EvaluationRecord& r) {
                    {"worker", r.worker}};
   for (double f : r.features) j["features"].push_back(f);
   if (!r.ok) j["error"] = r.error;
+  if (r.level != 0) j["level"] = r.level;  // single-level logs keep their format
   return j;
 }
 
@@ -41,6 +42,7 @@ EvaluationRecord record_from_json_line(const std::string& line) {
     r.features = j.at("features").get<std::vector<double>>();
     r.wall_time_s = j.value("wall_time_s", 0.0);
     r.worker = j.value("worker", std::string());
+    r.level = j.value("level", 0);
     return r;
   } catch (const nlohmann::json::exception& e) {
     throw DataError(fmt::format("malformed evaluation record: {}", e.what()));

@@ -23,6 +23,7 @@ EvaluationRecord run_task(const Simulator& sim, const std::vector<std::string>& 
   r.theta = task.theta;
   r.seed = task.seed;
   r.worker = worker;
+  r.level = task.level;
   ParameterValues values;
   for (std::size_t k = 0; k < names.size(); ++k) values.emplace_back(names[k], task.theta[k]);
   const auto t0 = std::chrono::steady_clock::now();
@@ -47,8 +48,9 @@ namespace {
 
 class ThreadPoolEvaluator final : public BatchEvaluator {
  public:
-  ThreadPoolEvaluator(const Simulator& sim, std::vector<std::string> names, int threads)
-      : sim_(sim), names_(std::move(names)), threads_(std::max(1, threads)) {}
+  ThreadPoolEvaluator(std::vector<const Simulator*> levels, std::vector<std::string> names,
+                      int threads)
+      : levels_(std::move(levels)), names_(std::move(names)), threads_(std::max(1, threads)) {}
 
   void run(const std::vector<EvaluationTask>& tasks,
            const std::function<void(EvaluationRecord)>& on_done) override {
@@ -61,7 +63,11 @@ class ThreadPoolEvaluator final : public BatchEvaluator {
         tasks.size(), static_cast<std::size_t>(threads_), [&](std::size_t worker, std::size_t i) {
           if (failed.load()) return;  // the batch is lost: start nothing more
           try {
-            auto record = run_task(sim_, names_, tasks[i], fmt::format("thread {}", worker));
+            const auto& t = tasks[i];
+            DAMPRIG_CHECK(t.level >= 0 && static_cast<std::size_t>(t.level) < levels_.size(),
+                          "a task's level is one of the evaluator's");
+            auto record = run_task(*levels_[static_cast<std::size_t>(t.level)], names_, t,
+                                   fmt::format("thread {}", worker));
             std::lock_guard lock(done_mutex);
             if (!failure) on_done(std::move(record));
           } catch (...) {
@@ -76,7 +82,7 @@ class ThreadPoolEvaluator final : public BatchEvaluator {
   std::string describe() const override { return fmt::format("threads: {}", threads_); }
 
  private:
-  const Simulator& sim_;
+  std::vector<const Simulator*> levels_;
   std::vector<std::string> names_;
   int threads_;
 };
@@ -86,7 +92,14 @@ class ThreadPoolEvaluator final : public BatchEvaluator {
 std::unique_ptr<BatchEvaluator> make_thread_pool_evaluator(const Simulator& sim,
                                                            std::vector<std::string> names,
                                                            int threads) {
-  return std::make_unique<ThreadPoolEvaluator>(sim, std::move(names), threads);
+  return std::make_unique<ThreadPoolEvaluator>(std::vector<const Simulator*>{&sim},
+                                               std::move(names), threads);
+}
+
+std::unique_ptr<BatchEvaluator> make_thread_pool_evaluator(std::vector<const Simulator*> levels,
+                                                           std::vector<std::string> names,
+                                                           int threads) {
+  return std::make_unique<ThreadPoolEvaluator>(std::move(levels), std::move(names), threads);
 }
 
 }  // namespace damprig::calibration

@@ -46,8 +46,10 @@ class MpiEvaluator final : public BatchEvaluator {
     int busy = 0;
     auto dispatch = [&](int rank) {
       const auto& t = tasks[next++];
-      send_text(nlohmann::json{{"id", t.id}, {"theta", t.theta}, {"seed", t.seed}}.dump(), rank,
-                kTagTask);
+      send_text(nlohmann::json{{"id", t.id}, {"theta", t.theta}, {"seed", t.seed},
+                               {"level", t.level}}
+                    .dump(),
+                rank, kTagTask);
       ++busy;
     };
     for (int rank = 1; rank <= workers_ && next < tasks.size(); ++rank) dispatch(rank);
@@ -101,6 +103,11 @@ std::unique_ptr<BatchEvaluator> make_mpi_evaluator(const MpiSession& session) {
 }
 
 void mpi_worker_loop(const Simulator& sim, const std::vector<std::string>& names) {
+  mpi_worker_loop(std::vector<const Simulator*>{&sim}, names);
+}
+
+void mpi_worker_loop(const std::vector<const Simulator*>& levels,
+                     const std::vector<std::string>& names) {
   int rank = 0;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   const std::string worker = fmt::format("rank {}", rank);
@@ -114,9 +121,14 @@ void mpi_worker_loop(const Simulator& sim, const std::vector<std::string>& names
     MPI_Status status;
     const auto j = nlohmann::json::parse(recv_text(0, kTagTask, &status));
     EvaluationTask t{j.at("id").get<std::int64_t>(), j.at("theta").get<std::vector<double>>(),
-                     j.at("seed").get<std::uint64_t>()};
+                     j.at("seed").get<std::uint64_t>(), j.value("level", 0)};
     try {
-      send_text(record_to_json_line(run_task(sim, names, t, worker)), 0, kTagResult);
+      if (t.level < 0 || static_cast<std::size_t>(t.level) >= levels.size())
+        throw ConfigError(fmt::format("task {} asks for level {} of {}", t.id, t.level,
+                                      levels.size()));
+      send_text(record_to_json_line(
+                    run_task(*levels[static_cast<std::size_t>(t.level)], names, t, worker)),
+                0, kTagResult);
     } catch (const std::exception& e) {
       send_text(nlohmann::json{{"fatal", e.what()}}.dump(), 0, kTagResult);
     }

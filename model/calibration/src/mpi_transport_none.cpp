@@ -13,6 +13,9 @@ std::unique_ptr<BatchEvaluator> make_mpi_evaluator(const MpiSession&) {
 void mpi_worker_loop(const Simulator&, const std::vector<std::string>&) {
   DAMPRIG_CHECK(false, "mpi_worker_loop called in a build without MPI");
 }
+void mpi_worker_loop(const std::vector<const Simulator*>&, const std::vector<std::string>&) {
+  DAMPRIG_CHECK(false, "mpi_worker_loop called in a build without MPI");
+}
 void mpi_stop_workers(const MpiSession&) {}
 
 }  // namespace damprig::calibration

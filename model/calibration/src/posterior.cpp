@@ -30,7 +30,7 @@ void Surrogate::log_likelihood(const std::vector<double>& points, std::vector<do
   if (score) score->assign(m, 0.0);
   std::vector<double> mean(m), var(m);
   for (std::size_t j = 0; j < targets.size(); ++j) {
-    gps[j].predict(points, mean, var);
+    gps[j]->predict(points, mean, var);
     for (std::size_t i = 0; i < m; ++i) {
       const double s2 = targets[j].fixed_var + var[i];
       out[i] += log_residual_density(targets[j].ybar - mean[i], s2, nu);

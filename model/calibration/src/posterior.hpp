@@ -5,7 +5,9 @@
 #include <vector>
 
 #include "damprig/calibration/calibrator.hpp"
-#include "damprig/calibration/gaussian_process.hpp"
+#include <memory>
+
+#include "damprig/calibration/cokriging.hpp"
 
 namespace damprig::calibration::detail {
 
@@ -23,7 +25,7 @@ struct Surrogate {
   int d = 0;
   double nu = 4.0;
   std::vector<Target> targets;
-  std::vector<GaussianProcess> gps;  ///< one per target
+  std::vector<std::shared_ptr<const TwoLevelGp>> gps;  ///< one per target
 
   /// Log likelihood at m points (row-major m x d, unit cube); optionally the acquisition
   /// score sum_j v_j / s_j^2 at each point.

@@ -37,6 +37,12 @@ std::string result_to_json(const CalibrationResult& r, const CalibrationOptions&
                                {"prior_high", p.hi},
                                {"prior_sd", num(p.prior_sd)},
                                {"contraction", num(p.contraction)}});
+    if (!p.contraction_by_condition.empty()) {
+      auto& q = j["parameters"].back();
+      for (const auto& [cond, v] : p.contraction_by_condition)
+        q["contraction_by_condition"][cond] = num(v);
+      q["regimes"] = p.regimes;
+    }
   }
   j["ci_level"] = o.credible_mass;
   j["correlation"] = {{"names", json::array()}, {"matrix", r.correlation}};
@@ -74,6 +80,34 @@ std::string result_to_json(const CalibrationResult& r, const CalibrationOptions&
                               {"length_scales", e.length_scales},
                               {"signal_sd", num(e.signal_sd)},
                               {"noise_sd", num(e.noise_sd)}});
+    if (e.two_level) {
+      j["emulators"].back()["rho"] = num(e.rho);
+      j["emulators"].back()["low_length_scales"] = e.low_length_scales;
+    }
+  }
+  j["information"] = json::array();
+  for (const auto& fi : r.information) {
+    json share;
+    for (std::size_t k = 0; k < fi.share.size() && k < r.parameters.size(); ++k)
+      share[r.parameters[k].name] = num(fi.share[k]);
+    j["information"].push_back({{"condition", fi.key.condition},
+                                {"name", fi.key.name},
+                                {"share", share},
+                                {"mean_share", num(fi.mean_share)},
+                                {"carried", fi.carried}});
+  }
+  j["model_form"] = {{"checked", r.model_form.checked},
+                     {"statistic", num(r.model_form.statistic)},
+                     {"dof", r.model_form.dof},
+                     {"p_value", num(r.model_form.p_value)},
+                     {"discrepancy", r.model_form.discrepancy},
+                     {"message", r.model_form.message}};
+  j["levels"] = json::array();
+  for (const auto& l : r.levels) {
+    j["levels"].push_back({{"level", l.level},
+                           {"runs", l.runs},
+                           {"failed", l.failed},
+                           {"run_time_s", num(l.run_time_s)}});
   }
   j["likelihood"] = {{"discrepancy_fraction", o.likelihood.discrepancy_fraction},
                      {"student_dof", o.likelihood.student_dof}};
@@ -85,6 +119,7 @@ std::string result_to_json(const CalibrationResult& r, const CalibrationOptions&
       {"max_evaluations", o.max_evaluations},
       {"stop_change", o.stop_change},
       {"seed", o.seed},
+      {"high_evaluations", r.levels.size() > 1 ? o.high_evaluations : 0},
       {"stages", r.stages},
       {"posterior", r.posterior_method},
       {"evaluator", r.evaluator},
@@ -101,6 +136,7 @@ std::string result_to_json(const CalibrationResult& r, const CalibrationOptions&
              {"theta", e.theta},
              {"seed", e.seed},
              {"ok", e.ok},
+             {"level", e.level},
              {"features", e.features}};
       if (!e.ok) x["error"] = e.error;
       list.push_back(std::move(x));

@@ -23,6 +23,26 @@
 // Posterior on the surrogate: a grid (1-2 parameters) or adaptive Metropolis MCMC (3-6).
 // Identifiability: contraction c = 1 - sd_post / sd_prior per parameter (prior sd =
 // width / sqrt 12); c < identifiable_contraction (default 0.3) reports "not identified".
+// The same contraction from each condition's features alone says where (which speed, which
+// regime of the beads) a parameter is seen.
+//
+// Two levels (multi-fidelity). Given a cheap and an expensive simulator (e.g. the pendulum
+// level and 2D DEM, which alone sees restitution), the design runs at the cheap level as
+// above, and a nested subset of `high_initial_points` of it at the expensive level; every
+// feature's emulator is then the two-level co-kriging of cokriging.hpp. Each refinement stage
+// adds `high_batch_size` expensive points (the highest acquisition scores) and `batch_size`
+// cheap ones (those first among them, so the design stays nested), until both budgets are
+// spent or the intervals settle.
+//
+// Honesty checks at the joint MAP:
+//  * information: the Fisher information g_j g_j^T / s_j^2 of each feature j (g_j the
+//    emulator mean's gradient over the unit box), as a share of the total per parameter,
+//    ranks the features and names the ones that carried the fit;
+//  * model form: Q = sum_j z_j^2 of the standardised residuals against chi^2 with
+//    n - d degrees of freedom (no check when n <= d). p < model_form_p (0.01) means the model cannot fit
+//    the measurement at any parameter value: every parameter is then reported as
+//    "model-form discrepancy" (not identified), with the worst residuals, instead of a
+//    confident interval of the wrong model.
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -72,6 +92,16 @@ struct CalibrationOptions {
   bool resume = false;                            ///< reuse the log's evaluations
   int stop_after_new = -1;  ///< testing aid: stop once this many new runs finished (< 0 never)
   std::function<void(const CalibrationProgress&)> progress;  ///< called after every run
+  // Two-level search (calibrate() given two simulators); max_evaluations is the cheap budget.
+  int high_evaluations = 0;     ///< budget of expensive runs, >= 2 with two levels
+  int high_initial_points = 0;  ///< nested expensive design points; 0 = 2 per parameter + 2
+  int high_replicates = 1;      ///< seeds per expensive design point, >= 1
+  int high_batch_size = 2;      ///< expensive points per refinement stage, >= 1
+  double model_form_p = 0.01;   ///< p-value below which the fit is a model-form discrepancy
+  /// A discrepancy marks every parameter "model-form discrepancy" (not identified). The
+  /// structure identification keeps its verdicts and reports the check beside them: its
+  /// family is known to be approximate, and the validation shows what it misses.
+  bool model_form_overrides_verdicts = true;
 };
 
 /// Posterior summary of one parameter.
@@ -86,6 +116,35 @@ struct ParameterResult {
   double contraction = 0;          ///< 1 - sd / prior_sd
   bool identifiable = false;       ///< contraction >= identifiable_contraction
   std::string verdict;             ///< "identified" | "weakly identified" | "not identified: ..."
+  /// Contraction from each condition's features alone (conditions in measured order).
+  std::vector<std::pair<std::string, double>> contraction_by_condition;
+  /// "identified from rpm200 (0.62); not at rpm600 (0.03)", or empty with one condition.
+  std::string regimes;
+};
+
+/// How much one feature told the fit, at the joint MAP.
+struct FeatureInformation {
+  FeatureKey key;
+  std::vector<double> share;  ///< per parameter: its Fisher information / the total, in [0, 1]
+  double mean_share = 0;      ///< mean of `share` over the parameters
+  bool carried = false;       ///< among the features that make up 80 % of the information
+};
+
+/// Whether the model can fit the measurement at all.
+struct ModelFormCheck {
+  double statistic = 0;  ///< Q = sum z_j^2 at the joint MAP
+  int dof = 0;           ///< features - parameters
+  bool checked = false;  ///< dof >= 1
+  double p_value = 1;    ///< P(chi^2_dof >= Q)
+  bool discrepancy = false;
+  std::string message;  ///< the verdict, with the worst residuals when discrepant
+};
+
+/// Runs of one model level.
+struct LevelSummary {
+  std::string level;  ///< Simulator::level()
+  int runs = 0, failed = 0;
+  double run_time_s = 0;  ///< summed wall time of its runs (new and reused), s
 };
 
 /// Fit of one feature at the joint maximum a posteriori.
@@ -121,6 +180,9 @@ struct EmulatorSummary {
   std::vector<double> length_scales;  ///< in units of each parameter's prior width
   double signal_sd = 0;
   double noise_sd = 0;  ///< run-to-run scatter of the simulator, working space
+  bool two_level = false;
+  double rho = 1;  ///< scale of the cheap level in the two-level emulator
+  std::vector<double> low_length_scales;  ///< of the cheap level's GP (two levels only)
 };
 
 /// What a calibration returns.
@@ -138,6 +200,9 @@ struct CalibrationResult {
   std::string posterior_method;  ///< "grid 81x81" | "mcmc 20000"
   std::string evaluator;         ///< BatchEvaluator::describe()
   double wall_time_s = 0;
+  std::vector<FeatureInformation> information;  ///< ranked, most informative first
+  ModelFormCheck model_form;
+  std::vector<LevelSummary> levels;  ///< cheap first; one entry for a single-level fit
 };
 
 /// The fingerprint a log header carries: parameters, bounds, features, search settings.
@@ -150,5 +215,11 @@ std::string calibration_fingerprint(const CalibrationOptions& options,
 /// (too many failed runs to fit an emulator).
 CalibrationResult calibrate(const Simulator& sim, const MeasuredData& measured,
                             const CalibrationOptions& options, BatchEvaluator& evaluator);
+/// One or two levels: `levels` = {cheap, expensive}, both producing the same features, and
+/// an evaluator that runs task.level on levels[task.level]. Throws as above, and ConfigError
+/// when the levels' features differ or high_evaluations < 2.
+CalibrationResult calibrate(const std::vector<const Simulator*>& levels,
+                            const MeasuredData& measured, const CalibrationOptions& options,
+                            BatchEvaluator& evaluator);
 
 }  // namespace damprig::calibration

@@ -24,6 +24,7 @@ struct EvaluationRecord {
   std::vector<double> features;  ///< simulator output in Simulator::features() order
   double wall_time_s = 0.0;      ///< wall-clock time of the run, s (not used by the fit)
   std::string worker;            ///< "thread 3", "rank 2": where it ran
+  int level = 0;  ///< model level of a two-level calibration: 0 cheap (or the only), 1 expensive
 };
 
 /// Append-only log file. Thread-safe appends.

@@ -20,6 +20,7 @@ struct EvaluationTask {
   std::int64_t id = 0;
   std::vector<double> theta;  ///< physical values in the order of the parameter names
   std::uint64_t seed = 0;
+  int level = 0;  ///< which of the evaluator's simulators runs it (0 cheap, 1 expensive)
 };
 
 /// Runs tasks. on_done is called once per task, never concurrently, from any thread.
@@ -44,6 +45,10 @@ EvaluationRecord run_task(const Simulator& sim, const std::vector<std::string>& 
 std::unique_ptr<BatchEvaluator> make_thread_pool_evaluator(const Simulator& sim,
                                                            std::vector<std::string> names,
                                                            int threads);
+/// The same over the levels of a two-level calibration: task.level picks the simulator.
+std::unique_ptr<BatchEvaluator> make_thread_pool_evaluator(std::vector<const Simulator*> levels,
+                                                           std::vector<std::string> names,
+                                                           int threads);
 
 /// MPI session of the process. Everything below is a no-op (rank 0 of 1) unless damprig
 /// was built with MPI and started under mpirun.
@@ -62,6 +67,9 @@ std::unique_ptr<BatchEvaluator> make_mpi_evaluator(const MpiSession& session);
 /// Loop of ranks >= 1: receive tasks from rank 0, run them on `sim`, send the records,
 /// until rank 0 says stop. Throws what run_task() propagates (after telling rank 0).
 void mpi_worker_loop(const Simulator& sim, const std::vector<std::string>& names);
+/// The same with one simulator per level (task.level picks it).
+void mpi_worker_loop(const std::vector<const Simulator*>& levels,
+                     const std::vector<std::string>& names);
 /// Rank 0: tells every worker to leave mpi_worker_loop. Idempotent.
 void mpi_stop_workers(const MpiSession& session);
 
