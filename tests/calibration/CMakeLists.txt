@@ -5,7 +5,7 @@ damprig_test(damprig_calibration_tests
 # The whole searches (design, emulator, posterior, resume, threads) take a minute each under
 # the sanitizers and exercise the same code as the CLI calibration tests, which do run there.
 damprig_test(damprig_calibration_search_tests
-  SOURCES calibrator_test.cpp
+  SOURCES calibrator_test.cpp two_level_test.cpp
   DEPS damprig::calibration nlohmann_json::nlohmann_json
   LABELS slow)
 # The MPI transport: the same calibration under `mpirun -np 2` equals the threaded run.
