@@ -43,6 +43,9 @@ struct CalibrateOptions {
   std::string fit = "restitution_pw,friction_pw";
   std::vector<std::string> bounds;
   std::string level;
+  std::string low_level;
+  int high_evaluations = 16;
+  int high_initial_points = 0;
   int evaluations = 150;
   int threads = 0;
   bool resume = false;
@@ -108,6 +111,24 @@ void run(const CalibrateOptions& o, const GlobalOptions& global) {
   std::vector<std::string> names = so.fitted;
   const auto built = cal::make_scene_simulator(scene, so);
   const cal::Simulator& sim = *built.simulator;
+  // Two levels: the cheap one runs the design, the expensive one (the selector's or --level)
+  // a nested few of it; co-kriging joins them.
+  std::optional<cal::SimulatorChoice> low;
+  std::vector<const cal::Simulator*> levels{&sim};
+  if (!o.low_level.empty()) {
+    auto lo = so;
+    lo.level = o.low_level;
+    lo.allow_unseen = true;
+    low = cal::make_scene_simulator(scene, lo);
+    if (low->level == built.level) {
+      throw ConfigError(fmt::format(
+          "--low-level {}: the expensive level is {} too; a two-level fit needs a cheaper "
+          "level below it",
+          o.low_level, built.level));
+    }
+    levels = {low->simulator.get(), &sim};
+  }
+  const std::string level_text = low ? low->level + " + " + built.level : built.level;
 
   // Synthetic twin: features of the scene's simulator at a known truth, as a measurement.
   if (!o.emit_truth.empty()) {
@@ -124,7 +145,7 @@ void run(const CalibrateOptions& o, const GlobalOptions& global) {
     throw ConfigError("calibrate: --measured is required (or --emit-measured)");
 
   if (session.available && session.rank != 0) {
-    cal::mpi_worker_loop(sim, names);
+    cal::mpi_worker_loop(levels, names);
     return;
   }
 
@@ -140,6 +161,10 @@ void run(const CalibrateOptions& o, const GlobalOptions& global) {
   co.seed = o.seed;
   co.resume = o.resume;
   co.stop_after_new = o.stop_after;
+  if (low) {
+    co.high_evaluations = o.high_evaluations;
+    co.high_initial_points = o.high_initial_points;
+  }
   const std::string log_path = o.log.empty() ? o.output + ".evaluations.jsonl" : o.log;
   co.log_path = log_path;
   const bool show = stderr_is_terminal() && !global.quiet && !global.json;
@@ -161,11 +186,11 @@ void run(const CalibrateOptions& o, const GlobalOptions& global) {
     evaluator = cal::make_mpi_evaluator(session);
   } else {
     const int threads = use_threads(o.threads);
-    evaluator = cal::make_thread_pool_evaluator(sim, names, threads);
+    evaluator = cal::make_thread_pool_evaluator(levels, names, threads);
   }
   log_info(fmt::format("calibrating {} against {} measured features at level {} ({})", o.fit,
-                       measured.features.size(), built.level, evaluator->describe()));
-  const auto result = cal::calibrate(sim, measured, co, *evaluator);
+                       measured.features.size(), level_text, evaluator->describe()));
+  const auto result = cal::calibrate(levels, measured, co, *evaluator);
   if (show) std::fprintf(stderr, "\n");
   if (!result.complete) {
     if (!global.quiet) {
@@ -182,10 +207,14 @@ void run(const CalibrateOptions& o, const GlobalOptions& global) {
   ctx.scene_sha256 = cal::sha256_file(o.scene);
   ctx.model_level = built.level;
   ctx.level_reasons = built.reasons;
+  if (low) {
+    for (const auto& r : low->reasons) ctx.level_reasons.push_back("cheap level: " + r);
+  }
   ctx.evaluation_log = log_path;
   ctx.software_version = kVersion;
   ctx.git_hash = kGitHash;
   ctx.command_line = "damprig calibrate --scene " + o.scene + " --fit " + o.fit;
+  if (low) ctx.command_line += " --low-level " + low->level + " --level " + built.level;
   fs::path scene_out = o.scene_out;
   if (scene_out.empty()) {
     const std::string stem = fs::path(o.scene).stem().string() + "_calibrated.toml";
@@ -196,7 +225,7 @@ void run(const CalibrateOptions& o, const GlobalOptions& global) {
   cal::write_calibrated_scene(
       scene, result, scene_out,
       fmt::format("scene {} (sha256 {}), {} measured features, level {}", o.scene, ctx.scene_sha256,
-                  measured.features.size(), built.level));
+                  measured.features.size(), level_text));
   const std::string text = cal::result_to_json(result, co, measured, ctx);
   {
     std::ofstream f(o.output);
@@ -210,6 +239,8 @@ void run(const CalibrateOptions& o, const GlobalOptions& global) {
     j["calibrated_scene"] = scene_out.string();
     j["model_level"] = built.level;
     j["evaluations"] = result.evaluations.size();
+    for (const auto& l : result.levels) j["runs_per_level"][l.level] = l.runs;
+    j["model_form_discrepancy"] = result.model_form.discrepancy;
     for (const auto& p : result.parameters) {
       j["parameters"].push_back({{"name", p.name},
                                  {"estimate", p.estimate},
@@ -221,11 +252,29 @@ void run(const CalibrateOptions& o, const GlobalOptions& global) {
   } else if (!global.quiet) {
     fmt::print("{} evaluations ({} reused, {} failed) at level {}, {}, {:.1f} s\n",
                result.evaluations.size(), result.evaluations_reused, result.evaluations_failed,
-               built.level, result.evaluator, result.wall_time_s);
+               level_text, result.evaluator, result.wall_time_s);
+    if (result.levels.size() > 1) {
+      for (const auto& l : result.levels) {
+        fmt::print("  level {:<8} {} runs ({} failed), {:.1f} s of model time, {:.2f} s per run\n",
+                   l.level, l.runs, l.failed, l.run_time_s,
+                   l.runs > 0 ? l.run_time_s / l.runs : 0.0);
+      }
+    }
     for (const auto& p : result.parameters) {
       fmt::print("  {:<15} {:.4f}  {:.0f} % CI [{:.4f}, {:.4f}]  {}\n", p.name, p.estimate,
                  100 * co.credible_mass, p.ci_low, p.ci_high, p.verdict);
+      if (!p.regimes.empty()) fmt::print("  {:<15} {}\n", "", p.regimes);
     }
+    fmt::print("  features that carried the fit (share of the Fisher information at the MAP):\n");
+    for (const auto& fi : result.information) {
+      if (!fi.carried) continue;
+      std::string per;
+      for (std::size_t k = 0; k < fi.share.size(); ++k)
+        per += fmt::format("{}{} {:.0f} %", k ? ", " : "", result.parameters[k].name,
+                           100 * fi.share[k]);
+      fmt::print("    {:<36} {}\n", fi.key.label(), per);
+    }
+    fmt::print("  {}\n", result.model_form.message);
     for (const auto& c : result.conditions) {
       if (!c.informative) {
         fmt::print(
@@ -252,6 +301,15 @@ void add_calibrate_command(CLI::App& app, GlobalOptions& global) {
                   "friction_pw, restitution_pp, friction_pp)");
   cmd->add_option("--bounds", o->bounds, "Prior range: name=lo:hi (repeatable)");
   cmd->add_option("--level", o->level, "Model level (overrides the fidelity selector)");
+  cmd->add_option("--low-level", o->low_level,
+                  "Cheap level of a two-level (multi-fidelity) fit, e.g. pendulum under "
+                  "--level dem2d: the design runs here, a nested few at the expensive level");
+  cmd->add_option("--high-evaluations", o->high_evaluations,
+                  "Budget of expensive runs of a two-level fit (--evaluations: the cheap ones)")
+      ->check(CLI::Range(2, 100000));
+  cmd->add_option("--high-initial-points", o->high_initial_points,
+                  "Expensive design points of a two-level fit (0 = 2 per parameter + 2)")
+      ->check(CLI::Range(0, 10000));
   cmd->add_option("--evaluations", o->evaluations, "Budget of model runs")
       ->check(CLI::Range(4, 100000));
   cmd->add_option("--threads", o->threads, "Threads running the model (default: all cores)")

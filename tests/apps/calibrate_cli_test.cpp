@@ -136,3 +136,81 @@ TEST_CASE("calibrate refuses bad arguments with the config exit code", "[cli]") 
                    "friction_pw=0.9:0.1", "--measured", "x.json", "-o", (dir / "r.json").string()});
   CHECK(r.exit_code == 3);
 }
+
+TEST_CASE("calibrate with two levels: runs per level, regimes, ranking, and a SIGKILL loses nothing",
+          "[cli][io][slow]") {
+  TempDir dir;
+  // The analytic rig with 40 ms per run, so that a kill lands mid-search.
+  auto text = read_text(scene());
+  text.replace(text.find("cost_s = 0.0"), 12, "cost_s = 0.04");
+  const auto slow_scene = (dir / "slow_rig.toml").string();
+  std::ofstream(slow_scene) << text;
+  const auto measured = (dir / "measured.json").string();
+  REQUIRE(run_process({cli_path().string(), "calibrate", "--scene", slow_scene, "--emit-measured",
+                       "restitution_pw=0.62,friction_pw=0.34", "-o", measured})
+              .exit_code == 0);
+  const std::vector<std::string> common{
+      cli_path().string(), "calibrate", "--scene", slow_scene, "--measured", measured,
+      "--low-level", "synthetic_friction_only", "--evaluations", "40", "--high-evaluations",
+      "10", "--threads", "2"};
+  auto with = [&](std::vector<std::string> extra) {
+    auto argv = common;
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    return run_process(argv);
+  };
+  const auto whole = (dir / "whole.json").string();
+  auto r = with({"-o", whole, "--scene-out", (dir / "whole.toml").string()});
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  CHECK(r.out.find("level synthetic_friction_only") != std::string::npos);
+  CHECK(r.out.find("identified from") != std::string::npos);
+  CHECK(r.out.find("features that carried the fit") != std::string::npos);
+  CHECK(r.out.find("the model fits the measurement") != std::string::npos);
+  const auto jw = read_json(whole);
+  REQUIRE(jw["levels"].size() == 2);
+  CHECK(jw["levels"][0]["level"] == "synthetic_friction_only");
+  CHECK(jw["levels"][1]["level"] == "synthetic");
+  CHECK(jw["levels"][1]["runs"].get<int>() >= 6);
+  CHECK(jw["emulators"][0].contains("rho"));
+
+  // Killed with SIGKILL after about a second: every run in the log is reused, none redone.
+  const auto killed = (dir / "killed.json").string();
+  std::string cmd = "exec timeout -s KILL 1.0";
+  for (const auto& a : common) cmd += " '" + a + "'";
+  cmd += " -o '" + killed + "' --scene-out '" + (dir / "killed.toml").string() + "'";
+  r = run_process({"bash", "-c", cmd});
+  CHECK(r.exit_code == 137);
+  int logged = 0;
+  {
+    std::ifstream log(killed + ".evaluations.jsonl");
+    std::string line;
+    while (std::getline(log, line)) logged += line.find("\"evaluation\"") != std::string::npos;
+  }
+  CHECK(logged > 0);
+  r = with({"-o", killed, "--scene-out", (dir / "killed.toml").string(), "--resume"});
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  const auto jk = read_json(killed);
+  CHECK(jk["evaluations"]["reused"].get<int>() == logged);
+  CHECK(jk["evaluations"]["total"] == jw["evaluations"]["total"]);
+  CHECK(jk["parameters"] == jw["parameters"]);
+}
+
+TEST_CASE("calibrate refuses restitution at a level that cannot see it", "[cli]") {
+  TempDir dir;
+  auto r = run_process({cli_path().string(), "calibrate", "--scene", scene(), "--level",
+                        "synthetic_friction_only", "--measured", "x.json", "-o",
+                        (dir / "r.json").string()});
+  CHECK(r.exit_code == 3);
+  CHECK(r.err.find("cannot see restitution_pw") != std::string::npos);
+  // The rig scene: the pendulum level has no impacts; the selector's reason is quoted.
+  r = run_process({cli_path().string(), "calibrate", "--scene",
+                   (source_dir() / "configs/calibrated/chung_pendulum.toml").string(), "--level",
+                   "pendulum", "--fit", "restitution_pw", "--measured", "x.json", "-o",
+                   (dir / "r.json").string()});
+  INFO(r.err);
+  CHECK(r.exit_code == 3);
+  CHECK(r.err.find("level pendulum cannot see restitution_pw") != std::string::npos);
+  CHECK(r.err.find("must depend on restitution (calibration): dem3d") != std::string::npos);
+  CHECK(r.err.find("--low-level pendulum --level dem2d") != std::string::npos);
+}

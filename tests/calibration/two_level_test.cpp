@@ -23,6 +23,7 @@ struct Levels {
           SyntheticSpec s;
           s.noise_rel = noise;
           s.restitution_effect = 0.0;
+          s.level = "synthetic_friction_only";
           return s;
         }()),
         full([&] {

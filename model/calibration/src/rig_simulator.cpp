@@ -275,6 +275,27 @@ SimulatorChoice make_rig_simulator(const ConfigDocument& scene, const SceneSimul
     level = std::max(level, s.level());
     for (const auto& r : s.level_reasons()) out.reasons.push_back(cond.id + ": " + r);
   }
+  // Restitution acts only through impacts, which the levels below 2D DEM do not model (the
+  // pendulum is a Coulomb slider, the slug's impacts are plastic): a fit there would report
+  // the prior as the answer.
+  if (level < damper::DamperLevel::kDem2d && !o.allow_unseen) {
+    for (const auto& n : o.fitted) {
+      if (!n.starts_with("restitution")) continue;
+      std::string why;
+      for (const auto& cond : sim->conditions()) {
+        const scene::SceneModel s = sim->scene(cond, {}, 1, std::nullopt, true);
+        for (const auto& r : s.level_reasons()) {
+          if (r.find("restitution") != std::string::npos) why += " (" + cond.id + ": " + r + ")";
+        }
+        break;
+      }
+      throw ConfigError(fmt::format(
+          "level {} cannot see {}: it models no bead impacts, and the fidelity selector asks "
+          "for a DEM level for restitution{}. Fit it at dem2d or dem3d, or with two levels "
+          "(--low-level {} --level dem2d)",
+          damper::damper_level_name(level), n, why, damper::damper_level_name(level)));
+    }
+  }
   sim->set_level(level);
   out.level = damper::damper_level_name(level);
   out.simulator = std::move(sim);

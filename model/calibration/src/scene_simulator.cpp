@@ -19,16 +19,35 @@ SimulatorChoice make_scene_simulator(const ConfigDocument& scene, const SceneSim
     (void)root.string_or("name", "synthetic");
     (void)root.string_or("description", "");
     root.finish();
-    if (o.level && *o.level != "synthetic") {
+    // Two levels of the analytic rig: the full one, and a cheap one without the restitution
+    // effect (a stand-in for the pendulum level, for two-level tests).
+    const std::string level = o.level.value_or("synthetic");
+    if (level != "synthetic" && level != "synthetic_friction_only") {
       throw ConfigError(
-          fmt::format("{}: --level {}: a synthetic scene runs only at level "
-                      "'synthetic'",
-                      scene.source, *o.level));
+          fmt::format("{}: --level {}: a synthetic scene runs at level 'synthetic' or "
+                      "'synthetic_friction_only'",
+                      scene.source, level));
     }
     SimulatorChoice s;
-    s.simulator = std::make_unique<SyntheticSimulator>(std::move(spec));
-    s.level = "synthetic";
+    s.level = level;
     s.reasons = {"the scene has a [synthetic] table: analytic rig with known structure"};
+    if (level == "synthetic_friction_only") {
+      if (spec.restitution_effect > 0 && !o.allow_unseen) {
+        for (const auto& n : o.fitted) {
+          if (n.starts_with("restitution")) {
+            throw ConfigError(fmt::format(
+                "--level synthetic_friction_only cannot see {}: the level has no restitution "
+                "effect; fit it at level synthetic, or with two levels (--low-level "
+                "synthetic_friction_only)",
+                n));
+          }
+        }
+      }
+      spec.restitution_effect = 0.0;
+      spec.level = level;
+      s.reasons.push_back("level synthetic_friction_only: restitution_effect = 0");
+    }
+    s.simulator = std::make_unique<SyntheticSimulator>(std::move(spec));
     return s;
   }
   return detail::make_rig_simulator(scene, o);

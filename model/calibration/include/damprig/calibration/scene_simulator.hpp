@@ -21,6 +21,9 @@ struct SceneSimulatorOptions {
   std::vector<std::string> fitted;   ///< names of the fitted parameters
   std::optional<std::string> level;  ///< --level: overrides the selector
   std::filesystem::path scene_path;  ///< for relative paths inside the scene
+  /// The cheap level of a two-level fit may be blind to a fitted parameter (the pendulum to
+  /// restitution); a single-level fit at such a level is refused.
+  bool allow_unseen = false;
 };
 
 /// A simulator and the level it runs at, with the reasons for that level.

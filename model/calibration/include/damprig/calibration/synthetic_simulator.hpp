@@ -38,6 +38,7 @@ struct SyntheticSpec {
   double restitution_effect = 1.0;  ///< k_e, >= 0
   double noise_rel = 0.02;          ///< run-to-run sd of ln(feature), >= 0
   double cost_s = 0.0;              ///< artificial wall time per run (sleep), for parallel tests
+  std::string level = "synthetic";  ///< level() reported (the cheap one of a two-level test)
   /// Parameter values used when a parameter is not fitted.
   double restitution_pw = 0.5, friction_pw = 0.3, restitution_pp = 0.5, friction_pp = 0.3;
 };
@@ -51,7 +52,7 @@ class SyntheticSimulator final : public Simulator {
   explicit SyntheticSimulator(SyntheticSpec spec);
   std::vector<FeatureKey> features() const override;
   Evaluation evaluate(const ParameterValues& values, std::uint64_t seed) const override;
-  std::string level() const override { return "synthetic"; }
+  std::string level() const override { return spec_.level; }
   std::string description() const override;
   const SyntheticSpec& spec() const noexcept { return spec_; }
 
