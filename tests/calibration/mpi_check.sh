@@ -7,7 +7,8 @@ scene="$src/configs/calibrated/synthetic_rig.toml"
 rm -rf "$out"; mkdir -p "$out"
 "$cli" -q calibrate --scene "$scene" --emit-measured restitution_pw=0.6,friction_pw=0.35 \
   --trials 5 -o "$out/measured.json"
-common="--scene $scene --measured $out/measured.json --fit restitution_pw,friction_pw --evaluations 50 --seed 3"
+base="--scene $scene --measured $out/measured.json --fit restitution_pw,friction_pw --seed 3"
+common="$base --evaluations 50"
 "$cli" -q calibrate $common --threads 2 -o "$out/threads.json" --scene-out "$out/threads.toml"
 mpirun --allow-run-as-root --oversubscribe -np 2 "$cli" -q calibrate $common \
   -o "$out/mpi.json" --scene-out "$out/mpi.toml"
@@ -26,7 +27,7 @@ PY
 
 # The two-level path: cheap design on rank 1 and the expensive nested runs, the same ids,
 # levels and results as the threads.
-two="$common --low-level synthetic_friction_only --evaluations 40 --high-evaluations 10"
+two="$base --low-level synthetic_friction_only --evaluations 40 --high-evaluations 10"
 "$cli" -q calibrate $two --threads 2 -o "$out/threads2.json" --scene-out "$out/threads2.toml"
 mpirun --allow-run-as-root --oversubscribe -np 2 "$cli" -q calibrate $two \
   -o "$out/mpi2.json" --scene-out "$out/mpi2.toml"
