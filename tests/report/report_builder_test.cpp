@@ -394,3 +394,38 @@ TEST_CASE("report builder: a condition without a set point shows the speed its r
   REQUIRE(cell != std::string::npos);
   CHECK(html.find("(tacho, ", cell) < html.find("</td>", cell));
 }
+
+TEST_CASE("report builder: a two-level calibration shows its levels, verdicts and model form",
+          "[io]") {
+  const std::string text = R"json({
+    "model_level": "dem2d", "ci_level": 0.9,
+    "parameters": [
+      {"name": "restitution_pw", "estimate": 0.5, "ci_low": 0.1, "ci_high": 0.9,
+       "identifiable": false, "verdict": "model-form discrepancy: the interval is of a model",
+       "regimes": "identified from rpm200 (0.41); not at rpm600 (0.02)"},
+      {"name": "friction_pw", "estimate": 0.3, "ci_low": 0.25, "ci_high": 0.35,
+       "identifiable": false, "verdict": "model-form discrepancy: the interval is of a model"}],
+    "levels": [{"level": "pendulum", "runs": 40, "run_time_s": 44.3},
+               {"level": "dem2d", "runs": 22, "run_time_s": 167.9}],
+    "information": [{"condition": "rpm200", "name": "radial_rms.ratio", "carried": true},
+                    {"condition": "rpm600", "name": "kurtosis.x.ratio", "carried": false}],
+    "model_form": {"message": "model-form discrepancy: no parameter value fits",
+                   "discrepancy": true}})json";
+  const auto cal = parse_calibration_result(text, "two.json");
+  REQUIRE(cal.levels.size() == 2);
+  CHECK(cal.levels[1].runs == 22);
+  REQUIRE(cal.carried_features.size() == 1);
+  CHECK(cal.carried_features[0] == "rpm200/radial_rms.ratio");
+  CHECK(cal.model_form_discrepancy);
+  ReportBuilder b(test_profile());
+  b.set_calibration(cal);
+  const auto html = render_report_html(std::move(b).finish());
+  CHECK(html.find("Two levels (multi-fidelity): 40 runs at pendulum (44 s of model time); 22 runs "
+                  "at dem2d (168 s of model time).") != std::string::npos);
+  CHECK(html.find("id=\"calibration-model-form\">model-form discrepancy: no parameter value "
+                  "fits") != std::string::npos);
+  CHECK(html.find("no (model-form discrepancy)") != std::string::npos);
+  CHECK(html.find("identified from rpm200 (0.41); not at rpm600 (0.02)") != std::string::npos);
+  CHECK(html.find("carried the fit (Fisher information at the estimate): "
+                  "rpm200/radial_rms.ratio.") != std::string::npos);
+}

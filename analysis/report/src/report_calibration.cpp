@@ -105,6 +105,8 @@ CalibrationResult parse_calibration_result(std::string_view text, const std::str
       if (!it->is_boolean()) r.fail(p + ".identifiable", "must be true or false");
       q.identifiable = it->get<bool>();
     }
+    q.verdict = r.string_or(params[i], p, "verdict");
+    q.regimes = r.string_or(params[i], p, "regimes");
     if (std::isfinite(q.estimate) && std::isfinite(q.ci_low) && std::isfinite(q.ci_high) &&
         !(q.ci_low <= q.estimate && q.estimate <= q.ci_high)) {
       r.fail(p, fmt::format("needs ci_low <= estimate <= ci_high (got {:g} <= {:g} <= {:g})",
@@ -185,6 +187,30 @@ CalibrationResult parse_calibration_result(std::string_view text, const std::str
       x.simulated = r.number(r.need(f[i], p, "simulated"), p + ".simulated");
       c.features.push_back(std::move(x));
     }
+  }
+  if (const auto it = doc.find("levels"); it != doc.end() && it->is_array()) {
+    for (std::size_t i = 0; i < it->size(); ++i) {
+      const std::string p = fmt::format("$.levels[{}]", i);
+      CalibrationLevel l;
+      l.level = r.string(r.need((*it)[i], p, "level"), p + ".level");
+      l.runs = static_cast<int>(r.number(r.need((*it)[i], p, "runs"), p + ".runs"));
+      l.run_time_s = r.number_or((*it)[i], p, "run_time_s", 0.0);
+      c.levels.push_back(std::move(l));
+    }
+  }
+  if (const auto it = doc.find("information"); it != doc.end() && it->is_array()) {
+    for (std::size_t i = 0; i < it->size(); ++i) {
+      const std::string p = fmt::format("$.information[{}]", i);
+      const auto& x = (*it)[i];
+      if (x.value("carried", false)) {
+        c.carried_features.push_back(r.string(r.need(x, p, "condition"), p + ".condition") + "/" +
+                                     r.string(r.need(x, p, "name"), p + ".name"));
+      }
+    }
+  }
+  if (const auto it = doc.find("model_form"); it != doc.end() && it->is_object()) {
+    c.model_form = r.string_or(*it, "$.model_form", "message");
+    c.model_form_discrepancy = it->value("discrepancy", false);
   }
   return c;
 }

@@ -487,6 +487,19 @@ class Page {
       o += "<ul class=\"warnings\" role=\"alert\"><li>the calibration did not complete: "
            "estimates and intervals are provisional</li></ul>";
     }
+    if (cal.levels.size() > 1) {
+      o += "<p>Two levels (multi-fidelity):";
+      for (std::size_t i = 0; i < cal.levels.size(); ++i) {
+        const auto& l = cal.levels[i];
+        o += fmt::format("{} {} runs at {} ({:.0f} s of model time)", i ? ";" : "", l.runs,
+                         esc(l.level), l.run_time_s);
+      }
+      o += ".</p>";
+    }
+    if (!cal.model_form.empty()) {
+      o += fmt::format("<p class=\"{}\" id=\"calibration-model-form\">{}</p>",
+                       cal.model_form_discrepancy ? "bad" : "muted", esc(cal.model_form));
+    }
     o += "<table class=\"data\" id=\"calibration-parameters\"><thead><tr><th>parameter</th>"
          "<th>unit</th><th>estimate</th><th>interval low</th><th>interval high</th>"
          "<th>identifiable</th></tr></thead><tbody>";
@@ -497,9 +510,26 @@ class Page {
                        num_cell(p.ci_low, a + " data-field=\"ci_low\""),
                        num_cell(p.ci_high, a + " data-field=\"ci_high\""),
                        p.identifiable ? "ok" : "bad",
-                       p.identifiable ? "yes" : "no (flat posterior)");
+                       p.identifiable ? "yes" : cal.model_form_discrepancy ? "no (model-form discrepancy)" : "no (flat posterior)");
     }
     o += "</tbody></table>";
+    bool any_verdict = false;
+    for (const auto& p : cal.parameters) any_verdict = any_verdict || !p.verdict.empty();
+    if (any_verdict) {
+      o += "<ul class=\"verdicts\">";
+      for (const auto& p : cal.parameters) {
+        if (p.verdict.empty()) continue;
+        o += fmt::format("<li><b>{}</b>: {}{}</li>", esc(p.name), esc(p.verdict),
+                         p.regimes.empty() ? "" : "; " + esc(p.regimes));
+      }
+      o += "</ul>";
+    }
+    if (!cal.carried_features.empty()) {
+      o += "<p>Features that carried the fit (Fisher information at the estimate): ";
+      for (std::size_t i = 0; i < cal.carried_features.size(); ++i)
+        o += (i ? ", " : "") + esc(cal.carried_features[i]);
+      o += ".</p>";
+    }
     if (!cal.correlation.empty()) {
       const std::size_t k = cal.correlation_names.size();
       o += "<h3>Posterior correlation</h3><table class=\"data\"><thead><tr><th></th>";

@@ -17,6 +17,15 @@ struct CalibratedParameter {
   double ci_low = 0.0;    ///< lower end of the credible (or confidence) interval
   double ci_high = 0.0;   ///< upper end
   bool identifiable = true;
+  std::string verdict;  ///< the engine's verdict sentence, "" if absent
+  std::string regimes;  ///< where it is identified: "identified from rpm200 (0.62); not at ..."
+};
+
+/// Runs of one model level of a (two-level) calibration.
+struct CalibrationLevel {
+  std::string level;
+  int runs = 0;
+  double run_time_s = 0.0;  ///< summed model time of its runs
 };
 
 /// An objective or posterior landscape over two parameters.
@@ -51,6 +60,10 @@ struct CalibrationResult {
   std::vector<double> correlation;  ///< row-major k x k over correlation_names; empty if absent
   CalibrationLandscape landscape;
   std::vector<CalibrationFeature> features;
+  std::vector<CalibrationLevel> levels;       ///< empty if absent
+  std::vector<std::string> carried_features;  ///< "rpm200/radial_rms.ratio" that carried the fit
+  std::string model_form;                     ///< the model-form check's message, "" if absent
+  bool model_form_discrepancy = false;
 };
 
 /// Parses RESULT.json text; `source` names it in messages. Throws DataError naming the source
