@@ -46,6 +46,7 @@ struct CalibrateOptions {
   std::string low_level;
   int high_evaluations = 16;
   int high_initial_points = 0;
+  int high_replicates = 2;
   int evaluations = 150;
   int threads = 0;
   bool resume = false;
@@ -164,6 +165,7 @@ void run(const CalibrateOptions& o, const GlobalOptions& global) {
   if (low) {
     co.high_evaluations = o.high_evaluations;
     co.high_initial_points = o.high_initial_points;
+    co.high_replicates = o.high_replicates;
   }
   const std::string log_path = o.log.empty() ? o.output + ".evaluations.jsonl" : o.log;
   co.log_path = log_path;
@@ -310,6 +312,10 @@ void add_calibrate_command(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--high-initial-points", o->high_initial_points,
                   "Expensive design points of a two-level fit (0 = 2 per parameter + 2)")
       ->check(CLI::Range(0, 10000));
+  cmd->add_option("--high-replicates", o->high_replicates,
+                  "Seeds per expensive design point (2: the run-to-run scatter is estimated, "
+                  "not mistaken for structure)")
+      ->check(CLI::Range(1, 100));
   cmd->add_option("--evaluations", o->evaluations, "Budget of model runs")
       ->check(CLI::Range(4, 100000));
   cmd->add_option("--threads", o->threads, "Threads running the model (default: all cores)")

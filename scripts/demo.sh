@@ -2,7 +2,8 @@
 # The main job, end to end, with no hardware: installs what is missing, builds (Release),
 # records a bench campaign on the simulated rig (gear model + particle damper), analyses it
 # with the published procedure, calibrates the beads' friction from the recordings, simulates
-# the calibrated rig, and writes an HTML report of the campaign and its calibration.
+# the calibrated rig, fits restitution and friction together on a reduced rig recorded at 2D
+# DEM (two levels), and writes an HTML report of the campaign and its calibration.
 # Everything lands in out/demo/ (removed and rewritten on each run); the build's output in
 # out/demo-build.log.
 set -euo pipefail
@@ -61,6 +62,20 @@ step "5. Simulate the rig from the calibrated scene (the fitted friction written
 "$damprig" simulate "$out/calibrated_scene.toml" --rpm 600 --duration 2 --level pendulum \
   -o "$out/calibrated_600.h5"
 
+step "5b. Fit restitution and friction together: a reduced rig recorded at 2D DEM, fitted with two levels"
+# Restitution acts through bead impacts, which only the DEM levels model. The campaign (5 mm
+# beads in the driven gear, 300 and 600 rpm, 5 trials; hidden truth e = 0.35, mu = 0.25) is
+# recorded at 2D DEM in about a minute; the fit runs its design at the pendulum level and a
+# nested few at 2D DEM (co-kriging), about two minutes on 2 cores, and writes what it
+# identifies into the calibrated scene.
+(cd "$here" && "$damprig" record --campaign configs/campaigns/rig_chung_reduced.toml \
+  -o "$out/reduced" --unattended)
+"$damprig" calibrate --scene "$here/configs/calibrated/chung_reduced.toml" \
+  --measured "$out/reduced/campaign.json" --fit restitution_pw,friction_pw \
+  --low-level pendulum --level dem2d --evaluations 40 --high-evaluations 24 \
+  --discrepancy 0.002 --scene-out "$out/calibrated_reduced.toml" -o "$out/calibration_two_level.json"
+grep -E '^(restitution_pw|friction_pw) =|^# (restitution_pw|friction_pw)' "$out/calibrated_reduced.toml" || true
+
 step "6. Identify the rig's structure from the paper's baseline numbers (three speeds)"
 # The bolted-mass control's RMS at 200, 800 and 1200 rpm fit the first transmission-error
 # harmonic and the isolators; 600 rpm is left out for the validation to predict. The committed
@@ -83,7 +98,7 @@ sed -n '/^<!-- validation table -->$/,/^<!-- end validation table -->$/p' "$here
   --identified "$out/identify.json" -o "$out/validation_live.json")
 
 step "8. Report: tables, traces, spectra with mesh orders, RMS against speed, the calibration, the validation"
-"$damprig" report "$out/bench/campaign.json" "${profile[@]}" --calibration "$out/calibration.json" \
+"$damprig" report "$out/bench/campaign.json" "${profile[@]}" --calibration "$out/calibration_two_level.json" \
   --speed-vs-error "$here/docs/speed-vs-error.md" \
   --validation "$here/docs/examples/validation_chung2023.json" -o "$out/report.html"
 

@@ -95,7 +95,7 @@ struct CalibrationOptions {
   // Two-level search (calibrate() given two simulators); max_evaluations is the cheap budget.
   int high_evaluations = 0;     ///< budget of expensive runs, >= 2 with two levels
   int high_initial_points = 0;  ///< nested expensive design points; 0 = 2 per parameter + 2
-  int high_replicates = 1;      ///< seeds per expensive design point, >= 1
+  int high_replicates = 2;      ///< seeds per expensive design point (estimates its scatter), >= 1
   int high_batch_size = 2;      ///< expensive points per refinement stage, >= 1
   double model_form_p = 0.01;   ///< p-value below which the fit is a model-form discrepancy
   /// A discrepancy marks every parameter "model-form discrepancy" (not identified). The

@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# Known truths through the whole chain at the DEM level: for each hidden (restitution,
+# friction), record the reduced Chung campaign (configs/campaigns/rig_chung_reduced.toml: 2D
+# DEM, 300 and 600 rpm, 5 trials) with that truth, then fit both with two levels (pendulum
+# design + nested 2D DEM runs). Optionally (--single) the first truth again single-level at
+# 2D DEM with the same number of model runs, for the cost and the interval against it.
+# Prints one markdown row per fit. Usage, from the repository root, after a Release build:
+#   bench/two_level_truths.sh build/release/apps/damprig OUT_DIR [--single]
+set -euo pipefail
+damprig="$(realpath "$1")"; out="$2"; single="${3:-}"
+mkdir -p "$out"
+truths=("0.35 0.25" "0.70 0.50" "0.20 0.80")
+campaign=configs/campaigns/rig_chung_reduced.toml
+fit=(--scene configs/calibrated/chung_reduced.toml --fit restitution_pw,friction_pw
+  --discrepancy 0.002)
+row() {  # result.json truth_e truth_mu label record_s
+  /usr/bin/python3 - "$@" <<'PY'
+import json, sys
+j = json.load(open(sys.argv[1])); te, tm = float(sys.argv[2]), float(sys.argv[3])
+p = {q["name"]: q for q in j["parameters"]}
+runs = ", ".join(f'{l["runs"]} {l["level"]}' for l in j["levels"])
+def cell(q, t):
+    inside = "in" if q["ci_low"] <= t <= q["ci_high"] else "OUT"
+    return f'{q["estimate"]:.3f} [{q["ci_low"]:.3f}, {q["ci_high"]:.3f}] {inside}; {q["verdict"].split(":")[0].split(" (")[0]}'
+print(f'| {sys.argv[4]} | e {te}, mu {tm} | {cell(p["restitution_pw"], te)} | '
+      f'{cell(p["friction_pw"], tm)} | {runs} | {j["search"]["wall_time_s"]:.0f} s | {sys.argv[5]} s |')
+PY
+}
+echo "| fit | truth | restitution_pw: estimate [90 %], truth, verdict | friction_pw | runs | fit wall | recording wall |"
+echo "|---|---|---|---|---|---|---|"
+i=0
+for t in "${truths[@]}"; do
+  read -r e mu <<<"$t"; i=$((i + 1))
+  sed -e "s/damper.restitution_pw=0.35;damper.friction_pw=0.25/damper.restitution_pw=$e;damper.friction_pw=$mu/" \
+    "$campaign" > "$out/campaign_$i.toml"
+  rm -rf "$out/rec_$i"
+  t0=$(date +%s.%N)
+  "$damprig" -q record --campaign "$out/campaign_$i.toml" -o "$out/rec_$i" --unattended
+  rec_s=$(printf '%.0f' "$(echo "$(date +%s.%N) - $t0" | bc)")
+  "$damprig" -q calibrate "${fit[@]}" --measured "$out/rec_$i/campaign.json" \
+    --low-level pendulum --level dem2d --evaluations 40 --high-evaluations 24 \
+    -o "$out/two_$i.json" --scene-out "$out/two_$i.toml" -f
+  row "$out/two_$i.json" "$e" "$mu" "two levels" "$rec_s"
+  if [[ "$single" == --single && $i == 1 ]]; then
+    "$damprig" -q calibrate "${fit[@]}" --measured "$out/rec_$i/campaign.json" --level dem2d \
+      --evaluations 64 -o "$out/single_$i.json" --scene-out "$out/single_$i.toml" -f
+    row "$out/single_$i.json" "$e" "$mu" "dem2d only" "$rec_s"
+  fi
+done
