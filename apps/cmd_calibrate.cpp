@@ -22,6 +22,7 @@
 #include "damprig/acquisition/recording_io.hpp"
 #include "damprig/calibration/calibrator.hpp"
 #include "damprig/calibration/evaluator.hpp"
+#include "damprig/calibration/propose.hpp"
 #include "damprig/calibration/recording_features.hpp"
 #include "damprig/calibration/result_json.hpp"
 #include "damprig/calibration/scene_simulator.hpp"
@@ -63,6 +64,8 @@ struct CalibrateOptions {
   std::string emit_truth;
   int trials = 5;
   bool force = false;
+  std::string propose;
+  std::vector<double> candidate_rpm;
 };
 
 cal::ParameterValues parse_truth(const std::string& text) {
@@ -93,7 +96,102 @@ std::string format_duration(double s) {
   return fmt::format("{:.1f} h", s / 3600);
 }
 
+// --propose: which candidate speed's recording would shrink the fit's intervals most.
+void run_propose(const CalibrateOptions& o, const GlobalOptions& global) {
+  guard_output(o.output, OutputKind::kDocument, {o.scene, o.propose}, o.force);
+  nlohmann::json fit_json;
+  {
+    std::ifstream in(o.propose);
+    if (!in) throw IoError(fmt::format("{}: cannot read the calibration result", o.propose));
+    try {
+      fit_json = nlohmann::json::parse(in);
+    } catch (const nlohmann::json::exception& e) {
+      throw DataError(fmt::format("{}: not a calibration result: {}", o.propose, e.what()));
+    }
+  }
+  cal::CurrentFit fit;
+  std::vector<std::string> names;
+  try {
+    for (const auto& p : fit_json.at("parameters")) {
+      cal::ParameterSpec s;
+      s.name = p.at("name").get<std::string>();
+      s.lo = p.at("prior_low").get<double>();
+      s.hi = p.at("prior_high").get<double>();
+      fit.parameters.push_back(s);
+      fit.estimate.push_back(p.at("estimate").get<double>());
+      fit.sd.push_back(p.at("sd").get<double>());
+      names.push_back(s.name);
+    }
+    if (fit_json.contains("correlation"))
+      fit.correlation = fit_json["correlation"].at("matrix").get<std::vector<std::vector<double>>>();
+    fit.discrepancy_fraction = fit_json.at("likelihood").at("discrepancy_fraction").get<double>();
+  } catch (const nlohmann::json::exception& e) {
+    throw DataError(fmt::format("{}: not a complete calibration result ({})", o.propose, e.what()));
+  }
+  const ConfigDocument scene = load_config_file(o.scene);
+  cal::SceneSimulatorOptions so;
+  so.scene_path = o.scene;
+  so.fitted = names;
+  so.rpm_override = o.candidate_rpm;
+  so.level = o.level.empty() ? fit_json.value("model_level", std::string()) : o.level;
+  if (so.level->empty()) so.level.reset();
+  const auto built = cal::make_scene_simulator(scene, so);
+  auto evaluator = cal::make_thread_pool_evaluator(*built.simulator, names, use_threads(o.threads));
+  cal::ProposalOptions po;
+  po.trials = o.trials;
+  po.seed = o.seed;
+  log_info(fmt::format("proposing among {} candidate speeds at level {} ({} runs)",
+                       o.candidate_rpm.size(), built.level,
+                       (2 * names.size() + 1) * static_cast<std::size_t>(po.replicates)));
+  const auto proposals = cal::propose_conditions(*built.simulator, fit, po, *evaluator);
+  nlohmann::json j;
+  j["format"] = "damprig-proposals";
+  j["version"] = 1;
+  j["fit"] = o.propose;
+  j["model_level"] = built.level;
+  j["trials"] = po.trials;
+  j["method"] =
+      "linearised at the estimate: Fisher information of each candidate's features (gradients "
+      "by +-0.1 prior widths, run-to-run sd from 3 seeds) added to the fit's posterior";
+  for (const auto& p : proposals) {
+    nlohmann::json q{{"condition", p.condition},
+                     {"mean_shrinkage", p.mean_shrinkage},
+                     {"best_feature", p.best_feature},
+                     {"failed_runs", p.failed_runs}};
+    for (std::size_t k = 0; k < names.size(); ++k) q["shrinkage"][names[k]] = p.shrinkage[k];
+    j["proposals"].push_back(std::move(q));
+  }
+  {
+    std::ofstream f(o.output);
+    f << j.dump(2) << "\n";
+    if (!f) throw IoError(fmt::format("{}: cannot write the proposals", o.output));
+  }
+  if (global.json) {
+    fmt::print("{}\n", j.dump());
+    return;
+  }
+  if (global.quiet) return;
+  fmt::print("what to record next ({} trials each, level {}): expected shrinkage of the {:.0f} % "
+             "intervals\n",
+             po.trials, built.level, 100 * fit_json.value("ci_level", 0.9));
+  std::string head = fmt::format("  {:<10}", "condition");
+  for (const auto& n : names) head += fmt::format(" {:>15}", n);
+  fmt::print("{}  {:>6}  most informative feature\n", head, "mean");
+  for (const auto& p : proposals) {
+    std::string line = fmt::format("  {:<10}", p.condition);
+    for (double s : p.shrinkage) line += fmt::format(" {:>14.0f}%", 100 * s);
+    fmt::print("{}  {:>5.0f}%  {}\n", line, 100 * p.mean_shrinkage, p.best_feature);
+  }
+  fmt::print("proposals: {}\n", o.output);
+}
+
 void run(const CalibrateOptions& o, const GlobalOptions& global) {
+  if (!o.propose.empty()) {
+    if (o.candidate_rpm.empty())
+      throw ConfigError("calibrate --propose: --candidate-rpm lists the speeds to weigh");
+    run_propose(o, global);
+    return;
+  }
   const auto session = cal::mpi_init(nullptr, nullptr);
   const cal::MpiScope mpi_scope(session);
   {
@@ -348,7 +446,16 @@ void add_calibrate_command(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--emit-measured", o->emit_truth,
                   "Write the scene simulator's features at name=value,... as measured data "
                   "(a synthetic twin) to -o instead of calibrating");
-  cmd->add_option("--trials", o->trials, "Trials for --emit-measured")->check(CLI::Range(1, 1000));
+  cmd->add_option("--trials", o->trials,
+                  "Trials for --emit-measured, or per condition of a --propose campaign")
+      ->check(CLI::Range(1, 1000));
+  cmd->add_option("--propose", o->propose,
+                  "Instead of fitting: rank --candidate-rpm by how much a recording there would "
+                  "shrink this RESULT.json's intervals; writes -o PROPOSALS.json")
+      ->check(existing_input());
+  cmd->add_option("--candidate-rpm", o->candidate_rpm, "Speeds --propose weighs (repeatable)")
+      ->delimiter(',')
+      ->check(CLI::PositiveNumber);
   cmd->footer(
       "Exit codes: 3 bad scene/options/log, 4 unreadable files, 5 bad data, 7 model failure.");
   cmd->callback([o, &global] { run(*o, global); });

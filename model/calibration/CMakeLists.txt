@@ -7,6 +7,7 @@ set(DAMPRIG_CALIBRATION_SOURCES
   src/design.cpp
   src/gaussian_process.cpp
   src/cokriging.cpp
+  src/propose.cpp
   src/evaluation_log.cpp
   src/evaluator.cpp
   src/posterior.cpp

@@ -214,3 +214,35 @@ TEST_CASE("calibrate refuses restitution at a level that cannot see it", "[cli]"
   CHECK(r.err.find("must depend on restitution (calibration): dem3d") != std::string::npos);
   CHECK(r.err.find("--low-level pendulum --level dem2d") != std::string::npos);
 }
+
+TEST_CASE("calibrate --propose ranks candidate speeds for the next campaign", "[cli][io]") {
+  TempDir dir;
+  const auto measured = (dir / "m.json").string();
+  REQUIRE(run_process({cli_path().string(), "calibrate", "--scene", scene(), "--emit-measured",
+                       "restitution_pw=0.6,friction_pw=0.35", "-o", measured})
+              .exit_code == 0);
+  const auto result = (dir / "r.json").string();
+  auto r = run_process({cli_path().string(), "-q", "calibrate", "--scene", scene(), "--measured",
+                        measured, "--evaluations", "40", "-o", result, "--scene-out",
+                        (dir / "s.toml").string()});
+  REQUIRE(r.exit_code == 0);
+  const auto out = (dir / "p.json").string();
+  r = run_process({cli_path().string(), "calibrate", "--scene", scene(), "--propose", result,
+                   "--candidate-rpm", "300,900", "-o", out});
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  CHECK(r.out.find("what to record next") != std::string::npos);
+  const auto j = read_json(out);
+  CHECK(j["format"] == "damprig-proposals");
+  REQUIRE(j["proposals"].size() == 2);
+  for (const auto& p : j["proposals"]) {
+    CHECK(p["shrinkage"].contains("restitution_pw"));
+    CHECK(p["mean_shrinkage"].get<double>() >= 0.0);
+  }
+  CHECK(j["proposals"][0]["mean_shrinkage"].get<double>() >=
+        j["proposals"][1]["mean_shrinkage"].get<double>());
+  r = run_process({cli_path().string(), "calibrate", "--scene", scene(), "--propose", result, "-o",
+                   (dir / "p2.json").string()});
+  CHECK(r.exit_code == 3);
+  CHECK(r.err.find("--candidate-rpm") != std::string::npos);
+}

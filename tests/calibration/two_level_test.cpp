@@ -7,6 +7,7 @@
 #include <catch2/catch.hpp>
 
 #include "damprig/calibration/calibrator.hpp"
+#include "damprig/calibration/propose.hpp"
 #include "damprig/calibration/synthetic_simulator.hpp"
 #include "damprig/common/errors.hpp"
 #include "test_support.hpp"
@@ -199,4 +200,32 @@ TEST_CASE("two levels with fewer than 2 expensive runs are refused", "[calibrati
   auto o = two_level_options();
   o.high_evaluations = 1;
   CHECK_THROWS_AS(run_two(l, measured, o), ConfigError);
+}
+
+TEST_CASE("propose ranks a condition that sees the parameters above a locked one",
+          "[calibration][propose]") {
+  SyntheticSpec s;
+  s.noise_rel = 0.01;
+  s.conditions = {{"rpm600", 600, true}, {"rpm400", 400, false}, {"rpm800", 800, false}};
+  const SyntheticSimulator sim(s);
+  CurrentFit fit;
+  fit.parameters = {default_parameter("restitution_pw"), default_parameter("friction_pw")};
+  fit.estimate = {0.5, 0.3};
+  fit.sd = {0.2, 0.2};  // a wide posterior: any informative condition shrinks it
+  fit.discrepancy_fraction = 0.01;
+  auto ev = make_thread_pool_evaluator(sim, {"restitution_pw", "friction_pw"}, 2);
+  const auto p = propose_conditions(sim, fit, ProposalOptions{}, *ev);
+  REQUIRE(p.size() == 3);
+  CHECK(p.back().condition == "rpm600");
+  CHECK(p.back().mean_shrinkage < 0.01);
+  CHECK(p.front().mean_shrinkage > 0.3);
+  CHECK_FALSE(p.front().best_feature.empty());
+  // A tighter posterior has less to gain from the same recording.
+  auto tight = fit;
+  tight.sd = {0.02, 0.02};
+  const auto q = propose_conditions(sim, tight, ProposalOptions{}, *ev);
+  CHECK(q.front().mean_shrinkage < p.front().mean_shrinkage);
+  // A bad fit is refused.
+  tight.sd = {0.0, 0.02};
+  CHECK_THROWS_AS(propose_conditions(sim, tight, ProposalOptions{}, *ev), ConfigError);
 }

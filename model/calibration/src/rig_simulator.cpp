@@ -232,7 +232,8 @@ SimulatorChoice make_rig_simulator(const ConfigDocument& scene, const SceneSimul
   const std::string profile_name = c.string_or("profile", "builtin:chung2023");
   const auto profile_set = c.strings_or("profile_set", {});
   const auto features = c.strings_or("features", {"radial_rms", "rms.z", "gmf.h1.band_rms.radial"});
-  const auto rpms = c.numbers("rpm", Range::positive());
+  auto rpms = c.numbers("rpm", Range::positive());
+  if (!o.rpm_override.empty()) rpms = o.rpm_override;
   const double tolerance = c.number_or("selector_tolerance", 0.05, Range::open_closed(0.0, 1.0));
   const bool ratio = c.boolean_or("ratio_to_baseline", false);
   // Values written by an earlier calibration (write_calibrated_scene) or set by hand.

@@ -16,6 +16,10 @@ SimulatorChoice make_scene_simulator(const ConfigDocument& scene, const SceneSim
   if (scene.root.contains("synthetic")) {
     auto root = ConfigReader::root(scene, "scene");
     auto spec = read_synthetic_spec(root.table("synthetic"));
+    if (!o.rpm_override.empty()) {
+      spec.conditions.clear();
+      for (double r : o.rpm_override) spec.conditions.push_back({fmt::format("rpm{:g}", r), r, false});
+    }
     (void)root.string_or("name", "synthetic");
     (void)root.string_or("description", "");
     root.finish();

@@ -24,6 +24,8 @@ struct SceneSimulatorOptions {
   /// The cheap level of a two-level fit may be blind to a fitted parameter (the pendulum to
   /// restitution); a single-level fit at such a level is refused.
   bool allow_unseen = false;
+  /// Speeds to simulate instead of the scene's `rpm` list (candidates of a proposal).
+  std::vector<double> rpm_override;
 };
 
 /// A simulator and the level it runs at, with the reasons for that level.
