@@ -45,6 +45,7 @@ struct CalibrateOptions {
   std::vector<std::string> bounds;
   std::string level;
   std::string low_level;
+  std::vector<std::string> low_set;
   int high_evaluations = 16;
   int high_initial_points = 0;
   int high_replicates = 2;
@@ -218,11 +219,12 @@ void run(const CalibrateOptions& o, const GlobalOptions& global) {
     auto lo = so;
     lo.level = o.low_level;
     lo.allow_unseen = true;
+    lo.set = o.low_set;
     low = cal::make_scene_simulator(scene, lo);
-    if (low->level == built.level) {
+    if (low->level == built.level && o.low_set.empty()) {
       throw ConfigError(fmt::format(
           "--low-level {}: the expensive level is {} too; a two-level fit needs a cheaper "
-          "level below it",
+          "level below it, or --low-set to make the same level cheaper",
           o.low_level, built.level));
     }
     levels = {low->simulator.get(), &sim};
@@ -404,6 +406,10 @@ void add_calibrate_command(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--low-level", o->low_level,
                   "Cheap level of a two-level (multi-fidelity) fit, e.g. pendulum under "
                   "--level dem2d: the design runs here, a nested few at the expensive level");
+  cmd->add_option("--low-set", o->low_set,
+                  "Override of the cheap level only (repeatable): key=value of the gear scene, "
+                  "or dem:key=value of the damper file, e.g. "
+                  "dem:damper.time_step.steps_per_contact=10 for a coarser DEM");
   cmd->add_option("--high-evaluations", o->high_evaluations,
                   "Budget of expensive runs of a two-level fit (--evaluations: the cheap ones)")
       ->check(CLI::Range(2, 100000));

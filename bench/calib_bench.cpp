@@ -3,12 +3,18 @@
 // same likelihood (the GranuDrum "match one of N simulations" approach). For several truths:
 // model runs, wall time, |estimate - truth|, whether the truth lies in the 90 % interval.
 // Usage: calib_bench [grid_per_axis=15] [threads=2]
+//        calib_bench two-level [threads=2]
+// The second form: the two-level search (cheap level: the rig without its restitution effect,
+// as the pendulum level lacks impacts) against the single-level search at the expensive level,
+// same truths and measurements: expensive runs, errors, 90 % and 99 % coverage, and the cost
+// ratio for a given expensive/cheap run-time ratio.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <numeric>
+#include <string>
 #include <vector>
 
 #include "damprig/calibration/calibrator.hpp"
@@ -39,7 +45,78 @@ double direct_log_likelihood(const MeasuredData& m, const std::vector<double>& f
 
 }  // namespace
 
+int two_level(int threads) {
+  SyntheticSpec full_spec, cheap_spec;
+  full_spec.noise_rel = cheap_spec.noise_rel = 0.01;
+  cheap_spec.restitution_effect = 0.0;
+  cheap_spec.level = "synthetic_friction_only";
+  const SyntheticSimulator full(full_spec), cheap(cheap_spec);
+  const std::vector<std::pair<double, double>> truths = {
+      {0.62, 0.34}, {0.3, 0.7}, {0.8, 0.2}, {0.45, 0.5}};
+  const std::vector<std::string> names{"restitution_pw", "friction_pw"};
+  std::printf("truth_e truth_mu | mode hi_runs lo_runs err_e err_mu in90 in99 verdict_e verdict_mu\n");
+  std::vector<double> hi_two, hi_one, lo_two, err_two, err_one;
+  int cover90[2] = {0, 0}, cover99[2] = {0, 0}, n = 0;
+  for (std::size_t t = 0; t < truths.size(); ++t) {
+    const auto [e, mu] = truths[t];
+    const auto m = synthetic_measurement(full, {{names[0], e}, {names[1], mu}}, 5, 300 + t);
+    for (int mode = 0; mode < 2; ++mode) {
+      CalibrationOptions o;
+      o.parameters = {default_parameter(names[0]), default_parameter(names[1])};
+      o.likelihood.discrepancy_fraction = 0.01;
+      o.seed = 40 + t;
+      o.max_evaluations = mode == 0 ? 60 : 200;
+      o.high_evaluations = mode == 0 ? 16 : 0;
+      std::vector<double> lo90, hi90, lo99, hi99;
+      CalibrationResult r;
+      for (double mass : {0.9, 0.99}) {
+        o.credible_mass = mass;
+        if (mode == 0) {
+          auto ev = make_thread_pool_evaluator({&cheap, &full}, names, threads);
+          r = calibrate({&cheap, &full}, m, o, *ev);
+        } else {
+          auto ev = make_thread_pool_evaluator(full, names, threads);
+          r = calibrate(full, m, o, *ev);
+        }
+        for (const auto& p : r.parameters) {
+          (mass < 0.95 ? lo90 : lo99).push_back(p.ci_low);
+          (mass < 0.95 ? hi90 : hi99).push_back(p.ci_high);
+        }
+      }
+      const double ee = std::abs(r.parameters[0].estimate - e);
+      const double em = std::abs(r.parameters[1].estimate - mu);
+      const int in90 = (lo90[0] <= e && e <= hi90[0]) + (lo90[1] <= mu && mu <= hi90[1]);
+      const int in99 = (lo99[0] <= e && e <= hi99[0]) + (lo99[1] <= mu && mu <= hi99[1]);
+      cover90[mode] += in90;
+      cover99[mode] += in99;
+      const int hi = mode == 0 ? r.levels[1].runs : r.levels[0].runs;
+      const int lo = mode == 0 ? r.levels[0].runs : 0;
+      std::printf("%.2f %.2f | %s %d %d %.4f %.4f %d/2 %d/2 %s | %s\n", e, mu,
+                  mode == 0 ? "two-level" : "single-level", hi, lo, ee, em, in90, in99,
+                  r.parameters[0].verdict.substr(0, r.parameters[0].verdict.find(" (")).c_str(),
+                  r.parameters[1].verdict.substr(0, r.parameters[1].verdict.find(" (")).c_str());
+      (mode == 0 ? hi_two : hi_one).push_back(hi);
+      if (mode == 0) lo_two.push_back(lo);
+      (mode == 0 ? err_two : err_one).push_back(std::max(ee, em));
+    }
+    n += 2;
+  }
+  std::printf("median expensive runs: two-level %.0f (+ %.0f cheap), single-level %.0f\n",
+              median(hi_two), median(lo_two), median(hi_one));
+  std::printf("median max-parameter error: two-level %.4f, single-level %.4f\n", median(err_two),
+              median(err_one));
+  std::printf("coverage 90 %%: two-level %d/%d, single %d/%d; 99 %%: two-level %d/%d, single %d/%d\n",
+              cover90[0], n, cover90[1], n, cover99[0], n, cover99[1], n);
+  for (double ratio : {7.0, 100.0}) {
+    std::printf("expensive/cheap run time %.0f: single-level costs %.1fx the two-level fit\n",
+                ratio, median(hi_one) * ratio / (median(hi_two) * ratio + median(lo_two)));
+  }
+  return 0;
+}
+
 int main(int argc, char** argv) {
+  if (argc > 1 && std::string(argv[1]) == "two-level")
+    return two_level(argc > 2 ? std::atoi(argv[2]) : 2);
   const int g = argc > 1 ? std::atoi(argv[1]) : 15;
   const int threads = argc > 2 ? std::atoi(argv[2]) : 2;
   SyntheticSpec spec;

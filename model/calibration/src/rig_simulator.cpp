@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "damprig/analysis/procedure.hpp"
 #include "damprig/analysis/profile.hpp"
@@ -70,6 +71,8 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
   }
 
   void set_level(damper::DamperLevel level) { level_ = level; }
+  /// Names this level's own overrides in level(): "dem2d (dem:...steps_per_contact=10)".
+  void set_level_note(std::string note) { level_note_ = std::move(note); }
 
   std::vector<FeatureKey> features() const override {
     std::vector<FeatureKey> keys;
@@ -78,7 +81,10 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
     }
     return keys;
   }
-  std::string level() const override { return damper::damper_level_name(level_); }
+  std::string level() const override {
+    const std::string name = damper::damper_level_name(level_);
+    return level_note_.empty() ? name : name + " (" + level_note_ + ")";
+  }
   std::string description() const override {
     return fmt::format("rig '{}': gear model + particle damper ({}), {} conditions", name_, level(),
                        conditions_.size());
@@ -211,6 +217,7 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
   double tolerance_ = 0.05;  ///< the selector's tolerance (damper.tolerance of each scene)
   std::vector<gear::SceneSpec> specs_;  ///< per condition, parallel to conditions_
   damper::DamperLevel level_ = damper::DamperLevel::kLockedBed;
+  std::string level_note_;
 };
 
 fs::path relative_to(const fs::path& base_file, const std::string& p) {
@@ -228,7 +235,15 @@ SimulatorChoice make_rig_simulator(const ConfigDocument& scene, const SceneSimul
   const auto damper_path = relative_to(o.scene_path, c.string("damper"));
   const std::string body = c.choice_or("body", {"gear", "pinion", "both"}, "gear");
   const double duration = c.number_or("duration_s", 1.0, Range::open_closed(0.0, 100.0));
-  const auto scene_set = c.strings_or("scene_set", {});
+  auto scene_set = c.strings_or("scene_set", {});
+  std::vector<std::string> damper_set;
+  for (const auto& s : o.set) {
+    if (s.starts_with("dem:")) {
+      damper_set.push_back(s.substr(4));
+    } else {
+      scene_set.push_back(s);
+    }
+  }
   const std::string profile_name = c.string_or("profile", "builtin:chung2023");
   const auto profile_set = c.strings_or("profile_set", {});
   const auto features = c.strings_or("features", {"radial_rms", "rms.z", "gmf.h1.band_rms.radial"});
@@ -255,7 +270,12 @@ SimulatorChoice make_rig_simulator(const ConfigDocument& scene, const SceneSimul
                                    : load_config_file(relative_to(o.scene_path, profile_name));
   for (const auto& s : profile_set) apply_override(profile_doc, s);
   auto profile = analysis::load_profile(profile_doc);
-  auto damper_scene = damper::load_damper_scene(damper_path);
+  auto damper_scene = [&] {
+    if (damper_set.empty()) return damper::load_damper_scene(damper_path);
+    ConfigDocument doc = load_config_file(damper_path);
+    for (const auto& s : damper_set) apply_override(doc, s);
+    return damper::read_damper_scene(doc);
+  }();
 
   std::vector<Condition> conds;
   for (double r : rpms) conds.push_back({fmt::format("rpm{:g}", r), r});
@@ -298,7 +318,8 @@ SimulatorChoice make_rig_simulator(const ConfigDocument& scene, const SceneSimul
     }
   }
   sim->set_level(level);
-  out.level = damper::damper_level_name(level);
+  if (!o.set.empty()) sim->set_level_note(fmt::format("{}", fmt::join(o.set, ", ")));
+  out.level = sim->level();
   out.simulator = std::move(sim);
   return out;
 }

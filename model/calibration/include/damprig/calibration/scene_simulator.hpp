@@ -26,6 +26,10 @@ struct SceneSimulatorOptions {
   bool allow_unseen = false;
   /// Speeds to simulate instead of the scene's `rpm` list (candidates of a proposal).
   std::vector<double> rpm_override;
+  /// Overrides of this level only: `key=value` of the gear scene (after the calibration's
+  /// scene_set), or `dem:key=value` of the damper file (e.g. a coarser DEM time step for the
+  /// cheap level of a two-level fit).
+  std::vector<std::string> set;
 };
 
 /// A simulator and the level it runs at, with the reasons for that level.
