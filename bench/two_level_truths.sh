@@ -21,12 +21,14 @@ p = {q["name"]: q for q in j["parameters"]}
 runs = ", ".join(f'{l["runs"]} {l["level"]}' for l in j["levels"])
 def cell(q, t):
     inside = "in" if q["ci_low"] <= t <= q["ci_high"] else "OUT"
-    return f'{q["estimate"]:.3f} [{q["ci_low"]:.3f}, {q["ci_high"]:.3f}] {inside}; {q["verdict"].split(":")[0].split(" (")[0]}'
+    in99 = "in" if q.get("ci99_low", 0) <= t <= q.get("ci99_high", 1e9) else "OUT"
+    return (f'{q["estimate"]:.3f} [{q["ci_low"]:.3f}, {q["ci_high"]:.3f}] {inside} (99 %: {in99}); '
+            f'{q["verdict"].split(":")[0].split(" (")[0]}')
 print(f'| {sys.argv[4]} | e {te}, mu {tm} | {cell(p["restitution_pw"], te)} | '
       f'{cell(p["friction_pw"], tm)} | {runs} | {j["search"]["wall_time_s"]:.0f} s | {sys.argv[5]} s |')
 PY
 }
-echo "| fit | truth | restitution_pw: estimate [90 %], truth, verdict | friction_pw | runs | fit wall | recording wall |"
+echo "| fit | truth | restitution_pw: estimate [90 %], truth in it (in the 99 %), verdict | friction_pw | runs | fit wall | recording wall |"
 echo "|---|---|---|---|---|---|---|"
 i=0
 for t in "${truths[@]}"; do

@@ -539,6 +539,9 @@ CalibrationResult calibrate(const std::vector<const Simulator*>& levels,
     r.sd = m.sd * p.width();
     r.ci_low = p.from_unit(m.lo);
     r.ci_high = p.from_unit(m.hi);
+    const auto m99 = detail::marginal(post, k, 0.99);
+    r.ci99_low = p.from_unit(m99.lo);
+    r.ci99_high = p.from_unit(m99.hi);
     r.estimate = r.median;
     r.prior_sd = p.width() / std::sqrt(12.0);
     r.contraction = 1.0 - r.sd / r.prior_sd;

@@ -27,6 +27,8 @@ std::string result_to_json(const CalibrationResult& r, const CalibrationOptions&
                                {"estimate", num(p.estimate)},
                                {"ci_low", num(p.ci_low)},
                                {"ci_high", num(p.ci_high)},
+                               {"ci99_low", num(p.ci99_low)},
+                               {"ci99_high", num(p.ci99_high)},
                                {"identifiable", p.identifiable},
                                {"verdict", p.verdict},
                                {"map", num(p.map)},

@@ -112,6 +112,7 @@ struct ParameterResult {
   double map = 0;         ///< this coordinate of the joint maximum a posteriori
   double mean = 0, median = 0, sd = 0;
   double ci_low = 0, ci_high = 0;  ///< equal-tailed credible interval of credible_mass
+  double ci99_low = 0, ci99_high = 0;  ///< the equal-tailed 99 % interval, beside it
   double prior_sd = 0;             ///< (hi - lo) / sqrt(12)
   double contraction = 0;          ///< 1 - sd / prior_sd
   bool identifiable = false;       ///< contraction >= identifiable_contraction
