@@ -106,21 +106,30 @@ std::vector<Proposal> propose_conditions(const Simulator& sim, const CurrentFit&
       m /= static_cast<double>(centre.size());
       for (double v : centre) ss += (v - m) * (v - m);
       const double run_var = ss / static_cast<double>(centre.size() - 1);
+      // Per-seed differences: their mean is the gradient, their scatter how much of its square
+      // is noise. A chaotic bed does not repeat under a changed parameter even with the same
+      // seed, and a noisy gradient squared would promise information that is not there:
+      // g_k^2 is estimated as mean^2 - var(mean), clamped at 0.
       Eigen::VectorXd g(d);
       bool ok = true;
       for (int k = 0; k < d && ok; ++k) {
-        double sum = 0;
-        int n = 0;
+        std::vector<double> diff;
         for (int r = 0; r < options.replicates; ++r) {
           double a = 0, b = 0;
           if (value(static_cast<std::size_t>(1 + 2 * k), r, a) &&
               value(static_cast<std::size_t>(2 + 2 * k), r, b)) {
-            sum += (a - b) / h[static_cast<std::size_t>(k)];
-            ++n;
+            diff.push_back((a - b) / h[static_cast<std::size_t>(k)]);
           }
         }
-        ok = n > 0;
-        g(k) = n > 0 ? sum / n : 0.0;
+        ok = diff.size() >= 2;
+        if (!ok) break;
+        double mean = 0, var = 0;
+        for (double x : diff) mean += x;
+        mean /= static_cast<double>(diff.size());
+        for (double x : diff) var += (x - mean) * (x - mean);
+        var /= static_cast<double>(diff.size() - 1);
+        const double g2 = std::max(0.0, mean * mean - var / static_cast<double>(diff.size()));
+        g(k) = std::copysign(std::sqrt(g2), mean);
       }
       if (!ok) {
         ++p.failed_runs;

@@ -2,8 +2,9 @@
 // What to measure next: given a fit (estimate and posterior covariance), which candidate
 // operating point's recording would shrink the intervals most. For each candidate condition
 // the simulator runs at the estimate and at +-step along each parameter (the same seeds at
-// every point, so most run-to-run scatter cancels in the differences), giving the features'
-// gradients g_j and their run-to-run sd sigma_j. A campaign of n trials there adds the
+// every point, so the run-to-run scatter that repeats cancels in the differences), giving the
+// features' gradients g_j (each component's square less the variance of its estimate across
+// the seeds, so that noise is not counted as information) and their run-to-run sd sigma_j. A campaign of n trials there adds the
 // Fisher information F = sum_j g_j g_j^T / s_j^2, s_j^2 = sigma_j^2 / n + sigma_delta,j^2
 // (the fit's discrepancy), and the linearised posterior covariance becomes
 // (Sigma^-1 + F)^-1. The expected shrinkage of parameter k is 1 - sqrt(Sigma'_kk / Sigma_kk).
