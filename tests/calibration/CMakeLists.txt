@@ -27,3 +27,8 @@ add_test(NAME calibration_rig_known_truth
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/rig_truth_check.sh $<TARGET_FILE:damprig> ${PROJECT_SOURCE_DIR}
           ${CMAKE_CURRENT_BINARY_DIR}/rig_truth /usr/bin/python3)
 set_tests_properties(calibration_rig_known_truth PROPERTIES LABELS slow TIMEOUT 900)
+# The same at the DEM level: restitution and friction, two levels, recorded at 2D DEM.
+add_test(NAME calibration_two_level_rig
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/two_level_rig_check.sh $<TARGET_FILE:damprig> ${PROJECT_SOURCE_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/two_level_rig /usr/bin/python3)
+set_tests_properties(calibration_two_level_rig PROPERTIES LABELS slow TIMEOUT 900)

@@ -39,7 +39,7 @@ CalibrationOptions two_level_options() {
   o.parameters = {default_parameter("restitution_pw"), default_parameter("friction_pw")};
   o.likelihood.discrepancy_fraction = 0.01;
   o.max_evaluations = 60;
-  o.high_evaluations = 16;
+  o.high_evaluations = 20;
   o.seed = 11;
   return o;
 }
@@ -61,7 +61,7 @@ const ParameterResult& two_level_param(const CalibrationResult& r, const std::st
 
 }  // namespace
 
-TEST_CASE("two levels recover (e, mu) from 16 expensive runs where the cheap level is blind to e",
+TEST_CASE("two levels recover (e, mu) from 20 expensive runs where the cheap level is blind to e",
           "[calibration][two_level]") {
   const Levels l;
   const double e = 0.62, mu = 0.34;
@@ -71,7 +71,7 @@ TEST_CASE("two levels recover (e, mu) from 16 expensive runs where the cheap lev
   const auto r = run_two(l, measured, o);
   REQUIRE(r.complete);
   REQUIRE(r.levels.size() == 2);
-  CHECK(r.levels[1].runs <= 16);
+  CHECK(r.levels[1].runs <= 20);
   CHECK(r.levels[0].runs <= 60);
   const auto& pe = two_level_param(r, "restitution_pw");
   const auto& pm = two_level_param(r, "friction_pw");

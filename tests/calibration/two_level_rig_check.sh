@@ -1,0 +1,43 @@
+#!/bin/sh
+# Restitution and friction through the whole chain at the DEM level: the simulated rig
+# records the reduced Chung campaign at 2D DEM (hidden e = 0.35, mu = 0.25; 3 trials here,
+# 5 in configs/campaigns/rig_chung_reduced.toml), and `calibrate` fits both with two levels
+# (pendulum design, nested 2D DEM runs). This campaign does not identify them
+# (bench/RESULTS.md, "Two-level calibration": 3 truths, 5 trials, fuller budgets): the check
+# is that the truth lies in both 99 % intervals, that nothing is called identified away from
+# the truth, that both levels ran and the model-form check passed, and that the calibrated
+# scene is written.
+set -eu
+cli="$1"; src="$2"; out="$3"; python="$4"
+rm -rf "$out"; mkdir -p "$out"
+cd "$src"
+sed -e 's/^trials = .*/trials = 3/' -e 's/^name = .*/name = "two_level_truth"/' \
+  configs/campaigns/rig_chung_reduced.toml > "$out/campaign.toml"
+"$cli" -q record --campaign "$out/campaign.toml" -o "$out/rec" --unattended
+"$cli" -q calibrate --scene configs/calibrated/chung_reduced.toml --measured "$out/rec/campaign.json" \
+  --fit restitution_pw,friction_pw --low-level pendulum --level dem2d --evaluations 30 \
+  --high-evaluations 12 --high-initial-points 4 --discrepancy 0.002 --threads 2 --seed 5 \
+  -o "$out/result.json" --scene-out "$out/calibrated.toml"
+"$python" - "$out/result.json" "$out/calibrated.toml" <<'PY'
+import json, sys, tomllib
+r = json.load(open(sys.argv[1]))
+truth = {"restitution_pw": 0.35, "friction_pw": 0.25}
+assert [l["level"] for l in r["levels"]] == ["pendulum", "dem2d"], r["levels"]
+assert r["levels"][1]["runs"] >= 8 and r["levels"][1]["failed"] == 0, r["levels"]
+assert not r["model_form"]["discrepancy"], r["model_form"]["message"]
+for p in r["parameters"]:
+    t = truth[p["name"]]
+    print(p["name"], p["estimate"], [p["ci_low"], p["ci_high"]], [p["ci99_low"], p["ci99_high"]],
+          p["verdict"])
+    assert p["ci99_low"] <= t <= p["ci99_high"], (p["name"], p["ci99_low"], p["ci99_high"])
+    if p["identifiable"]:
+        assert abs(p["estimate"] - t) <= 0.05, (p["name"], p["estimate"])
+    assert "regimes" in p and p["regimes"], p
+assert all(e.get("rho") is not None for e in r["emulators"]), r["emulators"]
+scene = tomllib.load(open(sys.argv[2], "rb"))
+assert scene["damper"]["kind"] == "particles", scene["damper"]
+for p in r["parameters"]:
+    if p["identifiable"]:
+        assert abs(scene["damper"][p["name"]] - p["estimate"]) < 1e-12
+print("two-level chain ok:", r["levels"], r["search"]["wall_time_s"], "s")
+PY
