@@ -88,7 +88,7 @@ step "6. Identify the rig's structure from the paper's baseline numbers (three s
   -o "$out/identify.json" --scene-out "$out/chung2023_identified.toml")
 
 step "7. The model against the published rig (Chung et al. 2023): the committed table, two rows live"
-# The whole file runs in about 11 minutes on 2 cores (most of it the soft NBR beads at dem3d);
+# The whole file runs in about 8 minutes on 2 cores (most of it the soft NBR beads at dem3d);
 # its result is committed (docs/validation.md, docs/examples/validation_chung2023.json) and goes
 # into the report. Two rows are run here on the scene step 6 identified: one it was identified
 # from, one it predicts.
