@@ -187,14 +187,18 @@ void run_propose(const CalibrateOptions& o, const GlobalOptions& global) {
 }
 
 void run(const CalibrateOptions& o, const GlobalOptions& global) {
+  const auto session = cal::mpi_init(nullptr, nullptr);
+  const cal::MpiScope mpi_scope(session);
   if (!o.propose.empty()) {
     if (o.candidate_rpm.empty())
       throw ConfigError("calibrate --propose: --candidate-rpm lists the speeds to weigh");
+    if (session.available)
+      throw ConfigError("calibrate --propose runs in one process (threads); start it without mpirun");
     run_propose(o, global);
     return;
   }
-  const auto session = cal::mpi_init(nullptr, nullptr);
-  const cal::MpiScope mpi_scope(session);
+  if (o.low_level.empty() && !o.low_set.empty())
+    throw ConfigError("calibrate --low-set: applies to the cheap level of --low-level, which is not given");
   {
     std::vector<fs::path> inputs{o.scene};
     for (const auto& m : o.measured) inputs.emplace_back(m);
@@ -316,7 +320,14 @@ void run(const CalibrateOptions& o, const GlobalOptions& global) {
   ctx.software_version = kVersion;
   ctx.git_hash = kGitHash;
   ctx.command_line = "damprig calibrate --scene " + o.scene + " --fit " + o.fit;
-  if (low) ctx.command_line += " --low-level " + low->level + " --level " + built.level;
+  if (low) {
+    ctx.command_line += " --low-level " + o.low_level;
+    for (const auto& s : o.low_set) ctx.command_line += " --low-set " + s;
+    ctx.command_line += " --level " + built.level +
+                        fmt::format(" --high-evaluations {} --high-initial-points {} "
+                                    "--high-replicates {}",
+                                    o.high_evaluations, o.high_initial_points, o.high_replicates);
+  }
   fs::path scene_out = o.scene_out;
   if (scene_out.empty()) {
     const std::string stem = fs::path(o.scene).stem().string() + "_calibrated.toml";

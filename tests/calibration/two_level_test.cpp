@@ -200,6 +200,9 @@ TEST_CASE("two levels with fewer than 2 expensive runs are refused", "[calibrati
   auto o = two_level_options();
   o.high_evaluations = 1;
   CHECK_THROWS_AS(run_two(l, measured, o), ConfigError);
+  o.high_evaluations = 2;
+  o.high_replicates = 3;  // more seeds per point than the budget has runs
+  CHECK_THROWS_AS(run_two(l, measured, o), ConfigError);
 }
 
 TEST_CASE("propose ranks a condition that sees the parameters above a locked one",
@@ -225,7 +228,11 @@ TEST_CASE("propose ranks a condition that sees the parameters above a locked one
   tight.sd = {0.02, 0.02};
   const auto q = propose_conditions(sim, tight, ProposalOptions{}, *ev);
   CHECK(q.front().mean_shrinkage < p.front().mean_shrinkage);
-  // A bad fit is refused.
-  tight.sd = {0.0, 0.02};
-  CHECK_THROWS_AS(propose_conditions(sim, tight, ProposalOptions{}, *ev), ConfigError);
+  // A bad fit is refused: a zero sd, a correlation matrix of the wrong shape.
+  auto bad = tight;
+  bad.sd = {0.0, 0.02};
+  CHECK_THROWS_AS(propose_conditions(sim, bad, ProposalOptions{}, *ev), ConfigError);
+  bad = tight;
+  bad.correlation = {{1.0, 0.2}};
+  CHECK_THROWS_AS(propose_conditions(sim, bad, ProposalOptions{}, *ev), ConfigError);
 }

@@ -193,7 +193,9 @@ CalibrationResult parse_calibration_result(std::string_view text, const std::str
       const std::string p = fmt::format("$.levels[{}]", i);
       CalibrationLevel l;
       l.level = r.string(r.need((*it)[i], p, "level"), p + ".level");
-      l.runs = static_cast<int>(r.number(r.need((*it)[i], p, "runs"), p + ".runs"));
+      const double runs = r.number(r.need((*it)[i], p, "runs"), p + ".runs");
+      if (!(runs >= 0 && runs < 1e9)) r.fail(p + ".runs", "must be a count >= 0");
+      l.runs = static_cast<int>(runs);
       l.run_time_s = r.number_or((*it)[i], p, "run_time_s", 0.0);
       c.levels.push_back(std::move(l));
     }
@@ -202,7 +204,10 @@ CalibrationResult parse_calibration_result(std::string_view text, const std::str
     for (std::size_t i = 0; i < it->size(); ++i) {
       const std::string p = fmt::format("$.information[{}]", i);
       const auto& x = (*it)[i];
-      if (x.value("carried", false)) {
+      if (!x.is_object()) r.fail(p, "must be an object");
+      const auto carried = x.find("carried");
+      if (carried != x.end() && !carried->is_boolean()) r.fail(p + ".carried", "must be true or false");
+      if (carried != x.end() && carried->get<bool>()) {
         c.carried_features.push_back(r.string(r.need(x, p, "condition"), p + ".condition") + "/" +
                                      r.string(r.need(x, p, "name"), p + ".name"));
       }

@@ -137,10 +137,14 @@ std::string calibration_fingerprint(const CalibrationOptions& o,
     j["high_initial_points"] = high_initial_points(o);
     j["high_replicates"] = o.high_replicates;
     j["high_batch_size"] = o.high_batch_size;
+    // Two levels share one id counter, and which level's runs come next depends on which
+    // budget ran out first: a changed budget renumbers the runs, so it is another calibration.
+    j["max_evaluations"] = o.max_evaluations;
+    j["high_evaluations"] = o.high_evaluations;
   }
-  // The budget, the likelihood and the posterior settings are left out on purpose: a
-  // resumed run may extend the budget, and they change no evaluation already done before
-  // the point where the runs diverge (which the id/theta check catches).
+  // With one level the budget, the likelihood and the posterior settings are left out on
+  // purpose: a resumed run may extend the budget, and they change no evaluation already done
+  // before the point where the runs diverge (which the id/theta check catches).
   return j.dump();
 }
 
@@ -157,6 +161,12 @@ CalibrationResult calibrate(const std::vector<const Simulator*>& levels,
   validate(options);
   DAMPRIG_CHECK(levels.size() == 1 || levels.size() == 2, "calibrate: one or two levels");
   const bool two = levels.size() == 2;
+  if (two && options.high_replicates > options.high_evaluations) {
+    throw ConfigError(fmt::format(
+        "calibration option high_replicates: {} seeds per expensive point exceed the {} "
+        "expensive runs of the budget",
+        options.high_replicates, options.high_evaluations));
+  }
   if (two && options.high_evaluations < 2) {
     throw ConfigError(fmt::format(
         "calibration option high_evaluations: a two-level calibration needs >= 2 runs of the "

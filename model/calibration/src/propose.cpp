@@ -25,6 +25,15 @@ std::vector<Proposal> propose_conditions(const Simulator& sim, const CurrentFit&
       throw ConfigError(fmt::format("propose: the posterior sd of {} must be > 0",
                                     fit.parameters[static_cast<std::size_t>(k)].name));
   }
+  if (!fit.correlation.empty()) {
+    bool square = fit.correlation.size() == fit.parameters.size();
+    for (const auto& row : fit.correlation) square = square && row.size() == fit.parameters.size();
+    if (!square) {
+      throw ConfigError(fmt::format("propose: the correlation matrix must be {0} x {0}, one row "
+                                    "and column per parameter",
+                                    fit.parameters.size()));
+    }
+  }
   if (options.trials < 1 || options.replicates < 2 || !(options.step > 0 && options.step <= 0.5))
     throw ConfigError("propose: trials >= 1, replicates >= 2 and step in (0, 0.5] are required");
 

@@ -32,6 +32,11 @@ SimulatorChoice make_scene_simulator(const ConfigDocument& scene, const SceneSim
                       "'synthetic_friction_only'",
                       scene.source, level));
     }
+    if (!o.set.empty()) {
+      throw ConfigError(fmt::format("{}: --low-set has no effect on a synthetic scene (its levels "
+                                    "are 'synthetic' and 'synthetic_friction_only')",
+                                    scene.source));
+    }
     SimulatorChoice s;
     s.level = level;
     s.reasons = {"the scene has a [synthetic] table: analytic rig with known structure"};
