@@ -151,9 +151,10 @@ void run_propose(const CalibrateOptions& o, const GlobalOptions& global) {
   j["fit"] = o.propose;
   j["model_level"] = built.level;
   j["trials"] = po.trials;
-  j["method"] =
+  j["method"] = fmt::format(
       "linearised at the estimate: Fisher information of each candidate's features (gradients "
-      "by +-0.1 prior widths, run-to-run sd from 3 seeds) added to the fit's posterior";
+      "by +-{:g} prior widths, run-to-run sd from {} seeds) added to the fit's posterior",
+      po.step, po.replicates);
   for (const auto& p : proposals) {
     nlohmann::json q{{"condition", p.condition},
                      {"mean_shrinkage", p.mean_shrinkage},

@@ -302,13 +302,14 @@ SimulatorChoice make_rig_simulator(const ConfigDocument& scene, const SceneSimul
   if (level < damper::DamperLevel::kDem2d && !o.allow_unseen) {
     for (const auto& n : o.fitted) {
       if (!n.starts_with("restitution")) continue;
+      // The probes above ran with needs_e, so the selector's restitution rule is among
+      // their reasons (an override keeps them): quote the first.
       std::string why;
-      for (const auto& cond : sim->conditions()) {
-        const scene::SceneModel s = sim->scene(cond, {}, 1, std::nullopt, true);
-        for (const auto& r : s.level_reasons()) {
-          if (r.find("restitution") != std::string::npos) why += " (" + cond.id + ": " + r + ")";
+      for (const auto& r : out.reasons) {
+        if (r.find("restitution") != std::string::npos) {
+          why = " (" + r + ")";
+          break;
         }
-        break;
       }
       throw ConfigError(fmt::format(
           "level {} cannot see {}: it models no bead impacts, and the fidelity selector asks "
