@@ -136,6 +136,18 @@ std::vector<std::pair<std::string, double>> RecordingResult::scalar_metrics() co
     if (l.sideband != 0) continue;
     m.emplace_back(fmt::format("gmf.h{}.amplitude.radial", l.order), l.amplitude);
     m.emplace_back(fmt::format("gmf.h{}.band_rms.radial", l.order), l.band_rms);
+    // The sidebands of one harmonic in one number (root sum of squares of their band RMS):
+    // modulation by the shaft, which bead impacts and a slipping bed change, with less
+    // trial scatter than any single sideband line.
+    double sb_ms = 0.0;
+    int n_sb = 0;
+    for (const auto& s : radial_gmf) {
+      if (s.order != l.order || s.sideband == 0) continue;
+      sb_ms += s.band_rms * s.band_rms;  // NaN (outside the band) makes the sum NaN
+      ++n_sb;
+    }
+    if (n_sb > 0)
+      m.emplace_back(fmt::format("gmf.h{}.sidebands.band_rms.radial", l.order), std::sqrt(sb_ms));
   }
   for (const auto& b : radial_bands) {
     if (b.resolved) m.emplace_back(fmt::format("third_octave.{}hz.radial", nominal_label(b)), b.rms);

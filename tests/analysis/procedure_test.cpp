@@ -331,3 +331,35 @@ TEST_CASE("procedure: a segment inside the filters' settling is noted, or refuse
   const auto ok = analyze_recording(p, tone_record(5120, 600, "particles", 1.0), "ok.h5");
   CHECK(ok.segment_begin == 25600);
 }
+
+TEST_CASE("procedure: the sidebands of a mesh harmonic summed into one metric") {
+  // Shaft modulation: tones of amplitude b at GMF -+ the input shaft's 10 Hz on x, b/2 on y.
+  const auto p = chung2023_profile();
+  auto rec = make_recording(600, 31, 2.0, 3);
+  const double fs = rec.data.sample_rate_hz(), b = 0.3;
+  for (std::size_t i = 0; i < rec.data.n_samples(); ++i) {
+    const double t = static_cast<double>(i) / fs;
+    const double sb = std::sin(2 * kPi * 300.0 * t) + std::sin(2 * kPi * 320.0 * t);
+    rec.data.channel(0)[i] += b * sb;
+    rec.data.channel(1)[i] += 0.5 * b * sb;
+  }
+  const auto r = analyze_recording(p, std::move(rec), "modulated.h5");
+  double ms = 0.0;
+  int lines = 0;
+  for (const auto& l : r.radial_gmf) {
+    if (l.order == 1 && l.sideband != 0) {
+      ms += l.band_rms * l.band_rms;
+      ++lines;
+    }
+  }
+  REQUIRE(lines == 2);
+  const auto metrics = r.scalar_metrics();
+  const auto it = std::find_if(metrics.begin(), metrics.end(), [](const auto& m) {
+    return m.first == "gmf.h1.sidebands.band_rms.radial";
+  });
+  REQUIRE(it != metrics.end());
+  CHECK(it->second == Approx(std::sqrt(ms)).epsilon(1e-12));
+  // Two tones of radial amplitude b sqrt(1.25), each a band RMS of that over sqrt(2), through
+  // the band-pass (gain 1 to 1e-5 at 300-320 Hz); 1e-3 for the noise.
+  CHECK(it->second == Approx(b * std::sqrt(1.25)).epsilon(1e-3));
+}

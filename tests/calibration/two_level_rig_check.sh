@@ -2,7 +2,7 @@
 # Restitution and friction through the whole chain at the DEM level: the simulated rig
 # records the reduced Chung campaign at 2D DEM (hidden e = 0.35, mu = 0.25; 3 trials here,
 # 5 in configs/campaigns/rig_chung_reduced.toml), and `calibrate` fits both with two levels
-# (pendulum design, nested 2D DEM runs). This campaign does not identify them
+# (a design at 2D DEM of 10 steps per contact, nested runs at the default 30). This campaign does not identify them
 # (bench/RESULTS.md, "Two-level calibration": 3 truths, 5 trials, fuller budgets): the check
 # is that the truth lies in both 99 % intervals, that nothing is called identified away from
 # the truth, that both levels ran and the model-form check passed, and that the calibrated
@@ -15,14 +15,16 @@ sed -e 's/^trials = .*/trials = 3/' -e 's/^name = .*/name = "two_level_truth"/' 
   configs/campaigns/rig_chung_reduced.toml > "$out/campaign.toml"
 "$cli" -q record --campaign "$out/campaign.toml" -o "$out/rec" --unattended
 "$cli" -q calibrate --scene configs/calibrated/chung_reduced.toml --measured "$out/rec/campaign.json" \
-  --fit restitution_pw,friction_pw --low-level pendulum --level dem2d --evaluations 30 \
+  --fit restitution_pw,friction_pw --low-level dem2d \
+  --low-set dem:damper.time_step.steps_per_contact=10 --level dem2d --evaluations 30 \
   --high-evaluations 12 --high-initial-points 4 --discrepancy 0.002 --threads 2 --seed 5 \
   -o "$out/result.json" --scene-out "$out/calibrated.toml"
 "$python" - "$out/result.json" "$out/calibrated.toml" <<'PY'
 import json, sys, tomllib
 r = json.load(open(sys.argv[1]))
 truth = {"restitution_pw": 0.35, "friction_pw": 0.25}
-assert [l["level"] for l in r["levels"]] == ["pendulum", "dem2d"], r["levels"]
+assert [l["level"] for l in r["levels"]] == [
+    "dem2d (dem:damper.time_step.steps_per_contact=10)", "dem2d"], r["levels"]
 assert r["levels"][1]["runs"] >= 8 and r["levels"][1]["failed"] == 0, r["levels"]
 assert not r["model_form"]["discrepancy"], r["model_form"]["message"]
 for p in r["parameters"]:

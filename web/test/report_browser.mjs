@@ -79,6 +79,13 @@ function recordingMetric(rec, name) {
     const band = (rec.radial_third_octave || []).find((x) => x.nominal_hz === b[1]);
     return band ? band.rms : undefined;
   }
+  const sb = /^gmf\.h(\d+)\.sidebands\.band_rms\.radial$/.exec(name);
+  if (sb) {  // root sum of squares of the harmonic's sideband lines, in the analysis's order
+    const lines = (rec.gmf_sidebands || []).filter((l) => l.order === Number(sb[1]));
+    if (!lines.length) return undefined;
+    if (lines.some((l) => l.band_rms === null)) return null;  // a line above the band: NaN
+    return Math.sqrt(lines.reduce((s, l) => s + l.band_rms * l.band_rms, 0));
+  }
   const m = /^gmf\.h(\d+)\.(amplitude|band_rms)\.radial$/.exec(name);
   if (m) {
     const line = rec.gmf_harmonics.find((l) => l.order === Number(m[1]));

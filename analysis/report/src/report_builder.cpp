@@ -813,6 +813,8 @@ MetricLabel metric_label(const std::string& name, const RecordingResult& r) {
   if (name.rfind("gmf.h", 0) == 0) {
     const auto dot = name.find('.', 5);
     const std::string h = name.substr(5, dot - 5);
+    if (name.find(".sidebands.") != std::string::npos)
+      return {"GMF ×" + h + " sidebands, root sum of squares of band RMS (radial)", unit, false};
     if (name.find(".amplitude.") != std::string::npos)
       return {"GMF ×" + h + " peak amplitude (radial)", unit, true};
     return {"GMF ×" + h + " band RMS (radial)", unit, false};
