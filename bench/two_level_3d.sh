@@ -16,9 +16,8 @@ mkdir -p "$out"
 campaign=configs/campaigns/rig_chung_reduced.toml
 echo "| truth (e, mu) | restitution_pw [90 %] (99 %) | friction_pw [90 %] (99 %) | runs | fit wall | recording wall |"
 echo "|---|---|---|---|---|---|"
-i=0
 for t in "${truths[@]}"; do
-  e="${t%,*}"; mu="${t#*,}"; i=$((i + 1))
+  e="${t%,*}"; mu="${t#*,}"; i="e${e}_mu${mu}"  # files by truth: reruns of one truth reuse its recording
   sed -e "s/damper.restitution_pw=0.35;damper.friction_pw=0.25/damper.restitution_pw=$e;damper.friction_pw=$mu/" \
     -e 's/level = "dem2d"/level = "dem3d"/' "$campaign" > "$out/campaign_$i.toml"
   if [[ ! -f "$out/rec_$i/campaign.json" ]]; then
