@@ -4,10 +4,19 @@
 # DEM, 300 and 600 rpm, 5 trials) with that truth, then fit both with two levels (pendulum
 # design + nested 2D DEM runs). Optionally (--single) the first truth again single-level at
 # 2D DEM with the same number of model runs, for the cost and the interval against it.
+# With --coarse the cheap level is 2D DEM at 10 steps per contact instead of the pendulum.
 # Prints one markdown row per fit. Usage, from the repository root, after a Release build:
-#   bench/two_level_truths.sh build/release/apps/damprig OUT_DIR [--single]
+#   bench/two_level_truths.sh build/release/apps/damprig OUT_DIR [--single] [--coarse]
 set -euo pipefail
-damprig="$(realpath "$1")"; out="$2"; single="${3:-}"
+damprig="$(realpath "$1")"; out="$2"; shift 2
+single=""; low=(--low-level pendulum)
+for a in "$@"; do
+  case "$a" in
+    --single) single=--single ;;
+    --coarse) low=(--low-level dem2d --low-set dem:damper.time_step.steps_per_contact=10) ;;
+    *) echo "unknown option $a" >&2; exit 2 ;;
+  esac
+done
 mkdir -p "$out"
 truths=("0.35 0.25" "0.70 0.50" "0.20 0.80")
 campaign=configs/campaigns/rig_chung_reduced.toml
@@ -40,10 +49,10 @@ for t in "${truths[@]}"; do
   "$damprig" -q record --campaign "$out/campaign_$i.toml" -o "$out/rec_$i" --unattended
   rec_s=$(printf '%.0f' "$(echo "$(date +%s.%N) - $t0" | bc)")
   "$damprig" -q calibrate "${fit[@]}" --measured "$out/rec_$i/campaign.json" \
-    --low-level pendulum --level dem2d --evaluations 40 --high-evaluations 24 \
+    "${low[@]}" --level dem2d --evaluations 40 --high-evaluations 24 \
     -o "$out/two_$i.json" --scene-out "$out/two_$i.toml" -f
   row "$out/two_$i.json" "$e" "$mu" "two levels" "$rec_s"
-  if [[ "$single" == --single && $i == 1 ]]; then
+  if [[ -n "$single" && $i == 1 ]]; then
     "$damprig" -q calibrate "${fit[@]}" --measured "$out/rec_$i/campaign.json" --level dem2d \
       --evaluations 64 -o "$out/single_$i.json" --scene-out "$out/single_$i.toml" -f
     row "$out/single_$i.json" "$e" "$mu" "dem2d only" "$rec_s"
