@@ -2,11 +2,12 @@
 # Known truths through the whole chain at 3D DEM: for each hidden (restitution, friction),
 # record the reduced Chung campaign (configs/campaigns/rig_chung_reduced.toml with its bead
 # conditions at 3D DEM: 300 and 600 rpm, locked and free beds, 5 trials of 0.6 s), then fit
-# both with two levels: a 2D DEM design at 10 steps per contact (the cheap level that tracks
-# the fine DEM) and 8 nested 3D DEM runs (4 design points, 2 seeds each), the budget a
-# 30-minute fit allows on 2 cores at about 3.3 min per 3D run. Prints one markdown row per fit
-# with the recording's and the fit's wall time. Usage, from the repository root, after a
-# Release build (about 45 min per truth on 2 cores):
+# both with two levels: a 2D DEM design at 10 steps per contact (it tracks 2D DEM at 30; on
+# this scene it does not track 3D DEM, rho near 0, so the 3D runs carry the fit) and 8 nested
+# 3D DEM runs (4 design points, 2 seeds each), the budget a 30-minute fit allows on 2 cores at
+# 230-250 s per 3D run, two at a time. Prints one markdown row per fit with the recording's and
+# the fit's wall time. Usage, from the repository root, after a Release build (about 45 min
+# per truth on 2 cores):
 #   bench/two_level_3d.sh build/release/apps/damprig OUT_DIR [e,mu ...]
 set -euo pipefail
 damprig="$(realpath "$1")"; out="$2"; shift 2

@@ -2,8 +2,9 @@
 # Restitution and friction through the whole chain at the DEM level: the simulated rig
 # records the reduced Chung campaign at 2D DEM (hidden e = 0.35, mu = 0.25; 3 trials here,
 # 5 in configs/campaigns/rig_chung_reduced.toml), and `calibrate` fits both with two levels
-# (a design at 2D DEM of 10 steps per contact, nested runs at the default 30). This campaign does not identify them
-# (bench/RESULTS.md, "Two-level calibration": 3 truths, 5 trials, fuller budgets): the check
+# (a design at 2D DEM of 10 steps per contact, nested runs at the default 30). This campaign
+# does not identify them, or restitution only weakly (bench/RESULTS.md, "Two-level
+# calibration": 3 truths, 5 trials, fuller budgets): the check
 # is that the truth lies in both 99 % intervals, that nothing is called identified away from
 # the truth, that both levels ran and the model-form check passed, and that the calibrated
 # scene is written.
