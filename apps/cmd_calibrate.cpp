@@ -199,7 +199,8 @@ void run(const CalibrateOptions& o, const GlobalOptions& global) {
     return;
   }
   if (o.low_level.empty() && !o.low_set.empty())
-    throw ConfigError("calibrate --low-set: applies to the cheap level of --low-level, which is not given");
+    throw ConfigError("calibrate --low-set: applies to the cheap level of --low-level, which is not given "
+                      "(a scene's cheap_level takes its cheap_set)");
   {
     std::vector<fs::path> inputs{o.scene};
     for (const auto& m : o.measured) inputs.emplace_back(m);
@@ -220,19 +221,46 @@ void run(const CalibrateOptions& o, const GlobalOptions& global) {
   // a nested few of it; co-kriging joins them.
   std::optional<cal::SimulatorChoice> low;
   std::vector<const cal::Simulator*> levels{&sim};
-  if (!o.low_level.empty()) {
+  // The cheap level: --low-level, else the one the scene names when the fit runs at a DEM
+  // level (a design of cheap runs under a few DEM ones is what a DEM fit costs minutes for,
+  // not hours); --low-level none fits at one level.
+  std::string low_level = o.low_level;
+  std::vector<std::string> low_set = o.low_set;
+  bool from_scene = false;
+  if (low_level.empty() && !built.cheap_level.empty() &&
+      (built.level == "dem2d" || built.level == "dem3d") && o.emit_truth.empty() &&
+      o.propose.empty()) {
+    low_level = built.cheap_level;
+    low_set = built.cheap_set;
+    from_scene = true;
+  }
+  if (low_level == "none") {
+    if (!low_set.empty())
+      throw ConfigError("calibrate --low-set: --low-level none fits at one level, with no cheap level to set");
+    low_level.clear();
+  }
+  if (!low_level.empty()) {
     auto lo = so;
-    lo.level = o.low_level;
+    lo.level = low_level;
     lo.allow_unseen = true;
-    lo.set = o.low_set;
+    lo.set = low_set;
     low = cal::make_scene_simulator(scene, lo);
-    if (low->level == built.level && o.low_set.empty()) {
+    if (low->level == built.level && low_set.empty()) {
       throw ConfigError(fmt::format(
-          "--low-level {}: the expensive level is {} too; a two-level fit needs a cheaper "
+          "{} {}: the expensive level is {} too; a two-level fit needs a cheaper "
           "level below it, or --low-set to make the same level cheaper",
-          o.low_level, built.level));
+          from_scene ? o.scene + ": calibration.cheap_level =" : "--low-level", low_level,
+          built.level));
     }
     levels = {low->simulator.get(), &sim};
+    if (from_scene && !global.quiet && !global.json) {
+      fmt::print(stderr,
+                 "damprig: two levels: the scene's cheap level {}{} under {} (--low-level none "
+                 "fits at {} alone)\n",
+                 low_level,
+                 low_set.empty() ? std::string() : fmt::format(" ({})", fmt::join(low_set, ", ")),
+                 built.level, built.level);
+    }
   }
   const std::string level_text = low ? low->level + " + " + built.level : built.level;
 
@@ -322,8 +350,8 @@ void run(const CalibrateOptions& o, const GlobalOptions& global) {
   ctx.git_hash = kGitHash;
   ctx.command_line = "damprig calibrate --scene " + o.scene + " --fit " + o.fit;
   if (low) {
-    ctx.command_line += " --low-level " + o.low_level;
-    for (const auto& s : o.low_set) ctx.command_line += " --low-set " + s;
+    ctx.command_line += " --low-level " + low_level;
+    for (const auto& s : low_set) ctx.command_line += " --low-set " + s;
     ctx.command_line += " --level " + built.level +
                         fmt::format(" --high-evaluations {} --high-initial-points {} "
                                     "--high-replicates {}",
@@ -389,6 +417,7 @@ void run(const CalibrateOptions& o, const GlobalOptions& global) {
       fmt::print("    {:<36} {}\n", fi.key.label(), per);
     }
     fmt::print("  {}\n", result.model_form.message);
+    if (result.verification.checked) fmt::print("  {}\n", result.verification.message);
     for (const auto& c : result.conditions) {
       if (!c.informative) {
         fmt::print(
@@ -417,7 +446,8 @@ void add_calibrate_command(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--level", o->level, "Model level (overrides the fidelity selector)");
   cmd->add_option("--low-level", o->low_level,
                   "Cheap level of a two-level (multi-fidelity) fit, e.g. pendulum under "
-                  "--level dem2d: the design runs here, a nested few at the expensive level");
+                  "--level dem2d: the design runs here, a nested few at the expensive level "
+                  "(default: the scene's calibration.cheap_level under a DEM level; none = one level)");
   cmd->add_option("--low-set", o->low_set,
                   "Override of the cheap level only (repeatable): key=value of the gear scene, "
                   "or dem:key=value of the damper file, e.g. "

@@ -64,17 +64,17 @@ step "5. Simulate the rig from the calibrated scene (the fitted friction written
 
 step "5b. Fit restitution and friction together: a reduced rig recorded at 2D DEM, fitted with two levels"
 # Restitution acts through bead impacts, which only the DEM levels model. The campaign (5 mm
-# beads in the driven gear, 300 and 600 rpm, 5 trials; hidden truth e = 0.35, mu = 0.25) is
-# recorded at 2D DEM in about a minute; the fit runs its design at a coarse 2D DEM (10 steps
-# per contact, the cheap level that moves with the fine one; the pendulum, without impacts,
-# does not) and a nested few at 2D DEM (co-kriging), a few minutes on 2 cores, and writes what
-# it identifies into the calibrated scene.
+# beads in the driven gear, 250 rpm where the beds cascade and 600 rpm where they are pinned,
+# 5 trials of 2 s; hidden truth e = 0.35, mu = 0.12) is recorded at 2D DEM in about two
+# minutes. The fit runs its design at the scene's cheap level (2D DEM at 10 steps per
+# contact, which moves with the fine one; the pendulum, without impacts, does not) and a
+# nested few at 2D DEM (co-kriging), checks the emulator against 2D DEM at the estimate, and
+# writes what it identifies into the calibrated scene: about ten minutes on 2 cores.
 (cd "$here" && "$damprig" record --campaign configs/campaigns/rig_chung_reduced.toml \
   -o "$out/reduced" --unattended)
 "$damprig" calibrate --scene "$here/configs/calibrated/chung_reduced.toml" \
-  --measured "$out/reduced/campaign.json" --fit restitution_pw,friction_pw \
-  --low-level dem2d --low-set dem:damper.time_step.steps_per_contact=10 --level dem2d \
-  --evaluations 40 --high-evaluations 24 \
+  --measured "$out/reduced/campaign.json" --fit restitution_pw,friction_pw --level dem2d \
+  --evaluations 60 --high-evaluations 24 \
   --discrepancy 0.002 --scene-out "$out/calibrated_reduced.toml" -o "$out/calibration_two_level.json"
 grep -E '^(restitution_pw|friction_pw) =|^# (restitution_pw|friction_pw)' "$out/calibrated_reduced.toml" || true
 

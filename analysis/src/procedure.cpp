@@ -720,7 +720,7 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
       table = harmonic_table(found, nb, d, amp, den);
       const auto nominal = harmonic_table(nominal_lines, nb, d, amp, den);
       for (auto& l : table) {
-        if (l.outside_band) continue;
+        if (l.outside_band || l.unresolved) continue;
         const auto it = std::find_if(nominal.begin(), nominal.end(), [&](const HarmonicLine& n) {
           return n.order == l.order && n.sideband == l.sideband;
         });
@@ -779,6 +779,21 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
           fmt::format("mesh harmonics {} lie outside the {:g} Hz analysis band: listed "
                       "as outside band, no values",
                       fmt::join(out, ", "), f_max));
+    }
+    // Sidebands closer to their harmonic than its band reaches would read the harmonic's own
+    // energy: they are listed as unresolved, and say what would resolve them.
+    for (const auto& c : r.channels) {
+      const auto it = std::find_if(c.gmf.begin(), c.gmf.end(),
+                                   [](const HarmonicLine& l) { return l.unresolved; });
+      if (it == c.gmf.end()) continue;
+      const double df = r.spectrum_df_hz;
+      r.notes.push_back(fmt::format(
+          "shaft sidebands ({:.3g} Hz from their harmonics) lie inside the harmonics' +-{} bin "
+          "bands at {:.3g} Hz resolution: listed as unresolved, no values (a segment of at "
+          "least {:.3g} s resolves them)",
+          std::fabs(it->freq_hz - it->order * r.gmf_hz), profile.gmf_band_bins, df,
+          (2.0 * profile.gmf_band_bins + 1.0) / std::fabs(it->freq_hz - it->order * r.gmf_hz)));
+      break;
     }
   }
 
@@ -893,6 +908,7 @@ RecordingResult ProfileRunner::run(Recording rec, std::string label) {
       l.nominal_amplitude = radial(h.gmf[i].nominal_amplitude, v.gmf[i].nominal_amplitude);
       l.nominal_band_rms = std::hypot(h.gmf[i].nominal_band_rms, v.gmf[i].nominal_band_rms);
       l.outside_band = h.gmf[i].outside_band || v.gmf[i].outside_band;
+      l.unresolved = h.gmf[i].unresolved || v.gmf[i].unresolved;
       r.radial_gmf.push_back(l);
     }
     for (std::size_t i = 0; i < std::min(h.bands.size(), v.bands.size()); ++i) {

@@ -102,7 +102,8 @@ json recording_json(const RecordingResult& r) {
                      {"nominal_freq_hz", num(l.nominal_freq_hz)},
                      {"nominal_amplitude", num(l.nominal_amplitude)},
                      {"nominal_band_rms", num(l.nominal_band_rms)},
-                     {"outside_band", l.outside_band}});
+                     {"outside_band", l.outside_band},
+                     {"unresolved", l.unresolved}});
     }
     json envelope = nullptr;
     if (c.envelope.computed) {
@@ -163,7 +164,8 @@ json recording_json(const RecordingResult& r) {
               {"nominal_freq_hz", num(l.nominal_freq_hz)},
               {"nominal_amplitude", num(l.nominal_amplitude)},
               {"nominal_band_rms", num(l.nominal_band_rms)},
-              {"outside_band", l.outside_band}};
+              {"outside_band", l.outside_band},
+              {"unresolved", l.unresolved}};
     (l.sideband == 0 ? harm : side).push_back(e);
   }
   j["gmf_harmonics"] = harm;

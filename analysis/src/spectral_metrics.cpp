@@ -104,6 +104,20 @@ std::vector<HarmonicLine> harmonic_table(const HarmonicSpec& spec, std::size_t n
         continue;
       }
       const auto k0 = static_cast<std::size_t>(k_real);
+      if (m != 0) {
+        const double k_h = std::round(h * spec.gmf_hz / df_hz);
+        if (std::fabs(k_real - k_h) <= 2.0 * static_cast<double>(spec.band_bins)) {
+          const double nan = std::numeric_limits<double>::quiet_NaN();
+          line.unresolved = true;
+          line.bin_freq_hz = static_cast<double>(k0) * df_hz;
+          line.bin_amplitude = line.amplitude = nan;
+          line.band_mean_square = line.band_rms = nan;
+          line.nominal_freq_hz = line.freq_hz;
+          line.nominal_amplitude = line.nominal_band_rms = nan;
+          out.push_back(line);
+          continue;
+        }
+      }
       line.bin_freq_hz = static_cast<double>(k0) * df_hz;
       line.bin_amplitude = amplitude(k0);
       line.amplitude =

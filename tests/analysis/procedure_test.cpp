@@ -362,4 +362,29 @@ TEST_CASE("procedure: the sidebands of a mesh harmonic summed into one metric") 
   // Two tones of radial amplitude b sqrt(1.25), each a band RMS of that over sqrt(2), through
   // the band-pass (gain 1 to 1e-5 at 300-320 Hz); 1e-3 for the noise.
   CHECK(it->second == Approx(b * std::sqrt(1.25)).epsilon(1e-3));
+
+  // A 0.4 s segment (df 2.5 Hz) puts the 10 Hz sidebands four bins from the harmonic, where
+  // its +-2-bin band meets theirs: no sideband metric, and a note that says what resolves them.
+  auto short_p = chung2023_profile();
+  short_p.segment.duration_s = 0.4;
+  short_p.welch.nperseg = 1024;
+  short_p.welch.noverlap = 512;
+  short_p.envelope_enabled = false;
+  auto rec2 = make_recording(600, 31, 2.0, 3);
+  const auto r2 = analyze_recording(short_p, std::move(rec2), "short_segment.h5");
+  for (const auto& l : r2.radial_gmf) {
+    if (l.sideband != 0) {
+      CHECK(l.unresolved);
+      CHECK(std::isnan(l.band_rms));
+    }
+  }
+  const auto m2 = r2.scalar_metrics();
+  const auto it2 = std::find_if(m2.begin(), m2.end(), [](const auto& m) {
+    return m.first == "gmf.h1.sidebands.band_rms.radial";
+  });
+  REQUIRE(it2 != m2.end());
+  CHECK(std::isnan(it2->second));
+  bool noted = false;
+  for (const auto& n : r2.notes) noted = noted || n.find("unresolved") != std::string::npos;
+  CHECK(noted);
 }

@@ -104,3 +104,37 @@ TEST_CASE("spectral_metrics: GMF harmonics table from a 10 s Hann spectrum") {
   CHECK(line(3, 0).amplitude == Approx(0.5 * 0.9603).epsilon(2e-3));
   CHECK(line(3, 0).band_rms == Approx(0.5 / std::sqrt(2.0)).epsilon(5e-4));
 }
+
+TEST_CASE("spectral_metrics: a sideband inside its harmonic's band is unresolved, not read") {
+  // 0.4 s at 5120 Hz: df 2.5 Hz, so a 5 Hz shaft puts the sidebands 2 bins from the harmonic,
+  // inside its +-2-bin band; at 1.6 s (df 0.625 Hz) they are 8 bins away and read.
+  const double fs = 5120;
+  for (const std::size_t n : {std::size_t{2048}, std::size_t{8192}}) {
+    const auto x = tones(n, fs, {{185.0, 1.0}, {190.0, 0.2}});
+    SegmentSpectrum s(n, WindowKind::kHann, true, fs);
+    s.transform(x);
+    HarmonicSpec hs;
+    hs.gmf_hz = 185.0;
+    hs.harmonics = 1;
+    hs.shaft_hz = 5.0;
+    hs.sidebands = 1;
+    const auto t = harmonic_table(
+        hs, s.n_bins(), s.df_hz(), [&](std::size_t k) { return s.amplitude(k); },
+        [&](std::size_t k) { return s.density(k); });
+    REQUIRE(t.size() == 3);
+    for (const auto& l : t) {
+      CHECK_FALSE(l.outside_band);
+      if (l.sideband == 0) {
+        CHECK_FALSE(l.unresolved);
+        CHECK(std::isfinite(l.band_rms));
+      } else if (n == 2048) {
+        CHECK(l.unresolved);
+        CHECK(std::isnan(l.band_rms));
+        CHECK(std::isnan(l.amplitude));
+      } else {
+        CHECK_FALSE(l.unresolved);
+        if (l.sideband == 1) CHECK(l.amplitude == Approx(0.2).epsilon(1e-9));
+      }
+    }
+  }
+}

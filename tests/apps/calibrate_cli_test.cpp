@@ -246,3 +246,55 @@ TEST_CASE("calibrate --propose ranks candidate speeds for the next campaign", "[
   CHECK(r.exit_code == 3);
   CHECK(r.err.find("--candidate-rpm") != std::string::npos);
 }
+
+TEST_CASE("calibrate takes the scene's cheap level under a DEM level, or none", "[cli]") {
+  TempDir dir;
+  const auto reduced = (source_dir() / "configs/calibrated/chung_reduced.toml").string();
+  const std::string text = read_text(reduced);
+  REQUIRE(text.find("cheap_level = \"dem2d\"") != std::string::npos);
+  // A bad cheap level names the file, the key and the levels there are; a cheap_set without
+  // a cheap level names its key.
+  auto write_scene = [&](const std::string& name, const std::string& from, const std::string& to) {
+    std::string t = text;
+    const auto at = t.find(from);
+    REQUIRE(at != std::string::npos);
+    t.replace(at, from.size(), to);
+    std::ofstream(dir / name) << t;
+    return (dir / name).string();
+  };
+  const auto bad = write_scene("bad.toml", "cheap_level = \"dem2d\"", "cheap_level = \"dem4d\"");
+  auto r = run_process({cli_path().string(), "calibrate", "--scene", bad, "--fit",
+                        "restitution_pw,friction_pw", "--measured", "x.json", "-o",
+                        (dir / "r.json").string()});
+  INFO(r.err);
+  CHECK(r.exit_code == 3);
+  CHECK(r.err.find("bad.toml: calibration.cheap_level = \"dem4d\": must be one of") !=
+        std::string::npos);
+  const auto orphan = write_scene("orphan.toml", "cheap_level = \"dem2d\"", "");
+  r = run_process({cli_path().string(), "calibrate", "--scene", orphan, "--fit", "friction_pw",
+                   "--measured", "x.json", "-o", (dir / "r.json").string()});
+  INFO(r.err);
+  CHECK(r.exit_code == 3);
+  CHECK(r.err.find("cheap_set") != std::string::npos);
+  // The committed scene: two levels by default at dem2d (said before any run; the missing
+  // measurement then stops it), one level with --low-level none.
+  r = run_process({cli_path().string(), "calibrate", "--scene", reduced, "--fit",
+                   "restitution_pw,friction_pw", "--level", "dem2d", "--measured",
+                   (dir / "x.json").string(), "-o", (dir / "r.json").string()});
+  INFO(r.err);
+  CHECK(r.exit_code == 4);
+  CHECK(r.err.find("two levels: the scene's cheap level dem2d "
+                   "(dem:damper.time_step.steps_per_contact=10) under dem2d") != std::string::npos);
+  r = run_process({cli_path().string(), "calibrate", "--scene", reduced, "--fit",
+                   "restitution_pw,friction_pw", "--level", "dem2d", "--low-level", "none",
+                   "--measured",
+                   (dir / "x.json").string(), "-o", (dir / "r.json").string()});
+  INFO(r.err);
+  CHECK(r.exit_code == 4);
+  CHECK(r.err.find("two levels") == std::string::npos);
+  r = run_process({cli_path().string(), "calibrate", "--scene", reduced, "--fit", "friction_pw",
+                   "--low-level", "none", "--low-set", "dem:damper.time_step.steps_per_contact=10",
+                   "--measured", (dir / "x.json").string(), "-o", (dir / "r.json").string()});
+  CHECK(r.exit_code == 3);
+  CHECK(r.err.find("--low-level none") != std::string::npos);
+}

@@ -244,3 +244,47 @@ TEST_CASE("three parameters: MCMC on the emulator recovers the identifiable ones
     if (p.verdict.starts_with("identified")) CHECK(std::abs(p.median - value) < 0.08);
   }
 }
+
+namespace {
+// Friction acts only below 0.3, as a bed that sticks to the wall above some friction: the
+// features cannot tell 0.4 from 0.9, but they do exclude the low end.
+class StickingSimulator final : public Simulator {
+ public:
+  std::vector<FeatureKey> features() const override { return inner_.features(); }
+  Evaluation evaluate(const ParameterValues& v, std::uint64_t seed) const override {
+    ParameterValues c = v;
+    for (auto& [n, x] : c) {
+      if (n == "friction_pw") x = std::min(x, 0.3);
+    }
+    return inner_.evaluate(c, seed);
+  }
+  std::string level() const override { return "synthetic"; }
+  std::string description() const override { return "sticking above friction 0.3"; }
+
+ private:
+  SyntheticSimulator inner_{SyntheticSpec{}};
+};
+}  // namespace
+
+TEST_CASE("a parameter that is not identified but bounded on one side says so",
+          "[calibration]") {
+  const StickingSimulator sim;
+  const auto measured =
+      synthetic_measurement(sim, {{"restitution_pw", 0.5}, {"friction_pw", 0.7}}, 5, 8);
+  auto o = two_parameter_options();
+  o.max_evaluations = 80;
+  const auto r = run(sim, measured, o);
+  REQUIRE(r.complete);
+  const auto& mu = param(r, "friction_pw");
+  INFO(mu.verdict << " [" << mu.ci99_low << ", " << mu.ci99_high << "]");
+  CHECK_FALSE(mu.identifiable);
+  CHECK(mu.bound == "below");
+  CHECK(mu.bound_value == mu.ci99_low);
+  CHECK(mu.bound_value > 0.15);
+  CHECK(mu.bound_value < 0.7);
+  CHECK(mu.verdict.find("the data bound it below: friction_pw >") != std::string::npos);
+  // Restitution is identified: no bound is claimed for it.
+  const auto& e = param(r, "restitution_pw");
+  CHECK(e.identifiable);
+  CHECK(e.bound.empty());
+}

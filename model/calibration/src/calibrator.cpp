@@ -433,6 +433,14 @@ CalibrationResult calibrate(const std::vector<const Simulator*>& levels,
     return out;
   };
 
+  const int verify_reps = options.verify_replicates >= 0 ? options.verify_replicates
+                          : two                          ? options.high_replicates
+                                                         : 0;
+  // The check's runs are kept out of the refinement budget, so that a search that spends its
+  // budget can still be checked once.
+  const int top_budget = (two ? high_budget : options.max_evaluations) - verify_reps;
+  auto& check = result.verification;
+  for (int round = 0;; ++round) {
   while (!stopped) {
     fit();
     post = posterior();
@@ -451,8 +459,8 @@ CalibrationResult calibrate(const std::vector<const Simulator*>& levels,
     stable_stages = moved ? 0 : stable_stages + 1;
     const bool settled = stable_stages >= 2;
     prev = cur;
-    const int lo_left = options.max_evaluations - done_at[0];
-    const int hi_left = two ? high_budget - done_at[1] : 0;
+    const int lo_left = (two ? options.max_evaluations : top_budget) - done_at[0];
+    const int hi_left = two ? top_budget - done_at[1] : 0;
     if (settled || (lo_left <= 0 && hi_left <= 0)) break;
 
     // Next stage: posterior draws, greedily the most uncertain ones, kept apart.
@@ -501,6 +509,57 @@ CalibrationResult calibrate(const std::vector<const Simulator*>& levels,
     for (const auto& u : pick(cand, order, taken[0], lo_want)) plans.push_back({theta_of(u.data()), 0, 1});
     if (plans.empty()) break;  // the posterior is resolved to the design's spacing
     evaluate(plans);
+  }
+  if (stopped || verify_reps <= 0 || round >= options.verify_rounds) break;
+  const int top_left = (two ? high_budget : options.max_evaluations) - done_at[top];
+  if (top_left < verify_reps) break;
+  // The emulator against the model at the joint MAP, before the runs join the fit.
+  {
+    const auto im = detail::map_index(post);
+    const std::vector<double> u(post.points.begin() + static_cast<std::ptrdiff_t>(im * d),
+                                post.points.begin() + static_cast<std::ptrdiff_t>((im + 1) * d));
+    std::vector<double> m_em(matched.size()), v_em(matched.size()), n_em(matched.size());
+    std::vector<double> mean(1), var(1);
+    for (std::size_t j = 0; j < matched.size(); ++j) {
+      emulators[j]->predict(u, mean, var);
+      m_em[j] = mean[0];
+      v_em[j] = var[0];
+      n_em[j] = emulators[j]->noise_variance();
+    }
+    const std::int64_t first = next_id;
+    if (!evaluate({{theta_of(u.data()), top, verify_reps}})) break;
+    std::vector<double> sum(matched.size(), 0.0), wv;
+    int ok = 0;
+    for (std::int64_t id = first; id < next_id; ++id) {
+      const auto it = records.find(id);
+      if (it == records.end() || !working_values(it->second, matched, wv)) continue;
+      for (std::size_t j = 0; j < matched.size(); ++j) sum[j] += wv[j];
+      ++ok;
+    }
+    ++check.rounds;
+    check.checked = ok > 0;
+    check.theta = theta_of(u.data());
+    check.runs = ok;
+    check.statistic = 0;
+    check.dof = static_cast<int>(matched.size());
+    double worst_z = 0;
+    for (std::size_t j = 0; j < matched.size() && ok > 0; ++j) {
+      const double ybar = sum[j] / ok;
+      const double z = (ybar - m_em[j]) / std::sqrt(v_em[j] + n_em[j] / ok);
+      check.statistic += z * z;
+      if (std::abs(z) >= std::abs(worst_z)) {
+        worst_z = z;
+        check.worst = fmt::format("{}: model {:.5g}, emulator {:.5g} (z {:+.1f})",
+                                  matched[j].measured->key.label(), ybar, m_em[j], z);
+      }
+    }
+    check.p_value = ok > 0 ? Eigen::numext::igammac(0.5 * check.dof, 0.5 * check.statistic) : 0.0;
+    check.passed = ok > 0 && check.p_value >= options.verify_p;
+    if (check.passed) break;
+    // Wrong where it matters: the runs join the design and the search refines again.
+    stable_stages = 0;
+    prev.clear();
+  }
   }
   result.stages = stage;
   result.levels.resize(levels.size());
@@ -557,9 +616,45 @@ CalibrationResult calibrate(const std::vector<const Simulator*>& levels,
     r.contraction = 1.0 - r.sd / r.prior_sd;
     r.identifiable = r.contraction >= options.identifiable_contraction;
     r.verdict = verdict_of(r.contraction, p.name);
+    if (!r.identifiable) {
+      const double w = p.width(), tenth = 0.1 * w;
+      const bool low_cut = r.ci99_low - p.lo >= tenth, high_cut = p.hi - r.ci99_high >= tenth;
+      if (low_cut != high_cut) {
+        r.bound = low_cut ? "below" : "above";
+        r.bound_value = low_cut ? r.ci99_low : r.ci99_high;
+        r.verdict += fmt::format("; the data bound it {}: {} {} {:.3g} (99 %)", r.bound, p.name,
+                                 low_cut ? ">" : "<", r.bound_value);
+      }
+    }
     result.parameters.push_back(std::move(r));
   }
   result.correlation = detail::correlation(post);
+  if (check.checked) {
+    const std::string at = fmt::format("{:.3g}", fmt::join(check.theta, ", "));
+    if (check.passed) {
+      check.message = fmt::format(
+          "the emulator agrees with level {} at the estimate ({}): {} runs, chi^2 {:.1f} on {} "
+          "dof, p = {:.2g}{}",
+          levels[static_cast<std::size_t>(top)]->level(), at, check.runs, check.statistic,
+          check.dof, check.p_value,
+          check.rounds > 1 ? fmt::format(", after {} checks", check.rounds) : std::string());
+    } else {
+      check.message = fmt::format(
+          "the emulator disagrees with level {} at the estimate ({}): chi^2 {:.1f} on {} dof, "
+          "p = {:.2g}; worst {}. The fit refined again with those runs until the budget ran "
+          "out; raise {} for a fit whose estimate is checked",
+          levels[static_cast<std::size_t>(top)]->level(), at, check.statistic, check.dof,
+          check.p_value, check.worst, two ? "--high-evaluations" : "--evaluations");
+      for (auto& p : result.parameters) {
+        if (!p.identifiable) continue;
+        p.identifiable = false;
+        p.verdict = fmt::format(
+            "not verified: {} by the emulator, which disagrees with the model at the estimate "
+            "(p = {:.2g}); not written to the calibrated scene",
+            p.verdict, check.p_value);
+      }
+    }
+  }
 
   // Residuals at the joint MAP.
   std::vector<double> mean(1), var(1);

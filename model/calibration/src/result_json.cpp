@@ -39,6 +39,10 @@ std::string result_to_json(const CalibrationResult& r, const CalibrationOptions&
                                {"prior_high", p.hi},
                                {"prior_sd", num(p.prior_sd)},
                                {"contraction", num(p.contraction)}});
+    if (!p.bound.empty()) {
+      j["parameters"].back()["bound"] = {{"side", p.bound}, {"value", num(p.bound_value)},
+                                         {"level", 0.99}};
+    }
     if (!p.contraction_by_condition.empty()) {
       auto& q = j["parameters"].back();
       for (const auto& [cond, v] : p.contraction_by_condition)
@@ -104,6 +108,19 @@ std::string result_to_json(const CalibrationResult& r, const CalibrationOptions&
                      {"p_value", num(r.model_form.p_value)},
                      {"discrepancy", r.model_form.discrepancy},
                      {"message", r.model_form.message}};
+  if (r.verification.checked) {
+    j["verification"] = {{"passed", r.verification.passed},
+                         {"rounds", r.verification.rounds},
+                         {"theta", r.verification.theta},
+                         {"runs", r.verification.runs},
+                         {"statistic", num(r.verification.statistic)},
+                         {"dof", r.verification.dof},
+                         {"p_value", num(r.verification.p_value)},
+                         {"worst", r.verification.worst},
+                         {"message", r.verification.message}};
+  } else {
+    j["verification"] = nullptr;
+  }
   j["levels"] = json::array();
   for (const auto& l : r.levels) {
     j["levels"].push_back({{"level", l.level},

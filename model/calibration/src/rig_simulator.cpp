@@ -251,6 +251,13 @@ SimulatorChoice make_rig_simulator(const ConfigDocument& scene, const SceneSimul
   if (!o.rpm_override.empty()) rpms = o.rpm_override;
   const double tolerance = c.number_or("selector_tolerance", 0.05, Range::open_closed(0.0, 1.0));
   const bool ratio = c.boolean_or("ratio_to_baseline", false);
+  // The level that runs a two-level fit's design (with its own overrides), when the scene
+  // knows one that moves with its DEM levels.
+  const std::string cheap_level = c.string_or("cheap_level", "");
+  if (!cheap_level.empty()) (void)damper::parse_damper_level(cheap_level, scene.source + ": calibration.cheap_level");
+  const auto cheap_set = c.strings_or("cheap_set", {});
+  if (cheap_level.empty() && !cheap_set.empty())
+    c.fail("cheap_set", "overrides the cheap level, but calibration.cheap_level is not given");
   // Values written by an earlier calibration (write_calibrated_scene) or set by hand.
   ParameterValues fixed;
   if (auto p = c.optional_table("parameters")) {
@@ -322,6 +329,8 @@ SimulatorChoice make_rig_simulator(const ConfigDocument& scene, const SceneSimul
   if (!o.set.empty()) sim->set_level_note(fmt::format("{}", fmt::join(o.set, ", ")));
   out.level = sim->level();
   out.simulator = std::move(sim);
+  out.cheap_level = cheap_level;
+  out.cheap_set = cheap_set;
   return out;
 }
 

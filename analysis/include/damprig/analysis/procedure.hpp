@@ -78,6 +78,7 @@ struct RadialLine {
   double nominal_amplitude = 0.0;  ///< the same at the nominal bin (HarmonicLine::nominal_*)
   double nominal_band_rms = 0.0;
   bool outside_band = false;  ///< above the analysis band: values NaN
+  bool unresolved = false;    ///< a sideband inside its harmonic's band: values NaN
 };
 
 /// The speed a record's mesh orders were read at, and where it came from.

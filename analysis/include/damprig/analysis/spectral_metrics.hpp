@@ -75,6 +75,10 @@ struct HarmonicLine {
   /// The line lies above the analysis band (HarmonicSpec::band_hi_hz) or the last bin: it is
   /// listed so that a reader sees it was asked for, and its values are NaN.
   bool outside_band = false;
+  /// A sideband whose +-band_bins band shares bins with its harmonic's (the shaft frequency
+  /// is under 2 band_bins + 1 bins): at this resolution it would read the harmonic's own energy
+  /// and the window's main lobe, so its values are NaN. A longer segment resolves it.
+  bool unresolved = false;
 };
 
 /// Inputs of the gear-mesh table.
@@ -91,7 +95,8 @@ struct HarmonicSpec {
 
 /// The table read from an amplitude accessor and a density accessor on the same bins
 /// (n_bins bins of width df). Lines above band_hi_hz or beyond the last bin are listed with
-/// outside_band set and NaN values.
+/// outside_band set and NaN values; sidebands too close to their harmonic to be read apart,
+/// with unresolved set and NaN values.
 std::vector<HarmonicLine> harmonic_table(const HarmonicSpec& spec, std::size_t n_bins, double df_hz,
                                          const std::function<double(std::size_t)>& amplitude,
                                          const std::function<double(std::size_t)>& density);

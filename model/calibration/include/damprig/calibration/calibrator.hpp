@@ -97,6 +97,12 @@ struct CalibrationOptions {
   int high_initial_points = 0;  ///< nested expensive design points; 0 = 2 per parameter + 2
   int high_replicates = 2;      ///< seeds per expensive design point (estimates its scatter), >= 1
   int high_batch_size = 2;      ///< expensive points per refinement stage, >= 1
+  /// Seeds of the expensive level run at the joint MAP once the search settles, to check the
+  /// emulator where the posterior lies (kept out of the refinement budget so that there is
+  /// room for them); -1 = high_replicates with two levels and 0 (no check) with one.
+  int verify_replicates = -1;
+  int verify_rounds = 3;        ///< checks at most; a failed one refines again, then re-checks
+  double verify_p = 0.01;       ///< p-value of the check below which the emulator is wrong there
   double model_form_p = 0.01;   ///< p-value below which the fit is a model-form discrepancy
   /// A discrepancy marks every parameter "model-form discrepancy" (not identified). The
   /// structure identification keeps its verdicts and reports the check beside them: its
@@ -117,6 +123,12 @@ struct ParameterResult {
   double contraction = 0;          ///< 1 - sd / prior_sd
   bool identifiable = false;       ///< contraction >= identifiable_contraction
   std::string verdict;             ///< "identified" | "weakly identified" | "not identified: ..."
+  /// A parameter the data do not identify may still be bounded on one side, as friction is
+  /// when every speed of a campaign leaves the bed stuck to the wall above some value: "below"
+  /// when the 99 % interval leaves out at least a tenth of the prior at its low end and reaches
+  /// the top tenth (the data say "more than bound_value"), "above" mirrored; empty otherwise.
+  std::string bound;
+  double bound_value = 0;  ///< ci99_low for "below", ci99_high for "above"
   /// Contraction from each condition's features alone (conditions in measured order).
   std::vector<std::pair<std::string, double>> contraction_by_condition;
   /// "identified from rpm200 (0.62); not at rpm600 (0.03)", or empty with one condition.
@@ -186,6 +198,21 @@ struct EmulatorSummary {
   std::vector<double> low_length_scales;  ///< of the cheap level's GP (two levels only)
 };
 
+/// The emulator checked against the model itself at the estimate: the posterior is only as
+/// good as the emulator where its mass lies, and a few expensive runs there say whether it is.
+struct EmulatorCheck {
+  bool checked = false;        ///< a check ran (verify_replicates > 0 and the search settled)
+  bool passed = true;          ///< the last check agreed (p >= verify_p)
+  int rounds = 0;              ///< checks run; each failed one refined the fit again
+  std::vector<double> theta;   ///< where the last check ran (the joint MAP)
+  int runs = 0;                ///< successful runs of the last check
+  double statistic = 0;        ///< sum over features of z^2, z = (runs' mean - emulator) / sd
+  int dof = 0;                 ///< features
+  double p_value = 1;
+  std::string worst;           ///< the feature with the largest |z|, with its numbers
+  std::string message;
+};
+
 /// What a calibration returns.
 struct CalibrationResult {
   bool complete = false;  ///< false when stopped by stop_after_new (no posterior then)
@@ -203,6 +230,7 @@ struct CalibrationResult {
   double wall_time_s = 0;
   std::vector<FeatureInformation> information;  ///< ranked, most informative first
   ModelFormCheck model_form;
+  EmulatorCheck verification;
   std::vector<LevelSummary> levels;  ///< cheap first; one entry for a single-level fit
 };
 

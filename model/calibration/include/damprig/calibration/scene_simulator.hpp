@@ -37,6 +37,11 @@ struct SimulatorChoice {
   std::unique_ptr<Simulator> simulator;
   std::string level;
   std::vector<std::string> reasons;
+  /// The cheap level the scene names for two-level fits ([calibration] cheap_level, with its
+  /// cheap_set overrides); empty when it names none. `damprig calibrate` uses it under a DEM
+  /// level unless --low-level says otherwise.
+  std::string cheap_level;
+  std::vector<std::string> cheap_set;
 };
 
 /// Builds the simulator for `scene`. Throws ConfigError for an invalid scene or a level the
