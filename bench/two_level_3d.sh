@@ -1,25 +1,25 @@
 #!/usr/bin/env bash
 # Known truths through the whole chain at 3D DEM: for each hidden (restitution, friction),
 # record the reduced Chung campaign (configs/campaigns/rig_chung_reduced.toml with its bead
-# conditions at 3D DEM: 300 and 600 rpm, locked and free beds, 5 trials of 0.6 s), then fit
-# both with two levels: a 2D DEM design at 10 steps per contact (it tracks 2D DEM at 30; on
-# this scene it does not track 3D DEM, rho near 0, so the 3D runs carry the fit) and 8 nested
-# 3D DEM runs (4 design points, 2 seeds each), the budget a 30-minute fit allows on 2 cores at
-# 230-250 s per 3D run, two at a time. Prints one markdown row per fit with the recording's and
-# the fit's wall time. Usage, from the repository root, after a Release build (about 45 min
-# per truth on 2 cores):
+# conditions at 3D DEM), then fit both with two levels: a 2D DEM design at 10 steps per
+# contact and 8 nested 3D DEM runs (4 design points, 2 seeds each). The table in
+# bench/RESULTS.md ("Recorded at 3D DEM") was measured with the campaign and scene of commit
+# 1012614 (300 and 600 rpm, 5 trials of 0.6 s, seven features), where a 3D run took 230-250 s
+# two at a time and each truth about 45 min on 2 cores; the present campaign's 2 s trials
+# cost about 3.3x that. Prints one markdown row per fit with the recording's and the fit's
+# wall time. Usage, from the repository root, after a Release build:
 #   bench/two_level_3d.sh build/release/apps/damprig OUT_DIR [e,mu ...]
 set -euo pipefail
 damprig="$(realpath "$1")"; out="$2"; shift 2
 truths=("$@")
-[[ ${#truths[@]} -gt 0 ]] || truths=("0.35,0.25" "0.70,0.50" "0.20,0.80")
+[[ ${#truths[@]} -gt 0 ]] || truths=("0.35,0.12" "0.70,0.08" "0.20,0.50")
 mkdir -p "$out"
 campaign=configs/campaigns/rig_chung_reduced.toml
 echo "| truth (e, mu) | restitution_pw [90 %] (99 %) | friction_pw [90 %] (99 %) | runs | fit wall | recording wall |"
 echo "|---|---|---|---|---|---|"
 for t in "${truths[@]}"; do
   e="${t%,*}"; mu="${t#*,}"; i="e${e}_mu${mu}"  # files by truth: reruns of one truth reuse its recording
-  sed -e "s/damper.restitution_pw=0.35;damper.friction_pw=0.25/damper.restitution_pw=$e;damper.friction_pw=$mu/" \
+  sed -e "s/damper.restitution_pw=0.35;damper.friction_pw=0.12/damper.restitution_pw=$e;damper.friction_pw=$mu/" \
     -e 's/level = "dem2d"/level = "dem3d"/' "$campaign" > "$out/campaign_$i.toml"
   if [[ ! -f "$out/rec_$i/campaign.json" ]]; then
     t0=$(date +%s)

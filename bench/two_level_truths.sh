@@ -7,19 +7,20 @@
 # truth again single-level at 2D DEM with the same number of model runs, for the cost and the
 # interval against it; --pendulum makes the pendulum the cheap level instead.
 # Prints one markdown row per fit. Usage, from the repository root, after a Release build:
-#   bench/two_level_truths.sh build/release/apps/damprig OUT_DIR [--single] [--pendulum]
+#   bench/two_level_truths.sh build/release/apps/damprig OUT_DIR [--single] [--pendulum] [e,mu ...]
 set -euo pipefail
 damprig="$(realpath "$1")"; out="$2"; shift 2
-single=""; low=()
+single=""; low=(); truths=()
 for a in "$@"; do
   case "$a" in
     --single) single=--single ;;
     --pendulum) low=(--low-level pendulum) ;;
+    *,*) truths+=("${a/,/ }") ;;
     *) echo "unknown option $a" >&2; exit 2 ;;
   esac
 done
 mkdir -p "$out"
-truths=("0.35 0.12" "0.70 0.08" "0.20 0.50")
+[[ ${#truths[@]} -gt 0 ]] || truths=("0.35 0.12" "0.70 0.08" "0.20 0.50")
 campaign=configs/campaigns/rig_chung_reduced.toml
 fit=(--scene configs/calibrated/chung_reduced.toml --fit restitution_pw,friction_pw
   --discrepancy 0.002)
@@ -43,9 +44,9 @@ PY
 }
 echo "| fit | truth | restitution_pw: estimate [90 %], truth in it (in the 99 %), verdict | friction_pw | runs | emulator check | fit wall | recording wall |"
 echo "|---|---|---|---|---|---|---|---|"
-i=0
+n=0
 for t in "${truths[@]}"; do
-  read -r e mu <<<"$t"; i=$((i + 1))
+  read -r e mu <<<"$t"; n=$((n + 1)); i="e${e}_mu${mu}"  # files by truth
   sed -e "s/damper.restitution_pw=0.35;damper.friction_pw=0.12/damper.restitution_pw=$e;damper.friction_pw=$mu/" \
     "$campaign" > "$out/campaign_$i.toml"
   rm -rf "$out/rec_$i"
@@ -56,7 +57,7 @@ for t in "${truths[@]}"; do
     ${low[@]+"${low[@]}"} --level dem2d --evaluations 60 --high-evaluations 24 \
     -o "$out/two_$i.json" --scene-out "$out/two_$i.toml" -f
   row "$out/two_$i.json" "$e" "$mu" "two levels" "$rec_s"
-  if [[ -n "$single" && $i == 1 ]]; then
+  if [[ -n "$single" && $n == 1 ]]; then
     "$damprig" -q calibrate "${fit[@]}" --measured "$out/rec_$i/campaign.json" --level dem2d \
       --low-level none --evaluations 84 -o "$out/single_$i.json" --scene-out "$out/single_$i.toml" -f
     row "$out/single_$i.json" "$e" "$mu" "dem2d only" "$rec_s"

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <limits>
 #include <map>
 #include <numbers>
@@ -306,7 +307,27 @@ TEST_CASE("report builder: calibration and speed-vs-error sections", "[io]") {
   CHECK(html.find("data-param=\"restitution\" data-field=\"estimate\" data-value=\"0.62\"") !=
         std::string::npos);
   CHECK(html.find("no (flat posterior)") != std::string::npos);
+  CHECK(html.find("calibration-verification") == std::string::npos);  // no check in that file
   CHECK_THROWS_AS(ReportBuilder(test_profile()).finish(), DataError);
+
+  // A failed emulator check is shown as such, and the table says why nothing is identified.
+  {
+    std::ifstream in(test::source_dir() / "tests/report/data/calibration_result.json");
+    json j = json::parse(in);
+    j["verification"] = {{"passed", false}, {"message", "the emulator disagrees with level dem2d"}};
+    for (auto& p : j["parameters"]) {
+      p["identifiable"] = false;
+      p["verdict"] = "not verified: identified (contraction 0.7) by the emulator";
+    }
+    test::TempDir dir;
+    std::ofstream(dir / "r.json") << j.dump();
+    ReportBuilder c(test_profile());
+    c.set_calibration(load_calibration_result(dir / "r.json"));
+    const auto h = render_report_html(std::move(c).finish());
+    CHECK(h.find("<p class=\"bad\" id=\"calibration-verification\">the emulator disagrees") !=
+          std::string::npos);
+    CHECK(h.find("no (emulator not verified at the estimate)") != std::string::npos);
+  }
 
   // A validation result alone makes a report: its table, notes and paper-against-model chart.
   ReportBuilder v(test_profile());

@@ -217,6 +217,10 @@ CalibrationResult parse_calibration_result(std::string_view text, const std::str
     c.model_form = r.string_or(*it, "$.model_form", "message");
     c.model_form_discrepancy = it->value("discrepancy", false);
   }
+  if (const auto it = doc.find("verification"); it != doc.end() && it->is_object()) {
+    c.verification = r.string_or(*it, "$.verification", "message");
+    c.verification_failed = !it->value("passed", true);
+  }
   return c;
 }
 

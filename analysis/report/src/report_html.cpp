@@ -64,6 +64,15 @@ std::string num_cell(double x, const std::string& attrs, const std::string& cls 
 
 std::string text_or_dash(const std::string& s) { return s.empty() ? "–" : esc(s); }
 
+// Why a parameter is not identified, in a table cell's words (the verdict says it in full).
+std::string why_not(const std::string& verdict, bool model_form_discrepancy) {
+  if (model_form_discrepancy) return "no (model-form discrepancy)";
+  if (verdict.starts_with("not verified")) return "no (emulator not verified at the estimate)";
+  if (verdict.find("the data bound it below") != std::string::npos) return "no (bounded below)";
+  if (verdict.find("the data bound it above") != std::string::npos) return "no (bounded above)";
+  return "no (flat posterior)";
+}
+
 std::string profile_parameters(const AnalysisProfile& p) {
   std::vector<std::pair<std::string, std::string>> kv;
   auto add = [&](std::string k, std::string v) { kv.emplace_back(std::move(k), std::move(v)); };
@@ -500,6 +509,10 @@ class Page {
       o += fmt::format("<p class=\"{}\" id=\"calibration-model-form\">{}</p>",
                        cal.model_form_discrepancy ? "bad" : "muted", esc(cal.model_form));
     }
+    if (!cal.verification.empty()) {
+      o += fmt::format("<p class=\"{}\" id=\"calibration-verification\">{}</p>",
+                       cal.verification_failed ? "bad" : "muted", esc(cal.verification));
+    }
     o += "<table class=\"data\" id=\"calibration-parameters\"><thead><tr><th>parameter</th>"
          "<th>unit</th><th>estimate</th><th>interval low</th><th>interval high</th>"
          "<th>identifiable</th></tr></thead><tbody>";
@@ -510,7 +523,7 @@ class Page {
                        num_cell(p.ci_low, a + " data-field=\"ci_low\""),
                        num_cell(p.ci_high, a + " data-field=\"ci_high\""),
                        p.identifiable ? "ok" : "bad",
-                       p.identifiable ? "yes" : cal.model_form_discrepancy ? "no (model-form discrepancy)" : "no (flat posterior)");
+                       p.identifiable ? "yes" : why_not(p.verdict, cal.model_form_discrepancy));
     }
     o += "</tbody></table>";
     bool any_verdict = false;

@@ -64,6 +64,8 @@ struct CalibrationResult {
   std::vector<std::string> carried_features;  ///< "rpm200/radial_rms.ratio" that carried the fit
   std::string model_form;                     ///< the model-form check's message, "" if absent
   bool model_form_discrepancy = false;
+  std::string verification;  ///< the emulator check's message, "" if none ran
+  bool verification_failed = false;
 };
 
 /// Parses RESULT.json text; `source` names it in messages. Throws DataError naming the source
