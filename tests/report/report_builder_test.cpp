@@ -327,6 +327,16 @@ TEST_CASE("report builder: calibration and speed-vs-error sections", "[io]") {
     CHECK(h.find("<p class=\"bad\" id=\"calibration-verification\">the emulator disagrees") !=
           std::string::npos);
     CHECK(h.find("no (emulator not verified at the estimate)") != std::string::npos);
+    // A parameter bounded on one side says which, from its bound.
+    j["verification"] = {{"passed", true}, {"message", "the emulator agrees"}};
+    j["parameters"][0]["verdict"] = "not identified: the posterior is nearly as wide";
+    j["parameters"][0]["bound"] = {{"side", "below"}, {"value", 0.2}, {"level", 0.99}};
+    std::ofstream(dir / "b.json") << j.dump();
+    ReportBuilder d(test_profile());
+    d.set_calibration(load_calibration_result(dir / "b.json"));
+    const auto hb = render_report_html(std::move(d).finish());
+    CHECK(hb.find("no (bounded below)") != std::string::npos);
+    CHECK(hb.find("<p class=\"muted\" id=\"calibration-verification\">") != std::string::npos);
   }
 
   // A validation result alone makes a report: its table, notes and paper-against-model chart.

@@ -107,6 +107,8 @@ CalibrationResult parse_calibration_result(std::string_view text, const std::str
     }
     q.verdict = r.string_or(params[i], p, "verdict");
     q.regimes = r.string_or(params[i], p, "regimes");
+    if (const auto it = params[i].find("bound"); it != params[i].end() && it->is_object())
+      q.bound = r.string_or(*it, p + ".bound", "side");
     if (std::isfinite(q.estimate) && std::isfinite(q.ci_low) && std::isfinite(q.ci_high) &&
         !(q.ci_low <= q.estimate && q.estimate <= q.ci_high)) {
       r.fail(p, fmt::format("needs ci_low <= estimate <= ci_high (got {:g} <= {:g} <= {:g})",

@@ -65,11 +65,10 @@ std::string num_cell(double x, const std::string& attrs, const std::string& cls 
 std::string text_or_dash(const std::string& s) { return s.empty() ? "–" : esc(s); }
 
 // Why a parameter is not identified, in a table cell's words (the verdict says it in full).
-std::string why_not(const std::string& verdict, bool model_form_discrepancy) {
+std::string why_not(const CalibratedParameter& p, bool model_form_discrepancy) {
   if (model_form_discrepancy) return "no (model-form discrepancy)";
-  if (verdict.starts_with("not verified")) return "no (emulator not verified at the estimate)";
-  if (verdict.find("the data bound it below") != std::string::npos) return "no (bounded below)";
-  if (verdict.find("the data bound it above") != std::string::npos) return "no (bounded above)";
+  if (p.verdict.starts_with("not verified")) return "no (emulator not verified at the estimate)";
+  if (!p.bound.empty()) return fmt::format("no (bounded {})", esc(p.bound));
   return "no (flat posterior)";
 }
 
@@ -523,7 +522,7 @@ class Page {
                        num_cell(p.ci_low, a + " data-field=\"ci_low\""),
                        num_cell(p.ci_high, a + " data-field=\"ci_high\""),
                        p.identifiable ? "ok" : "bad",
-                       p.identifiable ? "yes" : why_not(p.verdict, cal.model_form_discrepancy));
+                       p.identifiable ? "yes" : why_not(p, cal.model_form_discrepancy));
     }
     o += "</tbody></table>";
     bool any_verdict = false;

@@ -122,6 +122,13 @@ std::vector<double> unit_of(const std::vector<double>& theta,
   return u;
 }
 
+// The joint MAP of a posterior sample, in unit coordinates.
+std::vector<double> map_point(const detail::PosteriorSample& post, int d) {
+  const auto i = detail::map_index(post);
+  return {post.points.begin() + static_cast<std::ptrdiff_t>(i * static_cast<std::size_t>(d)),
+          post.points.begin() + static_cast<std::ptrdiff_t>((i + 1) * static_cast<std::size_t>(d))};
+}
+
 }  // namespace
 
 std::string calibration_fingerprint(const CalibrationOptions& o,
@@ -438,9 +445,59 @@ CalibrationResult calibrate(const std::vector<const Simulator*>& levels,
                                                          : 0;
   // The check's runs are kept out of the refinement budget, so that a search that spends its
   // budget can still be checked once.
-  const int top_budget = (two ? high_budget : options.max_evaluations) - verify_reps;
+  const int top_total = two ? high_budget : options.max_evaluations;
+  const int top_budget = top_total - verify_reps;
   auto& check = result.verification;
-  for (int round = 0;; ++round) {
+  // Where the search would stop: the emulator against the model at the joint MAP, before the
+  // runs join the fit. True when it disagreed and the search must refine again with them.
+  auto check_fails = [&] {
+    if (stopped || verify_reps <= 0 || check.rounds >= options.verify_rounds) return false;
+    if (top_total - done_at[top] < verify_reps) return false;
+    const std::vector<double> u = map_point(post, d);
+    std::vector<double> m_em(matched.size()), v_em(matched.size()), n_em(matched.size());
+    std::vector<double> mean(1), var(1);
+    for (std::size_t j = 0; j < matched.size(); ++j) {
+      emulators[j]->predict(u, mean, var);
+      m_em[j] = mean[0];
+      v_em[j] = var[0];
+      n_em[j] = emulators[j]->noise_variance();
+    }
+    const std::int64_t first = next_id;
+    if (!evaluate({{theta_of(u.data()), top, verify_reps}})) return false;
+    std::vector<double> sum(matched.size(), 0.0), wv;
+    int ok = 0;
+    for (std::int64_t id = first; id < next_id; ++id) {
+      const auto it = records.find(id);
+      if (it == records.end() || !working_values(it->second, matched, wv)) continue;
+      for (std::size_t j = 0; j < matched.size(); ++j) sum[j] += wv[j];
+      ++ok;
+    }
+    ++check.rounds;
+    check.checked = ok > 0;
+    check.theta = theta_of(u.data());
+    check.runs = ok;
+    check.statistic = 0;
+    check.dof = static_cast<int>(matched.size());
+    double worst_z = 0;
+    for (std::size_t j = 0; j < matched.size() && ok > 0; ++j) {
+      const double ybar = sum[j] / ok;
+      const double z = (ybar - m_em[j]) / std::sqrt(v_em[j] + n_em[j] / ok);
+      check.statistic += z * z;
+      if (std::abs(z) >= std::abs(worst_z)) {
+        worst_z = z;
+        check.worst = fmt::format("{}: model {:.5g}, emulator {:.5g} (z {:+.1f})",
+                                  matched[j].measured->key.label(), ybar, m_em[j], z);
+      }
+    }
+    check.p_value = ok > 0 ? Eigen::numext::igammac(0.5 * check.dof, 0.5 * check.statistic) : 0.0;
+    check.passed = ok > 0 && check.p_value >= options.verify_p;
+    if (check.passed) return false;
+    // Wrong where it matters: the next stage starts afresh, its intervals not yet settled.
+    stable_stages = 0;
+    prev.clear();
+    return true;
+  };
+
   while (!stopped) {
     fit();
     post = posterior();
@@ -461,7 +518,10 @@ CalibrationResult calibrate(const std::vector<const Simulator*>& levels,
     prev = cur;
     const int lo_left = (two ? options.max_evaluations : top_budget) - done_at[0];
     const int hi_left = two ? top_budget - done_at[1] : 0;
-    if (settled || (lo_left <= 0 && hi_left <= 0)) break;
+    if (settled || (lo_left <= 0 && hi_left <= 0)) {
+      if (check_fails()) continue;
+      break;
+    }
 
     // Next stage: posterior draws, greedily the most uncertain ones, kept apart.
     ++stage;
@@ -507,59 +567,11 @@ CalibrationResult calibrate(const std::vector<const Simulator*>& levels,
       }
     }
     for (const auto& u : pick(cand, order, taken[0], lo_want)) plans.push_back({theta_of(u.data()), 0, 1});
-    if (plans.empty()) break;  // the posterior is resolved to the design's spacing
+    if (plans.empty()) {  // the posterior is resolved to the design's spacing
+      if (check_fails()) continue;
+      break;
+    }
     evaluate(plans);
-  }
-  if (stopped || verify_reps <= 0 || round >= options.verify_rounds) break;
-  const int top_left = (two ? high_budget : options.max_evaluations) - done_at[top];
-  if (top_left < verify_reps) break;
-  // The emulator against the model at the joint MAP, before the runs join the fit.
-  {
-    const auto im = detail::map_index(post);
-    const std::vector<double> u(post.points.begin() + static_cast<std::ptrdiff_t>(im * d),
-                                post.points.begin() + static_cast<std::ptrdiff_t>((im + 1) * d));
-    std::vector<double> m_em(matched.size()), v_em(matched.size()), n_em(matched.size());
-    std::vector<double> mean(1), var(1);
-    for (std::size_t j = 0; j < matched.size(); ++j) {
-      emulators[j]->predict(u, mean, var);
-      m_em[j] = mean[0];
-      v_em[j] = var[0];
-      n_em[j] = emulators[j]->noise_variance();
-    }
-    const std::int64_t first = next_id;
-    if (!evaluate({{theta_of(u.data()), top, verify_reps}})) break;
-    std::vector<double> sum(matched.size(), 0.0), wv;
-    int ok = 0;
-    for (std::int64_t id = first; id < next_id; ++id) {
-      const auto it = records.find(id);
-      if (it == records.end() || !working_values(it->second, matched, wv)) continue;
-      for (std::size_t j = 0; j < matched.size(); ++j) sum[j] += wv[j];
-      ++ok;
-    }
-    ++check.rounds;
-    check.checked = ok > 0;
-    check.theta = theta_of(u.data());
-    check.runs = ok;
-    check.statistic = 0;
-    check.dof = static_cast<int>(matched.size());
-    double worst_z = 0;
-    for (std::size_t j = 0; j < matched.size() && ok > 0; ++j) {
-      const double ybar = sum[j] / ok;
-      const double z = (ybar - m_em[j]) / std::sqrt(v_em[j] + n_em[j] / ok);
-      check.statistic += z * z;
-      if (std::abs(z) >= std::abs(worst_z)) {
-        worst_z = z;
-        check.worst = fmt::format("{}: model {:.5g}, emulator {:.5g} (z {:+.1f})",
-                                  matched[j].measured->key.label(), ybar, m_em[j], z);
-      }
-    }
-    check.p_value = ok > 0 ? Eigen::numext::igammac(0.5 * check.dof, 0.5 * check.statistic) : 0.0;
-    check.passed = ok > 0 && check.p_value >= options.verify_p;
-    if (check.passed) break;
-    // Wrong where it matters: the runs join the design and the search refines again.
-    stable_stages = 0;
-    prev.clear();
-  }
   }
   result.stages = stage;
   result.levels.resize(levels.size());
@@ -581,9 +593,7 @@ CalibrationResult calibrate(const std::vector<const Simulator*>& levels,
   result.posterior_method = post.method;
 
   // Parameters.
-  const auto imap = detail::map_index(post);
-  std::vector<double> map_u(post.points.begin() + static_cast<std::ptrdiff_t>(imap * d),
-                            post.points.begin() + static_cast<std::ptrdiff_t>((imap + 1) * d));
+  const std::vector<double> map_u = map_point(post, d);
   auto verdict_of = [&](double c, const std::string& name) {
     if (c < options.identifiable_contraction) {
       return fmt::format(

@@ -19,6 +19,7 @@ struct CalibratedParameter {
   bool identifiable = true;
   std::string verdict;  ///< the engine's verdict sentence, "" if absent
   std::string regimes;  ///< where it is identified: "identified from rpm200 (0.62); not at ..."
+  std::string bound;    ///< "below" | "above": not identified, but bounded on that side; "" none
 };
 
 /// Runs of one model level of a (two-level) calibration.
