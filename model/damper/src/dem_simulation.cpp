@@ -183,12 +183,16 @@ class ForceKernel {
     int* fill = s_.cell_fill.data() + off;
     std::fill(start, start + ncell + 1, 0);
     const double rh = c.hole_radius, half_len = 0.5 * c.length;
+    // Products, not quotients: two divisions per bead were a tenth of a 2D step. A bead within
+    // rounding of a cell boundary may land on either side; the cells are a bead diameter wide,
+    // so a pair missed that way would overlap by rounding only.
+    const double inv_xy = 1.0 / csxy, inv_z = 1.0 / csz;
     for (int i = first; i < last; ++i) {
       const auto& p = s_.position[static_cast<std::size_t>(i)];
-      const int ix = std::clamp(static_cast<int>((p[0] + rh) / csxy), 0, nx - 1);
-      const int iy = std::clamp(static_cast<int>((p[1] + rh) / csxy), 0, ny - 1);
+      const int ix = std::clamp(static_cast<int>((p[0] + rh) * inv_xy), 0, nx - 1);
+      const int iy = std::clamp(static_cast<int>((p[1] + rh) * inv_xy), 0, ny - 1);
       int iz = 0;
-      if constexpr (D == 3) iz = std::clamp(static_cast<int>((p[2] + half_len) / csz), 0, nz - 1);
+      if constexpr (D == 3) iz = std::clamp(static_cast<int>((p[2] + half_len) * inv_z), 0, nz - 1);
       const int cell = (iz * ny + iy) * nx + ix;
       s_.bead_cell[static_cast<std::size_t>(i)] = cell;
       ++start[cell + 1];
@@ -201,10 +205,13 @@ class ForceKernel {
         an_.kernel(DemAnomaly::kEscaped);
       }
     }
+    // The running sum stays in a register: start and fill may alias for the compiler, which
+    // otherwise stored and reloaded it once per cell.
     start[0] = first;
-    for (int k = 0; k < ncell; ++k) {
-      start[k + 1] += start[k];
-      fill[k] = start[k + 1];
+    for (int k = 0, run = first; k < ncell; ++k) {
+      run += start[k + 1];
+      start[k + 1] = run;
+      fill[k] = run;
     }
     // Filled from each cell's end, so a cell lists its beads in descending index: the order
     // in which contacts have always been met, which keeps the force sums' rounding unchanged.
@@ -416,10 +423,13 @@ class ForceKernel {
     hole_torque_ -= spin_z<D>(moment(cp, f)) + spin_z<D>(m_roll);
   }
 
-  // d = position[j] - position[i] and its square, from the candidate scan.
-  void pair(int i, int j, DemVec<D> d, double dist2, const DemCavity& c,
+  // d = position[j] - position[i] and its square, from the candidate scan. By reference: by
+  // value, a disc's offset went through the stack as two halves read back as one vector, a
+  // stalled load that was an eighth of the 2D pair's time.
+  void pair(int i, int j, const DemVec<D>& d_ij, double dist2, const DemCavity& c,
             const ContactPairCoefficients& pc, double max_overlap, HoleSums& sum) noexcept {
     // Orient the pair so that the owner (history holder) is the lower index.
+    DemVec<D> d = d_ij;
     int a = i, b = j;
     if (a > b) {
       std::swap(a, b);
@@ -615,7 +625,12 @@ void step_impl(const DamperModel& model, DemState<D>& s, const GearBodyMotion& e
   // term as an exact rotation by -2 Omega h; relative spin turns by -Omega h in 3D).
   const double omega_mid = 0.5 * (s.frame_rate + f1.omega);
   const double cv = std::cos(-omega_mid * h), sv = std::sin(-omega_mid * h);
-  const double cw = std::cos(-0.5 * omega_mid * h), sw = std::sin(-0.5 * omega_mid * h);
+  // A disc's spin has no in-plane part to turn (libm calls are not dropped for being unused).
+  double cw = 1.0, sw = 0.0;
+  if constexpr (D == 3) {
+    cw = std::cos(-0.5 * omega_mid * h);
+    sw = std::sin(-0.5 * omega_mid * h);
+  }
   s.time_s = std::isnan(end_motion.time_s) ? s.time_s + h : end_motion.time_s;
   ++s.steps;
   // Energy audit check every 64 steps (the residual is cumulative, so none is missed).

@@ -161,9 +161,12 @@ inline DemVec<D> tangential_force(const ContactPairCoefficients& c, const DemVec
   xi += v_t * dt;
   const DemVec<D> f_spring = -k_t * xi;
   const double cap = c.friction * fn_abs;
-  const double f_mag = norm(f_spring);
-  if (f_mag > cap) {
+  // Squares decide (cap >= 0): most contacts stick, and their force needs no square root,
+  // whose latency the decision would otherwise wait on.
+  const double f_mag2 = dot(f_spring, f_spring);
+  if (f_mag2 > cap * cap) {
     sliding = true;
+    const double f_mag = std::sqrt(f_mag2);
     if (f_mag <= 0.0) return DemVec<D>{};
     const DemVec<D> f = f_spring * (cap / f_mag);
     xi = f * (-1.0 / k_t);
