@@ -21,10 +21,10 @@ namespace {
 const std::filesystem::path kScene = "configs/scenes/chung2023.toml";
 
 // The Chung scene with the beads in the driven gear's holes only, short, at 600 rpm.
-ConfigDocument chung_doc(const std::string& kind, double duration_s = 0.3) {
+ConfigDocument chung_doc(const std::string& kind, double duration_s = 0.3, double rpm = 600.0) {
   ConfigDocument doc = load_config_file(test::source_dir() / kScene);
   SceneOverrides ov;
-  ov.rpm = 600.0;
+  ov.rpm = rpm;
   ov.duration_s = duration_s;
   ov.set = {"damper.kind=\"" + kind + "\"", "run.settle_s=0.1", "damper.body=\"gear\"",
             "damper.dem=\"../dampers/chung_gear.toml\""};
@@ -117,6 +117,14 @@ TEST_CASE("coupled scene: the selector picks the level from a locked-bed probe a
   CHECK(auto_level.lift_number() < 1.0);
   REQUIRE(!auto_level.level_reasons().empty());
   CHECK(auto_level.level_reasons().back().find("locked-bed probe") != std::string::npos);
+  CHECK(auto_level.level_reasons().back().find("mesh open 0.0 %") != std::string::npos);
+  // 1200 rpm: the pair is open most of the time (rattle); tooth impacts drive the bed, and
+  // the scene takes DEM whatever the slip number says.
+  const SceneModel rattle(load_scene(chung_doc("particles", 0.3, 1200.0)));
+  CHECK(rattle.level() == DamperLevel::kDem2d);
+  std::string why;
+  for (const auto& r : rattle.level_reasons()) why += r + "\n";
+  CHECK(why.find("rattle") != std::string::npos);
   // Asking for restitution forces full 3D DEM, with the reason printed.
   CoupledSceneOptions o;
   o.needs_restitution = true;

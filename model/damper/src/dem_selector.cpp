@@ -51,6 +51,19 @@ DamperSelection select_damper_level(const DamperModel& model, const DamperSelect
         "dem3d with the real modulus",
         model.longest_contact_time(), in.mesh_period_s / 20.0));
   }
+  // Tooth impacts, not the smooth mesh the slip and lift numbers assume, then drive the bed.
+  // Measured on chung2023 at 1200 rpm (the pair open 87 % of the time): 3D lead beds with
+  // S = 0.37 ("locked") moved the housing RMS by -4.0, -6.4 and -7.6 % against the locked bed
+  // over three packings, 2D DEM by -6.9 % on the mean of five; below 700 rpm the pair does
+  // not open.
+  if (in.mesh_separated_fraction > kRattleSeparatedFraction) {
+    raise(dem);
+    out.reasons.push_back(fmt::format(
+        "the gear pair is open {:.1f} % of the time (more than {:.0f} %: rattle): tooth impacts "
+        "drive the bed, beyond what the slip and lift numbers describe; {}",
+        100.0 * in.mesh_separated_fraction, 100.0 * kRattleSeparatedFraction,
+        damper_level_name(dem)));
+  }
   if (in.needs_restitution) {
     raise(DamperLevel::kDem3d);
     out.reasons.push_back("the result must depend on restitution (calibration): dem3d");

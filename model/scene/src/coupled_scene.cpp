@@ -356,10 +356,11 @@ SceneModel::SceneModel(const SceneSpec& spec, const CoupledSceneOptions& options
     // The slip and lift numbers need the body's vibration, which only the gear model knows:
     // a short locked-bed run (the beads' mass carried, no dissipation) measures it.
     CouplingState probe;
-    locked_rms = radial_rms(
-        spec_, probe_run(at_level(DamperLevel::kLockedBed), probe_s, &probe).acceleration);
+    const auto pr = probe_run(at_level(DamperLevel::kLockedBed), probe_s, &probe);
+    locked_rms = radial_rms(spec_, pr.acceleration);
     in.peak_angular_accel_rad_per_s2 = probe.peak_angular_accel_rad_per_s2;
     in.peak_centre_accel_m_per_s2 = probe.peak_centre_accel_m_per_s2;
+    in.mesh_separated_fraction = pr.diagnostics.separated_fraction;
   }
   DamperSelection sel = select_damper_level(*damper_, in);
   if (!forced && sel.level == DamperLevel::kFrictionPendulum) {
@@ -408,9 +409,11 @@ SceneModel::SceneModel(const SceneSpec& spec, const CoupledSceneOptions& options
   if (!forced) {
     reasons_.push_back(fmt::format(
         "from a {:.3g} s locked-bed probe at {:.0f} rpm of the {}: peak angular acceleration "
-        "{:.4g} rad/s^2, centre acceleration {:.4g} m/s^2 (S = {:.3g}, L = {:.3g})",
+        "{:.4g} rad/s^2, centre acceleration {:.4g} m/s^2 (S = {:.3g}, L = {:.3g}), mesh open "
+        "{:.1f} % of the time",
         std::min(options.probe_duration_s, spec_.run.duration_s), in.speed_rpm, spec_.damper.body,
-        in.peak_angular_accel_rad_per_s2, in.peak_centre_accel_m_per_s2, slip_, lift_));
+        in.peak_angular_accel_rad_per_s2, in.peak_centre_accel_m_per_s2, slip_, lift_,
+        100.0 * in.mesh_separated_fraction));
   }
 }
 

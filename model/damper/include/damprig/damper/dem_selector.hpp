@@ -17,12 +17,18 @@ struct DamperSelectorInput {
   double peak_centre_accel_m_per_s2 = 0.0;     ///< peak |a_O| (gear-centre translation)
   double gravity_m_per_s2 = 9.81;              ///< |g| in the gear plane
   double mesh_period_s = 0.0;                  ///< T_m; 0 = unknown (skips the impulsive check)
+  /// Fraction of the time the gear pair's drive flank is open (rattle), in [0, 1]; from the
+  /// locked-bed probe in a scene, 0 when unknown.
+  double mesh_separated_fraction = 0.0;
   bool needs_restitution = false;  ///< calibration of e, or a conclusion that depends on e
   bool needs_bead_detail = false;  ///< bead trajectories / per-bead outputs requested
   bool needs_damping = true;       ///< the damper's dissipation is an output (else P0 is enough)
   double tolerance = 0.05;         ///< allowed relative error of the requested outputs, > 0
   std::optional<DamperLevel> override_level;  ///< forces the level (reasons still reported)
 };
+
+/// Open-flank time fraction above which the gear pair rattles for the selector.
+inline constexpr double kRattleSeparatedFraction = 0.01;
 
 /// The selector's verdict for the scene, with its reasons in plain text.
 struct DamperSelection {
@@ -37,6 +43,8 @@ struct DamperSelection {
 /// level any hole needs:
 ///  * no holes with beads -> none;
 ///  * a contact longer than T_m/20 (rubber) -> dem3d with the real modulus;
+///  * the gear pair separates more than 1 % of the time (rattle) -> dem2d (dem3d if tolerance
+///    < 0.05), whatever the slip and lift numbers;
 ///  * needs_restitution -> dem3d; needs_bead_detail -> dem2d (dem3d if tolerance < 0.05);
 ///  * S < 0.5, L < 0.5 and Omega > sqrt(g/(mu r_c)) -> locked_bed ("no damping expected");
 ///  * L > 1 or Omega below sqrt(g/(mu r_c)) -> slug if fill >= 0.8 or >= 50 beads, else dem2d
