@@ -1,5 +1,6 @@
 // damprig model convergence: the speed-versus-error sweep of the gear model on a scene.
 #include <algorithm>
+#include <cmath>
 #include <memory>
 #include <string>
 #include <vector>
@@ -32,6 +33,7 @@ struct ConvergenceOptions {
   std::vector<double> rpms;
   std::vector<std::string> beds;
   double reference_steps = 30;
+  int packings = 1;  ///< selector-check: bead packings per scene
 };
 
 std::string pct(double x) { return fmt::format("{:.3f}", 100.0 * x); }
@@ -173,7 +175,8 @@ void run_selector_check(const ConvergenceOptions& o, const GlobalOptions& global
   for (double rpm : rpms) {
     for (const auto& [mat, fill] : beds) scenes.push_back({rpm, mat, fill});
   }
-  const scene::SelectorCheckReport rep = scene::run_selector_check(spec, scenes, o.reference_steps);
+  const scene::SelectorCheckReport rep =
+      scene::run_selector_check(spec, scenes, o.reference_steps, o.packings);
   if (global.json) {
     nlohmann::json rows = nlohmann::json::array();
     for (const auto& r : rep.rows) {
@@ -189,6 +192,10 @@ void run_selector_check(const ConvergenceOptions& o, const GlobalOptions& global
                       {"picked", to_json(r.picked)},
                       {"reference", to_json(r.reference)},
                       {"locked", to_json(r.locked)},
+                      {"packings", r.packings},
+                      {"picked_rms_runs", r.picked_rms_runs},
+                      {"reference_rms_runs", r.reference_rms_runs},
+                      {"locked_rms_runs", r.locked_rms_runs},
                       {"rms_rel_error", r.rms_error},
                       {"power_rel_error", r.power_error},
                       {"tolerance", r.tolerance},
@@ -203,24 +210,38 @@ void run_selector_check(const ConvergenceOptions& o, const GlobalOptions& global
                            .dump());
     return;
   }
+  const bool several = o.packings > 1;
   fmt::print(
       "scene {} with {}: {:g} s recorded after {:g} s settle; reference dem3d, real E, "
-      "{:g} steps/contact\n\n",
-      rep.scene, rep.damper_file, rep.duration_s, rep.settle_s, rep.reference_steps_per_contact);
+      "{:g} steps/contact{}\n\n",
+      rep.scene, rep.damper_file, rep.duration_s, rep.settle_s, rep.reference_steps_per_contact,
+      several ? fmt::format("; means over {} bead packings", o.packings) : "");
   fmt::print(
-      "| rpm | material | fill | beads | S | L | pick | RMS ref (m/s^2) | beads vs locked % | "
+      "| rpm | material | fill | beads | S | L | pick | RMS ref (m/s^2) | {}beads vs locked % | "
       "pick err % | tolerance % | within | power ref (mW) | power pick (mW) | cpu ref s/s | "
-      "cpu pick s/s | faster |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
-      "---|---|\n");
+      "cpu pick s/s | faster |\n|---|---|---|---|---|---|---|---|{}---|---|---|---|---|---|---|"
+      "---|---|\n",
+      several ? "ref sd over packings % | pick sd % | " : "", several ? "---|---|" : "");
+  // Sample standard deviation of one packing's RMS, relative to the mean.
+  const auto sd_pct = [](const std::vector<double>& v) {
+    double m = 0, q = 0;
+    for (double x : v) m += x;
+    m /= static_cast<double>(v.size());
+    for (double x : v) q += (x - m) * (x - m);
+    return fmt::format("{:.2f}", 100.0 * std::sqrt(q / static_cast<double>(v.size() - 1)) / m);
+  };
   for (const auto& r : rep.rows) {
     const auto cell = [](const scene::DamperRunMeasures& m, double v, const char* f) {
       return m.ok ? fmt::format(fmt::runtime(f), v) : "stopped";
     };
     fmt::print(
-        "| {:.0f} | {} | {:.2f} | {} | {:.3g} | {:.3g} | {} | {} | {} | {} | {:.0f} | {} | {} "
+        "| {:.0f} | {} | {:.2f} | {} | {:.3g} | {:.3g} | {} | {} | {}{} | {} | {:.0f} | {} | {} "
         "| {} | {} | {} | {} |\n",
         r.scene.rpm, r.scene.material, r.scene.fill_ratio, r.beads, r.slip_number, r.lift_number,
         damper::damper_level_name(r.pick), cell(r.reference, r.reference.radial_rms, "{:.5g}"),
+        several && r.reference.ok && r.picked.ok
+            ? fmt::format("{} | {} | ", sd_pct(r.reference_rms_runs), sd_pct(r.picked_rms_runs))
+            : (several ? "- | - | " : ""),
         r.reference.ok && r.locked.ok
             ? fmt::format("{:+.2f}", 100.0 * (r.reference.radial_rms / r.locked.radial_rms - 1))
             : "-",
@@ -468,6 +489,10 @@ void add_model_command(CLI::App& app, GlobalOptions& global) {
   sel->add_option("--reference-steps", o->reference_steps,
                   "Steps per contact of the 3D reference (>= 10)")
       ->check(CLI::Range(10.0, 1000.0));
+  sel->add_option("--packings", o->packings,
+                  "Bead packings per scene (noise seeds sensor.noise_seed, +1, ...): means are "
+                  "compared and the scatter between packings shown (default 1)")
+      ->check(CLI::Range(1, 100));
   sel->add_option("--set", o->set, "Override a scene key: key.path=value (repeatable)")
       ->allow_extra_args(false);
   sel->callback([o, &global] { run_selector_check(*o, global); });

@@ -79,22 +79,19 @@ TEST_CASE("Selector: rubber beads and calibration force dem3d, override wins",
   CHECK_THAT(joined(s), Contains("override: locked_bed instead of dem3d"));
 }
 
-TEST_CASE("Selector: a rattling gear pair sends a locked bed to DEM", "[damper][selector]") {
+TEST_CASE("Selector: a rattling gear pair is noted, not escalated", "[damper][selector]") {
   const DamperModel m = chung();
   DamperSelectorInput in;
   in.speed_rpm = 1000.0;
-  in.peak_angular_accel_rad_per_s2 = 150.0;  // S = 0.016: locked on a smooth mesh
-  in.mesh_separated_fraction = 0.01;         // at the threshold: still smooth
-  CHECK(select_damper_level(m, in).level == DamperLevel::kLockedBed);
-  in.mesh_separated_fraction = 0.87;  // chung2023 at 1200 rpm
+  in.peak_angular_accel_rad_per_s2 = 150.0;  // S = 0.016: locked
+  in.mesh_separated_fraction = 0.01;         // at the threshold: no note
   auto s = select_damper_level(m, in);
-  CHECK(s.level == DamperLevel::kDem2d);
-  CHECK(s.slip_number < 0.5);  // the regime numbers are still reported
-  CHECK_THAT(joined(s), Contains("open 87.0 % of the time") && Contains("rattle"));
-  in.tolerance = 0.01;
-  CHECK(select_damper_level(m, in).level == DamperLevel::kDem3d);
-  // Damping not requested: the beads' effect on the housing still needs the impacts.
-  in.tolerance = 0.05;
-  in.needs_damping = false;
-  CHECK(select_damper_level(m, in).level == DamperLevel::kDem2d);
+  CHECK(s.level == DamperLevel::kLockedBed);
+  CHECK_THAT(joined(s), !Contains("rattle"));
+  in.mesh_separated_fraction = 0.87;  // chung2023 at 1200 rpm
+  s = select_damper_level(m, in);
+  // The level follows the regime numbers; the scatter between packings is said.
+  CHECK(s.level == DamperLevel::kLockedBed);
+  CHECK_THAT(joined(s), Contains("open 87.0 % of the time (rattle)") &&
+                            Contains("compare means over packings"));
 }

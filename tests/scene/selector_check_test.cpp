@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <vector>
 
 #include "damprig/common/errors.hpp"
 #include "damprig/scene/damper_convergence.hpp"
@@ -35,6 +36,27 @@ TEST_CASE("selector check: pick, locked bed and 3D reference per scene, refused 
             .epsilon(1e-12));
   CHECK(r.tolerance == Approx(0.05));
   if (r.pick != DamperLevel::kDem3d) CHECK(r.speedup() > 1.0);
+
+  CHECK(r.packings == 1);
+  CHECK(r.reference_rms_runs == std::vector<double>{r.reference.radial_rms});
+
+  // Two packings: the means are compared, and each packing's runs are kept.
+  const auto two = run_selector_check(spec, {{1200.0, "steel_bead", 0.12}}, 30.0, 2);
+  const auto& t = two.rows.at(0);
+  REQUIRE(t.reference.ok);
+  REQUIRE(t.picked.ok);
+  CHECK(t.packings == 2);
+  REQUIRE(t.reference_rms_runs.size() == 2);
+  REQUIRE(t.picked_rms_runs.size() == 2);
+  // The first packing is the single run's; the second places the beads otherwise.
+  CHECK(t.reference_rms_runs[0] == r.reference.radial_rms);
+  CHECK(t.reference_rms_runs[1] != t.reference_rms_runs[0]);
+  CHECK(t.reference.radial_rms ==
+        Approx(0.5 * (t.reference_rms_runs[0] + t.reference_rms_runs[1])).epsilon(1e-14));
+  CHECK(t.rms_error ==
+        Approx(std::abs(t.picked.radial_rms - t.reference.radial_rms) / t.reference.radial_rms)
+            .epsilon(1e-12));
+  CHECK_THROWS_AS(run_selector_check(spec, {{1200.0, "steel_bead", 0.12}}, 30.0, 0), ConfigError);
 
   CHECK_THROWS_AS(run_selector_check(spec, {{1200.0, "glass", 0.12}}, 30.0), ConfigError);
   SceneSpec bare = spec;

@@ -51,18 +51,17 @@ DamperSelection select_damper_level(const DamperModel& model, const DamperSelect
         "dem3d with the real modulus",
         model.longest_contact_time(), in.mesh_period_s / 20.0));
   }
-  // Tooth impacts, not the smooth mesh the slip and lift numbers assume, then drive the bed.
-  // Measured on chung2023 at 1200 rpm (the pair open 87 % of the time): 3D lead beds with
-  // S = 0.37 ("locked") moved the housing RMS by -4.0, -6.4 and -7.6 % against the locked bed
-  // over three packings, 2D DEM by -6.9 % on the mean of five; below 700 rpm the pair does
-  // not open.
+  // A rattling pair is chaotic: a bead packing that differs by its jitter alone changes the
+  // housing RMS by several percent at every level, the locked bed included. Measured on
+  // chung2023 at 1200 rpm (open 87 % of the time), lead at 36 %, 0.3 s runs: the locked bed
+  // 5.28-6.63 m/s^2 over five packings, 3D DEM 5.90-6.14 over three, their means 1.2 % apart.
+  // A level changes nothing there, so this is a note, not a rule; judge such a scene by the
+  // mean over packings (`model selector-check --packings`).
   if (in.mesh_separated_fraction > kRattleSeparatedFraction) {
-    raise(dem);
     out.reasons.push_back(fmt::format(
-        "the gear pair is open {:.1f} % of the time (more than {:.0f} %: rattle): tooth impacts "
-        "drive the bed, beyond what the slip and lift numbers describe; {}",
-        100.0 * in.mesh_separated_fraction, 100.0 * kRattleSeparatedFraction,
-        damper_level_name(dem)));
+        "the gear pair is open {:.1f} % of the time (rattle): single runs scatter by several "
+        "percent between bead packings at any level; compare means over packings",
+        100.0 * in.mesh_separated_fraction));
   }
   if (in.needs_restitution) {
     raise(DamperLevel::kDem3d);

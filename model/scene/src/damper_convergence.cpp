@@ -156,9 +156,42 @@ DamperConvergenceReport run_damper_convergence(SceneSpec spec,
   return rep;
 }
 
+namespace {
+
+// The mean of runs of one level over packings; the first run that stopped, if one did.
+DamperRunMeasures mean_of(const std::vector<DamperRunMeasures>& runs) {
+  for (const auto& r : runs) {
+    if (!r.ok) return r;
+  }
+  DamperRunMeasures m = runs.front();
+  const auto n = static_cast<double>(runs.size());
+  auto avg = [&](double DamperRunMeasures::* f) {
+    double t = 0;
+    for (const auto& r : runs) t += r.*f;
+    m.*f = t / n;
+  };
+  for (auto f : {&DamperRunMeasures::wall_per_simulated_s, &DamperRunMeasures::cpu_per_simulated_s,
+                 &DamperRunMeasures::radial_rms, &DamperRunMeasures::dissipated_power_w,
+                 &DamperRunMeasures::collision_power_w, &DamperRunMeasures::friction_power_w}) {
+    avg(f);
+  }
+  for (std::size_t k = 0; k < m.harmonics.size(); ++k) {
+    double t = 0;
+    for (const auto& r : runs) t += k < r.harmonics.size() ? r.harmonics[k] : 0.0;
+    m.harmonics[k] = t / n;
+  }
+  for (const auto& r : runs)
+    m.energy_residual_ratio = std::max(m.energy_residual_ratio, r.energy_residual_ratio);
+  return m;
+}
+
+}  // namespace
+
 SelectorCheckReport run_selector_check(SceneSpec spec,
                                        const std::vector<SelectorCheckScene>& scenes,
-                                       double reference_spc) {
+                                       double reference_spc, int packings) {
+  if (packings < 1)
+    throw ConfigError(fmt::format("selector check: packings = {}: must be >= 1", packings));
   spec = steady(std::move(spec));
   const DamperSpec file = scene_damper_spec(spec);
   SelectorCheckReport rep;
@@ -181,34 +214,49 @@ SelectorCheckReport run_selector_check(SceneSpec spec,
       c.fill_ratio = s.fill_ratio;
       c.bead_count.reset();
     }
-    SceneSpec sp = spec;
-    sp.operating.profile_rpm = {s.rpm};
     SelectorCheckRow row;
     row.scene = s;
-    row.tolerance = sp.damper.tolerance;
+    row.tolerance = spec.damper.tolerance;
+    row.packings = packings;
+    std::vector<DamperRunMeasures> picked_runs, reference_runs, locked_runs;
+    for (int k = 0; k < packings; ++k) {
+      SceneSpec sp = spec;
+      sp.operating.profile_rpm = {s.rpm};
+      // The seed places the beads (lattice jitter); the sensor noise itself is off.
+      sp.sensor.noise_seed = spec.sensor.noise_seed + static_cast<std::uint64_t>(k);
+      CoupledSceneOptions pick_opt;
+      pick_opt.damper = d;
+      const SceneModel picked(sp, pick_opt);
+      if (k == 0) {
+        row.pick = picked.level();
+        row.reasons = picked.level_reasons();
+        row.slip_number = picked.slip_number();
+        row.lift_number = picked.lift_number();
+        row.beads = picked.damper().bead_count();
+      }
+      picked_runs.push_back(measure_run(picked, row.pick));
 
-    CoupledSceneOptions pick_opt;
-    pick_opt.damper = d;
-    const SceneModel picked(sp, pick_opt);
-    row.pick = picked.level();
-    row.reasons = picked.level_reasons();
-    row.slip_number = picked.slip_number();
-    row.lift_number = picked.lift_number();
-    row.beads = picked.damper().bead_count();
-    row.picked = measure_run(picked, row.pick);
-
-    const DamperConvergenceCase ref_case{"reference", DamperLevel::kDem3d, reference_spc, 1.0,
-                                         false};
-    const SceneModel ref_scene = compile_case(sp, d, ref_case);
-    row.steps_per_contact = ref_scene.damper().steps_per_contact();
-    const bool pick_is_reference = row.pick == DamperLevel::kDem3d && !d.time_step.dt_s &&
-                                   std::abs(d.time_step.steps_per_contact - reference_spc) < 1e-9 &&
-                                   d.time_step.stiffness_scale == 1.0 &&
-                                   std::holds_alternative<HertzMindlinParams>(d.law);
-    row.reference = pick_is_reference ? row.picked : measure_run(ref_scene, DamperLevel::kDem3d);
-    DamperConvergenceCase locked_case = ref_case;
-    locked_case.level = DamperLevel::kLockedBed;
-    row.locked = measure_run(compile_case(sp, d, locked_case), DamperLevel::kLockedBed);
+      const DamperConvergenceCase ref_case{"reference", DamperLevel::kDem3d, reference_spc, 1.0,
+                                           false};
+      const SceneModel ref_scene = compile_case(sp, d, ref_case);
+      row.steps_per_contact = ref_scene.damper().steps_per_contact();
+      const bool pick_is_reference =
+          row.pick == DamperLevel::kDem3d && !d.time_step.dt_s &&
+          std::abs(d.time_step.steps_per_contact - reference_spc) < 1e-9 &&
+          d.time_step.stiffness_scale == 1.0 && std::holds_alternative<HertzMindlinParams>(d.law);
+      reference_runs.push_back(pick_is_reference ? picked_runs.back()
+                                                 : measure_run(ref_scene, DamperLevel::kDem3d));
+      DamperConvergenceCase locked_case = ref_case;
+      locked_case.level = DamperLevel::kLockedBed;
+      locked_runs.push_back(
+          measure_run(compile_case(sp, d, locked_case), DamperLevel::kLockedBed));
+      row.picked_rms_runs.push_back(picked_runs.back().radial_rms);
+      row.reference_rms_runs.push_back(reference_runs.back().radial_rms);
+      row.locked_rms_runs.push_back(locked_runs.back().radial_rms);
+    }
+    row.picked = mean_of(picked_runs);
+    row.reference = mean_of(reference_runs);
+    row.locked = mean_of(locked_runs);
     if (row.picked.ok && row.reference.ok) {
       row.rms_error = relative(row.picked.radial_rms, row.reference.radial_rms);
       row.power_error = relative(row.picked.dissipated_power_w, row.reference.dissipated_power_w);

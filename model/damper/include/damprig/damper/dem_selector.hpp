@@ -27,7 +27,7 @@ struct DamperSelectorInput {
   std::optional<DamperLevel> override_level;  ///< forces the level (reasons still reported)
 };
 
-/// Open-flank time fraction above which the gear pair rattles for the selector.
+/// Open-flank time fraction above which the selector notes that the gear pair rattles.
 inline constexpr double kRattleSeparatedFraction = 0.01;
 
 /// The selector's verdict for the scene, with its reasons in plain text.
@@ -43,15 +43,15 @@ struct DamperSelection {
 /// level any hole needs:
 ///  * no holes with beads -> none;
 ///  * a contact longer than T_m/20 (rubber) -> dem3d with the real modulus;
-///  * the gear pair separates more than 1 % of the time (rattle) -> dem2d (dem3d if tolerance
-///    < 0.05), whatever the slip and lift numbers;
 ///  * needs_restitution -> dem3d; needs_bead_detail -> dem2d (dem3d if tolerance < 0.05);
 ///  * S < 0.5, L < 0.5 and Omega > sqrt(g/(mu r_c)) -> locked_bed ("no damping expected");
 ///  * L > 1 or Omega below sqrt(g/(mu r_c)) -> slug if fill >= 0.8 or >= 50 beads, else dem2d
 ///    (dem3d if tolerance < 0.05);
 ///  * 0.5 <= S <= 2 and L < 1 -> pendulum; S > 2 -> dem2d (dem3d if tolerance < 0.05);
 ///  * needs_damping false -> locked_bed whatever the regime.
-/// An override replaces the level and is reported as a reason. Never throws.
+/// A gear pair open more than 1 % of the time (rattle) adds a reason line that its runs scatter
+/// between bead packings; it does not change the level. An override replaces the level and is
+/// reported as a reason. Never throws.
 DamperSelection select_damper_level(const DamperModel& model, const DamperSelectorInput& in);
 
 }  // namespace damprig::damper

@@ -138,8 +138,14 @@ struct SelectorCheckRow {
   double steps_per_contact = 0;  ///< of the reference run
   DamperLevel pick = DamperLevel::kNone;
   std::vector<std::string> reasons;
-  DamperRunMeasures picked, reference, locked;  ///< locked: the beads locked (the baseline)
-  double rms_error = 0;                         ///< |picked - reference| / reference, radial RMS
+  /// Means over the packings (a run that stopped is reported instead); locked: the beads
+  /// locked (the baseline).
+  DamperRunMeasures picked, reference, locked;
+  int packings = 1;  ///< bead packings run (sensor.noise_seed, +1, ...)
+  /// Radial RMS of each packing's run, m/s^2: a rattling gear pair scatters by several percent
+  /// between packings, which a single one cannot show.
+  std::vector<double> picked_rms_runs, reference_rms_runs, locked_rms_runs;
+  double rms_error = 0;  ///< |picked - reference| / reference of the mean radial RMS
   double power_error = 0;                       ///< of the dissipated power (reference > 0)
   double tolerance = 0;                         ///< the scene's damper.tolerance
   bool within() const noexcept { return reference.ok && picked.ok && rms_error <= tolerance; }
@@ -162,10 +168,12 @@ struct SelectorCheckReport {
 /// For each scene: sets every hole's bead material and fill, lets the selector pick a level
 /// (its locked-bed probe included), runs the pick, the beads locked and the 3D reference
 /// (real modulus, Hertz-Mindlin, `reference_steps_per_contact`) for the scene's duration with
-/// sensor noise off, and compares the housing's radial RMS. Throws ConfigError for a scene
-/// without particles or an unknown material; a run that stops is reported in its row.
+/// sensor noise off, and compares the housing's radial RMS. With `packings` > 1 each of the
+/// three runs again from other bead packings (noise seeds sensor.noise_seed + 1, ...) and the
+/// means are compared. Throws ConfigError for a scene without particles, an unknown material
+/// or packings < 1; a run that stops is reported in its row.
 SelectorCheckReport run_selector_check(SceneSpec spec,
                                        const std::vector<SelectorCheckScene>& scenes,
-                                       double reference_steps_per_contact);
+                                       double reference_steps_per_contact, int packings = 1);
 
 }  // namespace damprig::scene
