@@ -11,6 +11,7 @@
 #include "cli_outputs.hpp"
 #include "cli_support.hpp"
 #include "damprig/analysis/frf.hpp"
+#include "damprig/analysis/trial_stats.hpp"
 #include "damprig/common/config.hpp"
 #include "damprig/common/errors.hpp"
 #include "damprig/gear/convergence.hpp"
@@ -192,7 +193,7 @@ void run_selector_check(const ConvergenceOptions& o, const GlobalOptions& global
                       {"picked", to_json(r.picked)},
                       {"reference", to_json(r.reference)},
                       {"locked", to_json(r.locked)},
-                      {"packings", r.packings},
+                      {"packings", r.packings()},
                       {"picked_rms_runs", r.picked_rms_runs},
                       {"reference_rms_runs", r.reference_rms_runs},
                       {"locked_rms_runs", r.locked_rms_runs},
@@ -224,11 +225,8 @@ void run_selector_check(const ConvergenceOptions& o, const GlobalOptions& global
       several ? "ref sd over packings % | pick sd % | " : "", several ? "---|---|" : "");
   // Sample standard deviation of one packing's RMS, relative to the mean.
   const auto sd_pct = [](const std::vector<double>& v) {
-    double m = 0, q = 0;
-    for (double x : v) m += x;
-    m /= static_cast<double>(v.size());
-    for (double x : v) q += (x - m) * (x - m);
-    return fmt::format("{:.2f}", 100.0 * std::sqrt(q / static_cast<double>(v.size() - 1)) / m);
+    const auto t = analysis::trial_stats(v);
+    return fmt::format("{:.2f}", 100.0 * t.std / t.mean);
   };
   for (const auto& r : rep.rows) {
     const auto cell = [](const scene::DamperRunMeasures& m, double v, const char* f) {

@@ -37,7 +37,7 @@ TEST_CASE("selector check: pick, locked bed and 3D reference per scene, refused 
   CHECK(r.tolerance == Approx(0.05));
   if (r.pick != DamperLevel::kDem3d) CHECK(r.speedup() > 1.0);
 
-  CHECK(r.packings == 1);
+  CHECK(r.packings() == 1);
   CHECK(r.reference_rms_runs == std::vector<double>{r.reference.radial_rms});
 
   // Two packings: the means are compared, and each packing's runs are kept.
@@ -45,7 +45,7 @@ TEST_CASE("selector check: pick, locked bed and 3D reference per scene, refused 
   const auto& t = two.rows.at(0);
   REQUIRE(t.reference.ok);
   REQUIRE(t.picked.ok);
-  CHECK(t.packings == 2);
+  CHECK(t.packings() == 2);
   REQUIRE(t.reference_rms_runs.size() == 2);
   REQUIRE(t.picked_rms_runs.size() == 2);
   // The first packing is the single run's; the second places the beads otherwise.

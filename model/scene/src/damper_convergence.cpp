@@ -217,7 +217,6 @@ SelectorCheckReport run_selector_check(SceneSpec spec,
     SelectorCheckRow row;
     row.scene = s;
     row.tolerance = spec.damper.tolerance;
-    row.packings = packings;
     std::vector<DamperRunMeasures> picked_runs, reference_runs, locked_runs;
     for (int k = 0; k < packings; ++k) {
       SceneSpec sp = spec;

@@ -141,13 +141,14 @@ struct SelectorCheckRow {
   /// Means over the packings (a run that stopped is reported instead); locked: the beads
   /// locked (the baseline).
   DamperRunMeasures picked, reference, locked;
-  int packings = 1;  ///< bead packings run (sensor.noise_seed, +1, ...)
-  /// Radial RMS of each packing's run, m/s^2: a rattling gear pair scatters by several percent
-  /// between packings, which a single one cannot show.
+  /// Radial RMS of each packing's run (sensor.noise_seed, +1, ...), m/s^2: a rattling gear
+  /// pair scatters by several percent between packings, which a single one cannot show.
   std::vector<double> picked_rms_runs, reference_rms_runs, locked_rms_runs;
-  double rms_error = 0;  ///< |picked - reference| / reference of the mean radial RMS
-  double power_error = 0;                       ///< of the dissipated power (reference > 0)
-  double tolerance = 0;                         ///< the scene's damper.tolerance
+  double rms_error = 0;    ///< |picked - reference| / reference of the mean radial RMS
+  double power_error = 0;  ///< of the dissipated power (reference > 0)
+  double tolerance = 0;    ///< the scene's damper.tolerance
+  /// Bead packings run.
+  int packings() const noexcept { return static_cast<int>(reference_rms_runs.size()); }
   bool within() const noexcept { return reference.ok && picked.ok && rms_error <= tolerance; }
   /// CPU of the reference / CPU of the pick (1 when the pick is the reference's level).
   double speedup() const noexcept {
