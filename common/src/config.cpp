@@ -19,6 +19,11 @@ std::string node_text(const toml::node& node) {
   std::ostringstream os;
   if (auto s = node.as_string()) {
     os << '"' << s->get() << '"';
+  } else if (auto f = node.as_floating_point()) {
+    // The shortest text that reads back as the value: what the user wrote, not 0.20000000000000001.
+    std::string t = fmt::format("{}", f->get());
+    if (t.find_first_of(".eEni") == std::string::npos) t += ".0";  // a float still reads as one
+    os << t;
   } else {
     node.visit([&](auto&& n) { os << n; });
   }

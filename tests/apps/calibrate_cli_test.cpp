@@ -1,8 +1,11 @@
 // damprig calibrate end to end on the analytic rig: synthetic twin -> calibration ->
 // RESULT.json with the fields the HTML report reads -> calibrated scene; resume after a stop.
+#include <algorithm>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
@@ -297,4 +300,61 @@ TEST_CASE("calibrate takes the scene's cheap level under a DEM level, or none", 
                    "--measured", (dir / "x.json").string(), "-o", (dir / "r.json").string()});
   CHECK(r.exit_code == 3);
   CHECK(r.err.find("--low-level none") != std::string::npos);
+}
+
+TEST_CASE("calibrate runs the bench's speed and load scatter when the scene states it", "[cli]") {
+  TempDir dir;
+  std::string text = read_text(source_dir() / "configs/calibrated/chung_pendulum.toml");
+  // The copy's relative paths made absolute; raw features, so that the scatter is not
+  // divided out by the baseline that shares its draw.
+  const std::string configs = (source_dir() / "configs").string() + "/";
+  for (std::size_t at = text.find("\"../"); at != std::string::npos; at = text.find("\"../", at))
+    text.replace(at, 4, "\"" + configs);
+  const std::string ratio = "ratio_to_baseline = true";
+  REQUIRE(text.find(ratio) != std::string::npos);
+  auto emit = [&](const std::string& name, const std::string& keys) {
+    std::string t = text;
+    t.replace(t.find(ratio), ratio.size(), "ratio_to_baseline = false\n" + keys);
+    std::ofstream(dir / (name + ".toml")) << t;
+    const auto out = dir / (name + ".json");
+    const auto r = run_process({cli_path().string(), "-q", "calibrate", "--scene",
+                                (dir / (name + ".toml")).string(), "--level", "pendulum",
+                                "--fit", "friction_pw", "--emit-measured", "friction_pw=0.3",
+                                "--trials", "3", "-o", out.string()});
+    return std::make_pair(r, out);
+  };
+  auto radial = [&](const std::filesystem::path& p) {
+    std::vector<std::vector<double>> v;
+    const auto j = read_json(p);
+    for (const auto& f : j["features"]) {
+      if (f["name"].get<std::string>().find("radial_rms") != std::string::npos)
+        v.push_back(f["trials"].get<std::vector<double>>());
+    }
+    return v;
+  };
+  const auto [r0, nominal] = emit("nominal", "");
+  INFO(r0.err);
+  REQUIRE(r0.exit_code == 0);
+  const auto [rz, zero] = emit("zero", "speed_scatter = 0.0\nload_scatter = 0.0");
+  REQUIRE(rz.exit_code == 0);
+  const auto [rs, scattered] = emit("scattered", "speed_scatter = 0.05\nload_scatter = 0.1");
+  INFO(rs.err);
+  REQUIRE(rs.exit_code == 0);
+  const auto a = radial(nominal), b = radial(zero), c = radial(scattered);
+  REQUIRE(a.size() == 2);  // 400 and 600 rpm
+  CHECK(a == b);           // no scatter stated: the nominal operating point, as before
+  auto spread = [](const std::vector<double>& x) {
+    return *std::max_element(x.begin(), x.end()) - *std::min_element(x.begin(), x.end());
+  };
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    // Each run at its own speed and load: the housing RMS spreads far beyond the sensor
+    // noise and bead packing that alone spread the nominal runs.
+    CHECK(a[k] != c[k]);
+    CHECK(spread(c[k]) > 3.0 * spread(a[k]));
+  }
+  const auto [rb, bad_out] = emit("bad", "speed_scatter = 0.2");
+  CHECK(rb.exit_code == 3);
+  CHECK(rb.err.find("bad.toml") != std::string::npos);
+  CHECK(rb.err.find("speed_scatter") != std::string::npos);
+  (void)bad_out;
 }

@@ -19,6 +19,7 @@
 #include "damprig/calibration/parameter.hpp"
 #include "damprig/calibration/recording_features.hpp"
 #include "damprig/common/errors.hpp"
+#include "damprig/common/random.hpp"
 #include "damprig/damper/dem_damper_model.hpp"
 #include "damprig/damper/dem_particle_damper.hpp"
 #include "damprig/gear/model.hpp"
@@ -41,7 +42,8 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
   RigSimulator(ConfigDocument gear, damper::DamperSpec damper, analysis::AnalysisProfile profile,
                std::vector<Condition> conditions, std::vector<std::string> features,
                std::vector<std::string> scene_set, double duration_s, std::string body,
-               std::string name, bool ratio, double tolerance)
+               std::string name, bool ratio, double tolerance, double speed_scatter,
+               double load_scatter)
       : gear_(std::move(gear)),
         damper_(std::move(damper)),
         profile_(std::move(profile)),
@@ -52,7 +54,9 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
         body_(std::move(body)),
         name_(std::move(name)),
         ratio_(ratio),
-        tolerance_(tolerance) {
+        tolerance_(tolerance),
+        speed_scatter_(speed_scatter),
+        load_scatter_(load_scatter) {
     // Each condition's scene is edited and parsed here, once: an evaluation changes only the
     // noise seed and the contact coefficients, by typed edits of these specs.
     for (const auto& c : conditions_) {
@@ -97,6 +101,18 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
                           bool needs_restitution = false) const {
     gear::SceneSpec spec = spec_of(c);
     spec.sensor.noise_seed = seed & 0x7fffffffffffffffull;  // as a scene file could hold it
+    if (speed_scatter_ > 0 || load_scatter_ > 0) {
+      // The bench's own trial-to-trial scatter of speed and load, drawn per run as the
+      // simulated rig draws it per trial: a tumbling bed answers it in its mean, not only in
+      // its spread, so runs at the nominal point would fit a recording that has it with a
+      // bias. The baseline of the run shares the draw, as a trial shares it with its control.
+      Rng rng(derive_seed(seed, 0x5ca77e4ULL));
+      const double fs = 1.0 + speed_scatter_ * rng.normal();
+      const double fl = 1.0 + load_scatter_ * rng.normal();
+      for (double& r : spec.operating.profile_rpm) r *= fs;
+      spec.operating.load_torque_n_m *= fl;
+      spec.operating.power_w *= fl;
+    }
     damper::DamperSpec ds = damper_;
     for (const auto& [n, v] : values) scene::set_contact_parameter(ds, n, v);
     scene::CoupledSceneOptions opt;
@@ -215,6 +231,8 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
   std::string name_;
   bool ratio_ = false;
   double tolerance_ = 0.05;  ///< the selector's tolerance (damper.tolerance of each scene)
+  double speed_scatter_ = 0.0;  ///< relative sd of the shaft speed per run
+  double load_scatter_ = 0.0;   ///< relative sd of the load per run
   std::vector<gear::SceneSpec> specs_;  ///< per condition, parallel to conditions_
   damper::DamperLevel level_ = damper::DamperLevel::kLockedBed;
   std::string level_note_;
@@ -251,6 +269,10 @@ SimulatorChoice make_rig_simulator(const ConfigDocument& scene, const SceneSimul
   if (!o.rpm_override.empty()) rpms = o.rpm_override;
   const double tolerance = c.number_or("selector_tolerance", 0.05, Range::open_closed(0.0, 1.0));
   const bool ratio = c.boolean_or("ratio_to_baseline", false);
+  // The bench's speed regulation and brake scatter from trial to trial (relative standard
+  // deviations); 0 runs every evaluation at the nominal operating point.
+  const double speed_scatter = c.number_or("speed_scatter", 0.0, Range::closed(0.0, 0.1));
+  const double load_scatter = c.number_or("load_scatter", 0.0, Range::closed(0.0, 0.5));
   // The level that runs a two-level fit's design (with its own overrides), when the scene
   // knows one that moves with its DEM levels.
   const std::string cheap_level = c.string_or("cheap_level", "");
@@ -289,7 +311,8 @@ SimulatorChoice make_rig_simulator(const ConfigDocument& scene, const SceneSimul
   for (const auto& [n, v] : fixed) scene::set_contact_parameter(damper_scene.damper, n, v);
   auto sim = std::make_unique<RigSimulator>(std::move(gear), damper_scene.damper,
                                             std::move(profile), conds, features, scene_set,
-                                            duration, body, name, ratio, tolerance);
+                                            duration, body, name, ratio, tolerance,
+                                            speed_scatter, load_scatter);
   SimulatorChoice out;
   damper::DamperLevel level = damper::DamperLevel::kNone;
   bool needs_e = false;
