@@ -358,3 +358,42 @@ TEST_CASE("calibrate runs the bench's speed and load scatter when the scene stat
   CHECK(rb.err.find("speed_scatter") != std::string::npos);
   (void)bad_out;
 }
+
+TEST_CASE("calibrate resumes a rig's log only for the same scene and model files", "[cli][io]") {
+  TempDir dir;
+  std::string text = read_text(source_dir() / "configs/calibrated/chung_pendulum.toml");
+  const std::string configs = (source_dir() / "configs").string() + "/";
+  for (std::size_t at = text.find("\"../"); at != std::string::npos; at = text.find("\"../", at))
+    text.replace(at, 4, "\"" + configs);
+  const auto scene = (dir / "scene.toml").string();
+  std::ofstream(scene) << text;
+  const auto measured = (dir / "m.json").string(), result = (dir / "r.json").string();
+  auto r = run_process({cli_path().string(), "-q", "calibrate", "--scene", scene, "--level",
+                        "pendulum", "--fit", "friction_pw", "--emit-measured", "friction_pw=0.3",
+                        "--trials", "2", "-o", measured});
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  const std::vector<std::string> fit = {cli_path().string(), "calibrate", "--scene", scene,
+                                        "--level", "pendulum", "--fit", "friction_pw",
+                                        "--measured", measured, "--evaluations", "4",
+                                        "--initial-points", "4", "--scene-out",
+                                        (dir / "cal.toml").string(), "-o", result};
+  r = run_process(fit);
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  auto resume = fit;
+  resume.push_back("--resume");
+  r = run_process(resume);
+  INFO(r.out);
+  REQUIRE(r.exit_code == 0);
+  CHECK(r.out.find("4 reused") != std::string::npos);
+  // The same arguments on an edited scene: its runs would be another model's.
+  const std::string from = "duration_s = 0.6";
+  REQUIRE(text.find(from) != std::string::npos);
+  text.replace(text.find(from), from.size(), "duration_s = 0.5");
+  std::ofstream(scene) << text;
+  r = run_process(resume);
+  INFO(r.err);
+  CHECK(r.exit_code == 3);
+  CHECK(r.err.find("the scene and model files differ") != std::string::npos);
+}

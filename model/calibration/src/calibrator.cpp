@@ -223,11 +223,15 @@ CalibrationResult calibrate(const std::vector<const Simulator*>& levels,
   std::unique_ptr<EvaluationLog> log;
   if (options.log_path) {
     std::string fp = calibration_fingerprint(fp_options, sim_keys);
-    if (two) {
-      auto j = nlohmann::json::parse(fp);
-      j["levels"] = {levels[0]->level(), levels[1]->level()};
-      fp = j.dump();
+    auto j = nlohmann::json::parse(fp);
+    if (two) j["levels"] = {levels[0]->level(), levels[1]->level()};
+    // An edited scene or damper file must not resume runs of the old one.
+    bool any_model = false;
+    for (const auto* l : levels) any_model = any_model || !l->model_fingerprint().empty();
+    if (any_model) {
+      for (const auto* l : levels) j["model"].push_back(l->model_fingerprint());
     }
+    fp = j.dump();
     log = std::make_unique<EvaluationLog>(*options.log_path, fp, options.resume);
   }
 

@@ -85,8 +85,8 @@ EvaluationLog::EvaluationLog(const std::filesystem::path& path, const std::strin
         if (j.value("fingerprint", std::string()) != fingerprint) {
           throw ConfigError(fmt::format(
               "{}: the evaluation log was written for a different calibration (parameters, "
-              "bounds, features or search settings differ); resume with the same arguments, "
-              "or remove the log to start afresh",
+              "bounds, features, search settings, or the scene and model files differ); resume "
+              "with the same arguments and files, or remove the log to start afresh",
               path.string()));
         }
         header_seen = true;

@@ -18,6 +18,7 @@
 #include "damprig/analysis/profile.hpp"
 #include "damprig/calibration/parameter.hpp"
 #include "damprig/calibration/recording_features.hpp"
+#include "damprig/calibration/sha256.hpp"
 #include "damprig/common/errors.hpp"
 #include "damprig/common/random.hpp"
 #include "damprig/damper/dem_damper_model.hpp"
@@ -75,6 +76,8 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
   }
 
   void set_level(damper::DamperLevel level) { level_ = level; }
+  void set_model_fingerprint(std::string f) { fingerprint_ = std::move(f); }
+  std::string model_fingerprint() const override { return fingerprint_; }
   /// Names this level's own overrides in level(): "dem2d (dem:...steps_per_contact=10)".
   void set_level_note(std::string note) { level_note_ = std::move(note); }
 
@@ -233,6 +236,7 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
   double tolerance_ = 0.05;  ///< the selector's tolerance (damper.tolerance of each scene)
   double speed_scatter_ = 0.0;  ///< relative sd of the shaft speed per run
   double load_scatter_ = 0.0;   ///< relative sd of the load per run
+  std::string fingerprint_;     ///< SHA-256 of the files as read (model_fingerprint)
   std::vector<gear::SceneSpec> specs_;  ///< per condition, parallel to conditions_
   damper::DamperLevel level_ = damper::DamperLevel::kLockedBed;
   std::string level_note_;
@@ -299,12 +303,16 @@ SimulatorChoice make_rig_simulator(const ConfigDocument& scene, const SceneSimul
                                    : load_config_file(relative_to(o.scene_path, profile_name));
   for (const auto& s : profile_set) apply_override(profile_doc, s);
   auto profile = analysis::load_profile(profile_doc);
-  auto damper_scene = [&] {
-    if (damper_set.empty()) return damper::load_damper_scene(damper_path);
-    ConfigDocument doc = load_config_file(damper_path);
-    for (const auto& s : damper_set) apply_override(doc, s);
-    return damper::read_damper_scene(doc);
-  }();
+  ConfigDocument damper_doc = load_config_file(damper_path);
+  for (const auto& s : damper_set) apply_override(damper_doc, s);
+  auto damper_scene = damper::read_damper_scene(damper_doc);
+  // Every input of a run as read, overrides applied: an edit of any file, or other --set
+  // values, is another model.
+  std::ostringstream inputs;
+  inputs << scene.root << "\n--\n" << gear.root << "\n--\n" << damper_doc.root << "\n--\n"
+         << profile_doc.root << "\n--\n" << fmt::format("{}", fmt::join(o.set, "\n"))
+         << "\n--\n" << fmt::format("{}", fmt::join(rpms, ","));
+  const std::string fingerprint = sha256_hex(inputs.str());
 
   std::vector<Condition> conds;
   for (double r : rpms) conds.push_back({fmt::format("rpm{:g}", r), r});
@@ -313,6 +321,7 @@ SimulatorChoice make_rig_simulator(const ConfigDocument& scene, const SceneSimul
                                             std::move(profile), conds, features, scene_set,
                                             duration, body, name, ratio, tolerance,
                                             speed_scatter, load_scatter);
+  sim->set_model_fingerprint(fingerprint);
   SimulatorChoice out;
   damper::DamperLevel level = damper::DamperLevel::kNone;
   bool needs_e = false;

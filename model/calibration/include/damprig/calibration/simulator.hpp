@@ -42,6 +42,10 @@ class Simulator {
   virtual std::string level() const = 0;
   /// One-line description, for the report.
   virtual std::string description() const = 0;
+  /// What the runs depend on beyond the calibration's own settings (the scene, model and
+  /// analysis files as read, with their overrides), as a digest; empty when nothing does. An
+  /// evaluation log written under another one is not resumed: its runs are of another model.
+  virtual std::string model_fingerprint() const { return {}; }
 };
 
 /// Draws `n_trials` runs of `sim` at `truth` (seeds derived from `seed`) and returns them as
