@@ -30,6 +30,16 @@ std::string read_text(const std::filesystem::path& p) {
   return s.str();
 }
 
+// The committed pendulum-level rig scene as text that works from any folder: its relative
+// paths made absolute.
+std::string pendulum_scene_copy() {
+  std::string text = read_text(source_dir() / "configs/calibrated/chung_pendulum.toml");
+  const std::string configs = (source_dir() / "configs").string() + "/";
+  for (std::size_t at = text.find("\"../"); at != std::string::npos; at = text.find("\"../", at))
+    text.replace(at, 4, "\"" + configs);
+  return text;
+}
+
 }  // namespace
 
 TEST_CASE("calibrate recovers the truth of a synthetic twin and writes the report fields",
@@ -304,12 +314,8 @@ TEST_CASE("calibrate takes the scene's cheap level under a DEM level, or none", 
 
 TEST_CASE("calibrate runs the bench's speed and load scatter when the scene states it", "[cli]") {
   TempDir dir;
-  std::string text = read_text(source_dir() / "configs/calibrated/chung_pendulum.toml");
-  // The copy's relative paths made absolute; raw features, so that the scatter is not
-  // divided out by the baseline that shares its draw.
-  const std::string configs = (source_dir() / "configs").string() + "/";
-  for (std::size_t at = text.find("\"../"); at != std::string::npos; at = text.find("\"../", at))
-    text.replace(at, 4, "\"" + configs);
+  // Raw features, so that the scatter is not divided out by the baseline that shares its draw.
+  std::string text = pendulum_scene_copy();
   const std::string ratio = "ratio_to_baseline = true";
   REQUIRE(text.find(ratio) != std::string::npos);
   auto emit = [&](const std::string& name, const std::string& keys) {
@@ -361,10 +367,7 @@ TEST_CASE("calibrate runs the bench's speed and load scatter when the scene stat
 
 TEST_CASE("calibrate resumes a rig's log only for the same scene and model files", "[cli][io]") {
   TempDir dir;
-  std::string text = read_text(source_dir() / "configs/calibrated/chung_pendulum.toml");
-  const std::string configs = (source_dir() / "configs").string() + "/";
-  for (std::size_t at = text.find("\"../"); at != std::string::npos; at = text.find("\"../", at))
-    text.replace(at, 4, "\"" + configs);
+  std::string text = pendulum_scene_copy();
   const auto scene = (dir / "scene.toml").string();
   std::ofstream(scene) << text;
   const auto measured = (dir / "m.json").string(), result = (dir / "r.json").string();
