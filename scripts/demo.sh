@@ -81,7 +81,7 @@ grep -E '^(restitution_pw|friction_pw) =|^# (restitution_pw|friction_pw)' "$out/
 step "6. Identify the rig's structure from the paper's baseline numbers (three speeds)"
 # The bolted-mass control's RMS at 200, 800 and 1200 rpm fit the first transmission-error
 # harmonic, the isolators and the gearbox mass; 600 rpm is left out for the validation to
-# predict. The committed run's command (docs/examples/identify_chung2023.json), about 25 s on
+# predict. The committed run's command (docs/examples/identify_chung2023.json), about 22 s on
 # 2 cores: the same estimates, so step 7's live rows are the committed table's.
 (cd "$here" && "$damprig" identify --scene configs/scenes/chung2023.toml \
   --measured configs/validation/chung2023.toml --rows em_rms_200,em_rms_800,em_rms_1200 \

@@ -318,9 +318,10 @@ TEST_CASE("calibrate runs the bench's speed and load scatter when the scene stat
   std::string text = pendulum_scene_copy();
   const std::string ratio = "ratio_to_baseline = true";
   REQUIRE(text.find(ratio) != std::string::npos);
-  auto emit = [&](const std::string& name, const std::string& keys) {
+  auto emit = [&](const std::string& name, const std::string& keys, bool ratios = false) {
     std::string t = text;
-    t.replace(t.find(ratio), ratio.size(), "ratio_to_baseline = false\n" + keys);
+    t.replace(t.find(ratio), ratio.size(),
+              std::string("ratio_to_baseline = ") + (ratios ? "true\n" : "false\n") + keys);
     std::ofstream(dir / (name + ".toml")) << t;
     const auto out = dir / (name + ".json");
     const auto r = run_process({cli_path().string(), "-q", "calibrate", "--scene",
@@ -329,7 +330,7 @@ TEST_CASE("calibrate runs the bench's speed and load scatter when the scene stat
                                 "--trials", "3", "-o", out.string()});
     return std::make_pair(r, out);
   };
-  auto radial = [&](const std::filesystem::path& p) {
+  auto radial = [](const std::filesystem::path& p) {
     std::vector<std::vector<double>> v;
     const auto j = read_json(p);
     for (const auto& f : j["features"]) {
@@ -358,10 +359,21 @@ TEST_CASE("calibrate runs the bench's speed and load scatter when the scene stat
     CHECK(a[k] != c[k]);
     CHECK(spread(c[k]) > 3.0 * spread(a[k]));
   }
+  // The baseline shares each run's draw, as a trial shares it with its control: the ratios
+  // scatter far less than the raw values.
+  const auto [rr, ratio_out] = emit("ratios", "speed_scatter = 0.05\nload_scatter = 0.1", true);
+  INFO(rr.err);
+  REQUIRE(rr.exit_code == 0);
+  const auto q = radial(ratio_out);
+  REQUIRE(q.size() == 2);
+  for (std::size_t k = 0; k < q.size(); ++k) {
+    const double raw_rel = spread(c[k]) / c[k][0], ratio_rel = spread(q[k]) / q[k][0];
+    CHECK(ratio_rel < 0.1 * raw_rel);
+  }
   const auto [rb, bad_out] = emit("bad", "speed_scatter = 0.2");
   CHECK(rb.exit_code == 3);
   CHECK(rb.err.find("bad.toml") != std::string::npos);
-  CHECK(rb.err.find("speed_scatter") != std::string::npos);
+  CHECK(rb.err.find("calibration.speed_scatter = 0.2: must be in [0, 0.05]") != std::string::npos);
   (void)bad_out;
 }
 
@@ -390,6 +402,39 @@ TEST_CASE("calibrate resumes a rig's log only for the same scene and model files
   INFO(r.out);
   REQUIRE(r.exit_code == 0);
   CHECK(r.out.find("4 reused") != std::string::npos);
+  // The digest is of the files' contents: the same scene named relative to another working
+  // folder resumes.
+  std::string from_dir = "cd '" + dir.path().string() + "' && '" + cli_path().string() + "'";
+  for (std::size_t k = 1; k < resume.size(); ++k)
+    from_dir += " '" + (resume[k] == scene ? std::string("scene.toml") : resume[k]) + "'";
+  r = run_process({"/bin/sh", "-c", from_dir});
+  INFO(r.err);
+  REQUIRE(r.exit_code == 0);
+  CHECK(r.out.find("4 reused") != std::string::npos);
+  // Another level on the same files is another model.
+  auto other_level = resume;
+  REQUIRE(resume[4] == "--level");
+  other_level[5] = "dem2d";
+  r = run_process(other_level);
+  CHECK(r.exit_code == 3);
+  CHECK(r.err.find("the scene and model files differ") != std::string::npos);
+  // An edited damper file that the scene names.
+  const std::string damper_key = "damper = \"" + (source_dir() / "configs").string() +
+                                 "/dampers/chung_pair.toml\"";
+  REQUIRE(text.find(damper_key) != std::string::npos);
+  std::string damper = read_text(source_dir() / "configs/dampers/chung_pair.toml");
+  const std::string rolling = "rolling_friction = 0.0";
+  REQUIRE(damper.find(rolling) != std::string::npos);
+  damper.replace(damper.find(rolling), rolling.size(), "rolling_friction = 0.001");
+  std::ofstream(dir / "damper.toml") << damper;
+  std::string edited = text;
+  edited.replace(edited.find(damper_key), damper_key.size(),
+                 "damper = \"" + (dir / "damper.toml").string() + "\"");
+  std::ofstream(scene) << edited;
+  r = run_process(resume);
+  INFO(r.err);
+  CHECK(r.exit_code == 3);
+  CHECK(r.err.find("the scene and model files differ") != std::string::npos);
   // The same arguments on an edited scene: its runs would be another model's.
   const std::string from = "duration_s = 0.6";
   REQUIRE(text.find(from) != std::string::npos);

@@ -230,6 +230,8 @@ CalibrationResult calibrate(const std::vector<const Simulator*>& levels,
     for (const auto* l : levels) any_model = any_model || !l->model_fingerprint().empty();
     if (any_model) {
       for (const auto* l : levels) j["model"].push_back(l->model_fingerprint());
+      // The level too: the same files at another --level are another model.
+      if (!two) j["levels"] = {levels[0]->level()};
     }
     fp = j.dump();
     log = std::make_unique<EvaluationLog>(*options.log_path, fp, options.resume);

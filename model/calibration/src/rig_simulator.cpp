@@ -101,15 +101,18 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
   // the selector pick (from its locked-bed probe), as `damprig simulate` does.
   scene::SceneModel scene(const Condition& c, const ParameterValues& values, std::uint64_t seed,
                           std::optional<damper::DamperLevel> level,
-                          bool needs_restitution = false) const {
+                          bool needs_restitution = false, bool scatter = true) const {
     gear::SceneSpec spec = spec_of(c);
     spec.sensor.noise_seed = seed & 0x7fffffffffffffffull;  // as a scene file could hold it
-    if (speed_scatter_ > 0 || load_scatter_ > 0) {
+    if (scatter && (speed_scatter_ > 0 || load_scatter_ > 0)) {
       // The bench's own trial-to-trial scatter of speed and load, drawn per run as the
       // simulated rig draws it per trial: a tumbling bed answers it in its mean, not only in
       // its spread, so runs at the nominal point would fit a recording that has it with a
       // bias. The baseline of the run shares the draw, as a trial shares it with its control.
-      Rng rng(derive_seed(seed, 0x5ca77e4ULL));
+      // The condition's index is mixed in: condition i runs seed + i, so without it trial t of
+      // one speed would draw what trial t + 1 of the previous one drew.
+      const auto index = static_cast<std::uint64_t>(&spec_of(c) - specs_.data());
+      Rng rng(derive_seed(derive_seed(seed, 0x5ca77e4ULL), index));
       const double fs = 1.0 + speed_scatter_ * rng.normal();
       const double fl = 1.0 + load_scatter_ * rng.normal();
       for (double& r : spec.operating.profile_rpm) r *= fs;
@@ -274,9 +277,10 @@ SimulatorChoice make_rig_simulator(const ConfigDocument& scene, const SceneSimul
   const double tolerance = c.number_or("selector_tolerance", 0.05, Range::open_closed(0.0, 1.0));
   const bool ratio = c.boolean_or("ratio_to_baseline", false);
   // The bench's speed regulation and brake scatter from trial to trial (relative standard
-  // deviations); 0 runs every evaluation at the nominal operating point.
-  const double speed_scatter = c.number_or("speed_scatter", 0.0, Range::closed(0.0, 0.1));
-  const double load_scatter = c.number_or("load_scatter", 0.0, Range::closed(0.0, 0.5));
+  // deviations); 0 runs every evaluation at the nominal operating point. The caps keep a
+  // Gaussian factor positive (5 standard deviations): a negative load would drive the gear.
+  const double speed_scatter = c.number_or("speed_scatter", 0.0, Range::closed(0.0, 0.05));
+  const double load_scatter = c.number_or("load_scatter", 0.0, Range::closed(0.0, 0.2));
   // The level that runs a two-level fit's design (with its own overrides), when the scene
   // knows one that moves with its DEM levels.
   const std::string cheap_level = c.string_or("cheap_level", "");
@@ -331,7 +335,8 @@ SimulatorChoice make_rig_simulator(const ConfigDocument& scene, const SceneSimul
   // Each speed's coupled scene runs the selector (a locked-bed probe for its slip and lift
   // numbers); the highest level any speed needs is used for all.
   for (const auto& cond : sim->conditions()) {
-    const scene::SceneModel s = sim->scene(cond, {}, 1, forced, needs_e);
+    // At the nominal operating point, as `damprig simulate` probes it.
+    const scene::SceneModel s = sim->scene(cond, {}, 1, forced, needs_e, /*scatter=*/false);
     level = std::max(level, s.level());
     for (const auto& r : s.level_reasons()) out.reasons.push_back(cond.id + ": " + r);
   }
