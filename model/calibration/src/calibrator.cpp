@@ -226,10 +226,10 @@ CalibrationResult calibrate(const std::vector<const Simulator*>& levels,
     auto j = nlohmann::json::parse(fp);
     if (two) j["levels"] = {levels[0]->level(), levels[1]->level()};
     // An edited scene or damper file must not resume runs of the old one.
-    bool any_model = false;
-    for (const auto* l : levels) any_model = any_model || !l->model_fingerprint().empty();
-    if (any_model) {
-      for (const auto* l : levels) j["model"].push_back(l->model_fingerprint());
+    std::vector<std::string> models;
+    for (const auto* l : levels) models.push_back(l->model_fingerprint());
+    if (std::any_of(models.begin(), models.end(), [](const auto& m) { return !m.empty(); })) {
+      j["model"] = models;
       // The level too: the same files at another --level are another model.
       if (!two) j["levels"] = {levels[0]->level()};
     }

@@ -102,7 +102,8 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
   scene::SceneModel scene(const Condition& c, const ParameterValues& values, std::uint64_t seed,
                           std::optional<damper::DamperLevel> level,
                           bool needs_restitution = false, bool scatter = true) const {
-    gear::SceneSpec spec = spec_of(c);
+    const gear::SceneSpec& base = spec_of(c);
+    gear::SceneSpec spec = base;
     spec.sensor.noise_seed = seed & 0x7fffffffffffffffull;  // as a scene file could hold it
     if (scatter && (speed_scatter_ > 0 || load_scatter_ > 0)) {
       // The bench's own trial-to-trial scatter of speed and load, drawn per run as the
@@ -111,7 +112,7 @@ class RigSimulator final : public Simulator, public RecordingFeatureSource {
       // bias. The baseline of the run shares the draw, as a trial shares it with its control.
       // The condition's index is mixed in: condition i runs seed + i, so without it trial t of
       // one speed would draw what trial t + 1 of the previous one drew.
-      const auto index = static_cast<std::uint64_t>(&spec_of(c) - specs_.data());
+      const auto index = static_cast<std::uint64_t>(&base - specs_.data());
       Rng rng(derive_seed(derive_seed(seed, 0x5ca77e4ULL), index));
       const double fs = 1.0 + speed_scatter_ * rng.normal();
       const double fl = 1.0 + load_scatter_ * rng.normal();

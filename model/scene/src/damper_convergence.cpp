@@ -218,6 +218,11 @@ SelectorCheckReport run_selector_check(SceneSpec spec,
     row.scene = s;
     row.tolerance = spec.damper.tolerance;
     std::vector<DamperRunMeasures> picked_runs, reference_runs, locked_runs;
+    const DamperConvergenceCase ref_case{"reference", DamperLevel::kDem3d, reference_spc, 1.0,
+                                         false};
+    DamperConvergenceCase locked_case = ref_case;
+    locked_case.level = DamperLevel::kLockedBed;
+    bool pick_is_reference = false;
     for (int k = 0; k < packings; ++k) {
       SceneSpec sp = spec;
       sp.operating.profile_rpm = {s.rpm};
@@ -232,21 +237,17 @@ SelectorCheckReport run_selector_check(SceneSpec spec,
         row.slip_number = picked.slip_number();
         row.lift_number = picked.lift_number();
         row.beads = picked.damper().bead_count();
+        pick_is_reference = row.pick == DamperLevel::kDem3d && !d.time_step.dt_s &&
+                            std::abs(d.time_step.steps_per_contact - reference_spc) < 1e-9 &&
+                            d.time_step.stiffness_scale == 1.0 &&
+                            std::holds_alternative<HertzMindlinParams>(d.law);
       }
       picked_runs.push_back(measure_run(picked, row.pick));
 
-      const DamperConvergenceCase ref_case{"reference", DamperLevel::kDem3d, reference_spc, 1.0,
-                                           false};
       const SceneModel ref_scene = compile_case(sp, d, ref_case);
       row.steps_per_contact = ref_scene.damper().steps_per_contact();
-      const bool pick_is_reference =
-          row.pick == DamperLevel::kDem3d && !d.time_step.dt_s &&
-          std::abs(d.time_step.steps_per_contact - reference_spc) < 1e-9 &&
-          d.time_step.stiffness_scale == 1.0 && std::holds_alternative<HertzMindlinParams>(d.law);
       reference_runs.push_back(pick_is_reference ? picked_runs.back()
                                                  : measure_run(ref_scene, DamperLevel::kDem3d));
-      DamperConvergenceCase locked_case = ref_case;
-      locked_case.level = DamperLevel::kLockedBed;
       locked_runs.push_back(
           measure_run(compile_case(sp, d, locked_case), DamperLevel::kLockedBed));
       row.picked_rms_runs.push_back(picked_runs.back().radial_rms);
