@@ -48,6 +48,7 @@ struct RecordArgs {
   std::int64_t storage_reserve_bytes = 0;
   bool unattended = false;
   bool overwrite = false;
+  int threads = 0;  ///< 0 = all cores
 };
 
 std::string live_text(const acquisition::RecorderProgress& p, const std::vector<ChannelInfo>* ch) {
@@ -166,7 +167,15 @@ int run_campaign_cmd(const RecordArgs& a, const GlobalOptions& g) {
     if (!std::getline(std::cin, answer)) return false;
     return answer != "q";
   };
-  auto res = acquisition::run_campaign(spec, driver_registry(), opt, cb, a.overwrite);
+  cb.on_trial_done = [&](std::size_t ci, int t, int done, int total) {
+    if (!g.quiet) {
+      fmt::print(stderr, "damprig: {} trial {}/{} recorded ({} of {})\n", spec.conditions[ci].id, t,
+                 spec.trials, done, total);
+    }
+  };
+  const int threads = use_threads(a.threads);
+  auto res = acquisition::run_campaign(spec, driver_registry(), opt, cb, a.overwrite,
+                                       static_cast<std::size_t>(threads));
   line.finish();
   nlohmann::json trials = nlohmann::json::array();
   std::int64_t lost = 0;
@@ -234,6 +243,11 @@ void add_record_command(CLI::App& app, GlobalOptions& global) {
                   "the disk or under the file-size limit (0 = two seconds of samples + 64 KiB)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_flag("--unattended", a->unattended, "Do not prompt between conditions");
+  cmd->add_option("--threads", a->threads,
+                  "Campaign of a simulated or replayed source: trials recorded at once (default: "
+                  "all cores); each file's samples do not depend on it. A live device records "
+                  "one trial at a time")
+      ->check(CLI::Range(1, 1024));
   cmd->add_flag("-f,--force,--overwrite", a->overwrite,
                 "Replace existing output files (--overwrite is the old spelling)");
   cmd->callback([a, &global] {

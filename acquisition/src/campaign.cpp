@@ -1,7 +1,11 @@
 #include "damprig/acquisition/campaign.hpp"
 
+#include <atomic>
 #include <cmath>
+#include <exception>
 #include <fstream>
+#include <mutex>
+#include <optional>
 #include <regex>
 #include <set>
 #include <sstream>
@@ -11,6 +15,7 @@
 
 #include "damprig/common/errors.hpp"
 #include "damprig/common/log.hpp"
+#include "damprig/common/thread_pool.hpp"
 
 namespace damprig::acquisition {
 namespace {
@@ -138,8 +143,8 @@ CampaignSpec parse_campaign(const ConfigDocument& doc) {
         c.has("power_w") ? c.number("power_w", Range::non_negative()) : kNaN;
     cond.baseline = c.boolean_or("baseline", false);
     if (auto d = c.optional_table("damper")) {
-      cond.damper.kind =
-          d->choice_or("kind", {"none", "equivalent_mass", "bolted_mass", "particles", "slug"}, "none");
+      cond.damper.kind = d->choice_or(
+          "kind", {"none", "equivalent_mass", "bolted_mass", "particles", "slug"}, "none");
       cond.damper.material = d->string_or("material", "");
       cond.damper.bead_diameter_m = d->has("bead_diameter_m")
                                         ? d->number("bead_diameter_m", Range::open_closed(0, 0.1))
@@ -238,9 +243,111 @@ std::string trial_file_name(const CampaignSpec& spec, std::size_t ci, int trial)
   return fmt::format("{}_{}_trial{:02d}.h5", spec.name, spec.conditions.at(ci).id, trial);
 }
 
+namespace {
+
+RecordingMeta trial_meta(const CampaignSpec& spec, std::size_t ci, int t) {
+  const CampaignCondition& c = spec.conditions[ci];
+  RecordingMeta meta;
+  meta.campaign = spec.name;
+  meta.condition_id = c.id;
+  meta.trial = t;
+  meta.rig_id = spec.rig_id;
+  meta.operator_name = spec.operator_name;
+  meta.notes = spec.notes;
+  meta.operating_point = c.operating_point;
+  meta.damper = c.damper;
+  meta.gears = spec.gears;
+  meta.axes = spec.axes;
+  meta.config_toml = spec.text;
+  meta.extra["baseline"] = c.baseline ? "true" : "false";
+  return meta;
+}
+
+// Records the trials on up to `threads` threads of the shared pool, `first` being trial 1 of
+// condition 0 already opened. The manifest is rewritten after every finished trial and lists
+// the finished ones in campaign order, so a stop leaves the same kind of exact list as a
+// sequential run. After a stop (signal or storage) no new trial starts; the running ones
+// close their files. Returns the file that found the storage nearly full, if one did. Errors of a
+// trial are rethrown here after the others have finished, the first in campaign order.
+std::optional<std::string> record_parallel(const CampaignSpec& spec, const DriverRegistry& registry,
+                                           const RecorderOptions& recorder,
+                                           const CampaignCallbacks& cb,
+                                           std::unique_ptr<Driver> first, std::size_t threads,
+                                           CampaignResult& res) {
+  struct Job {
+    std::size_t ci = 0;
+    int t = 0;
+    std::optional<ManifestTrial> done;
+    std::exception_ptr error;
+  };
+  std::vector<Job> jobs;
+  for (std::size_t ci = 0; ci < spec.conditions.size(); ++ci) {
+    for (int t = 1; t <= spec.trials; ++t) jobs.push_back({ci, t, std::nullopt, nullptr});
+  }
+  const int total = static_cast<int>(jobs.size());
+  std::mutex m;
+  std::atomic<bool> halt{false};
+  bool interrupted = false;
+  std::optional<std::string> full;
+  int finished = 0;
+  ThreadPool::shared().run(jobs.size(), threads, [&](std::size_t, std::size_t i) {
+    Job& job = jobs[i];
+    if (halt.load() || (recorder.stop && recorder.stop->load())) {
+      std::lock_guard lock(m);
+      interrupted = interrupted || !full;
+      return;
+    }
+    try {
+      std::unique_ptr<Driver> driver;
+      if (i == 0) {
+        driver = std::move(first);
+      } else {
+        driver = registry.open(source_for(spec, job.ci, job.t));
+      }
+      if (cb.on_trial) {
+        std::lock_guard lock(m);
+        cb.on_trial(job.ci, job.t, total);
+      }
+      const std::string file = trial_file_name(spec, job.ci, job.t);
+      RecorderOptions ro = recorder;
+      ro.duration_s = spec.trial_duration_s;
+      ro.on_progress = nullptr;  // one live line cannot follow several trials
+      ro.concurrent_recorders = static_cast<int>(threads);
+      const RecorderResult rr =
+          record(*driver, spec.output_dir / file, trial_meta(spec, job.ci, job.t), ro);
+      std::lock_guard lock(m);
+      job.done = ManifestTrial{file,           spec.conditions[job.ci].id, job.t, rr.frames,
+                               rr.frames_lost, to_string(rr.stop)};
+      ++finished;
+      std::vector<ManifestTrial> listed;
+      for (const auto& j : jobs) {
+        if (j.done) listed.push_back(*j.done);
+      }
+      write_manifest(spec, listed, res.manifest);
+      if (cb.on_trial_done) cb.on_trial_done(job.ci, job.t, finished, total);
+      if (rr.stop == RecorderStop::kInterrupted) interrupted = true, halt = true;
+      if (rr.stop == RecorderStop::kStorageFull && !full) full = file, halt = true;
+    } catch (...) {
+      std::lock_guard lock(m);
+      job.error = std::current_exception();
+      halt = true;
+    }
+  });
+  for (const auto& j : jobs) {
+    if (j.done) res.trials.push_back(*j.done);
+  }
+  for (const auto& j : jobs) {
+    if (j.error) std::rethrow_exception(j.error);
+  }
+  res.interrupted = interrupted && !full;
+  return full;
+}
+
+}  // namespace
+
 CampaignResult run_campaign(const CampaignSpec& spec, const DriverRegistry& registry,
                             const RecorderOptions& recorder, const CampaignCallbacks& cb,
-                            bool overwrite) {
+                            bool overwrite, std::size_t threads) {
   std::filesystem::create_directories(spec.output_dir);
   CampaignResult res;
   res.manifest = spec.output_dir / "campaign.json";
@@ -260,6 +367,31 @@ CampaignResult run_campaign(const CampaignSpec& spec, const DriverRegistry& regi
   }
   const bool automatic = source_sets_condition(spec);
   const int total = static_cast<int>(spec.conditions.size()) * spec.trials;
+  auto storage_full = [&](const std::string& file, std::size_t recorded) {
+    return IoError(
+        fmt::format("{}: campaign stopped: storage nearly full after {} trials; every "
+                    "recorded trial is valid and listed in {}",
+                    (spec.output_dir / file).string(), recorded, res.manifest.string()));
+  };
+
+  // A source that sets the condition itself and delivers faster than real time (a simulated
+  // rig, a generator, a file replay) can record several trials at once: each trial is its
+  // own driver and file, and a trial's samples depend only on its source URI. A paced
+  // source is a live device and records one trial after another.
+  std::unique_ptr<Driver> first;
+  if (automatic && total > 0 && (recorder.stop == nullptr || !recorder.stop->load())) {
+    first = registry.open(source_for(spec, 0, 1));
+  }
+  const std::size_t pool = threads == 0 ? ThreadPool::shared().size() : threads;
+  if (first && !first->describe().paced && pool > 1 && total > 1) {
+    if (const auto full =
+            record_parallel(spec, registry, recorder, cb, std::move(first), pool, res)) {
+      throw storage_full(*full, res.trials.size());
+    }
+    if (res.trials.empty()) write_manifest(spec, res.trials, res.manifest);
+    return res;
+  }
+
   int done = 0;
   for (std::size_t ci = 0; ci < spec.conditions.size(); ++ci) {
     const CampaignCondition& c = spec.conditions[ci];
@@ -273,25 +405,12 @@ CampaignResult run_campaign(const CampaignSpec& spec, const DriverRegistry& regi
         break;
       }
       if (cb.on_trial) cb.on_trial(ci, t, total);
-      auto driver = registry.open(source_for(spec, ci, t));
-      RecordingMeta meta;
-      meta.campaign = spec.name;
-      meta.condition_id = c.id;
-      meta.trial = t;
-      meta.rig_id = spec.rig_id;
-      meta.operator_name = spec.operator_name;
-      meta.notes = spec.notes;
-      meta.operating_point = c.operating_point;
-      meta.damper = c.damper;
-      meta.gears = spec.gears;
-      meta.axes = spec.axes;
-      meta.config_toml = spec.text;
-      meta.extra["baseline"] = c.baseline ? "true" : "false";
+      auto driver = first ? std::move(first) : registry.open(source_for(spec, ci, t));
       const std::string file = trial_file_name(spec, ci, t);
       RecorderOptions ro = recorder;
       ro.duration_s = spec.trial_duration_s;
       ro.on_progress = cb.on_progress;
-      RecorderResult rr = record(*driver, spec.output_dir / file, meta, ro);
+      RecorderResult rr = record(*driver, spec.output_dir / file, trial_meta(spec, ci, t), ro);
       res.trials.push_back({file, c.id, t, rr.frames, rr.frames_lost, to_string(rr.stop)});
       write_manifest(spec, res.trials, res.manifest);
       ++done;
@@ -299,12 +418,7 @@ CampaignResult run_campaign(const CampaignSpec& spec, const DriverRegistry& regi
         res.interrupted = true;
         break;
       }
-      if (rr.stop == RecorderStop::kStorageFull) {
-        throw IoError(fmt::format(
-            "{}: campaign stopped: storage nearly full after {} trials; every "
-            "recorded trial is valid and listed in {}",
-            (spec.output_dir / file).string(), res.trials.size(), res.manifest.string()));
-      }
+      if (rr.stop == RecorderStop::kStorageFull) throw storage_full(file, res.trials.size());
     }
     if (res.interrupted) break;
   }

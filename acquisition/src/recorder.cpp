@@ -211,10 +211,12 @@ RecorderResult record(Driver& driver, const std::filesystem::path& path, Recordi
   const std::int64_t chunk_frames = opt.writer.chunk_frames > 0
                                         ? opt.writer.chunk_frames
                                         : static_cast<std::int64_t>(std::llround(fs));
+  // Recorders writing beside this one on the same storage each need their own margin.
   const std::int64_t reserve =
-      opt.storage_reserve_bytes > 0
-          ? opt.storage_reserve_bytes
-          : 2 * chunk_frames * static_cast<std::int64_t>(nch) * 4 + (64 << 10);
+      (opt.storage_reserve_bytes > 0
+           ? opt.storage_reserve_bytes
+           : 2 * chunk_frames * static_cast<std::int64_t>(nch) * 4 + (64 << 10)) *
+      std::max(1, opt.concurrent_recorders);
   std::int64_t next_storage_check = 0;
   while (!done) {
     RingItem* item = ring.front();

@@ -1,5 +1,8 @@
 #include "damprig/acquisition/campaign.hpp"
 
+#include <algorithm>
+#include <atomic>
+#include <filesystem>
 #include <fstream>
 
 #include <catch2/catch.hpp>
@@ -7,6 +10,7 @@
 #include "damprig/acquisition/drivers.hpp"
 #include "damprig/acquisition/recording_io.hpp"
 #include "damprig/common/errors.hpp"
+#include "damprig/common/thread_pool.hpp"
 #include "test_support.hpp"
 
 using namespace damprig;
@@ -88,6 +92,76 @@ TEST_CASE("campaign: conditions x trials, consistent names, manifest and metadat
   CHECK(other.data.channel(0)[100] != rec.data.channel(0)[100]);
   // Running again into the same directory refuses before recording anything.
   CHECK_THROWS_WITH(run_campaign(spec, reg, {}, cb), Contains("never overwritten"));
+}
+
+TEST_CASE("campaign: an unpaced source records several trials at once, each file as alone",
+          "[campaign][io]") {
+  // A pool of 2 even on one core, so that the parallel path runs wherever the test does.
+  ThreadPool::set_threads(2);
+  test::TempDir dir;
+  std::string text = kCampaign;
+  text.replace(text.find("trials = 2"), 10, "trials = 3");
+  auto spec = parse_campaign(parse_config(text, "sweep.toml"));
+  DriverRegistry reg;
+  register_acquisition_drivers(reg);
+  auto run = [&](const std::string& sub, std::size_t threads, CampaignCallbacks cb) {
+    spec.output_dir = dir / sub;
+    return run_campaign(spec, reg, {}, cb, false, threads);
+  };
+  int done_calls = 0, last_done = 0;
+  CampaignCallbacks counting;
+  counting.on_trial_done = [&](std::size_t, int, int done, int total) {
+    ++done_calls;
+    last_done = done;
+    CHECK(total == 6);
+  };
+  const auto one = run("one", 1, counting);
+  CHECK(done_calls == 0);  // one at a time: the sequential path
+  const auto two = run("two", 2, counting);
+  CHECK(done_calls == 6);
+  CHECK(last_done == 6);
+  REQUIRE(one.trials.size() == 6);
+  REQUIRE(two.trials.size() == 6);
+  const auto m1 = read_manifest(one.manifest), m2 = read_manifest(two.manifest);
+  REQUIRE(m2.trials.size() == 6);
+  for (std::size_t i = 0; i < 6; ++i) {
+    INFO("trial " << i);
+    CHECK(m2.trials[i].file == m1.trials[i].file);  // campaign order, not finishing order
+    CHECK(m2.trials[i].frames == m1.trials[i].frames);
+    CHECK(m2.trials[i].stop == m1.trials[i].stop);
+    const auto a = read_recording(m1.files()[i]), b = read_recording(m2.files()[i]);
+    REQUIRE(a.data.n_samples() == b.data.n_samples());
+    for (std::size_t c = 0; c < a.data.n_channels(); ++c) {
+      const auto x = a.data.channel(c), y = b.data.channel(c);
+      CHECK(std::equal(x.begin(), x.end(), y.begin()));
+    }
+    CHECK(b.meta.trial == a.meta.trial);
+    CHECK(b.meta.condition_id == a.meta.condition_id);
+  }
+
+  // A stop raised while trials run: the running ones close their files as interrupted, no
+  // new one starts, and the manifest lists exactly the files on disk.
+  std::atomic<bool> stop{false};
+  RecorderOptions ro;
+  ro.stop = &stop;
+  CampaignCallbacks stopping;
+  stopping.on_trial = [&](std::size_t ci, int t, int) {
+    if (ci == 0 && t == 2) stop = true;
+  };
+  spec.output_dir = dir / "stopped";
+  const auto st = run_campaign(spec, reg, ro, stopping, false, 2);
+  CHECK(st.interrupted);
+  CHECK(st.trials.size() >= 1);
+  CHECK(st.trials.size() < 6);
+  const auto ms = read_manifest(st.manifest);
+  CHECK(ms.trials.size() == st.trials.size());
+  std::size_t on_disk = 0;
+  for (const auto& e : std::filesystem::directory_iterator(spec.output_dir)) {
+    on_disk += e.path().extension() == ".h5";
+  }
+  CHECK(on_disk == ms.trials.size());
+  for (const auto& f : ms.files()) CHECK_NOTHROW(read_recording(f));
+  ThreadPool::set_threads(0);
 }
 
 TEST_CASE("campaign: a source that cannot set the condition asks the operator", "[campaign][io]") {

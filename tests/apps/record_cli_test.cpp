@@ -3,6 +3,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <fstream>
 #include <sstream>
 #include <thread>
@@ -10,6 +11,8 @@
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
+#include "damprig/acquisition/campaign.hpp"
+#include "damprig/acquisition/recording_io.hpp"
 #include "test_support.hpp"
 
 using namespace damprig::test;
@@ -165,4 +168,63 @@ rpm = 900
   CHECK(j["trials"].size() == 4);
   CHECK(std::filesystem::exists(dir / "out" / "campaign.json"));
   CHECK(std::filesystem::exists(dir / "out" / "mini_r900_trial02.h5"));
+}
+
+TEST_CASE("cli: a simulated rig's campaign on two threads records the same samples as on one",
+          "[cli][acquisition][io]") {
+  TempDir dir;
+  const auto scene = (source_dir() / "configs/scenes/chung2023.toml").string();
+  std::ofstream(dir / "c.toml")
+      << "name = \"par\"\nsource = \"rig://" << scene
+      << "?rpm={rpm}&trial={trial}&seed={seed}&damper={damper_kind}&level=pendulum\"\n"
+      << R"(trials = 2
+trial_duration_s = 0.3
+[rig]
+pinion_teeth = 31
+gear_teeth = 37
+rpm_shaft = "input"
+[[conditions]]
+id = "eq600"
+rpm = 600
+baseline = true
+[conditions.damper]
+kind = "equivalent_mass"
+[[conditions]]
+id = "pd600"
+rpm = 600
+[conditions.damper]
+kind = "particles"
+material = "steel"
+bead_diameter_m = 0.003
+fill_ratio = 0.36
+holes = 6
+)";
+  auto record = [&](const std::string& threads) {
+    const auto out = dir / ("t" + threads);
+    auto r = run_process({cli(), "record", "--campaign", (dir / "c.toml").string(), "-o",
+                          out.string(), "--unattended", "--threads", threads});
+    INFO(r.err);
+    REQUIRE(r.exit_code == 0);
+    return std::make_pair(damprig::acquisition::read_manifest(out / "campaign.json"), r.err);
+  };
+  const auto [one, err1] = record("1");
+  const auto [two, err2] = record("2");
+  CHECK(err2.find("recorded (4 of 4)") != std::string::npos);  // the parallel path ran
+  REQUIRE(one.trials.size() == 4);
+  REQUIRE(two.trials.size() == 4);
+  for (std::size_t i = 0; i < 4; ++i) {
+    INFO(one.trials[i].file);
+    CHECK(two.trials[i].file == one.trials[i].file);
+    const auto a = damprig::acquisition::read_recording(one.files()[i]);
+    const auto b = damprig::acquisition::read_recording(two.files()[i]);
+    REQUIRE(a.data.n_samples() == b.data.n_samples());
+    for (std::size_t c = 0; c < a.data.n_channels(); ++c) {
+      const auto x = a.data.channel(c), y = b.data.channel(c);
+      CHECK(std::equal(x.begin(), x.end(), y.begin()));
+    }
+  }
+  // The two conditions differ: the comparison is of real model output.
+  const auto eq = damprig::acquisition::read_recording(one.files()[0]);
+  const auto pd = damprig::acquisition::read_recording(one.files()[2]);
+  CHECK(eq.data.channel(0)[1000] != pd.data.channel(0)[1000]);
 }

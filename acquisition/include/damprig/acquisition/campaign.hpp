@@ -71,8 +71,11 @@ struct CampaignCallbacks {
   std::function<bool(const CampaignCondition&)> confirm_condition;
   /// Called when a trial starts (condition index, trial from 1, total trials).
   std::function<void(std::size_t, int, int)> on_trial;
-  /// Live view during a trial.
+  /// Live view during a trial (trials recorded one at a time only).
   std::function<void(const RecorderProgress&)> on_progress;
+  /// Called when a trial of a parallel campaign has finished and is in the manifest
+  /// (condition index, trial from 1, trials finished so far, total trials).
+  std::function<void(std::size_t, int, int, int)> on_trial_done;
 };
 
 struct CampaignResult {
@@ -84,10 +87,14 @@ struct CampaignResult {
 /// Runs the campaign: opens the source for every trial through `registry`, records it,
 /// and rewrites `<output_dir>/campaign.json` after every trial. Refuses (IoError) to
 /// overwrite an existing trial file unless `overwrite`: recorded data is never replaced
-/// by accident.
+/// by accident. A source that sets the condition and is not paced (a simulated rig, a
+/// generator, a replay) records up to `threads` trials at once (0 = the shared pool's size);
+/// each trial's file holds the same samples whatever the count, and the manifest lists the
+/// trials in campaign order. Callbacks are then called under a lock from the pool's
+/// threads, and on_progress is not called. A live device records one trial at a time.
 CampaignResult run_campaign(const CampaignSpec& spec, const DriverRegistry& registry,
                             const RecorderOptions& recorder, const CampaignCallbacks& callbacks,
-                            bool overwrite = false);
+                            bool overwrite = false, std::size_t threads = 1);
 
 /// A manifest read back: the campaign's conditions and the trial files (absolute paths).
 struct Manifest {

@@ -52,6 +52,9 @@ struct RecorderOptions {
   /// filled from elsewhere) throws IoError; HDF5 1.10 then leaves a file shorter than its
   /// superblock records, which the reader refuses as truncated.
   std::int64_t storage_reserve_bytes = 0;
+  /// Recorders that write to the same storage at once (a parallel campaign): the reserve is
+  /// kept once for each, so that none of them hits a full disk mid-chunk.
+  int concurrent_recorders = 1;
   RecordingWriterOptions writer;                             ///< chunking, fdatasync cadence, SWMR
   std::function<void(const RecorderProgress&)> on_progress;  ///< called on the writer thread
   const std::atomic<bool>* stop = nullptr;  ///< raised by a signal handler to stop cleanly
