@@ -49,6 +49,7 @@ struct CalibrateOptions {
   int high_evaluations = 16;
   int high_initial_points = 0;
   int high_replicates = 2;
+  int verify_spread = 0;
   int evaluations = 150;
   int threads = 0;
   bool resume = false;
@@ -124,7 +125,8 @@ void run_propose(const CalibrateOptions& o, const GlobalOptions& global) {
       names.push_back(s.name);
     }
     if (fit_json.contains("correlation"))
-      fit.correlation = fit_json["correlation"].at("matrix").get<std::vector<std::vector<double>>>();
+      fit.correlation =
+          fit_json["correlation"].at("matrix").get<std::vector<std::vector<double>>>();
     fit.discrepancy_fraction = fit_json.at("likelihood").at("discrepancy_fraction").get<double>();
   } catch (const nlohmann::json::exception& e) {
     throw DataError(fmt::format("{}: not a complete calibration result ({})", o.propose, e.what()));
@@ -173,9 +175,10 @@ void run_propose(const CalibrateOptions& o, const GlobalOptions& global) {
     return;
   }
   if (global.quiet) return;
-  fmt::print("what to record next ({} trials each, level {}): expected shrinkage of the {:.0f} % "
-             "intervals\n",
-             po.trials, built.level, 100 * fit_json.value("ci_level", 0.9));
+  fmt::print(
+      "what to record next ({} trials each, level {}): expected shrinkage of the {:.0f} % "
+      "intervals\n",
+      po.trials, built.level, 100 * fit_json.value("ci_level", 0.9));
   std::string head = fmt::format("  {:<10}", "condition");
   for (const auto& n : names) head += fmt::format(" {:>15}", n);
   fmt::print("{}  {:>6}  most informative feature\n", head, "mean");
@@ -194,13 +197,15 @@ void run(const CalibrateOptions& o, const GlobalOptions& global) {
     if (o.candidate_rpm.empty())
       throw ConfigError("calibrate --propose: --candidate-rpm lists the speeds to weigh");
     if (session.available)
-      throw ConfigError("calibrate --propose runs in one process (threads); start it without mpirun");
+      throw ConfigError(
+          "calibrate --propose runs in one process (threads); start it without mpirun");
     run_propose(o, global);
     return;
   }
   if (o.low_level.empty() && !o.low_set.empty())
-    throw ConfigError("calibrate --low-set: applies to the cheap level of --low-level, which is not given "
-                      "(a scene's cheap_level takes its cheap_set)");
+    throw ConfigError(
+        "calibrate --low-set: applies to the cheap level of --low-level, which is not given "
+        "(a scene's cheap_level takes its cheap_set)");
   {
     std::vector<fs::path> inputs{o.scene};
     for (const auto& m : o.measured) inputs.emplace_back(m);
@@ -236,7 +241,8 @@ void run(const CalibrateOptions& o, const GlobalOptions& global) {
   }
   if (low_level == "none") {
     if (!low_set.empty())
-      throw ConfigError("calibrate --low-set: --low-level none fits at one level, with no cheap level to set");
+      throw ConfigError(
+          "calibrate --low-set: --low-level none fits at one level, with no cheap level to set");
     low_level.clear();
   }
   if (!low_level.empty()) {
@@ -246,11 +252,11 @@ void run(const CalibrateOptions& o, const GlobalOptions& global) {
     lo.set = low_set;
     low = cal::make_scene_simulator(scene, lo);
     if (low->level == built.level && low_set.empty()) {
-      throw ConfigError(fmt::format(
-          "{} {}: the expensive level is {} too; a two-level fit needs a cheaper "
-          "level below it, or --low-set to make the same level cheaper",
-          from_scene ? o.scene + ": calibration.cheap_level =" : "--low-level", low_level,
-          built.level));
+      throw ConfigError(
+          fmt::format("{} {}: the expensive level is {} too; a two-level fit needs a cheaper "
+                      "level below it, or --low-set to make the same level cheaper",
+                      from_scene ? o.scene + ": calibration.cheap_level =" : "--low-level",
+                      low_level, built.level));
     }
     levels = {low->simulator.get(), &sim};
     if (from_scene && !global.quiet && !global.json) {
@@ -299,6 +305,7 @@ void run(const CalibrateOptions& o, const GlobalOptions& global) {
     co.high_evaluations = o.high_evaluations;
     co.high_initial_points = o.high_initial_points;
     co.high_replicates = o.high_replicates;
+    co.verify_spread = o.verify_spread;
   }
   const std::string log_path = o.log.empty() ? o.output + ".evaluations.jsonl" : o.log;
   co.log_path = log_path;
@@ -353,9 +360,10 @@ void run(const CalibrateOptions& o, const GlobalOptions& global) {
     ctx.command_line += " --low-level " + low_level;
     for (const auto& s : low_set) ctx.command_line += " --low-set " + s;
     ctx.command_line += " --level " + built.level +
-                        fmt::format(" --high-evaluations {} --high-initial-points {} "
-                                    "--high-replicates {}",
-                                    o.high_evaluations, o.high_initial_points, o.high_replicates);
+                        fmt::format(
+                            " --high-evaluations {} --high-initial-points {} "
+                            "--high-replicates {}",
+                            o.high_evaluations, o.high_initial_points, o.high_replicates);
   }
   fs::path scene_out = o.scene_out;
   if (scene_out.empty()) {
@@ -444,10 +452,11 @@ void add_calibrate_command(CLI::App& app, GlobalOptions& global) {
                   "friction_pw, restitution_pp, friction_pp)");
   cmd->add_option("--bounds", o->bounds, "Prior range: name=lo:hi (repeatable)");
   cmd->add_option("--level", o->level, "Model level (overrides the fidelity selector)");
-  cmd->add_option("--low-level", o->low_level,
-                  "Cheap level of a two-level (multi-fidelity) fit, e.g. pendulum under "
-                  "--level dem2d: the design runs here, a nested few at the expensive level "
-                  "(default: the scene's calibration.cheap_level under a DEM level; none = one level)");
+  cmd->add_option(
+      "--low-level", o->low_level,
+      "Cheap level of a two-level (multi-fidelity) fit, e.g. pendulum under "
+      "--level dem2d: the design runs here, a nested few at the expensive level "
+      "(default: the scene's calibration.cheap_level under a DEM level; none = one level)");
   cmd->add_option("--low-set", o->low_set,
                   "Override of the cheap level only (repeatable): key=value of the gear scene, "
                   "or dem:key=value of the damper file, e.g. "
@@ -462,6 +471,11 @@ void add_calibrate_command(CLI::App& app, GlobalOptions& global) {
                   "Seeds per expensive design point (2: the run-to-run scatter is estimated, "
                   "not mistaken for structure)")
       ->check(CLI::Range(1, 100));
+  cmd->add_option("--verify-spread", o->verify_spread,
+                  "Two-level fit: expensive runs that check the emulator across the posterior's "
+                  "90 % region besides its MAP (one seed each, out of --high-evaluations; 0 = "
+                  "the MAP alone)")
+      ->check(CLI::Range(0, 32));
   cmd->add_option("--evaluations", o->evaluations, "Budget of model runs")
       ->check(CLI::Range(4, 100000));
   cmd->add_option("--threads", o->threads, "Threads running the model (default: all cores)")

@@ -46,8 +46,8 @@ CalibrationOptions two_level_options() {
 
 CalibrationResult run_two(const Levels& l, const MeasuredData& m, const CalibrationOptions& o,
                           int threads = 2) {
-  auto ev = make_thread_pool_evaluator({&l.cheap, &l.full}, {"restitution_pw", "friction_pw"},
-                                       threads);
+  auto ev =
+      make_thread_pool_evaluator({&l.cheap, &l.full}, {"restitution_pw", "friction_pw"}, threads);
   return calibrate({&l.cheap, &l.full}, m, o, *ev);
 }
 
@@ -235,4 +235,41 @@ TEST_CASE("propose ranks a condition that sees the parameters above a locked one
   bad = tight;
   bad.correlation = {{1.0, 0.2}};
   CHECK_THROWS_AS(propose_conditions(sim, bad, ProposalOptions{}, *ev), ConfigError);
+}
+
+TEST_CASE("the spread check runs its points inside the posterior's region, out of the budget",
+          "[calibration][two_level]") {
+  const Levels l;
+  const auto measured =
+      synthetic_measurement(l.full, {{"restitution_pw", 0.5}, {"friction_pw", 0.4}}, 5, 3);
+  auto o = two_level_options();
+  o.verify_spread = 4;
+  const auto r = run_two(l, measured, o);
+  REQUIRE(r.complete);
+  INFO(r.verification.message);
+  REQUIRE(r.verification.checked);
+  CHECK(r.verification.spread_runs == 4);
+  CHECK(r.verification.dof == 9 * 5);
+  CHECK(r.levels[1].runs <= o.high_evaluations);
+  CHECK(r.verification.message.find("and at 4 points across its 90 % region") != std::string::npos);
+  // The last check's runs are the last expensive records: the MAP's replicates, then the
+  // spread points, each one seed, apart from the MAP and from one another.
+  std::vector<const EvaluationRecord*> hi;
+  for (const auto& e : r.evaluations) {
+    if (e.level == 1) hi.push_back(&e);
+  }
+  REQUIRE(hi.size() >= 6);
+  const auto& map_theta = r.verification.theta;
+  for (std::size_t i = hi.size() - 4; i < hi.size(); ++i) {
+    CHECK(hi[i]->theta != map_theta);
+    for (std::size_t k = 0; k < 2; ++k) {
+      CHECK(hi[i]->theta[k] >= r.parameters[k].ci99_low);
+      CHECK(hi[i]->theta[k] <= r.parameters[k].ci99_high);
+    }
+    for (std::size_t j = hi.size() - 4; j < i; ++j) CHECK(hi[i]->theta != hi[j]->theta);
+  }
+  CHECK(hi[hi.size() - 5]->theta == map_theta);
+  // Invalid counts are refused.
+  o.verify_spread = 33;
+  CHECK_THROWS_AS(run_two(l, measured, o), ConfigError);
 }

@@ -48,6 +48,7 @@ void validate(const CalibrationOptions& o) {
   need(o.high_replicates >= 1, "high_replicates: must be >= 1");
   need(o.high_batch_size >= 1, "high_batch_size: must be >= 1");
   need(o.model_form_p > 0 && o.model_form_p < 1, "model_form_p: must be in (0, 1)");
+  need(o.verify_spread >= 0 && o.verify_spread <= 32, "verify_spread: must be in [0, 32]");
 }
 
 int high_initial_points(const CalibrationOptions& o) {
@@ -144,6 +145,9 @@ std::string calibration_fingerprint(const CalibrationOptions& o,
     j["high_initial_points"] = high_initial_points(o);
     j["high_replicates"] = o.high_replicates;
     j["high_batch_size"] = o.high_batch_size;
+    // The check's runs take ids too; without a spread the key is left out, so that logs
+    // written before it existed still resume.
+    if (o.verify_spread > 0) j["verify_spread"] = o.verify_spread;
     // Two levels share one id counter, and which level's runs come next depends on which
     // budget ran out first: a changed budget renumbers the runs, so it is another calibration.
     j["max_evaluations"] = o.max_evaluations;
@@ -191,9 +195,10 @@ CalibrationResult calibrate(const std::vector<const Simulator*>& levels,
   // Match measured features to the simulator's by key.
   const auto sim_keys = sim.features();
   if (two && levels[0]->features() != sim_keys) {
-    throw ConfigError(fmt::format("two-level calibration: the levels {} and {} produce different "
-                                  "features; both must run the same conditions and metrics",
-                                  levels[0]->level(), levels[1]->level()));
+    throw ConfigError(
+        fmt::format("two-level calibration: the levels {} and {} produce different "
+                    "features; both must run the same conditions and metrics",
+                    levels[0]->level(), levels[1]->level()));
   }
   std::vector<Matched> matched;
   for (const auto& m : measured.features) {
@@ -337,16 +342,16 @@ CalibrationResult calibrate(const std::vector<const Simulator*>& levels,
     std::vector<Plan> plans;
     const int room = std::max(1, options.max_evaluations / options.initial_replicates);
     for (int i = 0; i < std::min(n0, room); ++i) {
-      plans.push_back({theta_of(&lhs[static_cast<std::size_t>(i * d)]), 0,
-                       options.initial_replicates});
+      plans.push_back(
+          {theta_of(&lhs[static_cast<std::size_t>(i * d)]), 0, options.initial_replicates});
     }
     if (two) {
       const int hi_room = std::max(1, high_budget / options.high_replicates);
       const std::vector<double> used(lhs.begin(),
                                      lhs.begin() + static_cast<std::ptrdiff_t>(plans.size() * d));
       for (std::size_t i : maximin_subset(used, d, std::min(high_initial_points(options), hi_room)))
-        plans.push_back({theta_of(&used[i * static_cast<std::size_t>(d)]), 1,
-                         options.high_replicates});
+        plans.push_back(
+            {theta_of(&used[i * static_cast<std::size_t>(d)]), 1, options.high_replicates});
     }
     evaluate(plans);
   }
@@ -452,7 +457,8 @@ CalibrationResult calibrate(const std::vector<const Simulator*>& levels,
   // The check's runs are kept out of the refinement budget, so that a search that spends its
   // budget can still be checked once.
   const int top_total = two ? high_budget : options.max_evaluations;
-  const int top_budget = top_total - verify_reps;
+  const int spread = verify_reps > 0 ? options.verify_spread : 0;
+  const int top_budget = top_total - verify_reps - spread;
   auto& check = result.verification;
   // Where the search would stop: the emulator against the model at the joint MAP, before the
   // runs join the fit. True when it disagreed and the search must refine again with them.
@@ -460,41 +466,96 @@ CalibrationResult calibrate(const std::vector<const Simulator*>& levels,
     if (stopped || verify_reps <= 0 || check.rounds >= options.verify_rounds) return false;
     if (top_total - done_at[top] < verify_reps) return false;
     const std::vector<double> u = map_point(post, d);
-    std::vector<double> m_em(matched.size()), v_em(matched.size()), n_em(matched.size());
+    // The spread points: the posterior's highest-density set of the credible mass (90 %),
+    // greedily the point farthest from the MAP and from those already taken.
+    std::vector<std::vector<double>> spread_at;
+    const int n_spread = std::min(spread, top_total - done_at[top] - verify_reps);
+    if (n_spread > 0) {
+      std::vector<std::size_t> idx(post.weights.size());
+      std::iota(idx.begin(), idx.end(), 0);
+      std::stable_sort(idx.begin(), idx.end(),
+                       [&](auto a, auto b) { return post.log_post[a] > post.log_post[b]; });
+      std::vector<const double*> hpd;
+      double mass = 0.0;
+      for (const auto i : idx) {
+        if (mass >= options.credible_mass) break;
+        mass += post.weights[i];
+        hpd.push_back(&post.points[i * static_cast<std::size_t>(d)]);
+      }
+      std::vector<double> dmin(hpd.size(), std::numeric_limits<double>::infinity());
+      auto update = [&](const double* q) {
+        for (std::size_t i = 0; i < hpd.size(); ++i) {
+          double r2 = 0.0;
+          for (int k = 0; k < d; ++k) r2 += (hpd[i][k] - q[k]) * (hpd[i][k] - q[k]);
+          dmin[i] = std::min(dmin[i], r2);
+        }
+      };
+      update(u.data());
+      for (int s_i = 0; s_i < n_spread; ++s_i) {
+        const auto far =
+            static_cast<std::size_t>(std::max_element(dmin.begin(), dmin.end()) - dmin.begin());
+        if (hpd.empty() || !(dmin[far] > 1e-8)) break;  // the region is a point
+        spread_at.emplace_back(hpd[far], hpd[far] + d);
+        update(hpd[far]);
+      }
+    }
+    const std::size_t nf = matched.size();
+    // Emulator mean, variance and run noise at the MAP (row 0) and every spread point.
+    std::vector<std::vector<double>> m_em(1 + spread_at.size(), std::vector<double>(nf)),
+        v_em = m_em;
+    std::vector<double> n_em(nf);
     std::vector<double> mean(1), var(1);
-    for (std::size_t j = 0; j < matched.size(); ++j) {
-      emulators[j]->predict(u, mean, var);
-      m_em[j] = mean[0];
-      v_em[j] = var[0];
-      n_em[j] = emulators[j]->noise_variance();
+    for (std::size_t p = 0; p <= spread_at.size(); ++p) {
+      const auto& at = p == 0 ? u : spread_at[p - 1];
+      for (std::size_t j = 0; j < nf; ++j) {
+        emulators[j]->predict(at, mean, var);
+        m_em[p][j] = mean[0];
+        v_em[p][j] = var[0];
+        n_em[j] = emulators[j]->noise_variance();
+      }
     }
     const std::int64_t first = next_id;
-    if (!evaluate({{theta_of(u.data()), top, verify_reps}})) return false;
-    std::vector<double> sum(matched.size(), 0.0), wv;
-    int ok = 0;
-    for (std::int64_t id = first; id < next_id; ++id) {
-      const auto it = records.find(id);
-      if (it == records.end() || !working_values(it->second, matched, wv)) continue;
-      for (std::size_t j = 0; j < matched.size(); ++j) sum[j] += wv[j];
-      ++ok;
-    }
+    std::vector<Plan> plans = {{theta_of(u.data()), top, verify_reps}};
+    for (const auto& at : spread_at) plans.push_back({theta_of(at.data()), top, 1});
+    if (!evaluate(plans)) return false;
+    std::vector<double> sum(nf, 0.0), wv;
+    int ok = 0, spread_ok = 0;
     ++check.rounds;
-    check.checked = ok > 0;
-    check.theta = theta_of(u.data());
-    check.runs = ok;
     check.statistic = 0;
-    check.dof = static_cast<int>(matched.size());
     double worst_z = 0;
-    for (std::size_t j = 0; j < matched.size() && ok > 0; ++j) {
-      const double ybar = sum[j] / ok;
-      const double z = (ybar - m_em[j]) / std::sqrt(v_em[j] + n_em[j] / ok);
+    auto add = [&](std::size_t j, double y, double em, double z, const std::string& where) {
       check.statistic += z * z;
       if (std::abs(z) >= std::abs(worst_z)) {
         worst_z = z;
-        check.worst = fmt::format("{}: model {:.5g}, emulator {:.5g} (z {:+.1f})",
-                                  matched[j].measured->key.label(), ybar, m_em[j], z);
+        check.worst = fmt::format("{}{}: model {:.5g}, emulator {:.5g} (z {:+.1f})",
+                                  matched[j].measured->key.label(), where, y, em, z);
+      }
+    };
+    for (std::int64_t id = first; id < first + verify_reps; ++id) {
+      const auto it = records.find(id);
+      if (it == records.end() || !working_values(it->second, matched, wv)) continue;
+      for (std::size_t j = 0; j < nf; ++j) sum[j] += wv[j];
+      ++ok;
+    }
+    for (std::size_t j = 0; j < nf && ok > 0; ++j) {
+      const double ybar = sum[j] / ok;
+      add(j, ybar, m_em[0][j], (ybar - m_em[0][j]) / std::sqrt(v_em[0][j] + n_em[j] / ok), "");
+    }
+    for (std::size_t p = 0; p < spread_at.size(); ++p) {
+      const auto it = records.find(first + verify_reps + static_cast<std::int64_t>(p));
+      if (it == records.end() || !working_values(it->second, matched, wv)) continue;
+      ++spread_ok;
+      const std::string where = fmt::format(" at ({:.3g})", fmt::join(it->second.theta, ", "));
+      for (std::size_t j = 0; j < nf; ++j) {
+        const double z = (wv[j] - m_em[p + 1][j]) / std::sqrt(v_em[p + 1][j] + n_em[j]);
+        add(j, wv[j], m_em[p + 1][j], z, where);
       }
     }
+    check.checked = ok > 0;
+    check.theta = theta_of(u.data());
+    check.runs = ok;
+    check.spread_runs = spread_ok;
+    check.dof = static_cast<int>(nf) * ((ok > 0 ? 1 : 0) + spread_ok);
     check.p_value = ok > 0 ? Eigen::numext::igammac(0.5 * check.dof, 0.5 * check.statistic) : 0.0;
     check.passed = ok > 0 && check.p_value >= options.verify_p;
     if (check.passed) return false;
@@ -557,12 +618,14 @@ CalibrationResult calibrate(const std::vector<const Simulator*>& levels,
     std::stable_sort(order.begin(), order.end(),
                      [&](auto a, auto b) { return score[a] > score[b]; });
     std::vector<std::vector<double>> taken[2];
-    for (const auto& [id, r] : records) taken[r.level == 1 ? 1 : 0].push_back(unit_of(r.theta, params));
+    for (const auto& [id, r] : records)
+      taken[r.level == 1 ? 1 : 0].push_back(unit_of(r.theta, params));
     std::vector<Plan> plans;
     // Expensive points first; each is also run at the cheap level (nested designs), while the
     // cheap budget lasts.
-    const auto hi_new = two ? pick(cand, order, taken[1], std::min(options.high_batch_size, hi_left))
-                            : std::vector<std::vector<double>>{};
+    const auto hi_new =
+        two ? pick(cand, order, taken[1], std::min(options.high_batch_size, hi_left))
+            : std::vector<std::vector<double>>{};
     int lo_want = std::max(0, std::min(options.batch_size, lo_left));
     for (const auto& u : hi_new) {
       plans.push_back({theta_of(u.data()), 1, 1});
@@ -572,7 +635,8 @@ CalibrationResult calibrate(const std::vector<const Simulator*>& levels,
         --lo_want;
       }
     }
-    for (const auto& u : pick(cand, order, taken[0], lo_want)) plans.push_back({theta_of(u.data()), 0, 1});
+    for (const auto& u : pick(cand, order, taken[0], lo_want))
+      plans.push_back({theta_of(u.data()), 0, 1});
     if (plans.empty()) {  // the posterior is resolved to the design's spacing
       if (check_fails()) continue;
       break;
@@ -646,17 +710,21 @@ CalibrationResult calibrate(const std::vector<const Simulator*>& levels,
   }
   result.correlation = detail::correlation(post);
   if (check.checked) {
-    const std::string at = fmt::format("{:.3g}", fmt::join(check.theta, ", "));
+    std::string at = fmt::format("at the estimate ({:.3g})", fmt::join(check.theta, ", "));
+    if (check.spread_runs > 0) {
+      at += fmt::format(" and at {} points across its {:g} % region", check.spread_runs,
+                        100 * options.credible_mass);
+    }
     if (check.passed) {
       check.message = fmt::format(
-          "the emulator agrees with level {} at the estimate ({}): {} runs, chi^2 {:.1f} on {} "
+          "the emulator agrees with level {} {}: {} runs, chi^2 {:.1f} on {} "
           "dof, p = {:.2g}{}",
-          levels[static_cast<std::size_t>(top)]->level(), at, check.runs, check.statistic,
-          check.dof, check.p_value,
+          levels[static_cast<std::size_t>(top)]->level(), at, check.runs + check.spread_runs,
+          check.statistic, check.dof, check.p_value,
           check.rounds > 1 ? fmt::format(", after {} checks", check.rounds) : std::string());
     } else {
       check.message = fmt::format(
-          "the emulator disagrees with level {} at the estimate ({}): chi^2 {:.1f} on {} dof, "
+          "the emulator disagrees with level {} {}: chi^2 {:.1f} on {} dof, "
           "p = {:.2g}; worst {}. The fit refined again with those runs until the budget ran "
           "out; raise {} for a fit whose estimate is checked",
           levels[static_cast<std::size_t>(top)]->level(), at, check.statistic, check.dof,
@@ -780,7 +848,8 @@ CalibrationResult calibrate(const std::vector<const Simulator*>& levels,
         double mu = 0, md = 0, v = 0;
         emulators[j]->predict(up, std::span<double>(&mu, 1), std::span<double>(&v, 1));
         emulators[j]->predict(dn, std::span<double>(&md, 1), std::span<double>(&v, 1));
-        const double g = (mu - md) / (up[static_cast<std::size_t>(k)] - dn[static_cast<std::size_t>(k)]);
+        const double g =
+            (mu - md) / (up[static_cast<std::size_t>(k)] - dn[static_cast<std::size_t>(k)]);
         info[j][static_cast<std::size_t>(k)] = g * g / total_var[j];
         total[static_cast<std::size_t>(k)] += info[j][static_cast<std::size_t>(k)];
       }
@@ -818,9 +887,9 @@ CalibrationResult calibrate(const std::vector<const Simulator*>& levels,
                      [](auto a, auto b) { return std::abs(a->z) > std::abs(b->z); });
     std::string list;
     for (std::size_t i = 0; i < std::min<std::size_t>(3, worst.size()); ++i) {
-      list += fmt::format("{}{} measured {:.5g}, model {:.5g} (z {:+.1f})", i ? "; " : "",
-                          worst[i]->key.label(), worst[i]->measured, worst[i]->simulated,
-                          worst[i]->z);
+      list +=
+          fmt::format("{}{} measured {:.5g}, model {:.5g} (z {:+.1f})", i ? "; " : "",
+                      worst[i]->key.label(), worst[i]->measured, worst[i]->simulated, worst[i]->z);
     }
     if (mf.discrepancy) {
       mf.message = fmt::format(
@@ -840,8 +909,9 @@ CalibrationResult calibrate(const std::vector<const Simulator*>& levels,
           "model form not checked: {} features for {} parameters leave no degree of freedom",
           result.features.size(), d);
     } else {
-      mf.message = fmt::format("the model fits the measurement (chi^2 {:.1f} on {} dof, p = {:.2g})",
-                               mf.statistic, mf.dof, mf.p_value);
+      mf.message =
+          fmt::format("the model fits the measurement (chi^2 {:.1f} on {} dof, p = {:.2g})",
+                      mf.statistic, mf.dof, mf.p_value);
     }
   }
   // Landscape over the first two parameters (or the one), the others at the joint MAP.

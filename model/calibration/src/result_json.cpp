@@ -40,8 +40,8 @@ std::string result_to_json(const CalibrationResult& r, const CalibrationOptions&
                                {"prior_sd", num(p.prior_sd)},
                                {"contraction", num(p.contraction)}});
     if (!p.bound.empty()) {
-      j["parameters"].back()["bound"] = {{"side", p.bound}, {"value", num(p.bound_value)},
-                                         {"level", 0.99}};
+      j["parameters"].back()["bound"] = {
+          {"side", p.bound}, {"value", num(p.bound_value)}, {"level", 0.99}};
     }
     if (!p.contraction_by_condition.empty()) {
       auto& q = j["parameters"].back();
@@ -113,6 +113,7 @@ std::string result_to_json(const CalibrationResult& r, const CalibrationOptions&
                          {"rounds", r.verification.rounds},
                          {"theta", r.verification.theta},
                          {"runs", r.verification.runs},
+                         {"spread_runs", r.verification.spread_runs},
                          {"statistic", num(r.verification.statistic)},
                          {"dof", r.verification.dof},
                          {"p_value", num(r.verification.p_value)},
@@ -151,12 +152,8 @@ std::string result_to_json(const CalibrationResult& r, const CalibrationOptions&
   if (c.include_evaluations) {
     json list = json::array();
     for (const auto& e : r.evaluations) {
-      json x{{"id", e.id},
-             {"theta", e.theta},
-             {"seed", e.seed},
-             {"ok", e.ok},
-             {"level", e.level},
-             {"features", e.features}};
+      json x{{"id", e.id}, {"theta", e.theta}, {"seed", e.seed},
+             {"ok", e.ok}, {"level", e.level}, {"features", e.features}};
       if (!e.ok) x["error"] = e.error;
       list.push_back(std::move(x));
     }

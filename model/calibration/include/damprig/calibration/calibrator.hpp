@@ -101,6 +101,12 @@ struct CalibrationOptions {
   /// emulator where the posterior lies (kept out of the refinement budget so that there is
   /// room for them); -1 = high_replicates with two levels and 0 (no check) with one.
   int verify_replicates = -1;
+  /// Expensive runs (one seed each) of the check beside the joint MAP, spread over the
+  /// posterior's 90 % highest-density region (greedy maximin from the MAP): a response that
+  /// changes within the region faster than the design resolves (a bed regime that holds
+  /// only in a narrow band of friction) agrees with the emulator at the MAP and not there.
+  /// Kept out of the refinement budget like the MAP's runs. 0 = the MAP alone.
+  int verify_spread = 0;
   int verify_rounds = 3;        ///< checks at most; a failed one refines again, then re-checks
   double verify_p = 0.01;       ///< p-value of the check below which the emulator is wrong there
   double model_form_p = 0.01;   ///< p-value below which the fit is a model-form discrepancy
@@ -205,9 +211,10 @@ struct EmulatorCheck {
   bool passed = true;          ///< the last check agreed (p >= verify_p)
   int rounds = 0;              ///< checks run; each failed one refined the fit again
   std::vector<double> theta;   ///< where the last check ran (the joint MAP)
-  int runs = 0;                ///< successful runs of the last check
+  int runs = 0;                ///< successful runs of the last check at the MAP
+  int spread_runs = 0;         ///< successful runs of the last check across the 90 % region
   double statistic = 0;        ///< sum over features of z^2, z = (runs' mean - emulator) / sd
-  int dof = 0;                 ///< features
+  int dof = 0;                 ///< features x (1 + spread_runs)
   double p_value = 1;
   std::string worst;           ///< the feature with the largest |z|, with its numbers
   std::string message;
