@@ -65,8 +65,8 @@ step "5. Simulate the rig from the calibrated scene (the fitted friction written
 step "5b. Fit restitution and friction together: a reduced rig recorded at 2D DEM, fitted with two levels"
 # Restitution acts through bead impacts, which only the DEM levels model. The campaign (5 mm
 # beads in the driven gear, 250 rpm where the beds cascade and 600 rpm where they are pinned,
-# 5 trials of 2 s; hidden truth e = 0.35, mu = 0.12) is recorded at 2D DEM in about two
-# minutes. The fit runs its design at the scene's cheap level (2D DEM at 10 steps per
+# 5 trials of 2 s; hidden truth e = 0.35, mu = 0.12) is recorded at 2D DEM in under a
+# minute on 2 cores (the trials are recorded side by side). The fit runs its design at the scene's cheap level (2D DEM at 10 steps per
 # contact, which moves with the fine one; the pendulum, without impacts, does not) and a
 # nested few at 2D DEM (co-kriging), checks the emulator against 2D DEM at the estimate, and
 # writes what it identifies into the calibrated scene: about ten minutes on 2 cores.
