@@ -5,16 +5,19 @@
 # scene's cheap level (2D DEM at 10 steps per contact) runs the design, 2D DEM a nested few,
 # and the emulator is checked against 2D DEM at the estimate. Optionally (--single) the first
 # truth again single-level at 2D DEM with the same number of model runs, for the cost and the
-# interval against it; --pendulum makes the pendulum the cheap level instead.
+# interval against it; --pendulum makes the pendulum the cheap level instead; --spread=N
+# adds N runs across the posterior's 90 % region to the emulator check (--verify-spread).
 # Prints one markdown row per fit. Usage, from the repository root, after a Release build:
-#   bench/two_level_truths.sh build/release/apps/damprig OUT_DIR [--single] [--pendulum] [e,mu ...]
+#   bench/two_level_truths.sh build/release/apps/damprig OUT_DIR [--single] [--pendulum]
+#     [--spread=N] [e,mu ...]
 set -euo pipefail
 damprig="$(realpath "$1")"; out="$2"; shift 2
-single=""; low=(); truths=()
+single=""; low=(); spread=(); truths=()
 for a in "$@"; do
   case "$a" in
     --single) single=--single ;;
     --pendulum) low=(--low-level pendulum) ;;
+    --spread=*) spread=(--verify-spread "${a#--spread=}") ;;
     *,*) truths+=("${a/,/ }") ;;
     *) echo "unknown option $a" >&2; exit 2 ;;
   esac
@@ -54,7 +57,7 @@ for t in "${truths[@]}"; do
   "$damprig" -q record --campaign "$out/campaign_$i.toml" -o "$out/rec_$i" --unattended
   rec_s=$(printf '%.0f' "$(echo "$(date +%s.%N) - $t0" | bc)")
   "$damprig" -q calibrate "${fit[@]}" --measured "$out/rec_$i/campaign.json" \
-    ${low[@]+"${low[@]}"} --level dem2d --evaluations 60 --high-evaluations 24 \
+    ${low[@]+"${low[@]}"} ${spread[@]+"${spread[@]}"} --level dem2d --evaluations 60 --high-evaluations 24 \
     -o "$out/two_$i.json" --scene-out "$out/two_$i.toml" -f
   row "$out/two_$i.json" "$e" "$mu" "two levels" "$rec_s"
   if [[ -n "$single" && $n == 1 ]]; then
