@@ -304,10 +304,6 @@ std::optional<std::string> record_parallel(const CampaignSpec& spec, const Drive
       } else {
         driver = registry.open(source_for(spec, job.ci, job.t));
       }
-      if (cb.on_trial) {
-        std::lock_guard lock(m);
-        cb.on_trial(job.ci, job.t, total);
-      }
       const std::string file = trial_file_name(spec, job.ci, job.t);
       RecorderOptions ro = recorder;
       ro.duration_s = spec.trial_duration_s;

@@ -139,14 +139,15 @@ TEST_CASE("campaign: an unpaced source records several trials at once, each file
     CHECK(b.meta.condition_id == a.meta.condition_id);
   }
 
-  // A stop raised while trials run: the running ones close their files as interrupted, no
-  // new one starts, and the manifest lists exactly the files on disk.
+  // A stop raised when the first trial is in, with the second running: the running one
+  // closes its file as interrupted, no new one starts, and the manifest lists exactly the
+  // files on disk.
   std::atomic<bool> stop{false};
   RecorderOptions ro;
   ro.stop = &stop;
   CampaignCallbacks stopping;
-  stopping.on_trial = [&](std::size_t ci, int t, int) {
-    if (ci == 0 && t == 2) stop = true;
+  stopping.on_trial_done = [&](std::size_t, int, int done, int) {
+    if (done == 1) stop = true;
   };
   spec.output_dir = dir / "stopped";
   const auto st = run_campaign(spec, reg, ro, stopping, false, 2);

@@ -69,7 +69,8 @@ struct ManifestTrial {
 struct CampaignCallbacks {
   /// Called before each condition when the source cannot set it; return false to abort.
   std::function<bool(const CampaignCondition&)> confirm_condition;
-  /// Called when a trial starts (condition index, trial from 1, total trials).
+  /// Called when a trial starts (condition index, trial from 1, total trials); trials
+  /// recorded one at a time only (a parallel campaign says when each has finished).
   std::function<void(std::size_t, int, int)> on_trial;
   /// Live view during a trial (trials recorded one at a time only).
   std::function<void(const RecorderProgress&)> on_progress;
@@ -90,8 +91,8 @@ struct CampaignResult {
 /// by accident. A source that sets the condition and is not paced (a simulated rig, a
 /// generator, a replay) records up to `threads` trials at once (0 = the shared pool's size);
 /// each trial's file holds the same samples whatever the count, and the manifest lists the
-/// trials in campaign order. Callbacks are then called under a lock from the pool's
-/// threads, and on_progress is not called. A live device records one trial at a time.
+/// trials in campaign order. on_trial_done is then called under a lock from the pool's
+/// threads, and on_trial and on_progress are not called. A live device records one trial at a time.
 CampaignResult run_campaign(const CampaignSpec& spec, const DriverRegistry& registry,
                             const RecorderOptions& recorder, const CampaignCallbacks& callbacks,
                             bool overwrite = false, std::size_t threads = 1);
