@@ -69,7 +69,7 @@ step "5b. Fit restitution and friction together: a reduced rig recorded at 2D DE
 # minute on 2 cores (the trials are recorded side by side). The fit runs its design at the scene's cheap level (2D DEM at 10 steps per
 # contact, which moves with the fine one; the pendulum, without impacts, does not) and a
 # nested few at 2D DEM (co-kriging), checks the emulator against 2D DEM at the estimate, and
-# writes what it identifies into the calibrated scene: about ten minutes on 2 cores.
+# writes what it identifies into the calibrated scene: about seven minutes on 2 cores.
 (cd "$here" && "$damprig" record --campaign configs/campaigns/rig_chung_reduced.toml \
   -o "$out/reduced" --unattended)
 "$damprig" calibrate --scene "$here/configs/calibrated/chung_reduced.toml" \
