@@ -306,6 +306,10 @@ void run(const CalibrateOptions& o, const GlobalOptions& global) {
     co.high_initial_points = o.high_initial_points;
     co.high_replicates = o.high_replicates;
     co.verify_spread = o.verify_spread;
+  } else if (o.verify_spread > 0) {
+    throw ConfigError(
+        "calibrate --verify-spread: the spread check is part of a two-level fit's emulator "
+        "check; this fit runs at one level (--low-level none, or a level with no cheap one)");
   }
   const std::string log_path = o.log.empty() ? o.output + ".evaluations.jsonl" : o.log;
   co.log_path = log_path;

@@ -148,10 +148,21 @@ TEST_CASE("calibrate refuses bad arguments with the config exit code", "[cli]") 
   r = run_process({cli_path().string(), "calibrate", "--scene", scene(), "--bounds",
                    "friction_pw=0.9:0.1", "--measured", "x.json", "-o", (dir / "r.json").string()});
   CHECK(r.exit_code == 3);
+  // The spread check belongs to a two-level fit; the synthetic rig fits at one level.
+  const auto measured = (dir / "m.json").string();
+  r = run_process({cli_path().string(), "calibrate", "--scene", scene(), "--emit-measured",
+                   "restitution_pw=0.6,friction_pw=0.35", "--trials", "3", "-o", measured});
+  REQUIRE(r.exit_code == 0);
+  r = run_process({cli_path().string(), "calibrate", "--scene", scene(), "--measured", measured,
+                   "--verify-spread", "2", "-o", (dir / "r.json").string()});
+  CHECK(r.exit_code == 3);
+  CHECK(r.err.find("--verify-spread") != std::string::npos);
+  CHECK_FALSE(std::filesystem::exists(dir / "r.json"));
 }
 
-TEST_CASE("calibrate with two levels: runs per level, regimes, ranking, and a SIGKILL loses nothing",
-          "[cli][io][slow]") {
+TEST_CASE(
+    "calibrate with two levels: runs per level, regimes, ranking, and a SIGKILL loses nothing",
+    "[cli][io][slow]") {
   TempDir dir;
   // The analytic rig with 40 ms per run, so that a kill lands mid-search.
   auto text = read_text(scene());
@@ -162,10 +173,20 @@ TEST_CASE("calibrate with two levels: runs per level, regimes, ranking, and a SI
   REQUIRE(run_process({cli_path().string(), "calibrate", "--scene", slow_scene, "--emit-measured",
                        "restitution_pw=0.62,friction_pw=0.34", "-o", measured})
               .exit_code == 0);
-  const std::vector<std::string> common{
-      cli_path().string(), "calibrate", "--scene", slow_scene, "--measured", measured,
-      "--low-level", "synthetic_friction_only", "--evaluations", "40", "--high-evaluations",
-      "10", "--threads", "2"};
+  const std::vector<std::string> common{cli_path().string(),
+                                        "calibrate",
+                                        "--scene",
+                                        slow_scene,
+                                        "--measured",
+                                        measured,
+                                        "--low-level",
+                                        "synthetic_friction_only",
+                                        "--evaluations",
+                                        "40",
+                                        "--high-evaluations",
+                                        "10",
+                                        "--threads",
+                                        "2"};
   auto with = [&](std::vector<std::string> extra) {
     auto argv = common;
     argv.insert(argv.end(), extra.begin(), extra.end());
@@ -300,8 +321,7 @@ TEST_CASE("calibrate takes the scene's cheap level under a DEM level, or none", 
                    "(dem:damper.time_step.steps_per_contact=10) under dem2d") != std::string::npos);
   r = run_process({cli_path().string(), "calibrate", "--scene", reduced, "--fit",
                    "restitution_pw,friction_pw", "--level", "dem2d", "--low-level", "none",
-                   "--measured",
-                   (dir / "x.json").string(), "-o", (dir / "r.json").string()});
+                   "--measured", (dir / "x.json").string(), "-o", (dir / "r.json").string()});
   INFO(r.err);
   CHECK(r.exit_code == 4);
   CHECK(r.err.find("two levels") == std::string::npos);
@@ -325,9 +345,9 @@ TEST_CASE("calibrate runs the bench's speed and load scatter when the scene stat
     std::ofstream(dir / (name + ".toml")) << t;
     const auto out = dir / (name + ".json");
     const auto r = run_process({cli_path().string(), "-q", "calibrate", "--scene",
-                                (dir / (name + ".toml")).string(), "--level", "pendulum",
-                                "--fit", "friction_pw", "--emit-measured", "friction_pw=0.3",
-                                "--trials", "3", "-o", out.string()});
+                                (dir / (name + ".toml")).string(), "--level", "pendulum", "--fit",
+                                "friction_pw", "--emit-measured", "friction_pw=0.3", "--trials",
+                                "3", "-o", out.string()});
     return std::make_pair(r, out);
   };
   auto radial = [](const std::filesystem::path& p) {
@@ -388,11 +408,24 @@ TEST_CASE("calibrate resumes a rig's log only for the same scene and model files
                         "--trials", "2", "-o", measured});
   INFO(r.err);
   REQUIRE(r.exit_code == 0);
-  const std::vector<std::string> fit = {cli_path().string(), "calibrate", "--scene", scene,
-                                        "--level", "pendulum", "--fit", "friction_pw",
-                                        "--measured", measured, "--evaluations", "4",
-                                        "--initial-points", "4", "--scene-out",
-                                        (dir / "cal.toml").string(), "-o", result};
+  const std::vector<std::string> fit = {cli_path().string(),
+                                        "calibrate",
+                                        "--scene",
+                                        scene,
+                                        "--level",
+                                        "pendulum",
+                                        "--fit",
+                                        "friction_pw",
+                                        "--measured",
+                                        measured,
+                                        "--evaluations",
+                                        "4",
+                                        "--initial-points",
+                                        "4",
+                                        "--scene-out",
+                                        (dir / "cal.toml").string(),
+                                        "-o",
+                                        result};
   r = run_process(fit);
   INFO(r.err);
   REQUIRE(r.exit_code == 0);
@@ -419,8 +452,8 @@ TEST_CASE("calibrate resumes a rig's log only for the same scene and model files
   CHECK(r.exit_code == 3);
   CHECK(r.err.find("the scene and model files differ") != std::string::npos);
   // An edited damper file that the scene names.
-  const std::string damper_key = "damper = \"" + (source_dir() / "configs").string() +
-                                 "/dampers/chung_pair.toml\"";
+  const std::string damper_key =
+      "damper = \"" + (source_dir() / "configs").string() + "/dampers/chung_pair.toml\"";
   REQUIRE(text.find(damper_key) != std::string::npos);
   std::string damper = read_text(source_dir() / "configs/dampers/chung_pair.toml");
   const std::string rolling = "rolling_friction = 0.0";
