@@ -451,7 +451,7 @@ TEST_CASE("DEM holes on the thread pool: bit-identical to one thread, 3D and 2D"
   {
     const DamperModel m = compile(scene.damper);
     REQUIRE(m.cavities().size() == 6);
-    REQUIRE(m.bead_count() >= 256);
+    REQUIRE(m.bead_count() >= kDemMinBeadsForThreads);  // the holes go to the pool
     const auto one = dem_threads::run_steps<3>(m, scene.drive, 400, 1);
     const auto many = dem_threads::run_steps<3>(m, scene.drive, 400, 0);
     CHECK(one.steps == 400);
@@ -463,7 +463,10 @@ TEST_CASE("DEM holes on the thread pool: bit-identical to one thread, 3D and 2D"
   {
     auto spec = scene.damper;
     spec.dimension = 2;
+    // Discs small enough for a 2D bed that goes to the pool (3 mm gives only 150).
+    for (auto& c : spec.cavities) c.bead_diameter_m = 0.0007;
     const DamperModel m = compile(spec);
+    REQUIRE(m.bead_count() >= kDemMinBeadsForThreads);
     const auto one = dem_threads::run_steps<2>(m, scene.drive, 400, 1);
     const auto many = dem_threads::run_steps<2>(m, scene.drive, 400, 0);
     CHECK(one.energy[0].dissipated() > 0.0);

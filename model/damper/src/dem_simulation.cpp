@@ -114,15 +114,12 @@ void merge_anomalies(DemState<D>& s, const HoleAnomalies* an, std::size_t holes)
   }
 }
 
-// Holes per step below which the pool's hand-off costs more than it saves: a bed of fewer
-// beads runs its holes in order on the calling thread (the results are the same either way).
-constexpr int kMinBeadsForThreads = 256;
 
 // Runs task(hole) for every hole, on the shared pool when the bed is large enough.
 template <class Task>
 void for_each_hole(const DamperModel& model, std::size_t max_threads, Task&& task) noexcept {
   const std::size_t holes = model.cavities().size();
-  const std::size_t threads = model.bead_count() >= kMinBeadsForThreads ? max_threads : 1;
+  const std::size_t threads = model.bead_count() >= kDemMinBeadsForThreads ? max_threads : 1;
   ThreadPool::shared().run(holes, threads == 0 ? 0 : threads,
                            [&](std::size_t, std::size_t hi) { task(hi); });
 }

@@ -18,6 +18,12 @@
 
 namespace damprig::damper {
 
+/// Beds of fewer beads step their holes in order on the calling thread: below it the pool's
+/// hand-off and the two cores' shared memory traffic cost more than a second thread saves
+/// (bench/RESULTS.md, "The DEM's holes on the shared thread pool": 0.70x at 486 beads, 0.85x
+/// at 948, 1.06x at 1416, 1.2x at 2250 on 2 threads). The results are the same either way.
+inline constexpr int kDemMinBeadsForThreads = 2000;
+
 /// Computes the forces, load and energies at the current positions for the gear motion
 /// `motion` and starts the energy audit. Call once before the first dem_step(). Never throws.
 /// `max_threads` as for dem_step().
