@@ -56,13 +56,40 @@ int high_initial_points(const CalibrationOptions& o) {
                                    : 2 * static_cast<int>(o.parameters.size()) + 2;
 }
 
+// Squared distance between points i and j of `pts` (row-major, d columns).
+double squared_distance(const std::vector<double>& pts, int d, std::size_t i, std::size_t j) {
+  double r2 = 0;
+  for (int k = 0; k < d; ++k) r2 += std::pow(pts[i * d + k] - pts[j * d + k], 2);
+  return r2;
+}
+
+// Greedy maximin: appends to `out`, while it holds fewer than `want`, the point with the
+// largest squared distance dmin[i] to those already taken, as long as that exceeds `floor`.
+// dmin holds each point's distance to what is taken (< 0 marks a taken point) and is updated.
+void extend_maximin(const std::vector<double>& pts, int d, int want, double floor,
+                    std::vector<double>& dmin, std::vector<std::size_t>& out) {
+  const std::size_t n = dmin.size();
+  while (static_cast<int>(out.size()) < want) {
+    std::size_t far = n;
+    double best = floor;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (dmin[i] > best) best = dmin[i], far = i;
+    }
+    if (far == n) break;
+    out.push_back(far);
+    dmin[far] = -1.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (dmin[i] >= 0) dmin[i] = std::min(dmin[i], squared_distance(pts, d, i, far));
+    }
+  }
+}
+
 // Greedy maximin subset of `want` of the n points (row-major, unit cube): the one nearest
 // the centre first, then each time the one farthest from those taken. Deterministic.
 std::vector<std::size_t> maximin_subset(const std::vector<double>& pts, int d, int want) {
   const std::size_t n = pts.size() / static_cast<std::size_t>(d);
   std::vector<std::size_t> out;
   if (n == 0 || want <= 0) return out;
-  std::vector<double> dmin(n, std::numeric_limits<double>::infinity());
   std::size_t first = 0;
   double best = std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < n; ++i) {
@@ -70,21 +97,12 @@ std::vector<std::size_t> maximin_subset(const std::vector<double>& pts, int d, i
     for (int k = 0; k < d; ++k) r2 += std::pow(pts[i * d + k] - 0.5, 2);
     if (r2 < best) best = r2, first = i;
   }
-  std::size_t next = first;
-  while (static_cast<int>(out.size()) < want && out.size() < n) {
-    out.push_back(next);
-    dmin[next] = -1.0;
-    double far = -1.0;
-    for (std::size_t i = 0; i < n; ++i) {
-      if (dmin[i] < 0) continue;
-      double r2 = 0;
-      for (int k = 0; k < d; ++k) r2 += std::pow(pts[i * d + k] - pts[next * d + k], 2);
-      dmin[i] = std::min(dmin[i], r2);
-      if (dmin[i] > far) far = dmin[i], first = i;
-    }
-    if (far < 0) break;
-    next = first;
+  out.push_back(first);
+  std::vector<double> dmin(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    dmin[i] = i == first ? -1.0 : squared_distance(pts, d, i, first);
   }
+  extend_maximin(pts, d, want, -1.0, dmin, out);
   return out;
 }
 
@@ -475,44 +493,40 @@ CalibrationResult calibrate(const std::vector<const Simulator*>& levels,
       std::iota(idx.begin(), idx.end(), 0);
       std::stable_sort(idx.begin(), idx.end(),
                        [&](auto a, auto b) { return post.log_post[a] > post.log_post[b]; });
-      std::vector<const double*> hpd;
+      // The set's points, then the MAP as the last row: the first pick is the point farthest
+      // from it.
+      std::vector<double> hpd;
       double mass = 0.0;
       for (const auto i : idx) {
         if (mass >= options.credible_mass) break;
         mass += post.weights[i];
-        hpd.push_back(&post.points[i * static_cast<std::size_t>(d)]);
+        hpd.insert(hpd.end(), post.points.begin() + static_cast<std::ptrdiff_t>(i * d),
+                   post.points.begin() + static_cast<std::ptrdiff_t>((i + 1) * d));
       }
-      std::vector<double> dmin(hpd.size(), std::numeric_limits<double>::infinity());
-      auto update = [&](const double* q) {
-        for (std::size_t i = 0; i < hpd.size(); ++i) {
-          double r2 = 0.0;
-          for (int k = 0; k < d; ++k) r2 += (hpd[i][k] - q[k]) * (hpd[i][k] - q[k]);
-          dmin[i] = std::min(dmin[i], r2);
-        }
-      };
-      update(u.data());
-      for (int s_i = 0; s_i < n_spread; ++s_i) {
-        const auto far =
-            static_cast<std::size_t>(std::max_element(dmin.begin(), dmin.end()) - dmin.begin());
-        if (hpd.empty() || !(dmin[far] > 1e-8)) break;  // the region is a point
-        spread_at.emplace_back(hpd[far], hpd[far] + d);
-        update(hpd[far]);
+      const std::size_t n_hpd = hpd.size() / static_cast<std::size_t>(d);
+      hpd.insert(hpd.end(), u.begin(), u.end());
+      std::vector<double> dmin(n_hpd);
+      for (std::size_t i = 0; i < n_hpd; ++i) dmin[i] = squared_distance(hpd, d, i, n_hpd);
+      std::vector<std::size_t> picked;
+      // A pick within 1e-4 of the MAP or of another pick would repeat a run: the region is
+      // resolved to a point there.
+      extend_maximin(hpd, d, n_spread, 1e-8, dmin, picked);
+      for (const auto i : picked) {
+        spread_at.emplace_back(hpd.begin() + static_cast<std::ptrdiff_t>(i * d),
+                               hpd.begin() + static_cast<std::ptrdiff_t>((i + 1) * d));
       }
     }
     const std::size_t nf = matched.size();
-    // Emulator mean, variance and run noise at the MAP (row 0) and every spread point.
-    std::vector<std::vector<double>> m_em(1 + spread_at.size(), std::vector<double>(nf)),
-        v_em = m_em;
+    // Emulator mean and variance (m_em[j][p], point 0 the MAP, then the spread points) and
+    // run noise, per feature.
+    std::vector<double> at = u;
+    for (const auto& q : spread_at) at.insert(at.end(), q.begin(), q.end());
+    const std::size_t np = 1 + spread_at.size();
+    std::vector<std::vector<double>> m_em(nf, std::vector<double>(np)), v_em = m_em;
     std::vector<double> n_em(nf);
-    std::vector<double> mean(1), var(1);
-    for (std::size_t p = 0; p <= spread_at.size(); ++p) {
-      const auto& at = p == 0 ? u : spread_at[p - 1];
-      for (std::size_t j = 0; j < nf; ++j) {
-        emulators[j]->predict(at, mean, var);
-        m_em[p][j] = mean[0];
-        v_em[p][j] = var[0];
-        n_em[j] = emulators[j]->noise_variance();
-      }
+    for (std::size_t j = 0; j < nf; ++j) {
+      emulators[j]->predict(at, m_em[j], v_em[j]);
+      n_em[j] = emulators[j]->noise_variance();
     }
     const std::int64_t first = next_id;
     std::vector<Plan> plans = {{theta_of(u.data()), top, verify_reps}};
@@ -539,7 +553,7 @@ CalibrationResult calibrate(const std::vector<const Simulator*>& levels,
     }
     for (std::size_t j = 0; j < nf && ok > 0; ++j) {
       const double ybar = sum[j] / ok;
-      add(j, ybar, m_em[0][j], (ybar - m_em[0][j]) / std::sqrt(v_em[0][j] + n_em[j] / ok), "");
+      add(j, ybar, m_em[j][0], (ybar - m_em[j][0]) / std::sqrt(v_em[j][0] + n_em[j] / ok), "");
     }
     for (std::size_t p = 0; p < spread_at.size(); ++p) {
       const auto it = records.find(first + verify_reps + static_cast<std::int64_t>(p));
@@ -547,8 +561,8 @@ CalibrationResult calibrate(const std::vector<const Simulator*>& levels,
       ++spread_ok;
       const std::string where = fmt::format(" at ({:.3g})", fmt::join(it->second.theta, ", "));
       for (std::size_t j = 0; j < nf; ++j) {
-        const double z = (wv[j] - m_em[p + 1][j]) / std::sqrt(v_em[p + 1][j] + n_em[j]);
-        add(j, wv[j], m_em[p + 1][j], z, where);
+        const double z = (wv[j] - m_em[j][p + 1]) / std::sqrt(v_em[j][p + 1] + n_em[j]);
+        add(j, wv[j], m_em[j][p + 1], z, where);
       }
     }
     check.checked = ok > 0;

@@ -114,7 +114,6 @@ void merge_anomalies(DemState<D>& s, const HoleAnomalies* an, std::size_t holes)
   }
 }
 
-
 // Runs task(hole) for every hole, on the shared pool when the bed is large enough.
 template <class Task>
 void for_each_hole(const DamperModel& model, std::size_t max_threads, Task&& task) noexcept {
